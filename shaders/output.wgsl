@@ -1,0 +1,48 @@
+// Output (raster): exposure and tonemap of the HDR image into the host's target; a full-screen triangle.
+//
+// Defines: ENCODE_SRGB — the target is a linear unorm format, so the shader
+// applies the sRGB transfer function itself (an *Srgb target does it in
+// hardware; a float target gets linear values). Mirror: src/tonemap.rs.
+
+#include "shared/types.wgsl"
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var hdr: texture_2d<f32>;
+
+@vertex
+fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+fn tonemap(c: vec3<f32>) -> vec3<f32> {
+    switch frame.tonemap {
+        case 1u: {
+            return c / (1.0 + c);
+        }
+        case 2u: {
+            // Narkowicz's fit of the ACES filmic curve.
+            return clamp((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
+        }
+        default: {
+            return clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+        }
+    }
+}
+
+fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
+    let lo = c * 12.92;
+    let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(hi, lo, c <= vec3<f32>(0.0031308));
+}
+
+@fragment
+fn fs_main(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
+    let px = vec2<i32>(pos.xy);
+    let c = max(textureLoad(hdr, px, 0).rgb * frame.exposure, vec3<f32>(0.0));
+    var out = tonemap(c);
+#if ENCODE_SRGB
+    out = srgb_encode(out);
+#endif
+    return vec4<f32>(out, 1.0);
+}

@@ -1,0 +1,76 @@
+// GPU structs shared by every pass. Keep in sync with src/gpu/types.rs (a test compares the layouts).
+
+// Per-frame constants.
+struct Frame {
+    // View → clip, reversed Z (depth 1 at near, 0 at far).
+    proj: mat4x4<f32>,
+    // Scene ambient I_a.
+    ambient: vec3<f32>,
+    // 1 when the camera is orthographic (V is then +Z for every pixel).
+    ortho: u32,
+    // Linear colour of pixels no geometry covers.
+    background: vec3<f32>,
+    n_dir: u32,
+    // Render size in pixels.
+    size: vec2<u32>,
+    n_local: u32,
+    // Linear exposure multiplier 2^EV, applied by the output pass.
+    exposure: f32,
+    // 0 = clamp, 1 = Reinhard, 2 = ACES (fitted).
+    tonemap: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// A Blinn-Phong material (K_a already defaulted to K_d on the CPU when absent).
+struct Material {
+    ka: vec3<f32>,
+    shininess: f32,
+    kd: vec3<f32>,
+    _pad0: f32,
+    ks: vec3<f32>,
+    _pad1: f32,
+}
+
+// One light in view space. Directional lights live in their own array.
+struct Light {
+    position: vec3<f32>,
+    // LIGHT_POINT or LIGHT_SPOT (directional lights: LIGHT_DIRECTIONAL).
+    kind: u32,
+    // Unit vector towards the light: −direction for a directional light,
+    // −(cone direction) for a spot light; unused for a point light.
+    to_light: vec3<f32>,
+    // 1/R for a light with range R, 0 for infinite range.
+    inv_range: f32,
+    ambient: vec3<f32>,
+    c0: f32,
+    diffuse: vec3<f32>,
+    c1: f32,
+    specular: vec3<f32>,
+    c2: f32,
+    cos_inner: f32,
+    cos_outer: f32,
+    // Index of the light in the scene's light list (for debugging and dumps).
+    source: u32,
+    _pad0: u32,
+}
+
+// One placed mesh.
+struct Instance {
+    // Model → view, built in f64 on the CPU and rounded once.
+    model_view: mat4x4<f32>,
+    // Inverse transpose of model_view's upper 3×3.
+    normal_matrix: mat3x3<f32>,
+    material: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+const LIGHT_DIRECTIONAL: u32 = 0u;
+const LIGHT_POINT: u32 = 1u;
+const LIGHT_SPOT: u32 = 2u;
+
+// Material index stored in the G-buffer where no geometry was drawn.
+const BACKGROUND: u32 = 0xffffffffu;

@@ -1,0 +1,278 @@
+//! Built-in scenes and mesh primitives.
+//!
+//! - [`lab`]: the seed's experiment — one directional light, six point lights
+//!   of different colours, one spot light with a soft edge — over a floor with
+//!   boxes and spheres of several materials.
+//! - [`stress`]: N point and spot lights of a given radius over a floor and a
+//!   grid of objects, from a seeded RNG (same N and seed, same scene).
+
+use glam::{DMat4, DQuat, DVec3};
+
+use crate::scene::*;
+
+/// SplitMix64: tiny, fast, and the same on every platform.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.f64()
+    }
+}
+
+/// A unit square in the XZ plane facing +Y, centred at the origin.
+pub fn plane() -> Mesh {
+    Mesh {
+        name: "plane".into(),
+        positions: vec![[-0.5, 0.0, -0.5], [-0.5, 0.0, 0.5], [0.5, 0.0, 0.5], [0.5, 0.0, -0.5]],
+        normals: Some(vec![[0.0, 1.0, 0.0]; 4]),
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+/// A unit cube centred at the origin, flat-shaded (24 vertices).
+pub fn cube() -> Mesh {
+    let mut m = Mesh { name: "cube".into(), ..Default::default() };
+    let faces: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
+        ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+        ([-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]),
+        ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+        ([0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
+        ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        ([0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+    ];
+    let mut normals = Vec::new();
+    for (n, u, v) in faces {
+        let base = m.positions.len() as u32;
+        for (su, sv) in [(-1.0f32, -1.0f32), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            m.positions.push(std::array::from_fn(|k| 0.5 * (n[k] + su * u[k] + sv * v[k])));
+            normals.push(n);
+        }
+        // u × v = n for every face above, so this winding is counter-clockwise seen from outside.
+        m.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    m.normals = Some(normals);
+    m
+}
+
+/// A UV sphere of radius 1 with smooth normals.
+pub fn sphere(segments: u32, rings: u32) -> Mesh {
+    let mut m = Mesh { name: "sphere".into(), ..Default::default() };
+    let mut normals = Vec::new();
+    for r in 0..=rings {
+        let theta = std::f64::consts::PI * r as f64 / rings as f64;
+        for s in 0..=segments {
+            let phi = std::f64::consts::TAU * s as f64 / segments as f64;
+            let p = [(theta.sin() * phi.cos()) as f32, theta.cos() as f32, (-theta.sin() * phi.sin()) as f32];
+            m.positions.push(p);
+            normals.push(p);
+        }
+    }
+    let row = segments + 1;
+    for r in 0..rings {
+        for s in 0..segments {
+            let a = r * row + s;
+            let b = a + row;
+            m.indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+        }
+    }
+    m.normals = Some(normals);
+    m
+}
+
+fn place(translation: DVec3, scale: DVec3) -> DMat4 {
+    DMat4::from_scale_rotation_translation(scale, DQuat::IDENTITY, translation)
+}
+
+const PLANE: usize = 0;
+const CUBE: usize = 1;
+const SPHERE: usize = 2;
+
+fn meshes() -> Vec<Mesh> {
+    vec![plane(), cube(), sphere(48, 24)]
+}
+
+/// The seed's lab: 1 directional + 6 coloured point lights + 1 soft-edged spot light.
+pub fn lab() -> Scene {
+    let rgb = DVec3::new;
+    let materials = vec![
+        Material::new("floor", rgb(0.55, 0.55, 0.55), rgb(0.25, 0.25, 0.25), 24.0),
+        Material::new("red plastic", rgb(0.75, 0.12, 0.10), rgb(0.6, 0.6, 0.6), 64.0),
+        Material::new("blue matte", rgb(0.15, 0.25, 0.70), rgb(0.1, 0.1, 0.1), 8.0),
+        Material::new("white gloss", rgb(0.85, 0.85, 0.85), rgb(0.9, 0.9, 0.9), 128.0),
+        Material::new("gold", rgb(0.65, 0.48, 0.15), rgb(0.8, 0.65, 0.3), 48.0),
+        Material::new("green", rgb(0.2, 0.6, 0.25), rgb(0.4, 0.4, 0.4), 32.0),
+    ];
+    let instances = vec![
+        Instance { mesh: PLANE, material: 0, transform: place(DVec3::ZERO, DVec3::new(18.0, 1.0, 18.0)) },
+        Instance { mesh: SPHERE, material: 1, transform: place(rgb(-2.4, 1.0, -0.2), DVec3::splat(1.0)) },
+        Instance {
+            mesh: CUBE,
+            material: 2,
+            transform: DMat4::from_scale_rotation_translation(
+                DVec3::splat(1.5),
+                DQuat::from_rotation_y(0.5),
+                rgb(0.4, 0.75, -1.8),
+            ),
+        },
+        Instance { mesh: SPHERE, material: 3, transform: place(rgb(2.6, 0.8, 0.4), DVec3::splat(0.8)) },
+        Instance {
+            mesh: CUBE,
+            material: 4,
+            transform: DMat4::from_scale_rotation_translation(
+                DVec3::splat(0.8),
+                DQuat::from_rotation_y(-0.4),
+                rgb(-0.4, 0.4, 1.9),
+            ),
+        },
+        Instance { mesh: SPHERE, material: 5, transform: place(rgb(1.2, 0.5, 2.8), DVec3::splat(0.5)) },
+    ];
+    let mut lights = vec![Light::directional(
+        "sun",
+        rgb(-0.35, -1.0, -0.55),
+        rgb(0.04, 0.04, 0.05),
+        rgb(0.22, 0.22, 0.26),
+        rgb(0.25, 0.25, 0.28),
+    )];
+    let colors = [
+        ("red", rgb(1.0, 0.1, 0.1)),
+        ("green", rgb(0.1, 1.0, 0.15)),
+        ("blue", rgb(0.15, 0.3, 1.0)),
+        ("yellow", rgb(1.0, 0.85, 0.1)),
+        ("magenta", rgb(1.0, 0.15, 0.9)),
+        ("cyan", rgb(0.1, 0.9, 1.0)),
+    ];
+    for (i, (name, c)) in colors.iter().enumerate() {
+        let a = std::f64::consts::TAU * (i as f64 + 0.5) / 6.0;
+        let pos = rgb(4.6 * a.cos(), 0.7, 3.6 * a.sin() - 0.3);
+        let mut l = Light::point(name, pos, *c * 1.6, Attenuation::new(1.0, 0.35, 0.45));
+        l.ambient = *c * 0.02;
+        l.specular = *c;
+        lights.push(l);
+    }
+    let spot_pos = rgb(-3.6, 5.5, 4.2);
+    let spot_aim = rgb(-3.9, 0.0, 3.4);
+    lights.push(Light::spot(
+        "spot",
+        spot_pos,
+        spot_aim - spot_pos,
+        rgb(1.0, 0.92, 0.75) * 2.2,
+        Attenuation::new(1.0, 0.03, 0.006),
+        14f64.to_radians(),
+        21f64.to_radians(),
+    ));
+    Scene {
+        meshes: meshes(),
+        materials,
+        instances,
+        lights,
+        ambient: rgb(0.03, 0.03, 0.035),
+        background: rgb(0.02, 0.02, 0.03),
+        camera: Camera {
+            eye: rgb(0.0, 6.0, 11.5),
+            target: rgb(0.0, 0.3, 0.6),
+            up: DVec3::Y,
+            projection: Projection::Perspective { fovy: 45f64.to_radians(), near: 0.1, far: 100.0 },
+        },
+    }
+}
+
+/// Parameters of the stress scene.
+#[derive(Clone, Copy, Debug)]
+pub struct StressParams {
+    pub lights: usize,
+    pub seed: u64,
+    /// Each light's range R (its contribution is 0 beyond it).
+    pub radius: f64,
+    /// Share of spot lights among the lights.
+    pub spot_share: f64,
+}
+
+impl Default for StressParams {
+    fn default() -> Self {
+        StressParams { lights: 1024, seed: 1, radius: 3.0, spot_share: 0.25 }
+    }
+}
+
+fn hue(h: f64) -> DVec3 {
+    let k = |n: f64| {
+        let k = (n + h * 6.0) % 6.0;
+        1.0 - k.min(4.0 - k).clamp(0.0, 1.0)
+    };
+    DVec3::new(k(5.0), k(3.0), k(1.0))
+}
+
+/// N lights over a 40×40 floor and an 8×8 grid of spheres and boxes.
+pub fn stress(p: StressParams) -> Scene {
+    let mut rng = Rng::new(p.seed);
+    let rgb = DVec3::new;
+    let half = 20.0;
+    let materials = vec![
+        Material::new("floor", rgb(0.5, 0.5, 0.5), rgb(0.2, 0.2, 0.2), 16.0),
+        Material::new("white", rgb(0.8, 0.8, 0.8), rgb(0.6, 0.6, 0.6), 64.0),
+        Material::new("clay", rgb(0.7, 0.45, 0.3), rgb(0.1, 0.1, 0.1), 8.0),
+    ];
+    let mut instances =
+        vec![Instance { mesh: PLANE, material: 0, transform: place(DVec3::ZERO, DVec3::new(2.0 * half, 1.0, 2.0 * half)) }];
+    for gx in 0..8 {
+        for gz in 0..8 {
+            let c = rgb(-14.0 + 4.0 * gx as f64, 0.0, -14.0 + 4.0 * gz as f64);
+            if (gx + gz) % 2 == 0 {
+                instances.push(Instance { mesh: SPHERE, material: 1, transform: place(c + rgb(0.0, 0.9, 0.0), DVec3::splat(0.9)) });
+            } else {
+                instances.push(Instance { mesh: CUBE, material: 2, transform: place(c + rgb(0.0, 0.7, 0.0), DVec3::splat(1.4)) });
+            }
+        }
+    }
+    // f(R/2) = 1/4 with c2 alone: the light fades smoothly to its range.
+    let c2 = 12.0 / (p.radius * p.radius);
+    let lights = (0..p.lights)
+        .map(|i| {
+            let pos = rgb(rng.range(-half, half), rng.range(0.3, 3.0), rng.range(-half, half));
+            let color = hue(rng.f64()) * rng.range(0.6, 1.2);
+            let att = Attenuation::new(1.0, 0.0, c2);
+            let is_spot = rng.f64() < p.spot_share;
+            let mut l = if is_spot {
+                let dir = rgb(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5));
+                let inner = rng.range(15.0, 35.0).to_radians();
+                let outer = inner + rng.range(3.0, 15.0).to_radians();
+                Light::spot(&format!("spot {i}"), pos, dir, color * 2.0, att, inner, outer)
+            } else {
+                Light::point(&format!("point {i}"), pos, color, att)
+            };
+            l.ambient = color * 0.01;
+            l.with_range(Some(p.radius))
+        })
+        .collect();
+    Scene {
+        meshes: meshes(),
+        materials,
+        instances,
+        lights,
+        ambient: rgb(0.02, 0.02, 0.02),
+        background: rgb(0.01, 0.01, 0.015),
+        camera: Camera {
+            eye: rgb(0.0, 16.0, 27.0),
+            target: rgb(0.0, 0.0, 1.0),
+            up: DVec3::Y,
+            projection: Projection::Perspective { fovy: 50f64.to_radians(), near: 0.1, far: 200.0 },
+        },
+    }
+}

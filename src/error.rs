@@ -1,0 +1,56 @@
+//! Errors for users of the library; bugs panic, bad input never does.
+
+/// A scene that cannot be rendered: names the object and the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{object}: field `{field}`: {reason}")]
+pub struct SceneError {
+    /// The object, e.g. `light 3 "key"`, `material 0 "floor"`, `camera`.
+    pub object: String,
+    /// The field that is wrong, e.g. `inner`, `diffuse`.
+    pub field: &'static str,
+    pub reason: String,
+}
+
+impl SceneError {
+    pub fn invalid(object: &str, field: &'static str, reason: String) -> Self {
+        SceneError { object: object.to_string(), field, reason }
+    }
+}
+
+/// Everything the library can fail with.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The scene failed validation; nothing was rendered.
+    #[error("invalid scene: {0}")]
+    Scene(#[from] SceneError),
+    /// No GPU adapter matched; the message says how to get a software driver.
+    #[error("{0}")]
+    NoAdapter(String),
+    /// The adapter could not give a device with what tilelight needs.
+    #[error("could not create a device: {0}")]
+    RequestDevice(String),
+    /// The host's device lacks a feature or limit tilelight requires.
+    #[error("the device is missing what tilelight requires: {0}")]
+    Unsupported(String),
+    /// wgpu reported a validation or out-of-memory error inside a tilelight call.
+    #[error("GPU error in {context}: {message}")]
+    Gpu { context: &'static str, message: String },
+    /// A WGSL shader failed to compose (missing include, unbalanced #if).
+    #[error("shader {file}: {message}")]
+    Shader { file: String, message: String },
+    /// Reading back from the GPU failed.
+    #[error("GPU readback failed: {0}")]
+    Readback(String),
+    /// The target passed by the host is not usable (size, format).
+    #[error("invalid render target: {0}")]
+    Target(String),
+    /// Writing an output file failed.
+    #[error("writing {path}: {message}")]
+    Output { path: String, message: String },
+    /// `render` was called before `load_scene`, or with other meshes than were loaded.
+    #[error("scene geometry is not loaded: {0}")]
+    GeometryNotLoaded(String),
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

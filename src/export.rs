@@ -1,0 +1,181 @@
+//! Files out: the PNG, the linear HDR EXR, and the G-buffer dump (EXR files
+//! plus `scene.json`) from which anyone can recompute the lighting. The
+//! README's "Dump format" section documents every file and field.
+
+use std::path::Path;
+
+use serde_json::{json, Value};
+
+use crate::error::{Error, Result};
+use crate::frame::{ViewLight, ViewLightKind, ViewLights};
+use crate::renderer::{GBufferImage, HdrImage};
+use crate::scene::{Projection, Scene};
+use crate::settings::RenderSettings;
+
+fn out_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Output { path: path.display().to_string(), message: e.to_string() }
+}
+
+pub fn write_png(path: &Path, img: &image::RgbaImage) -> Result<()> {
+    img.save_with_format(path, image::ImageFormat::Png).map_err(|e| out_err(path, e))
+}
+
+fn write_exr_rgb(path: &Path, w: u32, h: u32, rgb: Vec<f32>) -> Result<()> {
+    let img = image::Rgb32FImage::from_raw(w, h, rgb).ok_or_else(|| out_err(path, "size mismatch"))?;
+    image::DynamicImage::ImageRgb32F(img).save_with_format(path, image::ImageFormat::OpenExr).map_err(|e| out_err(path, e))
+}
+
+fn write_exr_rgba(path: &Path, w: u32, h: u32, rgba: Vec<f32>) -> Result<()> {
+    let img = image::Rgba32FImage::from_raw(w, h, rgba).ok_or_else(|| out_err(path, "size mismatch"))?;
+    image::DynamicImage::ImageRgba32F(img).save_with_format(path, image::ImageFormat::OpenExr).map_err(|e| out_err(path, e))
+}
+
+/// Linear HDR radiance (before exposure and tonemapping) as 32-bit float RGB OpenEXR.
+pub fn write_hdr_exr(path: &Path, hdr: &HdrImage) -> Result<()> {
+    let rgb = hdr.pixels.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    write_exr_rgb(path, hdr.width, hdr.height, rgb)
+}
+
+fn v3(v: glam::DVec3) -> Value {
+    json!([v.x, v.y, v.z])
+}
+
+fn light_json(l: &ViewLight, scene: &Scene) -> Value {
+    let kind = match l.kind {
+        ViewLightKind::Directional => "directional",
+        ViewLightKind::Point => "point",
+        ViewLightKind::Spot => "spot",
+    };
+    let src = &scene.lights[l.source];
+    let mut o = json!({
+        "name": src.name,
+        "index": l.source,
+        "kind": kind,
+        "ambient": v3(l.ambient),
+        "diffuse": v3(l.diffuse),
+        "specular": v3(l.specular),
+    });
+    let m = o.as_object_mut().expect("object");
+    match l.kind {
+        ViewLightKind::Directional => {
+            m.insert("to_light".into(), v3(l.to_light));
+        }
+        ViewLightKind::Point | ViewLightKind::Spot => {
+            m.insert("position".into(), v3(l.position));
+            m.insert("attenuation".into(), json!([l.attenuation.c0, l.attenuation.c1, l.attenuation.c2]));
+            m.insert("range".into(), json!(l.range));
+            if l.kind == ViewLightKind::Spot {
+                m.insert("to_light".into(), v3(l.to_light));
+                m.insert("cos_inner".into(), json!(l.cos_inner));
+                m.insert("cos_outer".into(), json!(l.cos_outer));
+                if let crate::scene::LightKind::Spot { inner, outer, .. } = src.kind {
+                    m.insert("inner".into(), json!(inner));
+                    m.insert("outer".into(), json!(outer));
+                }
+            }
+        }
+    }
+    o
+}
+
+/// Everything but the pixels: lights in view space, camera, materials, settings.
+pub fn dump_json(scene: &Scene, lights: &ViewLights, settings: &RenderSettings, width: u32, height: u32) -> Value {
+    let cam = &scene.camera;
+    let aspect = width as f64 / height as f64;
+    let projection = match cam.projection {
+        Projection::Perspective { fovy, near, far } => json!({"type": "perspective", "fovy": fovy, "near": near, "far": far}),
+        Projection::Orthographic { height, near, far } => json!({"type": "orthographic", "height": height, "near": near, "far": far}),
+    };
+    let materials: Vec<Value> = scene
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            json!({"index": i, "name": m.name, "ka": v3(m.ka()), "kd": v3(m.diffuse), "ks": v3(m.specular), "shininess": m.shininess})
+        })
+        .collect();
+    json!({
+        "format": "tilelight-dump",
+        "version": 1,
+        "width": width,
+        "height": height,
+        "frame": "view space: right-handed, camera at the origin looking down -Z, +Y up; scene units",
+        "camera": {
+            "eye": v3(cam.eye),
+            "target": v3(cam.target),
+            "up": v3(cam.up),
+            "aspect": aspect,
+            "projection": projection,
+            "view_matrix": cam.view_matrix().to_cols_array(),
+            "projection_matrix": cam.projection_matrix(aspect).to_cols_array(),
+        },
+        "ambient": v3(scene.ambient),
+        "background": v3(scene.background),
+        "settings": {
+            "exposure_ev": settings.exposure_ev,
+            "tonemap": settings.tonemap.name(),
+            "specular": match settings.specular {
+                crate::shader::SpecularModel::BlinnPhong => "blinn-phong",
+                crate::shader::SpecularModel::Phong => "phong",
+            },
+        },
+        "materials": materials,
+        "lights": lights.directional.iter().chain(lights.local.iter()).map(|l| light_json(l, scene)).collect::<Vec<_>>(),
+        "lights_off": scene.lights.iter().enumerate().filter(|(_, l)| !l.on).map(|(i, _)| i).collect::<Vec<_>>(),
+    })
+}
+
+/// Writes the dump into `dir` (created if missing); returns the files written.
+pub fn write_dump(
+    dir: &Path,
+    scene: &Scene,
+    lights: &ViewLights,
+    settings: &RenderSettings,
+    gbuffer: &GBufferImage,
+) -> Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| out_err(dir, e))?;
+    let (w, h) = (gbuffer.width, gbuffer.height);
+    let n = (w * h) as usize;
+    let mut position = Vec::with_capacity(n * 4);
+    let mut normal = Vec::with_capacity(n * 4);
+    let (mut ka, mut kd, mut ks, mut shin) =
+        (Vec::with_capacity(n * 3), Vec::with_capacity(n * 3), Vec::with_capacity(n * 3), Vec::with_capacity(n * 3));
+    for i in 0..n {
+        match gbuffer.material(i) {
+            Some(m) => {
+                let p = gbuffer.position(i);
+                position.extend_from_slice(&[p[0], p[1], p[2], 1.0]);
+                let nn = gbuffer.normal(i);
+                normal.extend_from_slice(&[nn[0], nn[1], nn[2], m as f32]);
+                let mat = &scene.materials[m];
+                ka.extend(mat.ka().as_vec3().to_array());
+                kd.extend(mat.diffuse.as_vec3().to_array());
+                ks.extend(mat.specular.as_vec3().to_array());
+                shin.extend([mat.shininess as f32; 3]);
+            }
+            None => {
+                position.extend_from_slice(&[0.0; 4]);
+                normal.extend_from_slice(&[0.0, 0.0, 0.0, -1.0]);
+                for v in [&mut ka, &mut kd, &mut ks, &mut shin] {
+                    v.extend_from_slice(&[0.0; 3]);
+                }
+            }
+        }
+    }
+    let mut written = Vec::new();
+    let mut file = |name: &str| {
+        let p = dir.join(name);
+        written.push(p.clone());
+        p
+    };
+    write_exr_rgba(&file("position.exr"), w, h, position)?;
+    write_exr_rgba(&file("normal.exr"), w, h, normal)?;
+    write_exr_rgb(&file("ka.exr"), w, h, ka)?;
+    write_exr_rgb(&file("kd.exr"), w, h, kd)?;
+    write_exr_rgb(&file("ks.exr"), w, h, ks)?;
+    write_exr_rgb(&file("shininess.exr"), w, h, shin)?;
+    let json_path = file("scene.json");
+    let text = serde_json::to_string_pretty(&dump_json(scene, lights, settings, w, h)).map_err(|e| out_err(&json_path, e))?;
+    std::fs::write(&json_path, text).map_err(|e| out_err(&json_path, e))?;
+    Ok(written)
+}

@@ -1,0 +1,200 @@
+//! From a [`Scene`] to what one frame uploads: everything is made
+//! camera-relative (view space) in f64 and only then rounded to f32, so a
+//! scene far from the origin keeps its precision near the camera.
+
+use glam::{DMat3, DMat4, DVec3};
+
+use crate::gpu::types::*;
+use crate::scene::{Attenuation, LightKind, Scene};
+use crate::settings::RenderSettings;
+use crate::shader::LightingKey;
+
+/// A light in view space, in f64: what the GPU gets (before rounding) and what
+/// the CPU reference shades with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewLight {
+    pub kind: ViewLightKind,
+    /// Index in `Scene::lights`.
+    pub source: usize,
+    pub position: DVec3,
+    /// Unit vector towards the light: −direction (directional), −cone
+    /// direction (spot); zero for a point light.
+    pub to_light: DVec3,
+    pub ambient: DVec3,
+    pub diffuse: DVec3,
+    pub specular: DVec3,
+    pub attenuation: Attenuation,
+    pub range: Option<f64>,
+    pub cos_inner: f64,
+    pub cos_outer: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewLightKind {
+    Directional,
+    Point,
+    Spot,
+}
+
+/// The lights of a scene in view space, split as the GPU holds them:
+/// directional lights apart, point and spot lights together, switched-off
+/// lights left out. Order within each list follows the scene.
+#[derive(Clone, Debug, Default)]
+pub struct ViewLights {
+    pub directional: Vec<ViewLight>,
+    pub local: Vec<ViewLight>,
+}
+
+impl ViewLights {
+    pub fn new(scene: &Scene, view: &DMat4) -> Self {
+        let rot = DMat3::from_mat4(*view);
+        let mut out = ViewLights::default();
+        for (i, l) in scene.lights.iter().enumerate().filter(|(_, l)| l.on) {
+            let base = |kind, position, to_light, attenuation, range, cos_inner, cos_outer| ViewLight {
+                kind,
+                source: i,
+                position,
+                to_light,
+                ambient: l.ambient,
+                diffuse: l.diffuse,
+                specular: l.specular,
+                attenuation,
+                range,
+                cos_inner,
+                cos_outer,
+            };
+            match &l.kind {
+                LightKind::Directional { direction } => out.directional.push(base(
+                    ViewLightKind::Directional,
+                    DVec3::ZERO,
+                    (rot * -*direction).normalize(),
+                    Attenuation::NONE,
+                    None,
+                    0.0,
+                    0.0,
+                )),
+                LightKind::Point { position, attenuation, range } => out.local.push(base(
+                    ViewLightKind::Point,
+                    view.transform_point3(*position),
+                    DVec3::ZERO,
+                    *attenuation,
+                    *range,
+                    0.0,
+                    0.0,
+                )),
+                LightKind::Spot { position, direction, attenuation, range, inner, outer } => out.local.push(base(
+                    ViewLightKind::Spot,
+                    view.transform_point3(*position),
+                    (rot * -*direction).normalize(),
+                    *attenuation,
+                    *range,
+                    inner.cos(),
+                    outer.cos(),
+                )),
+            }
+        }
+        out
+    }
+
+    pub fn has_spot(&self) -> bool {
+        self.local.iter().any(|l| l.kind == ViewLightKind::Spot)
+    }
+}
+
+fn f3(v: DVec3) -> [f32; 3] {
+    v.as_vec3().to_array()
+}
+
+impl ViewLight {
+    pub fn to_gpu(&self) -> GpuLight {
+        GpuLight {
+            position: f3(self.position),
+            kind: match self.kind {
+                ViewLightKind::Directional => LIGHT_DIRECTIONAL,
+                ViewLightKind::Point => LIGHT_POINT,
+                ViewLightKind::Spot => LIGHT_SPOT,
+            },
+            to_light: f3(self.to_light),
+            inv_range: self.range.map_or(0.0, |r| (1.0 / r) as f32),
+            ambient: f3(self.ambient),
+            c0: self.attenuation.c0 as f32,
+            diffuse: f3(self.diffuse),
+            c1: self.attenuation.c1 as f32,
+            specular: f3(self.specular),
+            c2: self.attenuation.c2 as f32,
+            cos_inner: self.cos_inner as f32,
+            cos_outer: self.cos_outer as f32,
+            source: self.source as u32,
+            _pad0: 0,
+        }
+    }
+}
+
+/// Everything a frame uploads, ready for `queue.write_buffer`.
+pub struct FrameData {
+    pub frame: GpuFrame,
+    pub materials: Vec<GpuMaterial>,
+    pub instances: Vec<GpuInstance>,
+    pub dir_lights: Vec<GpuLight>,
+    pub local_lights: Vec<GpuLight>,
+    pub key: LightingKey,
+    pub view_lights: ViewLights,
+}
+
+impl FrameData {
+    /// Builds the frame; the scene must have been validated.
+    pub fn build(scene: &Scene, settings: &RenderSettings, width: u32, height: u32) -> Self {
+        let view = scene.camera.view_matrix();
+        let aspect = width as f64 / height as f64;
+        let proj = scene.camera.projection_matrix(aspect);
+        let view_lights = ViewLights::new(scene, &view);
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| GpuMaterial {
+                ka: f3(m.ka()),
+                shininess: m.shininess as f32,
+                kd: f3(m.diffuse),
+                _pad0: 0.0,
+                ks: f3(m.specular),
+                _pad1: 0.0,
+            })
+            .collect();
+        let instances = scene
+            .instances
+            .iter()
+            .map(|inst| {
+                let mv = view * inst.transform;
+                let nm = DMat3::from_mat4(mv).inverse().transpose();
+                let col = |c: DVec3| [c.x as f32, c.y as f32, c.z as f32, 0.0];
+                GpuInstance {
+                    model_view: mv.as_mat4().to_cols_array_2d(),
+                    normal_matrix: [col(nm.x_axis), col(nm.y_axis), col(nm.z_axis)],
+                    material: inst.material as u32,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        let dir_lights: Vec<GpuLight> = view_lights.directional.iter().map(ViewLight::to_gpu).collect();
+        let local_lights: Vec<GpuLight> = view_lights.local.iter().map(ViewLight::to_gpu).collect();
+        let key = LightingKey {
+            has_directional: !dir_lights.is_empty(),
+            has_local: !local_lights.is_empty(),
+            has_spot: view_lights.has_spot(),
+            specular: settings.specular,
+        };
+        let frame = GpuFrame {
+            proj: proj.as_mat4().to_cols_array_2d(),
+            ambient: f3(scene.ambient),
+            ortho: scene.camera.is_orthographic() as u32,
+            background: f3(scene.background),
+            n_dir: dir_lights.len() as u32,
+            size: [width, height],
+            n_local: local_lights.len() as u32,
+            exposure: settings.exposure_ev.exp2() as f32,
+            tonemap: settings.tonemap as u32,
+            ..Default::default()
+        };
+        FrameData { frame, materials, instances, dir_lights, local_lights, key, view_lights }
+    }
+}

@@ -1,0 +1,171 @@
+//! Headless GPU setup: pick an adapter, open a device with what tilelight
+//! needs. A host that brings its own device skips this module and checks its
+//! device against [`required_features`] and [`required_limits`].
+//!
+//! Choice of adapter: `TILELIGHT_BACKEND` (vulkan, gl, metal, dx12; a comma
+//! list) and `TILELIGHT_ADAPTER` (a case-insensitive substring of the adapter
+//! name) narrow the search; the CLI's `--backend` and `--adapter` set the same.
+//! Among what is left, discrete GPUs come first, then integrated, virtual,
+//! software (CPU) adapters; Vulkan before GL for the same kind.
+
+use crate::error::{Error, Result};
+
+/// How to get a software adapter on a machine without a GPU driver.
+pub const INSTALL_HINT: &str = "no GPU adapter found. On a machine without a GPU driver, install Mesa's \
+software Vulkan driver (lavapipe): `apt-get install -y mesa-vulkan-drivers` (Debian/Ubuntu) or \
+`dnf install mesa-vulkan-drivers` (Fedora); then `tilelight info` should list \"llvmpipe\". \
+TILELIGHT_BACKEND / TILELIGHT_ADAPTER (or --backend / --adapter) narrow the choice.";
+
+/// Features tilelight cannot work without (none: it runs on core WebGPU).
+pub fn required_features() -> wgpu::Features {
+    wgpu::Features::empty()
+}
+
+/// Features tilelight uses when the device has them: GPU timestamps for the
+/// per-pass timings, f16 for the f16-arithmetic approximation.
+pub fn optional_features() -> wgpu::Features {
+    wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS | wgpu::Features::SHADER_F16
+}
+
+/// The limits tilelight needs: WebGPU's downlevel defaults (8 storage
+/// buffers per stage, 32 color-attachment bytes per sample: the G-buffer uses
+/// exactly 32). Larger storage-buffer limits only raise how many lights fit.
+pub fn required_limits() -> wgpu::Limits {
+    wgpu::Limits::downlevel_defaults()
+}
+
+/// Checks a device the host made against what tilelight needs.
+pub fn check_device(device: &wgpu::Device) -> Result<()> {
+    let missing = required_features() - device.features();
+    if !missing.is_empty() {
+        return Err(Error::Unsupported(format!("features {missing:?}")));
+    }
+    let mut failures = Vec::new();
+    required_limits().check_limits_with_fail_fn(&device.limits(), false, |name, need, have| {
+        failures.push(format!("{name}: need {need}, device has {have}"))
+    });
+    if !failures.is_empty() {
+        return Err(Error::Unsupported(format!("limits: {}", failures.join("; "))));
+    }
+    Ok(())
+}
+
+/// What selects the adapter.
+#[derive(Clone, Debug, Default)]
+pub struct AdapterRequest {
+    /// Comma list of backends (vulkan, gl, metal, dx12); `None` = all, or `TILELIGHT_BACKEND`.
+    pub backend: Option<String>,
+    /// Substring of the adapter name; `None` = any, or `TILELIGHT_ADAPTER`.
+    pub adapter: Option<String>,
+}
+
+impl AdapterRequest {
+    /// The request from `TILELIGHT_BACKEND` and `TILELIGHT_ADAPTER`.
+    pub fn from_env() -> Self {
+        AdapterRequest {
+            backend: std::env::var("TILELIGHT_BACKEND").ok().filter(|s| !s.is_empty()),
+            adapter: std::env::var("TILELIGHT_ADAPTER").ok().filter(|s| !s.is_empty()),
+        }
+    }
+
+    /// Fills what this request leaves open from the environment.
+    pub fn or_env(self) -> Self {
+        let env = Self::from_env();
+        AdapterRequest { backend: self.backend.or(env.backend), adapter: self.adapter.or(env.adapter) }
+    }
+
+    fn backends(&self) -> Result<wgpu::Backends> {
+        match &self.backend {
+            None => Ok(wgpu::Backends::all()),
+            Some(s) => {
+                let mut b = wgpu::Backends::empty();
+                for name in s.split(',') {
+                    b |= match name.trim().to_lowercase().as_str() {
+                        "vulkan" | "vk" => wgpu::Backends::VULKAN,
+                        "gl" | "gles" | "opengl" => wgpu::Backends::GL,
+                        "metal" | "mtl" => wgpu::Backends::METAL,
+                        "dx12" | "d3d12" => wgpu::Backends::DX12,
+                        "all" => wgpu::Backends::all(),
+                        other => {
+                            return Err(Error::NoAdapter(format!(
+                                "unknown backend `{other}` (use vulkan, gl, metal, dx12 or all)"
+                            )))
+                        }
+                    };
+                }
+                Ok(b)
+            }
+        }
+    }
+}
+
+/// An instance, adapter, device and queue made by tilelight (CLI, tests).
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+}
+
+fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
+    let kind = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    };
+    let backend = match info.backend {
+        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 0,
+        _ => 1,
+    };
+    (kind, backend)
+}
+
+/// Every adapter the request allows, best first.
+pub fn list_adapters(request: &AdapterRequest) -> Result<(wgpu::Instance, Vec<wgpu::Adapter>)> {
+    let backends = request.backends()?;
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = backends;
+    let instance = wgpu::Instance::new(desc);
+    let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
+    if let Some(name) = &request.adapter {
+        let needle = name.to_lowercase();
+        adapters.retain(|a| a.get_info().name.to_lowercase().contains(&needle));
+    }
+    adapters.sort_by_key(|a| rank(&a.get_info()));
+    Ok((instance, adapters))
+}
+
+impl GpuContext {
+    /// Opens the best adapter the request allows, with the optional features it has.
+    pub fn new(request: &AdapterRequest) -> Result<Self> {
+        let (instance, adapters) = list_adapters(request)?;
+        let Some(adapter) = adapters.into_iter().next() else {
+            let narrowed = match (&request.backend, &request.adapter) {
+                (None, None) => String::new(),
+                (b, a) => format!(" (asked for backend {:?}, adapter {:?})", b, a),
+            };
+            return Err(Error::NoAdapter(format!("{INSTALL_HINT}{narrowed}")));
+        };
+        let features = required_features() | (optional_features() & adapter.features());
+        let limits = required_limits().or_better_values_from(&adapter.limits());
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("tilelight device"),
+            required_features: features,
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| Error::RequestDevice(e.to_string()))?;
+        Ok(GpuContext { instance, adapter, device, queue })
+    }
+
+    /// A one-line name: `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan, Cpu)`.
+    pub fn adapter_name(&self) -> String {
+        describe(&self.adapter.get_info())
+    }
+}
+
+pub fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
+}

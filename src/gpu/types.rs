@@ -1,0 +1,84 @@
+//! `#[repr(C)]` mirrors of the WGSL structs. Keep in sync with
+//! shaders/shared/types.wgsl: `tests/shaders.rs` parses the WGSL with naga and
+//! compares every struct's size and member offsets with these.
+
+use bytemuck::{Pod, Zeroable};
+
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+pub const LIGHT_SPOT: u32 = 2;
+/// Material index in the G-buffer where no geometry was drawn.
+pub const BACKGROUND: u32 = u32::MAX;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuFrame {
+    pub proj: [[f32; 4]; 4],
+    pub ambient: [f32; 3],
+    pub ortho: u32,
+    pub background: [f32; 3],
+    pub n_dir: u32,
+    pub size: [u32; 2],
+    pub n_local: u32,
+    pub exposure: f32,
+    pub tonemap: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub ka: [f32; 3],
+    pub shininess: f32,
+    pub kd: [f32; 3],
+    pub _pad0: f32,
+    pub ks: [f32; 3],
+    pub _pad1: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLight {
+    pub position: [f32; 3],
+    pub kind: u32,
+    pub to_light: [f32; 3],
+    pub inv_range: f32,
+    pub ambient: [f32; 3],
+    pub c0: f32,
+    pub diffuse: [f32; 3],
+    pub c1: f32,
+    pub specular: [f32; 3],
+    pub c2: f32,
+    pub cos_inner: f32,
+    pub cos_outer: f32,
+    pub source: u32,
+    pub _pad0: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuInstance {
+    pub model_view: [[f32; 4]; 4],
+    /// mat3x3<f32>: three columns, each padded to 16 bytes.
+    pub normal_matrix: [[f32; 4]; 3],
+    pub material: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// One vertex of the G-buffer pass: position and normal, mesh-local.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 128);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuLight>() == 96);
+const _: () = assert!(std::mem::size_of::<GpuInstance>() == 128);
+const _: () = assert!(std::mem::size_of::<GpuVertex>() == 24);

@@ -1,0 +1,47 @@
+//! An offscreen target for when there is no host: the CLI and the tests
+//! render into it exactly as a host would into its own view.
+
+use crate::error::{Error, Result};
+use crate::gpu::readback::read_texture;
+use crate::renderer::RenderTarget;
+
+pub struct Offscreen {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub format: wgpu::TextureFormat,
+}
+
+impl Offscreen {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen target"),
+            size: wgpu::Extent3d { width: width.max(1), height: height.max(1), depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        Offscreen { view: texture.create_view(&Default::default()), texture, format }
+    }
+
+    pub fn target(&self) -> RenderTarget<'_> {
+        RenderTarget { view: &self.view, format: self.format, width: self.texture.width(), height: self.texture.height() }
+    }
+
+    /// Reads an 8-bit RGBA target back as an image.
+    pub fn read_rgba8(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<image::RgbaImage> {
+        if self.format.block_copy_size(None) != Some(4) {
+            return Err(Error::Readback(format!("{:?} is not an 8-bit RGBA format", self.format)));
+        }
+        let mut bytes = read_texture(device, queue, &self.texture, 4)?;
+        if matches!(self.format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb) {
+            for px in bytes.chunks_exact_mut(4) {
+                px.swap(0, 2);
+            }
+        }
+        image::RgbaImage::from_raw(self.texture.width(), self.texture.height(), bytes)
+            .ok_or_else(|| Error::Readback("size mismatch".into()))
+    }
+}

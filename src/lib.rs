@@ -1,0 +1,34 @@
+//! tilelight: a deferred renderer on wgpu with the seed lecture's lighting model
+//! (ambient, diffuse and specular per RGB channel; Blinn-Phong; attenuated
+//! point lights; soft-edged spot lights; directional lights).
+//!
+//! A frame is a G-buffer raster pass, a lighting compute pass and an output
+//! raster pass into the host's view (see [`passes`]). The brute-force lighting
+//! pass (every light at every pixel) is the ground truth on the GPU; the
+//! f64 CPU model in [`reference`] is the reference for accuracy.
+//!
+//! Use it as an engine module with your own device ([`Renderer`]), or
+//! headless through [`gpu::context::GpuContext`] and [`headless::Offscreen`].
+
+pub mod builtin;
+pub mod error;
+pub mod export;
+pub mod frame;
+pub mod geometry;
+pub mod gpu;
+pub mod headless;
+pub mod passes;
+pub mod reference;
+pub mod renderer;
+pub mod scene;
+pub mod settings;
+pub mod shader;
+pub mod tonemap;
+
+pub use error::{Error, Result, SceneError};
+pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
+pub use renderer::{FrameInfo, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
+pub use scene::{Attenuation, Camera, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
+pub use settings::RenderSettings;
+pub use shader::{LightingKey, SpecularModel};
+pub use tonemap::Tonemap;

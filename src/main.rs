@@ -1,0 +1,215 @@
+//! `tilelight` command line: `info` and `render`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use tilelight::builtin::{self, StressParams};
+use tilelight::gpu::context::{describe, list_adapters};
+use tilelight::headless::Offscreen;
+use tilelight::{export, AdapterRequest, GpuContext, RenderSettings, Renderer, SpecularModel, Tonemap};
+
+#[derive(Parser)]
+#[command(name = "tilelight", version, about = "Deferred tiled-lighting renderer on wgpu (headless)")]
+struct Cli {
+    /// Backends to consider: vulkan, gl, metal, dx12 (comma list). Default: $TILELIGHT_BACKEND or all.
+    #[arg(long, global = true)]
+    backend: Option<String>,
+    /// Substring of the adapter name to use. Default: $TILELIGHT_ADAPTER or the best adapter.
+    #[arg(long, global = true)]
+    adapter: Option<String>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SceneName {
+    Lab,
+    Stress,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum TonemapArg {
+    Aces,
+    Reinhard,
+    Clamp,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SpecularArg {
+    BlinnPhong,
+    Phong,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List adapters; print the chosen one's backend, features and limits.
+    Info,
+    /// Render a built-in scene to PNG (and optionally EXR and a G-buffer dump).
+    Render {
+        #[arg(long, value_enum, default_value = "lab")]
+        scene: SceneName,
+        /// Number of point and spot lights (stress scene).
+        #[arg(long, default_value_t = 1024)]
+        lights: usize,
+        /// RNG seed (stress scene).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Range of each light in scene units (stress scene).
+        #[arg(long, default_value_t = 3.0)]
+        radius: f64,
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+        /// Exposure in stops (×2^EV before tonemapping).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f64,
+        #[arg(long, value_enum, default_value = "aces")]
+        tonemap: TonemapArg,
+        #[arg(long, value_enum, default_value = "blinn-phong")]
+        specular: SpecularArg,
+        /// The tonemapped sRGB PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Linear HDR radiance as 32-bit float RGB OpenEXR.
+        #[arg(long)]
+        hdr: Option<PathBuf>,
+        /// Directory for the G-buffer dump (EXR files + scene.json).
+        #[arg(long)]
+        dump: Option<PathBuf>,
+    },
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let request = AdapterRequest { backend: cli.backend, adapter: cli.adapter }.or_env();
+    match cli.command {
+        Command::Info => info(&request),
+        Command::Render { scene, lights, seed, radius, width, height, exposure, tonemap, specular, out, hdr, dump } => {
+            if !exposure.is_finite() {
+                bail!("--exposure must be finite, got {exposure}");
+            }
+            if !(radius.is_finite() && radius > 0.0) {
+                bail!("--radius must be finite and > 0, got {radius}");
+            }
+            let settings = RenderSettings {
+                exposure_ev: exposure,
+                tonemap: match tonemap {
+                    TonemapArg::Aces => Tonemap::Aces,
+                    TonemapArg::Reinhard => Tonemap::Reinhard,
+                    TonemapArg::Clamp => Tonemap::Clamp,
+                },
+                specular: match specular {
+                    SpecularArg::BlinnPhong => SpecularModel::BlinnPhong,
+                    SpecularArg::Phong => SpecularModel::Phong,
+                },
+                ..Default::default()
+            };
+            let scene = match scene {
+                SceneName::Lab => builtin::lab(),
+                SceneName::Stress => builtin::stress(StressParams { lights, seed, radius, ..Default::default() }),
+            };
+            render(&request, &scene, settings, width, height, &out, hdr.as_deref(), dump.as_deref())
+        }
+    }
+}
+
+fn info(request: &AdapterRequest) -> Result<()> {
+    let (_, adapters) = list_adapters(request)?;
+    if adapters.is_empty() {
+        bail!("{}", tilelight::gpu::context::INSTALL_HINT);
+    }
+    println!("adapters (best first):");
+    for a in &adapters {
+        let i = a.get_info();
+        println!("  {}  driver: {} {}", describe(&i), i.driver, i.driver_info);
+    }
+    let ctx = GpuContext::new(request)?;
+    let info = ctx.adapter.get_info();
+    println!("\nchosen: {}", describe(&info));
+    println!("backend: {:?}", info.backend);
+    println!("device features: {:?}", ctx.device.features());
+    println!(
+        "optional features tilelight uses: timestamps {}, f16 {}",
+        ctx.device.features().contains(wgpu::Features::TIMESTAMP_QUERY),
+        ctx.device.features().contains(wgpu::Features::SHADER_F16)
+    );
+    let l = ctx.device.limits();
+    println!("limits:");
+    println!("  max_texture_dimension_2d: {}", l.max_texture_dimension_2d);
+    println!("  max_storage_buffer_binding_size: {}", l.max_storage_buffer_binding_size);
+    println!("  max_buffer_size: {}", l.max_buffer_size);
+    println!("  max_storage_buffers_per_shader_stage: {}", l.max_storage_buffers_per_shader_stage);
+    println!("  max_color_attachment_bytes_per_sample: {}", l.max_color_attachment_bytes_per_sample);
+    println!("  max_compute_workgroup_size: {}×{}×{}", l.max_compute_workgroup_size_x, l.max_compute_workgroup_size_y, l.max_compute_workgroup_size_z);
+    println!("  max_compute_invocations_per_workgroup: {}", l.max_compute_invocations_per_workgroup);
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn render(
+    request: &AdapterRequest,
+    scene: &tilelight::Scene,
+    settings: RenderSettings,
+    width: u32,
+    height: u32,
+    out: &std::path::Path,
+    hdr: Option<&std::path::Path>,
+    dump: Option<&std::path::Path>,
+) -> Result<()> {
+    scene.validate().context("the scene is invalid")?;
+    let steps = 3 + hdr.is_some() as u64 + dump.is_some() as u64;
+    let bar = ProgressBar::new(steps).with_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")?);
+    bar.set_message("opening the GPU");
+    let ctx = GpuContext::new(request)?;
+    bar.inc(1);
+    bar.set_message(format!("rendering {width}×{height}, {} lights", scene.lights.len()));
+    let t0 = Instant::now();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue, settings)?;
+    renderer.load_scene(scene)?;
+    let target = Offscreen::new(&ctx.device, width, height, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let info = renderer.render(scene, &target.target())?;
+    let png = target.read_rgba8(&ctx.device, &ctx.queue)?;
+    let wall = t0.elapsed();
+    bar.inc(1);
+    bar.set_message(format!("writing {}", out.display()));
+    export::write_png(out, &png)?;
+    bar.inc(1);
+    if let Some(path) = hdr {
+        bar.set_message(format!("writing {}", path.display()));
+        export::write_hdr_exr(path, &renderer.read_hdr()?)?;
+        bar.inc(1);
+    }
+    if let Some(dir) = dump {
+        bar.set_message(format!("writing the dump to {}", dir.display()));
+        let gb = renderer.read_gbuffer()?;
+        export::write_dump(dir, scene, renderer.last_view_lights(), &renderer.settings, &gb)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!("adapter: {}", ctx.adapter_name());
+    println!(
+        "rendered {width}×{height}: {} directional + {} point/spot lights, variant {:?}",
+        info.directional_lights, info.local_lights, info.key
+    );
+    match renderer.read_pass_times()? {
+        Some(t) => println!(
+            "GPU time: G-buffer {:.3} ms, lighting {:.3} ms, output {:.3} ms (first frame, includes warm-up)",
+            t.gbuffer_ms, t.lighting_ms, t.output_ms
+        ),
+        None => println!("GPU time: not measured (the adapter has no TIMESTAMP_QUERY)"),
+    }
+    println!("wall time for the first frame incl. pipeline creation and readback: {:.1} ms", wall.as_secs_f64() * 1e3);
+    println!("wrote {}", out.display());
+    if let Some(p) = hdr {
+        println!("wrote {}", p.display());
+    }
+    if let Some(d) = dump {
+        println!("wrote the dump to {}", d.display());
+    }
+    Ok(())
+}

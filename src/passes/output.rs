@@ -1,0 +1,92 @@
+//! Output pass (raster): exposure + tonemap into the host's view; see shaders/output.wgsl.
+//! A raster pass because an sRGB view cannot be a storage texture.
+
+use std::collections::HashMap;
+
+use super::{shader_module, texture_entry, uniform_entry};
+use crate::error::Result;
+use crate::shader::OutputKey;
+
+pub struct OutputPass {
+    pub bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    pipelines: HashMap<OutputKey, wgpu::RenderPipeline>,
+}
+
+impl OutputPass {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let f = wgpu::ShaderStages::FRAGMENT;
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("output bind group layout"),
+            entries: &[uniform_entry(0, f), texture_entry(1, f, wgpu::TextureSampleType::Float { filterable: false })],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("output pipeline layout"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        OutputPass { bind_group_layout, layout, pipelines: HashMap::new() }
+    }
+
+    /// Compiles the pipeline for the target format unless cached; returns whether it compiled one.
+    pub fn prepare(&mut self, device: &wgpu::Device, key: OutputKey) -> Result<bool> {
+        if self.pipelines.contains_key(&key) {
+            return Ok(false);
+        }
+        let module = shader_module(device, "output.wgsl", &key.defines())?;
+        let label = format!("output pipeline {:?}", key.format);
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(&label),
+            layout: Some(&self.layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(key.format.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        self.pipelines.insert(key, pipeline);
+        Ok(true)
+    }
+
+    pub fn cached(&self) -> usize {
+        self.pipelines.len()
+    }
+
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        key: OutputKey,
+        bind_group: &wgpu::BindGroup,
+        target: &wgpu::TextureView,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("output pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipelines[&key]);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

@@ -1,0 +1,485 @@
+//! Scene model: meshes, Blinn-Phong materials, lights and camera, all in f64 on
+//! the CPU, plus the validation that runs before anything reaches the GPU.
+//!
+//! Units are the scene's own (the built-in scenes use metres). World space is
+//! right-handed with +Y up; the camera looks down its own −Z.
+
+use glam::{DMat4, DVec3};
+
+use crate::error::SceneError;
+
+/// An RGB triple in linear space (intensity or reflectance, per channel).
+pub type Rgb = DVec3;
+
+/// A triangle mesh in its own model space.
+///
+/// Vertex data is f32 because it is mesh-local (small coordinates); where the
+/// mesh sits in the world is the instance's f64 transform.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub name: String,
+    pub positions: Vec<[f32; 3]>,
+    /// Per-vertex normals. `None`, or a zero-length entry, is repaired at
+    /// upload from the area-weighted normals of the faces around the vertex.
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// Triangle list.
+    pub indices: Vec<u32>,
+}
+
+/// A Blinn-Phong material: K_a, K_d, K_s per RGB channel and the shininess n.
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    /// K_a; `None` means K_a = K_d (as the seed's shader does).
+    pub ambient: Option<Rgb>,
+    pub diffuse: Rgb,
+    pub specular: Rgb,
+    pub shininess: f64,
+}
+
+impl Material {
+    pub fn new(name: &str, diffuse: Rgb, specular: Rgb, shininess: f64) -> Self {
+        Material { name: name.to_string(), ambient: None, diffuse, specular, shininess }
+    }
+
+    /// K_a as used by the lighting model (K_d where none is given).
+    pub fn ka(&self) -> Rgb {
+        self.ambient.unwrap_or(self.diffuse)
+    }
+}
+
+/// One placed copy of a mesh.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    pub mesh: usize,
+    pub material: usize,
+    /// Model → world, in f64.
+    pub transform: DMat4,
+}
+
+/// Distance attenuation f(d) = min(1, 1 / (c0 + c1·d + c2·d²)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attenuation {
+    pub c0: f64,
+    pub c1: f64,
+    pub c2: f64,
+}
+
+impl Attenuation {
+    pub const NONE: Attenuation = Attenuation { c0: 1.0, c1: 0.0, c2: 0.0 };
+    pub fn new(c0: f64, c1: f64, c2: f64) -> Self {
+        Attenuation { c0, c1, c2 }
+    }
+}
+
+/// What kind of light, with its geometry.
+#[derive(Clone, Debug)]
+pub enum LightKind {
+    /// A light at infinity shining along `direction` (no attenuation, never binned).
+    Directional { direction: DVec3 },
+    Point {
+        position: DVec3,
+        attenuation: Attenuation,
+        /// glTF-style range R: contribution × clamp(1 − (d/R)⁴, 0, 1)²; `None` = infinite.
+        range: Option<f64>,
+    },
+    Spot {
+        position: DVec3,
+        /// The direction the cone points to.
+        direction: DVec3,
+        attenuation: Attenuation,
+        range: Option<f64>,
+        /// Half-angles in radians, 0 ≤ inner ≤ outer ≤ π/2.
+        inner: f64,
+        outer: f64,
+    },
+}
+
+/// A light with the seed's three per-light intensities.
+#[derive(Clone, Debug)]
+pub struct Light {
+    pub name: String,
+    pub kind: LightKind,
+    pub ambient: Rgb,
+    pub diffuse: Rgb,
+    pub specular: Rgb,
+    /// Switched off lights stay in the scene but contribute nothing.
+    pub on: bool,
+}
+
+impl Light {
+    pub fn directional(name: &str, direction: DVec3, ambient: Rgb, diffuse: Rgb, specular: Rgb) -> Self {
+        Light { name: name.into(), kind: LightKind::Directional { direction }, ambient, diffuse, specular, on: true }
+    }
+
+    pub fn point(name: &str, position: DVec3, color: Rgb, attenuation: Attenuation) -> Self {
+        Light {
+            name: name.into(),
+            kind: LightKind::Point { position, attenuation, range: None },
+            ambient: DVec3::ZERO,
+            diffuse: color,
+            specular: color,
+            on: true,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn spot(
+        name: &str,
+        position: DVec3,
+        direction: DVec3,
+        color: Rgb,
+        attenuation: Attenuation,
+        inner: f64,
+        outer: f64,
+    ) -> Self {
+        Light {
+            name: name.into(),
+            kind: LightKind::Spot { position, direction, attenuation, range: None, inner, outer },
+            ambient: DVec3::ZERO,
+            diffuse: color,
+            specular: color,
+            on: true,
+        }
+    }
+
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind {
+            LightKind::Directional { .. } => "directional",
+            LightKind::Point { .. } => "point",
+            LightKind::Spot { .. } => "spot",
+        }
+    }
+
+    /// Sets the range R of a point or spot light (no effect on a directional one).
+    pub fn with_range(mut self, r: Option<f64>) -> Self {
+        match &mut self.kind {
+            LightKind::Point { range, .. } | LightKind::Spot { range, .. } => *range = r,
+            LightKind::Directional { .. } => {}
+        }
+        self
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Vertical field of view in radians; near and far distances along −Z.
+    Perspective { fovy: f64, near: f64, far: f64 },
+    /// Height of the view volume in world units.
+    Orthographic { height: f64, near: f64, far: f64 },
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    pub projection: Projection,
+}
+
+impl Camera {
+    /// World → view (right-handed, camera looking down −Z), in f64.
+    pub fn view_matrix(&self) -> DMat4 {
+        let f = (self.target - self.eye).normalize();
+        let s = f.cross(self.up).normalize();
+        let u = s.cross(f);
+        DMat4::from_cols(
+            glam::DVec4::new(s.x, u.x, -f.x, 0.0),
+            glam::DVec4::new(s.y, u.y, -f.y, 0.0),
+            glam::DVec4::new(s.z, u.z, -f.z, 0.0),
+            glam::DVec4::new(-s.dot(self.eye), -u.dot(self.eye), f.dot(self.eye), 1.0),
+        )
+    }
+
+    /// View → clip with reversed Z (depth 1 at near, 0 at far), in f64.
+    pub fn projection_matrix(&self, aspect: f64) -> DMat4 {
+        match self.projection {
+            Projection::Perspective { fovy, near, far } => {
+                let f = 1.0 / (fovy * 0.5).tan();
+                let a = near / (far - near);
+                let b = near * far / (far - near);
+                DMat4::from_cols_array(&[
+                    f / aspect, 0.0, 0.0, 0.0, //
+                    0.0, f, 0.0, 0.0, //
+                    0.0, 0.0, a, -1.0, //
+                    0.0, 0.0, b, 0.0,
+                ])
+            }
+            Projection::Orthographic { height, near, far } => {
+                let sy = 2.0 / height;
+                let sx = sy / aspect;
+                let a = 1.0 / (far - near);
+                let b = far / (far - near);
+                DMat4::from_cols_array(&[
+                    sx, 0.0, 0.0, 0.0, //
+                    0.0, sy, 0.0, 0.0, //
+                    0.0, 0.0, a, 0.0, //
+                    0.0, 0.0, b, 1.0,
+                ])
+            }
+        }
+    }
+
+    pub fn is_orthographic(&self) -> bool {
+        matches!(self.projection, Projection::Orthographic { .. })
+    }
+}
+
+/// Everything a frame needs.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub meshes: Vec<Mesh>,
+    pub materials: Vec<Material>,
+    pub instances: Vec<Instance>,
+    pub lights: Vec<Light>,
+    /// Scene ambient I_a.
+    pub ambient: Rgb,
+    /// Linear HDR colour of pixels no geometry covers.
+    pub background: Rgb,
+    pub camera: Camera,
+}
+
+fn finite3(v: DVec3) -> bool {
+    v.is_finite()
+}
+
+fn nonneg3(v: DVec3) -> bool {
+    v.x >= 0.0 && v.y >= 0.0 && v.z >= 0.0
+}
+
+/// Names an object in errors: `light 3 "key"`.
+fn label(kind: &str, index: usize, name: &str) -> String {
+    if name.is_empty() {
+        format!("{kind} {index}")
+    } else {
+        format!("{kind} {index} \"{name}\"")
+    }
+}
+
+fn check_rgb(object: &str, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+    if !finite3(v) {
+        return Err(SceneError::invalid(object, field, format!("must be finite, got {v:?}")));
+    }
+    if !nonneg3(v) {
+        return Err(SceneError::invalid(object, field, format!("must be ≥ 0 per channel, got {v:?}")));
+    }
+    Ok(())
+}
+
+fn check_scalar(object: &str, field: &'static str, v: f64) -> Result<(), SceneError> {
+    if !v.is_finite() {
+        return Err(SceneError::invalid(object, field, format!("must be finite, got {v}")));
+    }
+    if v < 0.0 {
+        return Err(SceneError::invalid(object, field, format!("must be ≥ 0, got {v}")));
+    }
+    Ok(())
+}
+
+fn check_direction(object: &str, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+    if !finite3(v) {
+        return Err(SceneError::invalid(object, field, format!("must be finite, got {v:?}")));
+    }
+    if v.length_squared() == 0.0 || !v.length_squared().is_normal() {
+        return Err(SceneError::invalid(object, field, format!("must be a non-zero vector, got {v:?}")));
+    }
+    Ok(())
+}
+
+fn check_position(object: &str, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+    if !finite3(v) {
+        return Err(SceneError::invalid(object, field, format!("must be finite, got {v:?}")));
+    }
+    Ok(())
+}
+
+impl Light {
+    /// Checks every field of this light; `index` only names it in the error.
+    pub fn validate(&self, index: usize) -> Result<(), SceneError> {
+        let object = label("light", index, &self.name);
+        check_rgb(&object, "ambient", self.ambient)?;
+        check_rgb(&object, "diffuse", self.diffuse)?;
+        check_rgb(&object, "specular", self.specular)?;
+        let check_att = |a: &Attenuation| -> Result<(), SceneError> {
+            check_scalar(&object, "c0", a.c0)?;
+            check_scalar(&object, "c1", a.c1)?;
+            check_scalar(&object, "c2", a.c2)
+        };
+        let check_range = |r: Option<f64>| -> Result<(), SceneError> {
+            match r {
+                Some(r) if !(r.is_finite() && r > 0.0) => {
+                    Err(SceneError::invalid(&object, "range", format!("must be finite and > 0, got {r}")))
+                }
+                _ => Ok(()),
+            }
+        };
+        match &self.kind {
+            LightKind::Directional { direction } => check_direction(&object, "direction", *direction)?,
+            LightKind::Point { position, attenuation, range } => {
+                check_position(&object, "position", *position)?;
+                check_att(attenuation)?;
+                check_range(*range)?;
+            }
+            LightKind::Spot { position, direction, attenuation, range, inner, outer } => {
+                check_position(&object, "position", *position)?;
+                check_direction(&object, "direction", *direction)?;
+                check_att(attenuation)?;
+                check_range(*range)?;
+                let half_pi = std::f64::consts::FRAC_PI_2;
+                for (field, v) in [("inner", *inner), ("outer", *outer)] {
+                    if !v.is_finite() || !(0.0..=half_pi).contains(&v) {
+                        return Err(SceneError::invalid(
+                            &object,
+                            field,
+                            format!("cone half-angle must be in [0, π/2] radians, got {v}"),
+                        ));
+                    }
+                }
+                if inner > outer {
+                    return Err(SceneError::invalid(
+                        &object,
+                        "inner",
+                        format!("inner cone angle {inner} is greater than outer cone angle {outer}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Material {
+    pub fn validate(&self, index: usize) -> Result<(), SceneError> {
+        let object = label("material", index, &self.name);
+        if let Some(ka) = self.ambient {
+            check_rgb(&object, "ambient", ka)?;
+        }
+        check_rgb(&object, "diffuse", self.diffuse)?;
+        check_rgb(&object, "specular", self.specular)?;
+        check_scalar(&object, "shininess", self.shininess)?;
+        if self.shininess > f32::MAX as f64 {
+            return Err(SceneError::invalid(&object, "shininess", format!("{} does not fit in f32", self.shininess)));
+        }
+        Ok(())
+    }
+}
+
+impl Mesh {
+    pub fn validate(&self, index: usize) -> Result<(), SceneError> {
+        let object = label("mesh", index, &self.name);
+        if self.indices.len() % 3 != 0 {
+            return Err(SceneError::invalid(
+                &object,
+                "indices",
+                format!("a triangle list needs a multiple of 3 indices, got {}", self.indices.len()),
+            ));
+        }
+        if let Some(i) = self.indices.iter().position(|&i| i as usize >= self.positions.len()) {
+            return Err(SceneError::invalid(
+                &object,
+                "indices",
+                format!("index {} at {} is out of range for {} vertices", self.indices[i], i, self.positions.len()),
+            ));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(SceneError::invalid(&object, "positions", format!("vertex {i} is not finite")));
+        }
+        if let Some(normals) = &self.normals {
+            if normals.len() != self.positions.len() {
+                return Err(SceneError::invalid(
+                    &object,
+                    "normals",
+                    format!("{} normals for {} vertices", normals.len(), self.positions.len()),
+                ));
+            }
+            if let Some(i) = normals.iter().position(|n| !n.iter().all(|c| c.is_finite())) {
+                return Err(SceneError::invalid(&object, "normals", format!("normal {i} is not finite")));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Camera {
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let object = "camera";
+        check_position(object, "eye", self.eye)?;
+        check_position(object, "target", self.target)?;
+        check_direction(object, "up", self.up)?;
+        let forward = self.target - self.eye;
+        if !(forward.length_squared() > 0.0) {
+            return Err(SceneError::invalid(object, "target", "must differ from eye".into()));
+        }
+        if forward.normalize().cross(self.up.normalize()).length_squared() < 1e-24 {
+            return Err(SceneError::invalid(object, "up", "must not be parallel to the view direction".into()));
+        }
+        let (near, far) = match self.projection {
+            Projection::Perspective { fovy, near, far } => {
+                if !(fovy.is_finite() && fovy > 0.0 && fovy < std::f64::consts::PI) {
+                    return Err(SceneError::invalid(object, "fovy", format!("must be in (0, π) radians, got {fovy}")));
+                }
+                if !(near > 0.0) {
+                    return Err(SceneError::invalid(object, "near", format!("must be > 0, got {near}")));
+                }
+                (near, far)
+            }
+            Projection::Orthographic { height, near, far } => {
+                if !(height.is_finite() && height > 0.0) {
+                    return Err(SceneError::invalid(object, "height", format!("must be finite and > 0, got {height}")));
+                }
+                if !near.is_finite() {
+                    return Err(SceneError::invalid(object, "near", format!("must be finite, got {near}")));
+                }
+                (near, far)
+            }
+        };
+        if !(far.is_finite() && far > near) {
+            return Err(SceneError::invalid(object, "far", format!("must be finite and > near ({near}), got {far}")));
+        }
+        Ok(())
+    }
+}
+
+impl Scene {
+    /// Checks everything; the first problem found is returned, naming the
+    /// object and the field. Nothing is rendered from a scene that fails.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        check_rgb("scene", "ambient", self.ambient)?;
+        check_rgb("scene", "background", self.background)?;
+        self.camera.validate()?;
+        for (i, m) in self.meshes.iter().enumerate() {
+            m.validate(i)?;
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            m.validate(i)?;
+        }
+        for (i, l) in self.lights.iter().enumerate() {
+            l.validate(i)?;
+        }
+        for (i, inst) in self.instances.iter().enumerate() {
+            let object = format!("instance {i}");
+            if inst.mesh >= self.meshes.len() {
+                return Err(SceneError::invalid(
+                    &object,
+                    "mesh",
+                    format!("mesh {} does not exist ({} meshes)", inst.mesh, self.meshes.len()),
+                ));
+            }
+            if inst.material >= self.materials.len() {
+                return Err(SceneError::invalid(
+                    &object,
+                    "material",
+                    format!("material {} does not exist ({} materials)", inst.material, self.materials.len()),
+                ));
+            }
+            if !inst.transform.is_finite() {
+                return Err(SceneError::invalid(&object, "transform", "must be finite".into()));
+            }
+            let det = inst.transform.determinant();
+            if !(det.abs() > 0.0) || !det.is_finite() {
+                return Err(SceneError::invalid(&object, "transform", format!("must be invertible (determinant {det})")));
+            }
+        }
+        Ok(())
+    }
+}

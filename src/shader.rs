@@ -1,0 +1,167 @@
+//! WGSL sources, a tiny preprocessor, and the specialization keys.
+//!
+//! Every shader lives once in `shaders/`; a variant is a set of defines, not a
+//! copy of a file. The preprocessor understands, each on its own line:
+//!
+//! - `#include "shared/x.wgsl"` — pasted once per file (later includes of the
+//!   same file are dropped);
+//! - `#if NAME`, `#if !NAME`, `#else`, `#endif` — nested as deep as needed.
+//!
+//! [`LightingKey`] and [`OutputKey`] are derived from the scene, the settings and
+//! the target; pipelines are compiled on first use and cached by key
+//! (see `passes/`). `tests/shaders.rs` composes and validates every file under
+//! every define permutation with naga, without a GPU.
+
+use std::collections::HashSet;
+
+use crate::error::Error;
+
+/// Every WGSL file, by its path under `shaders/`.
+pub const SOURCES: &[(&str, &str)] = &[
+    ("shared/types.wgsl", include_str!("../shaders/shared/types.wgsl")),
+    ("shared/lighting.wgsl", include_str!("../shaders/shared/lighting.wgsl")),
+    ("gbuffer.wgsl", include_str!("../shaders/gbuffer.wgsl")),
+    ("lighting.wgsl", include_str!("../shaders/lighting.wgsl")),
+    ("output.wgsl", include_str!("../shaders/output.wgsl")),
+];
+
+/// The entry files (the others are only included) and the defines each reads.
+pub const ENTRY_FILES: &[(&str, &[&str])] = &[
+    ("gbuffer.wgsl", &[]),
+    ("lighting.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG"]),
+    ("output.wgsl", &["ENCODE_SRGB"]),
+];
+
+fn source(path: &str) -> Option<&'static str> {
+    SOURCES.iter().find(|(p, _)| *p == path).map(|(_, s)| *s)
+}
+
+/// Composes `file` with `defines` set: resolves includes and conditionals.
+pub fn compose(file: &str, defines: &[&str]) -> Result<String, Error> {
+    let mut out = String::new();
+    let mut included = HashSet::new();
+    compose_into(file, defines, &mut out, &mut included)?;
+    Ok(out)
+}
+
+fn compose_into(
+    file: &str,
+    defines: &[&str],
+    out: &mut String,
+    included: &mut HashSet<String>,
+) -> Result<(), Error> {
+    let err = |line: usize, message: String| Error::Shader { file: format!("{file}:{line}"), message };
+    let text = source(file).ok_or_else(|| Error::Shader { file: file.into(), message: "no such shader".into() })?;
+    included.insert(file.to_string());
+    // Stack of (this branch active, an earlier branch at this level was taken).
+    let mut stack: Vec<(bool, bool)> = Vec::new();
+    let active = |stack: &Vec<(bool, bool)>| stack.iter().all(|(a, _)| *a);
+    for (i, line) in text.lines().enumerate() {
+        let lineno = i + 1;
+        let t = line.trim();
+        if let Some(rest) = t.strip_prefix("#if ") {
+            let name = rest.trim();
+            let (negate, name) = match name.strip_prefix('!') {
+                Some(n) => (true, n.trim()),
+                None => (false, name),
+            };
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return Err(err(lineno, format!("bad #if condition `{rest}`")));
+            }
+            let cond = defines.contains(&name) != negate;
+            stack.push((cond, cond));
+        } else if t == "#else" {
+            let top = stack.last_mut().ok_or_else(|| err(lineno, "#else without #if".into()))?;
+            top.0 = !top.1;
+            top.1 = true;
+        } else if t == "#endif" {
+            stack.pop().ok_or_else(|| err(lineno, "#endif without #if".into()))?;
+        } else if let Some(rest) = t.strip_prefix("#include ") {
+            if !active(&stack) {
+                continue;
+            }
+            let path = rest.trim().trim_matches('"');
+            if !included.contains(path) {
+                compose_into(path, defines, out, included)?;
+            }
+        } else if t.starts_with('#') {
+            return Err(err(lineno, format!("unknown directive `{t}`")));
+        } else if active(&stack) {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    if !stack.is_empty() {
+        return Err(err(text.lines().count(), "#if without #endif".into()));
+    }
+    Ok(())
+}
+
+/// Which specular term the lighting pass evaluates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SpecularModel {
+    /// max(N·H, 0)^n, H = normalize(L + V) (the default).
+    #[default]
+    BlinnPhong,
+    /// max(R·V, 0)^n, R = reflect(−L, N).
+    Phong,
+}
+
+/// What the lighting pass is specialized for: the light kinds present and the
+/// model switches. Derived from the scene and the settings each frame; two
+/// frames with the same key share one pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct LightingKey {
+    pub has_directional: bool,
+    /// Point or spot lights present.
+    pub has_local: bool,
+    pub has_spot: bool,
+    pub specular: SpecularModel,
+}
+
+impl LightingKey {
+    pub fn defines(&self) -> Vec<&'static str> {
+        let mut d = Vec::new();
+        if self.has_directional {
+            d.push("HAS_DIRECTIONAL");
+        }
+        if self.has_local {
+            d.push("HAS_LOCAL");
+        }
+        if self.has_spot {
+            d.push("HAS_SPOT");
+        }
+        if self.specular == SpecularModel::Phong {
+            d.push("PHONG");
+        }
+        d
+    }
+
+    /// The key that handles every scene (all light kinds compiled in).
+    pub fn general(specular: SpecularModel) -> Self {
+        LightingKey { has_directional: true, has_local: true, has_spot: true, specular }
+    }
+}
+
+/// What the output pass is specialized for: how the target wants its values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct OutputKey {
+    pub format: wgpu::TextureFormat,
+}
+
+impl OutputKey {
+    /// Linear unorm formats need the shader to apply the sRGB curve; sRGB
+    /// formats do it in hardware; float formats take linear values.
+    pub fn encode_srgb(&self) -> bool {
+        use wgpu::TextureFormat as F;
+        matches!(self.format, F::Rgba8Unorm | F::Bgra8Unorm | F::Rgb10a2Unorm | F::Rgba16Unorm)
+    }
+
+    pub fn defines(&self) -> Vec<&'static str> {
+        if self.encode_srgb() {
+            vec!["ENCODE_SRGB"]
+        } else {
+            vec![]
+        }
+    }
+}
