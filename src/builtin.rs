@@ -113,7 +113,7 @@ fn meshes() -> Vec<Mesh> {
 pub fn lab() -> Scene {
     let rgb = DVec3::new;
     let materials = vec![
-        Material::new("floor", rgb(0.55, 0.55, 0.55), rgb(0.25, 0.25, 0.25), 24.0),
+        Material::new("floor", rgb(0.5, 0.5, 0.5), rgb(0.12, 0.12, 0.12), 24.0),
         Material::new("red plastic", rgb(0.75, 0.12, 0.10), rgb(0.6, 0.6, 0.6), 64.0),
         Material::new("blue matte", rgb(0.15, 0.25, 0.70), rgb(0.1, 0.1, 0.1), 8.0),
         Material::new("white gloss", rgb(0.85, 0.85, 0.85), rgb(0.9, 0.9, 0.9), 128.0),
@@ -147,9 +147,9 @@ pub fn lab() -> Scene {
     let mut lights = vec![Light::directional(
         "sun",
         rgb(-0.35, -1.0, -0.55),
-        rgb(0.04, 0.04, 0.05),
-        rgb(0.22, 0.22, 0.26),
-        rgb(0.25, 0.25, 0.28),
+        rgb(0.03, 0.03, 0.04),
+        rgb(0.09, 0.09, 0.12),
+        rgb(0.2, 0.2, 0.22),
     )];
     let colors = [
         ("red", rgb(1.0, 0.1, 0.1)),
@@ -162,7 +162,7 @@ pub fn lab() -> Scene {
     for (i, (name, c)) in colors.iter().enumerate() {
         let a = std::f64::consts::TAU * (i as f64 + 0.5) / 6.0;
         let pos = rgb(4.6 * a.cos(), 0.7, 3.6 * a.sin() - 0.3);
-        let mut l = Light::point(name, pos, *c * 1.6, Attenuation::new(1.0, 0.35, 0.45));
+        let mut l = Light::point(name, pos, *c * 2.4, Attenuation::new(1.0, 0.6, 0.9));
         l.ambient = *c * 0.02;
         l.specular = *c;
         lights.push(l);
@@ -173,17 +173,17 @@ pub fn lab() -> Scene {
         "spot",
         spot_pos,
         spot_aim - spot_pos,
-        rgb(1.0, 0.92, 0.75) * 2.2,
+        rgb(1.0, 0.92, 0.75) * 1.3,
         Attenuation::new(1.0, 0.03, 0.006),
-        14f64.to_radians(),
-        21f64.to_radians(),
+        11f64.to_radians(),
+        17f64.to_radians(),
     ));
     Scene {
         meshes: meshes(),
         materials,
         instances,
         lights,
-        ambient: rgb(0.03, 0.03, 0.035),
+        ambient: rgb(0.02, 0.02, 0.025),
         background: rgb(0.02, 0.02, 0.03),
         camera: Camera {
             eye: rgb(0.0, 6.0, 11.5),

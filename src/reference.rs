@@ -16,14 +16,22 @@ pub struct SurfaceMaterial {
     pub shininess: f64,
 }
 
-/// A shaded pixel: the colour and a scale for error bounds.
+/// A shaded pixel: the colour and the error bound the GPU must meet there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shaded {
     pub color: DVec3,
-    /// Σ over every term added (ambient, diffuse, specular of every light) of
-    /// its largest channel: the size of the numbers that were summed.
-    pub magnitude: f64,
+    /// The largest |gpu − ref| per channel this project allows at this pixel
+    /// (see [`light_bound`]).
+    pub bound: f64,
 }
+
+/// Relative rounding allowance of the f32 chain per term.
+pub const REL_TOL: f64 = 1.0 / 65536.0; // 2⁻¹⁶
+/// Extra relative allowance per unit of shininess (pow's error grows with n).
+pub const SHININESS_TOL: f64 = 1.0 / 1048576.0; // 2⁻²⁰
+/// Below this, a quantity that decides a branch (N·L vs 0, cos θ vs cos φ_outer,
+/// d vs 0, |L + V| vs 0) is within f32 rounding of the branch point.
+pub const BRANCH_EPS: f64 = 1.0 / 1048576.0; // 2⁻²⁰
 
 pub fn view_vector(p: DVec3, ortho: bool) -> DVec3 {
     let len2 = p.dot(p);
@@ -109,13 +117,56 @@ fn light_terms(light: &ViewLight, l: DVec3, n: DVec3, v: DVec3, m: &SurfaceMater
     }
 }
 
-fn sum_terms(t: &LightTerms, direct_scale: f64, fall: f64) -> (DVec3, f64) {
-    let color = (t.ambient + (t.diffuse + t.specular) * direct_scale) * fall;
-    let mag = (t.ambient.max_element() + (t.diffuse.max_element() + t.specular.max_element()) * direct_scale) * fall;
-    (color, mag)
+/// The error bound of one light's contribution, per channel:
+///
+/// f · (a + d + s) · (2⁻¹⁶ + n·2⁻²⁰ + [spot] 2⁻²²/(cos φ_inner − cos φ_outer)) + branch
+///
+/// with f the distance attenuation, a, d, s the largest channel of A⊙K_a,
+/// D⊙K_d, S⊙K_s (before N·L, spec, cone and range factors, which all lie in
+/// [0, 1] and are computed with small absolute error), n the shininess. The
+/// first part covers rounding in the f32 chain (tens of operations at 2⁻²⁴,
+/// with margin) and pow(x, n) = exp2(n·log2 x), whose error grows with n. The
+/// cone term covers cos θ's rounding divided by the cone's soft width.
+/// `branch` adds the whole term that a branch decides where the deciding
+/// quantity is within 2⁻²⁰ of its branch point (f32 may take the other side):
+/// the specular gate N·L ≤ 0, a hard cone edge, d = 0 and L + V = 0.
+#[allow(clippy::too_many_arguments)]
+pub fn light_bound(
+    light: &ViewLight,
+    p: DVec3,
+    d: f64,
+    l: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    fall: f64,
+) -> f64 {
+    let a = (light.ambient * m.ka).max_element();
+    let dif = (light.diffuse * m.kd).max_element();
+    let spec = (light.specular * m.ks).max_element();
+    let mut rel = REL_TOL + m.shininess * SHININESS_TOL;
+    let mut branch = 0.0;
+    if light.kind == ViewLightKind::Spot {
+        let width = light.cos_inner - light.cos_outer;
+        if width > 0.0 {
+            rel += 2f64.powi(-22) / width;
+        } else if (l.dot(light.to_light) - light.cos_outer).abs() < BRANCH_EPS {
+            branch += dif + spec;
+        }
+    }
+    if n.dot(l).abs() < BRANCH_EPS {
+        branch += spec;
+    }
+    if (l + v).length_squared() < BRANCH_EPS {
+        branch += spec;
+    }
+    if light.kind != ViewLightKind::Directional && d < (p.length() + light.position.length()) * BRANCH_EPS {
+        branch += dif + spec;
+    }
+    fall * ((a + dif + spec) * rel + branch)
 }
 
-/// One light's contribution at view-space point p (and its magnitude).
+/// One light's contribution at view-space point p, and its error bound.
 pub fn shade_light(
     light: &ViewLight,
     p: DVec3,
@@ -126,7 +177,8 @@ pub fn shade_light(
 ) -> (DVec3, f64) {
     if light.kind == ViewLightKind::Directional {
         let t = light_terms(light, light.to_light, n, v, m, model);
-        return sum_terms(&t, 1.0, 1.0);
+        let bound = light_bound(light, p, 0.0, light.to_light, n, v, m, 1.0);
+        return (t.ambient + t.diffuse + t.specular, bound);
     }
     let to_light = light.position - p;
     let d = to_light.length();
@@ -135,13 +187,14 @@ pub fn shade_light(
         l = to_light / d;
     }
     let t = light_terms(light, l, n, v, m, model);
-    let mut s = 1.0;
+    let mut direct = t.diffuse + t.specular;
     if light.kind == ViewLightKind::Spot {
-        s = spot_factor(l.dot(light.to_light), light.cos_inner, light.cos_outer);
+        direct *= spot_factor(l.dot(light.to_light), light.cos_inner, light.cos_outer);
     }
     let a = light.attenuation;
-    let fall = attenuation(a.c0, a.c1, a.c2, d) * range_window(inv_range(light.range), d);
-    sum_terms(&t, s, fall)
+    let att = attenuation(a.c0, a.c1, a.c2, d);
+    let fall = att * range_window(inv_range(light.range), d);
+    ((t.ambient + direct) * fall, light_bound(light, p, d, l, n, v, m, att))
 }
 
 /// The whole pixel: I_a⊙K_a, then every directional light, then every point
@@ -157,11 +210,95 @@ pub fn shade(
 ) -> Shaded {
     let v = view_vector(p, ortho);
     let mut color = ambient * m.ka;
-    let mut magnitude = (ambient * m.ka).max_element();
+    let mut bound = (ambient * m.ka).max_element() * REL_TOL + 2f64.powi(-30);
     for light in lights.directional.iter().chain(lights.local.iter()) {
-        let (c, mag) = shade_light(light, p, n, v, m, model);
+        let (c, b) = shade_light(light, p, n, v, m, model);
         color += c;
-        magnitude += mag;
+        bound += b;
     }
-    Shaded { color, magnitude }
+    Shaded { color, bound }
+}
+
+/// The reference image of a frame: the CPU shades the G-buffer the GPU wrote
+/// (read back), so raster coverage is not part of the error.
+pub struct ReferenceImage {
+    pub width: u32,
+    pub height: u32,
+    /// `None` where no geometry covers the pixel.
+    pub pixels: Vec<Option<Shaded>>,
+}
+
+/// Shades every covered pixel of `gbuffer` in f64.
+pub fn shade_gbuffer(
+    scene: &crate::scene::Scene,
+    lights: &ViewLights,
+    model: SpecularModel,
+    gbuffer: &crate::renderer::GBufferImage,
+) -> ReferenceImage {
+    let ortho = scene.camera.is_orthographic();
+    let n = (gbuffer.width * gbuffer.height) as usize;
+    let mut pixels = Vec::with_capacity(n);
+    for i in 0..n {
+        match gbuffer.material(i) {
+            Some(mi) => {
+                let m = &scene.materials[mi];
+                let mat = SurfaceMaterial { ka: m.ka(), kd: m.diffuse, ks: m.specular, shininess: m.shininess };
+                let p = glam::Vec3::from(gbuffer.position(i)).as_dvec3();
+                let nn = glam::Vec3::from(gbuffer.normal(i)).as_dvec3();
+                pixels.push(Some(shade(scene.ambient, lights, p, nn, ortho, &mat, model)));
+            }
+            None => pixels.push(None),
+        }
+    }
+    ReferenceImage { width: gbuffer.width, height: gbuffer.height, pixels }
+}
+
+/// How far a GPU image is from the reference.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ErrorStats {
+    /// Covered pixels compared.
+    pub pixels: usize,
+    /// Largest |gpu − ref| over every channel.
+    pub max_abs: f64,
+    /// Largest |gpu − ref| / bound(pixel): ≤ 1 means within the stated bound.
+    pub max_bound_ratio: f64,
+    /// Pixel index of `max_bound_ratio`.
+    pub worst_pixel: usize,
+    /// Non-finite GPU values (always an error).
+    pub non_finite: usize,
+    /// Background pixels whose value is not the scene background.
+    pub background_mismatch: usize,
+}
+
+pub fn compare(
+    reference: &ReferenceImage,
+    hdr: &crate::renderer::HdrImage,
+    background: DVec3,
+) -> ErrorStats {
+    let mut s = ErrorStats::default();
+    for (i, (r, g)) in reference.pixels.iter().zip(&hdr.pixels).enumerate() {
+        let gv = DVec3::new(g[0] as f64, g[1] as f64, g[2] as f64);
+        if !gv.is_finite() {
+            s.non_finite += 1;
+            continue;
+        }
+        match r {
+            Some(r) => {
+                s.pixels += 1;
+                let err = (gv - r.color).abs().max_element();
+                s.max_abs = s.max_abs.max(err);
+                let ratio = err / r.bound;
+                if ratio > s.max_bound_ratio {
+                    s.max_bound_ratio = ratio;
+                    s.worst_pixel = i;
+                }
+            }
+            None => {
+                if (gv - background.as_vec3().as_dvec3()).abs().max_element() > 0.0 {
+                    s.background_mismatch += 1;
+                }
+            }
+        }
+    }
+    s
 }
