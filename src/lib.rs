@@ -18,6 +18,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod headless;
 pub mod passes;
+pub mod probe;
 pub mod reference;
 pub mod renderer;
 pub mod scene;

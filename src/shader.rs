@@ -23,6 +23,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("gbuffer.wgsl", include_str!("../shaders/gbuffer.wgsl")),
     ("lighting.wgsl", include_str!("../shaders/lighting.wgsl")),
     ("output.wgsl", include_str!("../shaders/output.wgsl")),
+    ("probe.wgsl", include_str!("../shaders/probe.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -30,6 +31,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("gbuffer.wgsl", &[]),
     ("lighting.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG"]),
     ("output.wgsl", &["ENCODE_SRGB"]),
+    ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
 ];
 
 fn source(path: &str) -> Option<&'static str> {
