@@ -239,6 +239,8 @@ pub struct Scene {
     pub camera: Camera,
 }
 
+const F32_MAX: f64 = f32::MAX as f64;
+
 fn finite3(v: DVec3) -> bool {
     v.is_finite()
 }
@@ -263,6 +265,9 @@ fn check_rgb(object: &str, field: &'static str, v: DVec3) -> Result<(), SceneErr
     if !nonneg3(v) {
         return Err(SceneError::invalid(object, field, format!("must be ≥ 0 per channel, got {v:?}")));
     }
+    if v.max_element() > F32_MAX {
+        return Err(SceneError::invalid(object, field, format!("{v:?} does not fit in f32")));
+    }
     Ok(())
 }
 
@@ -272,6 +277,9 @@ fn check_scalar(object: &str, field: &'static str, v: f64) -> Result<(), SceneEr
     }
     if v < 0.0 {
         return Err(SceneError::invalid(object, field, format!("must be ≥ 0, got {v}")));
+    }
+    if v > F32_MAX {
+        return Err(SceneError::invalid(object, field, format!("{v} does not fit in f32")));
     }
     Ok(())
 }
@@ -356,11 +364,8 @@ impl Material {
         }
         check_rgb(&object, "diffuse", self.diffuse)?;
         check_rgb(&object, "specular", self.specular)?;
-        check_scalar(&object, "shininess", self.shininess)?;
-        if self.shininess > f32::MAX as f64 {
-            return Err(SceneError::invalid(&object, "shininess", format!("{} does not fit in f32", self.shininess)));
-        }
-        Ok(())
+        check_scalar(&object, "shininess", self.shininess)
+
     }
 }
 

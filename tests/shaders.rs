@@ -1,0 +1,139 @@
+//! Without a GPU: every WGSL entry file composes and validates with naga
+//! under every permutation of its defines, the preprocessor rejects broken
+//! input, and the WGSL structs match their Rust `#[repr(C)]` mirrors.
+
+use std::mem::{offset_of, size_of};
+
+use tilelight::gpu::types::*;
+use tilelight::probe::GpuProbeCase;
+use tilelight::shader::{compose, ENTRY_FILES, SOURCES};
+
+fn parse_and_validate(label: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(src)));
+    let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
+    if let Err(e) = validator.validate(&module) {
+        panic!("{label}: {}", e.emit_to_string(src));
+    }
+    module
+}
+
+#[test]
+fn every_variant_validates() {
+    let mut count = 0;
+    for (file, defines) in ENTRY_FILES {
+        for mask in 0..(1u32 << defines.len()) {
+            let set: Vec<&str> = defines.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| *d).collect();
+            let label = format!("{file} {set:?}");
+            let src = compose(file, &set).unwrap_or_else(|e| panic!("{label}: {e}"));
+            parse_and_validate(&label, &src);
+            count += 1;
+        }
+    }
+    println!("{count} shader variants validated");
+    assert!(count >= 1 + 16 + 2 + 4);
+}
+
+#[test]
+fn every_source_is_used_and_opens_with_a_purpose_line() {
+    for (path, src) in SOURCES {
+        let first = src.lines().next().unwrap_or("");
+        assert!(first.starts_with("// ") && first.len() > 20, "{path} must open with a one-line purpose comment");
+        let used = ENTRY_FILES.iter().any(|(f, _)| f == path)
+            || SOURCES.iter().any(|(_, s)| s.contains(&format!("#include \"{path}\"")));
+        assert!(used, "{path} is neither an entry file nor included");
+    }
+    // Every file on disk is registered.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders");
+    let mut on_disk = Vec::new();
+    for entry in walk(std::path::Path::new(dir)) {
+        on_disk.push(entry.strip_prefix(dir).unwrap().to_string_lossy().trim_start_matches('/').to_string());
+    }
+    for f in &on_disk {
+        assert!(SOURCES.iter().any(|(p, _)| p == f), "shaders/{f} is not in shader::SOURCES");
+    }
+}
+
+fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else if p.extension().is_some_and(|x| x == "wgsl") {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[test]
+fn preprocessor_rejects_broken_input() {
+    assert!(compose("no_such.wgsl", &[]).is_err());
+    // The conditionals select code: the Phong branch only appears with PHONG.
+    let blinn = compose("lighting.wgsl", &["HAS_LOCAL"]).unwrap();
+    let phong = compose("lighting.wgsl", &["HAS_LOCAL", "PHONG"]).unwrap();
+    assert!(blinn.contains("inverseSqrt(len2)") && !blinn.contains("2.0 * n_dot_l * n - l"));
+    assert!(phong.contains("2.0 * n_dot_l * n - l"));
+    // Specialization removes code: no spot test without HAS_SPOT.
+    assert!(!blinn.contains("LIGHT_SPOT) {"));
+    assert!(compose("lighting.wgsl", &["HAS_LOCAL", "HAS_SPOT"]).unwrap().contains("LIGHT_SPOT) {"));
+    // Includes are pasted once.
+    assert_eq!(blinn.matches("struct Frame {").count(), 1);
+}
+
+/// (WGSL struct, Rust size, Rust member offsets in declaration order).
+type Layout = (&'static str, usize, Vec<(&'static str, usize)>);
+
+fn rust_layouts() -> Vec<Layout> {
+    macro_rules! layout {
+        ($wgsl:literal, $t:ty, [$($f:ident),*]) => {
+            ($wgsl, size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*])
+        };
+    }
+    vec![
+        layout!("Frame", GpuFrame, [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, _pad0, _pad1, _pad2]),
+        layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1]),
+        layout!("Light", GpuLight, [position, kind, to_light, inv_range, ambient, c0, diffuse, c1, specular, c2, cos_inner, cos_outer, source, _pad0]),
+        layout!("Instance", GpuInstance, [model_view, normal_matrix, material, _pad0, _pad1, _pad2]),
+        layout!("ProbeCase", GpuProbeCase, [p, ortho, n, _pad0, light, material]),
+    ]
+}
+
+#[test]
+fn wgsl_structs_match_rust_mirrors() {
+    let src = compose("probe.wgsl", &["HAS_SPOT"]).unwrap();
+    let module = parse_and_validate("probe.wgsl", &src);
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    for (name, rust_size, rust_members) in rust_layouts() {
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("WGSL struct {name} not found"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("{name} is not a struct") };
+        assert_eq!(*span as usize, rust_size, "{name}: WGSL size {span} vs Rust {rust_size}");
+        assert_eq!(layouter[handle].size as usize, rust_size, "{name}: layouter size");
+        assert_eq!(members.len(), rust_members.len(), "{name}: member count");
+        for (m, (rname, roff)) in members.iter().zip(&rust_members) {
+            assert_eq!(m.name.as_deref(), Some(*rname), "{name}: member order");
+            assert_eq!(m.offset as usize, *roff, "{name}.{rname}: WGSL offset {} vs Rust {roff}", m.offset);
+        }
+    }
+}
+
+#[test]
+fn rust_constants_match_wgsl() {
+    let src = compose("shared/types.wgsl", &[]).unwrap();
+    for (name, value) in [
+        ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
+        ("LIGHT_POINT", LIGHT_POINT),
+        ("LIGHT_SPOT", LIGHT_SPOT),
+        ("BACKGROUND", BACKGROUND),
+    ] {
+        let line = src.lines().find(|l| l.starts_with(&format!("const {name}:"))).unwrap_or_else(|| panic!("{name}"));
+        let lit = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').trim_end_matches('u');
+        let parsed = if let Some(hex) = lit.strip_prefix("0x") { u32::from_str_radix(hex, 16) } else { lit.parse() }.unwrap();
+        assert_eq!(parsed, value, "{name}");
+    }
+}
