@@ -37,6 +37,14 @@ pub struct RenderTarget<'a> {
     pub height: u32,
 }
 
+impl<'a> RenderTarget<'a> {
+    /// A target covering mip 0 of the view's texture, in the texture's format.
+    pub fn from_view(view: &'a wgpu::TextureView) -> Self {
+        let t = view.texture();
+        RenderTarget { view, format: t.format(), width: t.width(), height: t.height() }
+    }
+}
+
 /// A storage buffer that grows (doubling) when a frame needs more room.
 struct GrowBuffer {
     label: &'static str,
@@ -274,6 +282,19 @@ impl Renderer {
                 "size {}×{} exceeds the device's max_texture_dimension_2d {max}",
                 target.width, target.height
             )));
+        }
+        let tex = target.view.texture();
+        if (tex.width(), tex.height()) != (target.width, target.height) {
+            return Err(Error::Target(format!(
+                "size {}×{} given, but the view's texture is {}×{}",
+                target.width,
+                target.height,
+                tex.width(),
+                tex.height()
+            )));
+        }
+        if tex.format().remove_srgb_suffix() != target.format.remove_srgb_suffix() {
+            return Err(Error::Target(format!("format {:?} given, but the view's texture is {:?}", target.format, tex.format())));
         }
         let float_color = matches!(target.format.sample_type(None, None), Some(wgpu::TextureSampleType::Float { .. }));
         if target.format.is_depth_stencil_format() || !float_color {

@@ -1,0 +1,228 @@
+//! The engine-module contract: the host's device, queue and view, frame
+//! after frame, with no pipeline creation per frame, resizes, several target
+//! formats, and errors instead of panics.
+
+mod common;
+
+use common::gpu;
+use glam::DVec3;
+use tilelight::headless::Offscreen;
+use tilelight::{builtin, Error, RenderSettings, RenderTarget, Renderer};
+
+fn renderer() -> Renderer {
+    let ctx = gpu();
+    Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap()
+}
+
+#[test]
+fn frames_reuse_pipelines_and_buffers() {
+    let ctx = gpu();
+    let mut scene = builtin::lab();
+    let mut r = renderer();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &target.target()).unwrap();
+    let after_first = r.stats();
+    let mut images = Vec::new();
+    for frame in 0..5 {
+        scene.camera.eye.x = frame as f64 * 0.3;
+        if let tilelight::LightKind::Point { position, .. } = &mut scene.lights[1].kind {
+            position.y = 0.5 + 0.1 * frame as f64;
+        }
+        r.render(&scene, &target.target()).unwrap();
+        images.push(target.read_rgba8(&ctx.device, &ctx.queue).unwrap());
+    }
+    let s = r.stats();
+    assert_eq!(s.frames, 6);
+    assert_eq!(s.pipelines_created, after_first.pipelines_created, "frames created pipelines");
+    assert_eq!(s.bind_groups_created, after_first.bind_groups_created, "frames created bind groups");
+    assert_eq!(s.target_resizes, 1);
+    assert_ne!(images[0], images[4], "camera and light updates must show");
+}
+
+#[test]
+fn resize_and_formats() {
+    let ctx = gpu();
+    let scene = builtin::lab();
+    let mut r = renderer();
+    r.load_scene(&scene).unwrap();
+    for (w, h) in [(1, 1), (17, 9), (64, 36), (17, 9)] {
+        let t = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+        r.render(&scene, &t.target()).unwrap();
+        let hdr = r.read_hdr().unwrap();
+        assert_eq!((hdr.width, hdr.height), (w, h));
+        assert!(hdr.pixels.iter().all(|p| p.iter().all(|c| c.is_finite())));
+    }
+    assert_eq!(r.stats().target_resizes, 4);
+
+    // The same frame in an sRGB, a linear unorm (shader-encoded sRGB) and a
+    // BGRA target gives the same 8-bit values, ±1 for rounding.
+    let srgb = Offscreen::new(&ctx.device, 48, 27, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &srgb.target()).unwrap();
+    let a = srgb.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+    for format in [wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureFormat::Bgra8UnormSrgb] {
+        let t = Offscreen::new(&ctx.device, 48, 27, format);
+        r.render(&scene, &t.target()).unwrap();
+        let b = t.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+        let max = a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+        assert!(max <= 1, "{format:?} differs from Rgba8UnormSrgb by {max}");
+    }
+    // A float target takes linear tonemapped values: compare with the CPU mirror.
+    let f = Offscreen::new(&ctx.device, 48, 27, wgpu::TextureFormat::Rgba16Float);
+    r.render(&scene, &f.target()).unwrap();
+    let hdr = r.read_hdr().unwrap();
+    let bytes = tilelight::gpu::readback::read_texture(&ctx.device, &ctx.queue, &f.texture, 8).unwrap();
+    let halves: Vec<u16> = bytemuck::pod_collect_to_vec(&bytes);
+    for (i, px) in hdr.pixels.iter().enumerate().step_by(37) {
+        let want = tilelight::Tonemap::Aces.apply(px[0] as f64);
+        let got = half_to_f32(halves[i * 4]) as f64;
+        assert!((want - got).abs() < 2e-3, "pixel {i}: float target {got} vs tonemap {want}");
+    }
+}
+
+fn half_to_f32(h: u16) -> f32 {
+    let s = if h >> 15 == 1 { -1.0 } else { 1.0 };
+    let e = ((h >> 10) & 0x1f) as i32;
+    let m = (h & 0x3ff) as f32;
+    match e {
+        0 => s * m * 2f32.powi(-24),
+        31 => f32::NAN,
+        _ => s * (1.0 + m / 1024.0) * 2f32.powi(e - 15),
+    }
+}
+
+#[test]
+fn same_frame_twice_is_bit_identical() {
+    let ctx = gpu();
+    let scene = builtin::stress(builtin::StressParams { lights: 200, ..Default::default() });
+    let mut r = renderer();
+    r.load_scene(&scene).unwrap();
+    let t = Offscreen::new(&ctx.device, 80, 45, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &t.target()).unwrap();
+    let a = r.read_hdr().unwrap();
+    r.render(&scene, &t.target()).unwrap();
+    let b = r.read_hdr().unwrap();
+    let bits = |h: &tilelight::HdrImage| h.pixels.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b));
+}
+
+#[test]
+fn specialized_pipelines_equal_the_general_one() {
+    let ctx = gpu();
+    let mut variants = Vec::new();
+    // No lights; only directional; only points; points + spots; everything.
+    let full = builtin::lab();
+    let mut none = full.clone();
+    none.lights.clear();
+    let mut dir_only = full.clone();
+    dir_only.lights.retain(|l| l.kind_name() == "directional");
+    let mut points = full.clone();
+    points.lights.retain(|l| l.kind_name() == "point");
+    let mut local = full.clone();
+    local.lights.retain(|l| l.kind_name() != "directional");
+    for (name, scene) in [("none", none), ("directional", dir_only), ("points", points), ("local", local), ("all", full)] {
+        let mut hdrs = Vec::new();
+        for general in [false, true] {
+            let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings { general_pipeline: general, ..Default::default() }).unwrap();
+            r.load_scene(&scene).unwrap();
+            let t = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+            let info = r.render(&scene, &t.target()).unwrap();
+            if !general {
+                variants.push(info.key);
+            }
+            hdrs.push(r.read_hdr().unwrap().pixels);
+        }
+        assert_eq!(hdrs[0], hdrs[1], "{name}: specialized output differs from the general pipeline");
+    }
+    variants.dedup();
+    assert_eq!(variants.len(), 5, "each scene gets its own variant: {variants:?}");
+}
+
+#[test]
+fn switched_off_light_equals_removed_light() {
+    let ctx = gpu();
+    let mut off = builtin::lab();
+    off.lights[3].on = false;
+    let mut removed = builtin::lab();
+    removed.lights.remove(3);
+    let mut out = Vec::new();
+    for scene in [&off, &removed] {
+        let mut r = renderer();
+        r.load_scene(scene).unwrap();
+        let t = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+        r.render(scene, &t.target()).unwrap();
+        out.push(r.read_hdr().unwrap().pixels);
+    }
+    assert_eq!(out[0], out[1]);
+}
+
+#[test]
+fn errors_not_panics() {
+    let ctx = gpu();
+    let mut scene = builtin::lab();
+    let mut r = renderer();
+    let t = Offscreen::new(&ctx.device, 32, 18, wgpu::TextureFormat::Rgba8UnormSrgb);
+    // Not loaded yet.
+    assert!(matches!(r.render(&scene, &t.target()), Err(Error::GeometryNotLoaded(_))));
+    r.load_scene(&scene).unwrap();
+    // Invalid scene: nothing rendered, the error names the light and field.
+    scene.lights[2].diffuse = DVec3::new(f64::NAN, 0.0, 0.0);
+    let e = r.render(&scene, &t.target()).unwrap_err();
+    assert!(e.to_string().contains("light 2") && e.to_string().contains("diffuse"), "{e}");
+    assert_eq!(r.stats().frames, 0);
+    scene = builtin::lab();
+    // A target whose size does not match its view.
+    let bad = RenderTarget { view: &t.view, format: t.format, width: 64, height: 64 };
+    let e = r.render(&scene, &bad).unwrap_err();
+    assert!(matches!(e, Error::Target(_)), "{e}");
+    // A view without RENDER_ATTACHMENT usage.
+    let tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("no attachment usage"),
+        size: wgpu::Extent3d { width: 32, height: 18, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = tex.create_view(&Default::default());
+    let e = r.render(&scene, &RenderTarget { view: &view, format: wgpu::TextureFormat::Rgba8UnormSrgb, width: 32, height: 18 }).unwrap_err();
+    assert!(matches!(e, Error::Gpu { .. }), "{e}");
+    // Zero size and integer formats are refused before any GPU work.
+    let e = r.render(&scene, &RenderTarget { view: &t.view, format: t.format, width: 0, height: 18 }).unwrap_err();
+    assert!(matches!(e, Error::Target(_)), "{e}");
+    let int_target = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("integer target"),
+        size: wgpu::Extent3d { width: 32, height: 18, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R32Uint,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let int_view = int_target.create_view(&Default::default());
+    let e = r.render(&scene, &RenderTarget::from_view(&int_view)).unwrap_err();
+    assert!(matches!(e, Error::Target(_)), "{e}");
+    // Changed meshes without load_scene.
+    scene.meshes[1].indices.truncate(6);
+    assert!(matches!(r.render(&scene, &t.target()), Err(Error::GeometryNotLoaded(_))));
+    // And the renderer still works afterwards.
+    let scene = builtin::lab();
+    r.render(&scene, &t.target()).unwrap();
+}
+
+#[test]
+fn empty_scene_renders_background() {
+    let ctx = gpu();
+    let mut scene = builtin::lab();
+    scene.instances.clear();
+    scene.lights.clear();
+    let mut r = renderer();
+    r.load_scene(&scene).unwrap();
+    let t = Offscreen::new(&ctx.device, 16, 16, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &t.target()).unwrap();
+    let bg = scene.background.as_vec3();
+    assert!(r.read_hdr().unwrap().pixels.iter().all(|p| p[0] == bg.x && p[1] == bg.y && p[2] == bg.z));
+}
