@@ -59,7 +59,7 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Range of each light in scene units (stress scene).
-        #[arg(long, default_value_t = 3.0)]
+        #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
         radius: f64,
         #[arg(long, default_value_t = 1280)]
         width: u32,

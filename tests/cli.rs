@@ -1,0 +1,141 @@
+//! The command line end to end: the render command writes the PNG,
+//! the HDR EXR and the dump, and the dump alone is enough to recompute the
+//! lighting. Also: clear errors for bad arguments and a missing adapter.
+
+use std::path::Path;
+use std::process::Command;
+
+use glam::DVec3;
+use serde_json::Value;
+use tilelight::frame::{ViewLight, ViewLightKind, ViewLights};
+use tilelight::reference::{shade, SurfaceMaterial};
+use tilelight::scene::Attenuation;
+use tilelight::SpecularModel;
+
+fn tilelight() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tilelight"))
+}
+
+fn exr(path: &Path) -> image::Rgba32FImage {
+    image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgba32f()
+}
+
+fn v3(v: &Value) -> DVec3 {
+    DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+}
+
+fn light_from_json(l: &Value) -> ViewLight {
+    let kind = match l["kind"].as_str().unwrap() {
+        "directional" => ViewLightKind::Directional,
+        "point" => ViewLightKind::Point,
+        "spot" => ViewLightKind::Spot,
+        k => panic!("kind {k}"),
+    };
+    let att = l.get("attenuation").map(|a| Attenuation::new(a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap()));
+    ViewLight {
+        kind,
+        source: l["index"].as_u64().unwrap() as usize,
+        position: l.get("position").map(v3).unwrap_or_default(),
+        to_light: l.get("to_light").map(v3).unwrap_or_default(),
+        ambient: v3(&l["ambient"]),
+        diffuse: v3(&l["diffuse"]),
+        specular: v3(&l["specular"]),
+        attenuation: att.unwrap_or(Attenuation::NONE),
+        range: l.get("range").and_then(Value::as_f64),
+        cos_inner: l.get("cos_inner").and_then(Value::as_f64).unwrap_or(0.0),
+        cos_outer: l.get("cos_outer").and_then(Value::as_f64).unwrap_or(0.0),
+    }
+}
+
+#[test]
+fn render_writes_png_hdr_and_a_dump_that_recomputes_the_image() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_render");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (png, hdr, dump) = (dir.join("lab.png"), dir.join("lab.exr"), dir.join("d"));
+    let out = tilelight()
+        .args(["render", "--scene", "lab", "--width", "640", "--height", "360", "--out"])
+        .arg(&png)
+        .arg("--hdr")
+        .arg(&hdr)
+        .arg("--dump")
+        .arg(&dump)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success());
+    assert!(stdout.contains("adapter:") && stdout.contains("1 directional + 7 point/spot lights"));
+
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (640, 360));
+    let radiance = exr(&hdr);
+    assert_eq!(radiance.dimensions(), (640, 360));
+
+    // Recompute the lighting from the dump alone and compare with the HDR EXR.
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(dump.join("scene.json")).unwrap()).unwrap();
+    assert_eq!(json["format"], "tilelight-dump");
+    assert_eq!(json["settings"]["specular"], "blinn-phong");
+    let mut lights = ViewLights::default();
+    for l in json["lights"].as_array().unwrap() {
+        let vl = light_from_json(l);
+        if vl.kind == ViewLightKind::Directional {
+            lights.directional.push(vl);
+        } else {
+            lights.local.push(vl);
+        }
+    }
+    assert_eq!((lights.directional.len(), lights.local.len()), (1, 7));
+    let ambient = v3(&json["ambient"]);
+    let (pos, nrm, ka, kd, ks, shin) = (
+        exr(&dump.join("position.exr")),
+        exr(&dump.join("normal.exr")),
+        exr(&dump.join("ka.exr")),
+        exr(&dump.join("kd.exr")),
+        exr(&dump.join("ks.exr")),
+        exr(&dump.join("shininess.exr")),
+    );
+    let rgb = |img: &image::Rgba32FImage, x, y| {
+        let p = img.get_pixel(x, y);
+        DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+    };
+    let mut covered = 0;
+    let mut worst: f64 = 0.0;
+    for y in (0..360).step_by(7) {
+        for x in (0..640).step_by(7) {
+            if pos.get_pixel(x, y)[3] == 0.0 {
+                assert_eq!(nrm.get_pixel(x, y)[3], -1.0, "background pixels have material -1");
+                continue;
+            }
+            covered += 1;
+            let m = SurfaceMaterial { ka: rgb(&ka, x, y), kd: rgb(&kd, x, y), ks: rgb(&ks, x, y), shininess: shin.get_pixel(x, y)[0] as f64 };
+            let s = shade(ambient, &lights, rgb(&pos, x, y), rgb(&nrm, x, y), false, &m, SpecularModel::BlinnPhong);
+            let err = (s.color - rgb(&radiance, x, y)).abs().max_element();
+            worst = worst.max(err / s.bound);
+            assert!(err <= s.bound, "pixel ({x}, {y}): dump recomputes {:?}, EXR has {:?}", s.color, rgb(&radiance, x, y));
+        }
+    }
+    println!("{covered} sampled pixels recomputed from the dump, max error/bound {worst:.3}");
+    assert!(covered > 1500);
+}
+
+#[test]
+fn bad_arguments_are_clear_errors() {
+    let out = tilelight().args(["render", "--radius", "-1", "--scene", "stress", "--out", "/dev/null"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--radius must be finite and > 0"));
+    let out = tilelight().args(["render", "--scene", "nope", "--out", "x.png"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("invalid value 'nope'"));
+}
+
+#[test]
+fn missing_adapter_says_how_to_install_one() {
+    let out = tilelight().args(["info", "--adapter", "no-such-adapter-anywhere"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+    let out = tilelight().args(["render", "--adapter", "no-such-adapter-anywhere", "--out", "x.png"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("mesa-vulkan-drivers"));
+}
