@@ -47,8 +47,17 @@ pub struct ViewLights {
 
 impl ViewLights {
     pub fn new(scene: &Scene, view: &DMat4) -> Self {
-        let rot = DMat3::from_mat4(*view);
         let mut out = ViewLights::default();
+        out.rebuild(scene, view);
+        out
+    }
+
+    /// Refills the lists, keeping their allocations.
+    pub fn rebuild(&mut self, scene: &Scene, view: &DMat4) {
+        let rot = DMat3::from_mat4(*view);
+        let out = self;
+        out.directional.clear();
+        out.local.clear();
         for (i, l) in scene.lights.iter().enumerate().filter(|(_, l)| l.on) {
             let base = |kind, position, to_light, attenuation, range, cos_inner, cos_outer| ViewLight {
                 kind,
@@ -93,7 +102,6 @@ impl ViewLights {
                 )),
             }
         }
-        out
     }
 
     pub fn has_spot(&self) -> bool {
@@ -130,71 +138,80 @@ impl ViewLight {
     }
 }
 
-/// Everything a frame uploads, ready for `queue.write_buffer`.
+/// Everything a frame uploads, ready for `queue.write_buffer`. The renderer
+/// keeps one and refills it every frame, so its vectors are allocated once.
+#[derive(Default)]
 pub struct FrameData {
     pub frame: GpuFrame,
     pub materials: Vec<GpuMaterial>,
     pub instances: Vec<GpuInstance>,
     pub dir_lights: Vec<GpuLight>,
     pub local_lights: Vec<GpuLight>,
-    pub key: LightingKey,
+    pub key: Option<LightingKey>,
     pub view_lights: ViewLights,
 }
 
 impl FrameData {
     /// Builds the frame; the scene must have been validated.
     pub fn build(scene: &Scene, settings: &RenderSettings, width: u32, height: u32) -> Self {
+        let mut f = FrameData::default();
+        f.rebuild(scene, settings, width, height);
+        f
+    }
+
+    /// Refills every list for this frame, reusing the allocations.
+    pub fn rebuild(&mut self, scene: &Scene, settings: &RenderSettings, width: u32, height: u32) {
         let view = scene.camera.view_matrix();
         let aspect = width as f64 / height as f64;
         let proj = scene.camera.projection_matrix(aspect);
-        let view_lights = ViewLights::new(scene, &view);
-        let materials = scene
-            .materials
-            .iter()
-            .map(|m| GpuMaterial {
-                ka: f3(m.ka()),
-                shininess: m.shininess as f32,
-                kd: f3(m.diffuse),
-                _pad0: 0.0,
-                ks: f3(m.specular),
-                _pad1: 0.0,
-            })
-            .collect();
-        let instances = scene
-            .instances
-            .iter()
-            .map(|inst| {
-                let mv = view * inst.transform;
-                let nm = DMat3::from_mat4(mv).inverse().transpose();
-                let col = |c: DVec3| [c.x as f32, c.y as f32, c.z as f32, 0.0];
-                GpuInstance {
-                    model_view: mv.as_mat4().to_cols_array_2d(),
-                    normal_matrix: [col(nm.x_axis), col(nm.y_axis), col(nm.z_axis)],
-                    material: inst.material as u32,
-                    ..Default::default()
-                }
-            })
-            .collect();
-        let dir_lights: Vec<GpuLight> = view_lights.directional.iter().map(ViewLight::to_gpu).collect();
-        let local_lights: Vec<GpuLight> = view_lights.local.iter().map(ViewLight::to_gpu).collect();
-        let key = LightingKey {
-            has_directional: !dir_lights.is_empty(),
-            has_local: !local_lights.is_empty(),
-            has_spot: view_lights.has_spot(),
+        self.view_lights.rebuild(scene, &view);
+        self.materials.clear();
+        self.materials.extend(scene.materials.iter().map(|m| GpuMaterial {
+            ka: f3(m.ka()),
+            shininess: m.shininess as f32,
+            kd: f3(m.diffuse),
+            _pad0: 0.0,
+            ks: f3(m.specular),
+            _pad1: 0.0,
+        }));
+        self.instances.clear();
+        self.instances.extend(scene.instances.iter().map(|inst| {
+            let mv = view * inst.transform;
+            let nm = DMat3::from_mat4(mv).inverse().transpose();
+            let col = |c: DVec3| [c.x as f32, c.y as f32, c.z as f32, 0.0];
+            GpuInstance {
+                model_view: mv.as_mat4().to_cols_array_2d(),
+                normal_matrix: [col(nm.x_axis), col(nm.y_axis), col(nm.z_axis)],
+                material: inst.material as u32,
+                ..Default::default()
+            }
+        }));
+        self.dir_lights.clear();
+        self.dir_lights.extend(self.view_lights.directional.iter().map(ViewLight::to_gpu));
+        self.local_lights.clear();
+        self.local_lights.extend(self.view_lights.local.iter().map(ViewLight::to_gpu));
+        self.key = Some(LightingKey {
+            has_directional: !self.dir_lights.is_empty(),
+            has_local: !self.local_lights.is_empty(),
+            has_spot: self.view_lights.has_spot(),
             specular: settings.specular,
-        };
-        let frame = GpuFrame {
+        });
+        self.frame = GpuFrame {
             proj: proj.as_mat4().to_cols_array_2d(),
             ambient: f3(scene.ambient),
             ortho: scene.camera.is_orthographic() as u32,
             background: f3(scene.background),
-            n_dir: dir_lights.len() as u32,
+            n_dir: self.dir_lights.len() as u32,
             size: [width, height],
-            n_local: local_lights.len() as u32,
+            n_local: self.local_lights.len() as u32,
             exposure: settings.exposure_ev.exp2() as f32,
             tonemap: settings.tonemap as u32,
             ..Default::default()
         };
-        FrameData { frame, materials, instances, dir_lights, local_lights, key, view_lights }
+    }
+
+    /// The lighting variant this frame needs (after `rebuild`).
+    pub fn key(&self) -> LightingKey {
+        self.key.expect("FrameData::rebuild ran")
     }
 }

@@ -196,7 +196,8 @@ pub struct Renderer {
     bind_groups: Option<BindGroups>,
     timer: Option<Timer>,
     instance_meshes: Vec<usize>,
-    last_view_lights: ViewLights,
+    /// This frame's upload, refilled every frame (allocations kept).
+    data: FrameData,
     stats: RendererStats,
 }
 
@@ -234,7 +235,7 @@ impl Renderer {
             targets: None,
             bind_groups: None,
             instance_meshes: Vec::new(),
-            last_view_lights: ViewLights::default(),
+            data: FrameData::default(),
             stats: RendererStats { pipelines_created: 1, ..Default::default() },
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -366,7 +367,8 @@ impl Renderer {
     /// Renders one frame of `scene` into the host's view. The scene is
     /// validated first; nothing is submitted if it fails.
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
-        scene.validate()?;
+        // Mesh contents were validated by load_scene; the sizes are checked below.
+        scene.validate_frame()?;
         self.check_target(target)?;
         match &self.geometry {
             None => return Err(Error::GeometryNotLoaded("call Renderer::load_scene first".into())),
@@ -391,8 +393,9 @@ impl Renderer {
     fn encode_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
         let (w, h) = (target.width, target.height);
         self.ensure_size(w, h);
-        let data = FrameData::build(scene, &self.settings, w, h);
-        let key = if self.settings.general_pipeline { LightingKey::general(self.settings.specular) } else { data.key };
+        self.data.rebuild(scene, &self.settings, w, h);
+        let data = &self.data;
+        let key = if self.settings.general_pipeline { LightingKey::general(self.settings.specular) } else { data.key() };
         let out_key = OutputKey { format: target.format };
         self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, key)? as u64;
         self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
@@ -429,14 +432,12 @@ impl Renderer {
             encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, QUERIES as u64 * 8);
         }
         self.queue.submit([encoder.finish()]);
-        let info = FrameInfo { key, directional_lights: data.frame.n_dir, local_lights: data.frame.n_local };
-        self.last_view_lights = data.view_lights;
-        Ok(info)
+        Ok(FrameInfo { key, directional_lights: self.data.frame.n_dir, local_lights: self.data.frame.n_local })
     }
 
     /// The view-space lights of the last frame, in f64 (what the CPU reference shades with).
     pub fn last_view_lights(&self) -> &ViewLights {
-        &self.last_view_lights
+        &self.data.view_lights
     }
 
     /// GPU time of each pass of the last frame (blocks until it is done);

@@ -449,12 +449,18 @@ impl Scene {
     /// Checks everything; the first problem found is returned, naming the
     /// object and the field. Nothing is rendered from a scene that fails.
     pub fn validate(&self) -> Result<(), SceneError> {
-        check_rgb("scene", "ambient", self.ambient)?;
-        check_rgb("scene", "background", self.background)?;
-        self.camera.validate()?;
         for (i, m) in self.meshes.iter().enumerate() {
             m.validate(i)?;
         }
+        self.validate_frame()
+    }
+
+    /// Everything but the mesh contents (checked once, when meshes are
+    /// loaded): what can change from frame to frame.
+    pub fn validate_frame(&self) -> Result<(), SceneError> {
+        check_rgb("scene", "ambient", self.ambient)?;
+        check_rgb("scene", "background", self.background)?;
+        self.camera.validate()?;
         for (i, m) in self.materials.iter().enumerate() {
             m.validate(i)?;
         }
