@@ -1,6 +1,7 @@
 // G-buffer (raster): view-space position, unit normal and material index of the nearest surface per pixel.
 //
-// Target 0 (rgba32float): view-space position xyz, w = 1.
+// Target 0 (rgba32uint):  view-space position xyz as f32 bits, w = 1
+//                         (integer targets are renderable on every backend).
 // Target 1 (rgba32uint):  normal xyz as f32 bits, w = material index
 //                         (BACKGROUND where nothing was drawn).
 // Normals are two-sided: a back face gets its normal flipped towards the
@@ -37,7 +38,7 @@ fn vs_main(v: VsIn, @builtin(instance_index) instance_index: u32) -> VsOut {
 }
 
 struct GBufferOut {
-    @location(0) position: vec4<f32>,
+    @location(0) position: vec4<u32>,
     @location(1) normal_material: vec4<u32>,
 }
 
@@ -65,7 +66,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front_facing: bool) -> GBufferOut {
         n = v;
     }
     var out: GBufferOut;
-    out.position = vec4<f32>(in.view_pos, 1.0);
+    out.position = vec4<u32>(bitcast<vec3<u32>>(in.view_pos), 1u);
     out.normal_material = vec4<u32>(bitcast<vec3<u32>>(n), in.material);
     return out;
 }

@@ -488,8 +488,8 @@ pub struct HdrImage {
 pub struct GBufferImage {
     pub width: u32,
     pub height: u32,
-    /// View-space position xyz, w = 1 where covered.
-    pub position: Vec<[f32; 4]>,
+    /// View-space position xyz as f32 bits, w = 1 where covered.
+    pub position: Vec<[u32; 4]>,
     /// Normal xyz as f32 bits, w = material index or [`BACKGROUND`].
     pub normal_material: Vec<[u32; 4]>,
 }
@@ -507,6 +507,6 @@ impl GBufferImage {
 
     pub fn position(&self, i: usize) -> [f32; 3] {
         let p = self.position[i];
-        [p[0], p[1], p[2]]
+        [f32::from_bits(p[0]), f32::from_bits(p[1]), f32::from_bits(p[2])]
     }
 }

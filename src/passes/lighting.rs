@@ -25,7 +25,7 @@ impl LightingPass {
                 storage_entry(1, c),
                 storage_entry(2, c),
                 storage_entry(3, c),
-                texture_entry(4, c, wgpu::TextureSampleType::Float { filterable: false }),
+                texture_entry(4, c, wgpu::TextureSampleType::Uint),
                 texture_entry(5, c, wgpu::TextureSampleType::Uint),
                 wgpu::BindGroupLayoutEntry {
                     binding: 6,
