@@ -226,3 +226,34 @@ fn empty_scene_renders_background() {
     let bg = scene.background.as_vec3();
     assert!(r.read_hdr().unwrap().pixels.iter().all(|p| p[0] == bg.x && p[1] == bg.y && p[2] == bg.z));
 }
+
+/// A host device with nothing but what tilelight requires (no timestamps, no
+/// f16, downlevel limits) still renders the same image; pass times are None.
+#[test]
+fn minimal_host_device_works() {
+    let ctx = gpu();
+    let (device, queue) = pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("minimal host device"),
+        required_features: tilelight::required_features(),
+        required_limits: tilelight::required_limits(),
+        ..Default::default()
+    }))
+    .unwrap();
+    assert!(!device.features().contains(wgpu::Features::TIMESTAMP_QUERY));
+    let scene = builtin::lab();
+    let mut images = Vec::new();
+    for (device, queue) in [(&device, &queue), (&ctx.device, &ctx.queue)] {
+        let mut r = Renderer::new(device, queue, RenderSettings::default()).unwrap();
+        r.load_scene(&scene).unwrap();
+        let t = Offscreen::new(device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+        r.render(&scene, &t.target()).unwrap();
+        images.push(r.read_hdr().unwrap().pixels);
+    }
+    let mut r = Renderer::new(&device, &queue, RenderSettings::default()).unwrap();
+    assert!(!r.has_timestamps());
+    r.load_scene(&scene).unwrap();
+    let t = Offscreen::new(&device, 8, 8, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &t.target()).unwrap();
+    assert_eq!(r.read_pass_times().unwrap(), None);
+    assert_eq!(images[0], images[1]);
+}
