@@ -395,6 +395,19 @@ impl Renderer {
         self.ensure_size(w, h);
         self.data.rebuild(scene, &self.settings, w, h);
         let data = &self.data;
+        let max_binding = self.device.limits().max_storage_buffer_binding_size;
+        for (what, bytes) in [
+            ("point and spot lights", std::mem::size_of_val(data.local_lights.as_slice())),
+            ("directional lights", std::mem::size_of_val(data.dir_lights.as_slice())),
+            ("instances", std::mem::size_of_val(data.instances.as_slice())),
+            ("materials", std::mem::size_of_val(data.materials.as_slice())),
+        ] {
+            if bytes as u64 > max_binding {
+                return Err(Error::Unsupported(format!(
+                    "{what} need {bytes} bytes, but the device binds at most {max_binding} bytes per storage buffer"
+                )));
+            }
+        }
         let key = if self.settings.general_pipeline { LightingKey::general(self.settings.specular) } else { data.key() };
         let out_key = OutputKey { format: target.format };
         self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, key)? as u64;

@@ -4,6 +4,9 @@
 //! Units are the scene's own (the built-in scenes use metres). World space is
 //! right-handed with +Y up; the camera looks down its own −Z.
 
+// `!(x > 0.0)` is deliberate throughout: it is true for NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use glam::{DMat4, DVec3};
 
 use crate::error::SceneError;
@@ -372,7 +375,7 @@ impl Material {
 impl Mesh {
     pub fn validate(&self, index: usize) -> Result<(), SceneError> {
         let object = label("mesh", index, &self.name);
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             return Err(SceneError::invalid(
                 &object,
                 "indices",

@@ -67,10 +67,6 @@ impl LightingPass {
         Ok(true)
     }
 
-    pub fn cached(&self) -> usize {
-        self.pipelines.len()
-    }
-
     /// Records the pass; `prepare(key)` must have run.
     pub fn record(
         &self,

@@ -60,10 +60,6 @@ impl OutputPass {
         Ok(true)
     }
 
-    pub fn cached(&self) -> usize {
-        self.pipelines.len()
-    }
-
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
