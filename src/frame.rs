@@ -152,14 +152,8 @@ pub struct FrameData {
 }
 
 impl FrameData {
-    /// Builds the frame; the scene must have been validated.
-    pub fn build(scene: &Scene, settings: &RenderSettings, width: u32, height: u32) -> Self {
-        let mut f = FrameData::default();
-        f.rebuild(scene, settings, width, height);
-        f
-    }
-
-    /// Refills every list for this frame, reusing the allocations.
+    /// Refills every list for this frame, reusing the allocations; the scene
+    /// must have been validated.
     pub fn rebuild(&mut self, scene: &Scene, settings: &RenderSettings, width: u32, height: u32) {
         let view = scene.camera.view_matrix();
         let aspect = width as f64 / height as f64;
