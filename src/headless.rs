@@ -32,11 +32,14 @@ impl Offscreen {
 
     /// Reads an 8-bit RGBA target back as an image.
     pub fn read_rgba8(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<image::RgbaImage> {
-        if self.format.block_copy_size(None) != Some(4) {
-            return Err(Error::Readback(format!("{:?} is not an 8-bit RGBA format", self.format)));
-        }
+        use wgpu::TextureFormat as F;
+        let bgra = match self.format {
+            F::Rgba8Unorm | F::Rgba8UnormSrgb => false,
+            F::Bgra8Unorm | F::Bgra8UnormSrgb => true,
+            f => return Err(Error::Readback(format!("{f:?} is not an 8-bit RGBA/BGRA format"))),
+        };
         let mut bytes = read_texture(device, queue, &self.texture, 4)?;
-        if matches!(self.format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb) {
+        if bgra {
             for px in bytes.chunks_exact_mut(4) {
                 px.swap(0, 2);
             }

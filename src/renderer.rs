@@ -45,7 +45,8 @@ impl<'a> RenderTarget<'a> {
     }
 }
 
-/// A storage buffer that grows (doubling) when a frame needs more room.
+/// A storage buffer that grows (doubling, capped at the device's binding
+/// limit so the whole buffer stays bindable) when a frame needs more room.
 struct GrowBuffer {
     label: &'static str,
     usage: wgpu::BufferUsages,
@@ -67,7 +68,8 @@ impl GrowBuffer {
     fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8]) -> bool {
         let mut grown = false;
         if data.len() as u64 > self.buffer.size() {
-            let size = (data.len() as u64).next_power_of_two();
+            let cap = device.limits().max_storage_buffer_binding_size;
+            let size = (data.len() as u64).next_power_of_two().min(cap).max(data.len() as u64);
             *self = GrowBuffer::new(device, self.label, self.usage, size);
             grown = true;
         }

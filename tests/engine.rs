@@ -156,6 +156,20 @@ fn switched_off_light_equals_removed_light() {
     assert_eq!(out[0], out[1]);
 }
 
+/// A 32×18 texture with exactly the given usage (Offscreen always adds RENDER_ATTACHMENT).
+fn texture(format: wgpu::TextureFormat, usage: wgpu::TextureUsages) -> wgpu::Texture {
+    gpu().device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("test texture"),
+        size: wgpu::Extent3d { width: 32, height: 18, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 #[test]
 fn errors_not_panics() {
     let ctx = gpu();
@@ -176,32 +190,14 @@ fn errors_not_panics() {
     let e = r.render(&scene, &bad).unwrap_err();
     assert!(matches!(e, Error::Target(_)), "{e}");
     // A view without RENDER_ATTACHMENT usage.
-    let tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("no attachment usage"),
-        size: wgpu::Extent3d { width: 32, height: 18, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
+    let tex = texture(wgpu::TextureFormat::Rgba8UnormSrgb, wgpu::TextureUsages::TEXTURE_BINDING);
     let view = tex.create_view(&Default::default());
     let e = r.render(&scene, &RenderTarget { view: &view, format: wgpu::TextureFormat::Rgba8UnormSrgb, width: 32, height: 18 }).unwrap_err();
     assert!(matches!(e, Error::Gpu { .. }), "{e}");
     // Zero size and integer formats are refused before any GPU work.
     let e = r.render(&scene, &RenderTarget { view: &t.view, format: t.format, width: 0, height: 18 }).unwrap_err();
     assert!(matches!(e, Error::Target(_)), "{e}");
-    let int_target = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("integer target"),
-        size: wgpu::Extent3d { width: 32, height: 18, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::R32Uint,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
+    let int_target = texture(wgpu::TextureFormat::R32Uint, wgpu::TextureUsages::RENDER_ATTACHMENT);
     let int_view = int_target.create_view(&Default::default());
     let e = r.render(&scene, &RenderTarget::from_view(&int_view)).unwrap_err();
     assert!(matches!(e, Error::Target(_)), "{e}");
