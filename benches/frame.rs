@@ -56,13 +56,15 @@ fn main() -> anyhow::Result<()> {
         }
         eprintln!("  {n} lights: {frames} frames in {:.1} s", t0.elapsed().as_secs_f64());
         let (g, l, o) = (median(&mut g), median(&mut l), median(&mut o));
-        let per = if n > 0 { format!("{:.3}", l * 1e6 / (n as f64 * width as f64 * height as f64)) } else { "-".into() };
+        let per =
+            if n > 0 { format!("{:.3}", l * 1e6 / (n as f64 * width as f64 * height as f64)) } else { "-".into() };
         println!("| {n} | {g:.3} | {l:.3} | {o:.3} | {:.3} | {per} |", g + l + o);
         rows.push(serde_json::json!({"lights": n, "gbuffer_ms": g, "lighting_ms": l, "output_ms": o}));
     }
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
     std::fs::create_dir_all(&dir)?;
-    let json = serde_json::json!({"adapter": adapter, "width": width, "height": height, "frames": frames, "rows": rows});
+    let json =
+        serde_json::json!({"adapter": adapter, "width": width, "height": height, "frames": frames, "rows": rows});
     std::fs::write(dir.join("frame.json"), serde_json::to_string_pretty(&json)?)?;
     println!("wrote {}", dir.join("frame.json").display());
     Ok(())

@@ -229,15 +229,26 @@ pub fn stress(p: StressParams) -> Scene {
         Material::new("white", rgb(0.8, 0.8, 0.8), rgb(0.6, 0.6, 0.6), 64.0),
         Material::new("clay", rgb(0.7, 0.45, 0.3), rgb(0.1, 0.1, 0.1), 8.0),
     ];
-    let mut instances =
-        vec![Instance { mesh: PLANE, material: 0, transform: place(DVec3::ZERO, DVec3::new(2.0 * half, 1.0, 2.0 * half)) }];
+    let mut instances = vec![Instance {
+        mesh: PLANE,
+        material: 0,
+        transform: place(DVec3::ZERO, DVec3::new(2.0 * half, 1.0, 2.0 * half)),
+    }];
     for gx in 0..8 {
         for gz in 0..8 {
             let c = rgb(-14.0 + 4.0 * gx as f64, 0.0, -14.0 + 4.0 * gz as f64);
             if (gx + gz) % 2 == 0 {
-                instances.push(Instance { mesh: SPHERE, material: 1, transform: place(c + rgb(0.0, 0.9, 0.0), DVec3::splat(0.9)) });
+                instances.push(Instance {
+                    mesh: SPHERE,
+                    material: 1,
+                    transform: place(c + rgb(0.0, 0.9, 0.0), DVec3::splat(0.9)),
+                });
             } else {
-                instances.push(Instance { mesh: CUBE, material: 2, transform: place(c + rgb(0.0, 0.7, 0.0), DVec3::splat(1.4)) });
+                instances.push(Instance {
+                    mesh: CUBE,
+                    material: 2,
+                    transform: place(c + rgb(0.0, 0.7, 0.0), DVec3::splat(1.4)),
+                });
             }
         }
     }

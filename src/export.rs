@@ -22,12 +22,16 @@ pub fn write_png(path: &Path, img: &image::RgbaImage) -> Result<()> {
 
 fn write_exr_rgb(path: &Path, w: u32, h: u32, rgb: Vec<f32>) -> Result<()> {
     let img = image::Rgb32FImage::from_raw(w, h, rgb).ok_or_else(|| out_err(path, "size mismatch"))?;
-    image::DynamicImage::ImageRgb32F(img).save_with_format(path, image::ImageFormat::OpenExr).map_err(|e| out_err(path, e))
+    image::DynamicImage::ImageRgb32F(img)
+        .save_with_format(path, image::ImageFormat::OpenExr)
+        .map_err(|e| out_err(path, e))
 }
 
 fn write_exr_rgba(path: &Path, w: u32, h: u32, rgba: Vec<f32>) -> Result<()> {
     let img = image::Rgba32FImage::from_raw(w, h, rgba).ok_or_else(|| out_err(path, "size mismatch"))?;
-    image::DynamicImage::ImageRgba32F(img).save_with_format(path, image::ImageFormat::OpenExr).map_err(|e| out_err(path, e))
+    image::DynamicImage::ImageRgba32F(img)
+        .save_with_format(path, image::ImageFormat::OpenExr)
+        .map_err(|e| out_err(path, e))
 }
 
 /// Linear HDR radiance (before exposure and tonemapping) as 32-bit float RGB OpenEXR.
@@ -83,8 +87,12 @@ pub fn dump_json(scene: &Scene, lights: &ViewLights, settings: &RenderSettings, 
     let cam = &scene.camera;
     let aspect = width as f64 / height as f64;
     let projection = match cam.projection {
-        Projection::Perspective { fovy, near, far } => json!({"type": "perspective", "fovy": fovy, "near": near, "far": far}),
-        Projection::Orthographic { height, near, far } => json!({"type": "orthographic", "height": height, "near": near, "far": far}),
+        Projection::Perspective { fovy, near, far } => {
+            json!({"type": "perspective", "fovy": fovy, "near": near, "far": far})
+        }
+        Projection::Orthographic { height, near, far } => {
+            json!({"type": "orthographic", "height": height, "near": near, "far": far})
+        }
     };
     let materials: Vec<Value> = scene
         .materials
@@ -175,7 +183,8 @@ pub fn write_dump(
     write_exr_rgb(&file("ks.exr"), w, h, ks)?;
     write_exr_rgb(&file("shininess.exr"), w, h, shin)?;
     let json_path = file("scene.json");
-    let text = serde_json::to_string_pretty(&dump_json(scene, lights, settings, w, h)).map_err(|e| out_err(&json_path, e))?;
+    let text =
+        serde_json::to_string_pretty(&dump_json(scene, lights, settings, w, h)).map_err(|e| out_err(&json_path, e))?;
     std::fs::write(&json_path, text).map_err(|e| out_err(&json_path, e))?;
     Ok(written)
 }

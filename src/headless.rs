@@ -27,7 +27,12 @@ impl Offscreen {
     }
 
     pub fn target(&self) -> RenderTarget<'_> {
-        RenderTarget { view: &self.view, format: self.format, width: self.texture.width(), height: self.texture.height() }
+        RenderTarget {
+            view: &self.view,
+            format: self.format,
+            width: self.texture.width(),
+            height: self.texture.height(),
+        }
     }
 
     /// Reads an 8-bit RGBA target back as an image.

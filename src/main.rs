@@ -145,7 +145,10 @@ fn info(request: &AdapterRequest) -> Result<()> {
     println!("  max_buffer_size: {}", l.max_buffer_size);
     println!("  max_storage_buffers_per_shader_stage: {}", l.max_storage_buffers_per_shader_stage);
     println!("  max_color_attachment_bytes_per_sample: {}", l.max_color_attachment_bytes_per_sample);
-    println!("  max_compute_workgroup_size: {}×{}×{}", l.max_compute_workgroup_size_x, l.max_compute_workgroup_size_y, l.max_compute_workgroup_size_z);
+    println!(
+        "  max_compute_workgroup_size: {}×{}×{}",
+        l.max_compute_workgroup_size_x, l.max_compute_workgroup_size_y, l.max_compute_workgroup_size_z
+    );
     println!("  max_compute_invocations_per_workgroup: {}", l.max_compute_invocations_per_workgroup);
     Ok(())
 }

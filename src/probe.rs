@@ -88,7 +88,12 @@ impl ProbeCase {
 }
 
 /// Evaluates every case on the GPU; returns each light's contribution.
-pub fn run(device: &wgpu::Device, queue: &wgpu::Queue, cases: &[ProbeCase], model: SpecularModel) -> Result<Vec<[f32; 3]>> {
+pub fn run(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    cases: &[ProbeCase],
+    model: SpecularModel,
+) -> Result<Vec<[f32; 3]>> {
     if cases.is_empty() {
         return Ok(Vec::new());
     }
@@ -135,7 +140,8 @@ pub fn run(device: &wgpu::Device, queue: &wgpu::Queue, cases: &[ProbeCase], mode
     });
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("probe") });
     {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("probe pass"), timestamp_writes: None });
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("probe pass"), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
         pass.dispatch_workgroups((cases.len() as u32).div_ceil(64), 1, 1);

@@ -107,7 +107,14 @@ struct LightTerms {
     specular: DVec3,
 }
 
-fn light_terms(light: &ViewLight, l: DVec3, n: DVec3, v: DVec3, m: &SurfaceMaterial, model: SpecularModel) -> LightTerms {
+fn light_terms(
+    light: &ViewLight,
+    l: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    model: SpecularModel,
+) -> LightTerms {
     let n_dot_l = n.dot(l);
     let spec = specular_factor(n, l, v, n_dot_l, m.shininess, model);
     LightTerms {
@@ -270,11 +277,7 @@ pub struct ErrorStats {
     pub background_mismatch: usize,
 }
 
-pub fn compare(
-    reference: &ReferenceImage,
-    hdr: &crate::renderer::HdrImage,
-    background: DVec3,
-) -> ErrorStats {
+pub fn compare(reference: &ReferenceImage, hdr: &crate::renderer::HdrImage, background: DVec3) -> ErrorStats {
     let mut s = ErrorStats::default();
     for (i, (r, g)) in reference.pixels.iter().zip(&hdr.pixels).enumerate() {
         let gv = DVec3::new(g[0] as f64, g[1] as f64, g[2] as f64);

@@ -297,11 +297,18 @@ impl Renderer {
             )));
         }
         if tex.format().remove_srgb_suffix() != target.format.remove_srgb_suffix() {
-            return Err(Error::Target(format!("format {:?} given, but the view's texture is {:?}", target.format, tex.format())));
+            return Err(Error::Target(format!(
+                "format {:?} given, but the view's texture is {:?}",
+                target.format,
+                tex.format()
+            )));
         }
         let float_color = matches!(target.format.sample_type(None, None), Some(wgpu::TextureSampleType::Float { .. }));
         if target.format.is_depth_stencil_format() || !float_color {
-            return Err(Error::Target(format!("format {:?} is not a colour format tilelight can write", target.format)));
+            return Err(Error::Target(format!(
+                "format {:?} is not a colour format tilelight can write",
+                target.format
+            )));
         }
         Ok(())
     }
@@ -317,7 +324,9 @@ impl Renderer {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: HDR_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
         self.targets = Some(SizedTargets {
@@ -375,7 +384,9 @@ impl Renderer {
         match &self.geometry {
             None => return Err(Error::GeometryNotLoaded("call Renderer::load_scene first".into())),
             Some(g) if !g.matches(&scene.meshes) => {
-                return Err(Error::GeometryNotLoaded("the scene's meshes differ from those loaded: call load_scene again".into()))
+                return Err(Error::GeometryNotLoaded(
+                    "the scene's meshes differ from those loaded: call load_scene again".into(),
+                ))
             }
             _ => {}
         }
@@ -410,7 +421,8 @@ impl Renderer {
                 )));
             }
         }
-        let key = if self.settings.general_pipeline { LightingKey::general(self.settings.specular) } else { data.key() };
+        let key =
+            if self.settings.general_pipeline { LightingKey::general(self.settings.specular) } else { data.key() };
         let out_key = OutputKey { format: target.format };
         self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, key)? as u64;
         self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
@@ -431,7 +443,8 @@ impl Renderer {
         let groups = self.bind_groups.as_ref().expect("made");
         let geometry = self.geometry.as_ref().expect("loaded");
         let timer = self.timer.as_ref();
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight frame") });
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight frame") });
         self.gbuffer_pass.record(
             &mut encoder,
             &targets.gbuffer,

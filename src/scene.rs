@@ -202,10 +202,22 @@ impl Camera {
                 let a = near / (far - near);
                 let b = near * far / (far - near);
                 DMat4::from_cols_array(&[
-                    f / aspect, 0.0, 0.0, 0.0, //
-                    0.0, f, 0.0, 0.0, //
-                    0.0, 0.0, a, -1.0, //
-                    0.0, 0.0, b, 0.0,
+                    f / aspect,
+                    0.0,
+                    0.0,
+                    0.0, //
+                    0.0,
+                    f,
+                    0.0,
+                    0.0, //
+                    0.0,
+                    0.0,
+                    a,
+                    -1.0, //
+                    0.0,
+                    0.0,
+                    b,
+                    0.0,
                 ])
             }
             Projection::Orthographic { height, near, far } => {
@@ -368,7 +380,6 @@ impl Material {
         check_rgb(&object, "diffuse", self.diffuse)?;
         check_rgb(&object, "specular", self.specular)?;
         check_scalar(&object, "shininess", self.shininess)
-
     }
 }
 
@@ -491,7 +502,11 @@ impl Scene {
             }
             let det = inst.transform.determinant();
             if !(det.abs() > 0.0) || !det.is_finite() {
-                return Err(SceneError::invalid(&object, "transform", format!("must be invertible (determinant {det})")));
+                return Err(SceneError::invalid(
+                    &object,
+                    "transform",
+                    format!("must be invertible (determinant {det})"),
+                ));
             }
         }
         Ok(())

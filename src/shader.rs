@@ -46,12 +46,7 @@ pub fn compose(file: &str, defines: &[&str]) -> Result<String, Error> {
     Ok(out)
 }
 
-fn compose_into(
-    file: &str,
-    defines: &[&str],
-    out: &mut String,
-    included: &mut HashSet<String>,
-) -> Result<(), Error> {
+fn compose_into(file: &str, defines: &[&str], out: &mut String, included: &mut HashSet<String>) -> Result<(), Error> {
     let err = |line: usize, message: String| Error::Shader { file: format!("{file}:{line}"), message };
     let text = source(file).ok_or_else(|| Error::Shader { file: file.into(), message: "no such shader".into() })?;
     included.insert(file.to_string());

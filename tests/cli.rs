@@ -31,7 +31,9 @@ fn light_from_json(l: &Value) -> ViewLight {
         "spot" => ViewLightKind::Spot,
         k => panic!("kind {k}"),
     };
-    let att = l.get("attenuation").map(|a| Attenuation::new(a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap()));
+    let att = l
+        .get("attenuation")
+        .map(|a| Attenuation::new(a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap()));
     ViewLight {
         kind,
         source: l["index"].as_u64().unwrap() as usize,
@@ -108,11 +110,21 @@ fn render_writes_png_hdr_and_a_dump_that_recomputes_the_image() {
                 continue;
             }
             covered += 1;
-            let m = SurfaceMaterial { ka: rgb(&ka, x, y), kd: rgb(&kd, x, y), ks: rgb(&ks, x, y), shininess: shin.get_pixel(x, y)[0] as f64 };
+            let m = SurfaceMaterial {
+                ka: rgb(&ka, x, y),
+                kd: rgb(&kd, x, y),
+                ks: rgb(&ks, x, y),
+                shininess: shin.get_pixel(x, y)[0] as f64,
+            };
             let s = shade(ambient, &lights, rgb(&pos, x, y), rgb(&nrm, x, y), false, &m, SpecularModel::BlinnPhong);
             let err = (s.color - rgb(&radiance, x, y)).abs().max_element();
             worst = worst.max(err / s.bound);
-            assert!(err <= s.bound, "pixel ({x}, {y}): dump recomputes {:?}, EXR has {:?}", s.color, rgb(&radiance, x, y));
+            assert!(
+                err <= s.bound,
+                "pixel ({x}, {y}): dump recomputes {:?}, EXR has {:?}",
+                s.color,
+                rgb(&radiance, x, y)
+            );
         }
     }
     println!("{covered} sampled pixels recomputed from the dump, max error/bound {worst:.3}");
@@ -121,7 +133,8 @@ fn render_writes_png_hdr_and_a_dump_that_recomputes_the_image() {
 
 #[test]
 fn bad_arguments_are_clear_errors() {
-    let out = tilelight().args(["render", "--radius", "-1", "--scene", "stress", "--out", "/dev/null"]).output().unwrap();
+    let out =
+        tilelight().args(["render", "--radius", "-1", "--scene", "stress", "--out", "/dev/null"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--radius must be finite and > 0"));
     let out = tilelight().args(["render", "--scene", "nope", "--out", "x.png"]).output().unwrap();

@@ -152,7 +152,11 @@ fn hard_cone_edge_is_a_step() {
     let mut narrow = spot;
     narrow.cos_inner = 1.0;
     narrow.cos_outer = 1e-4f64.cos();
-    probe_all("cone 90°", &[case(outside, n, wide.clone(), 8.0), case(inside, n, wide, 8.0)], SpecularModel::BlinnPhong);
+    probe_all(
+        "cone 90°",
+        &[case(outside, n, wide.clone(), 8.0), case(inside, n, wide, 8.0)],
+        SpecularModel::BlinnPhong,
+    );
     probe_all(
         "cone ~0°",
         &[case(DVec3::new(0.0, 0.0, -3.0), n, narrow.clone(), 8.0), case(inside, n, narrow, 8.0)],
@@ -188,9 +192,23 @@ fn degenerate_frames_are_finite_and_match() {
     let (w, h) = (96, 54);
     // A point light lying on the floor, and one behind the camera.
     let mut scene = builtin::lab();
-    scene.lights.push(Light::point("on floor", DVec3::new(0.5, 0.0, 4.0), DVec3::splat(2.0), Attenuation::new(1.0, 0.5, 0.5)));
-    scene.lights.push(Light::point("behind", DVec3::new(0.0, 7.0, 14.0), DVec3::splat(1.0), Attenuation::new(1.0, 0.1, 0.01)));
-    assert_matches("light on the floor / behind the camera", &render(&scene, settings, w, h), w as usize * h as usize / 2);
+    scene.lights.push(Light::point(
+        "on floor",
+        DVec3::new(0.5, 0.0, 4.0),
+        DVec3::splat(2.0),
+        Attenuation::new(1.0, 0.5, 0.5),
+    ));
+    scene.lights.push(Light::point(
+        "behind",
+        DVec3::new(0.0, 7.0, 14.0),
+        DVec3::splat(1.0),
+        Attenuation::new(1.0, 0.1, 0.01),
+    ));
+    assert_matches(
+        "light on the floor / behind the camera",
+        &render(&scene, settings, w, h),
+        w as usize * h as usize / 2,
+    );
     // No attenuation anywhere.
     let mut scene = builtin::lab();
     for l in &mut scene.lights {

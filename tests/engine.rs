@@ -120,10 +120,17 @@ fn specialized_pipelines_equal_the_general_one() {
     points.lights.retain(|l| l.kind_name() == "point");
     let mut local = full.clone();
     local.lights.retain(|l| l.kind_name() != "directional");
-    for (name, scene) in [("none", none), ("directional", dir_only), ("points", points), ("local", local), ("all", full)] {
+    for (name, scene) in
+        [("none", none), ("directional", dir_only), ("points", points), ("local", local), ("all", full)]
+    {
         let mut hdrs = Vec::new();
         for general in [false, true] {
-            let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings { general_pipeline: general, ..Default::default() }).unwrap();
+            let mut r = Renderer::new(
+                &ctx.device,
+                &ctx.queue,
+                RenderSettings { general_pipeline: general, ..Default::default() },
+            )
+            .unwrap();
             r.load_scene(&scene).unwrap();
             let t = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
             let info = r.render(&scene, &t.target()).unwrap();
@@ -192,7 +199,12 @@ fn errors_not_panics() {
     // A view without RENDER_ATTACHMENT usage.
     let tex = texture(wgpu::TextureFormat::Rgba8UnormSrgb, wgpu::TextureUsages::TEXTURE_BINDING);
     let view = tex.create_view(&Default::default());
-    let e = r.render(&scene, &RenderTarget { view: &view, format: wgpu::TextureFormat::Rgba8UnormSrgb, width: 32, height: 18 }).unwrap_err();
+    let e = r
+        .render(
+            &scene,
+            &RenderTarget { view: &view, format: wgpu::TextureFormat::Rgba8UnormSrgb, width: 32, height: 18 },
+        )
+        .unwrap_err();
     assert!(matches!(e, Error::Gpu { .. }), "{e}");
     // Zero size and integer formats are refused before any GPU work.
     let e = r.render(&scene, &RenderTarget { view: &t.view, format: t.format, width: 0, height: 18 }).unwrap_err();

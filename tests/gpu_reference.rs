@@ -50,9 +50,23 @@ fn random_scene(seed: u64) -> Scene {
             1 => {
                 let inner = rand3(0.0, 1.2).x;
                 let outer = inner + rand3(0.0, 0.3).y;
-                Light::spot(&format!("s{i}"), pos + DVec3::Y * 3.0, rand3(-1.0, 1.0) - DVec3::Y, colour, att, inner, outer)
+                Light::spot(
+                    &format!("s{i}"),
+                    pos + DVec3::Y * 3.0,
+                    rand3(-1.0, 1.0) - DVec3::Y,
+                    colour,
+                    att,
+                    inner,
+                    outer,
+                )
             }
-            _ => Light::directional(&format!("d{i}"), rand3(-1.0, 1.0) - DVec3::Y * 0.5, colour * 0.05, colour * 0.2, colour * 0.2),
+            _ => Light::directional(
+                &format!("d{i}"),
+                rand3(-1.0, 1.0) - DVec3::Y * 0.5,
+                colour * 0.05,
+                colour * 0.2,
+                colour * 0.2,
+            ),
         };
         l.ambient = rand3(0.0, 0.05);
         l.on = i % 7 != 3;

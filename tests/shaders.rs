@@ -10,7 +10,8 @@ use tilelight::shader::{compose, ENTRY_FILES, SOURCES};
 
 fn parse_and_validate(label: &str, src: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(src)));
-    let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
+    let mut validator =
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
     if let Err(e) = validator.validate(&module) {
         panic!("{label}: {}", e.emit_to_string(src));
     }
@@ -22,7 +23,8 @@ fn every_variant_validates() {
     let mut count = 0;
     for (file, defines) in ENTRY_FILES {
         for mask in 0..(1u32 << defines.len()) {
-            let set: Vec<&str> = defines.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| *d).collect();
+            let set: Vec<&str> =
+                defines.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| *d).collect();
             let label = format!("{file} {set:?}");
             let src = compose(file, &set).unwrap_or_else(|e| panic!("{label}: {e}"));
             parse_and_validate(&label, &src);
@@ -91,9 +93,20 @@ fn rust_layouts() -> Vec<Layout> {
         };
     }
     vec![
-        layout!("Frame", GpuFrame, [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, _pad0, _pad1, _pad2]),
+        layout!(
+            "Frame",
+            GpuFrame,
+            [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, _pad0, _pad1, _pad2]
+        ),
         layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1]),
-        layout!("Light", GpuLight, [position, kind, to_light, inv_range, ambient, c0, diffuse, c1, specular, c2, cos_inner, cos_outer, source, _pad0]),
+        layout!(
+            "Light",
+            GpuLight,
+            [
+                position, kind, to_light, inv_range, ambient, c0, diffuse, c1, specular, c2, cos_inner, cos_outer,
+                source, _pad0
+            ]
+        ),
         layout!("Instance", GpuInstance, [model_view, normal_matrix, material, _pad0, _pad1, _pad2]),
         layout!("ProbeCase", GpuProbeCase, [p, ortho, n, _pad0, light, material]),
     ]
@@ -133,7 +146,8 @@ fn rust_constants_match_wgsl() {
     ] {
         let line = src.lines().find(|l| l.starts_with(&format!("const {name}:"))).unwrap_or_else(|| panic!("{name}"));
         let lit = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').trim_end_matches('u');
-        let parsed = if let Some(hex) = lit.strip_prefix("0x") { u32::from_str_radix(hex, 16) } else { lit.parse() }.unwrap();
+        let parsed =
+            if let Some(hex) = lit.strip_prefix("0x") { u32::from_str_radix(hex, 16) } else { lit.parse() }.unwrap();
         assert_eq!(parsed, value, "{name}");
     }
 }

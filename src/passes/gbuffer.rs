@@ -18,7 +18,14 @@ pub struct GBufferTargets {
     pub depth_view: wgpu::TextureView,
 }
 
-fn target(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat, w: u32, h: u32, usage: wgpu::TextureUsages) -> wgpu::Texture {
+fn target(
+    device: &wgpu::Device,
+    label: &str,
+    format: wgpu::TextureFormat,
+    w: u32,
+    h: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
@@ -126,7 +133,10 @@ impl GBufferPass {
                     view: &targets.position_view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
                 }),
                 Some(wgpu::RenderPassColorAttachment {
                     view: &targets.normal_view,
