@@ -1,9 +1,13 @@
-// Lighting (compute): every light at every pixel (brute force), attenuated Blinn-Phong accumulated in f32 into the HDR target.
+// Lighting (compute): attenuated Blinn-Phong per pixel, accumulated in f32 into the HDR target — every light (brute force) or the pixel's tile list (tiled).
 //
 // Reads the G-buffer (view-space position bits; normal bits + material index),
-// adds I_a⊙K_a, then each directional light, then each point/spot light in
-// ascending index order, so the same frame is bit-identical every time.
-// Defines: HAS_DIRECTIONAL, HAS_LOCAL, HAS_SPOT, PHONG (see src/shader.rs).
+// adds I_a⊙K_a, then each directional light, then the point/spot lights in
+// ascending index order (all of them, or the tile's list, which binning keeps
+// ascending), so the same frame is bit-identical every time.
+// Defines: HAS_DIRECTIONAL, HAS_LOCAL, HAS_SPOT, PHONG (see src/shader.rs);
+// TILED — loop over tile_lists (bin_fine.wgsl's [offsets | entries]) instead
+// of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
+// (the previous batch's image, ambient and directional lights already in it).
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
@@ -15,6 +19,8 @@
 @group(0) @binding(4) var gb_position: texture_2d<u32>;
 @group(0) @binding(5) var gb_normal: texture_2d<u32>;
 @group(0) @binding(6) var hdr_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
+@group(0) @binding(8) var hdr_prev: texture_2d<f32>;
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -32,16 +38,31 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let mat = materials[nm.w];
     let v = view_vector(p, frame.ortho != 0u);
 
+#if ACCUMULATE
+    var color = textureLoad(hdr_prev, px, 0).xyz;
+#else
     var color = frame.ambient * mat.ka;
 #if HAS_DIRECTIONAL
     for (var i = 0u; i < frame.n_dir; i++) {
         color += shade_directional(dir_lights[i], n, v, mat);
     }
 #endif
+#endif
 #if HAS_LOCAL
+#if TILED
+    let tile = gid.xy / frame.tile_size;
+    let t = tile.y * frame.tiles_x + tile.x;
+    let header = frame.tiles_x * frame.tiles_y + 1u;
+    // A list cut short by an overflow is never shown: the renderer redoes that frame.
+    let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
+    for (var k = header + tile_lists[t]; k < end; k++) {
+        color += shade_local(local_lights[tile_lists[k]], p, n, v, mat);
+    }
+#else
     for (var i = 0u; i < frame.n_local; i++) {
         color += shade_local(local_lights[i], p, n, v, mat);
     }
+#endif
 #endif
     textureStore(hdr_out, px, vec4<f32>(color, 1.0));
 }

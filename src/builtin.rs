@@ -287,3 +287,81 @@ pub fn stress(p: StressParams) -> Scene {
         },
     }
 }
+
+/// Parameters of the `sphere` scene.
+#[derive(Clone, Copy, Debug)]
+pub struct SphereParams {
+    pub lights: usize,
+    pub seed: u64,
+    /// Which frame of the camera's turn to show (0 = looking down −Z).
+    pub frame: u64,
+}
+
+impl Default for SphereParams {
+    fn default() -> Self {
+        SphereParams { lights: 100_000, seed: 1, frame: 0 }
+    }
+}
+
+/// Sphere radius of the `sphere` scene; the lights sit 0.1 inside it.
+pub const SPHERE_RADIUS: f64 = 50.0;
+
+/// Bevy's `many_lights` stress test (examples/stress_tests/many_lights.rs),
+/// rebuilt: the camera at the origin inside an inward-facing white matte
+/// sphere of radius 50, N point lights of range 0.3 on a Fibonacci spiral
+/// (Bevy's ε = 0.36 lattice) at radius 49.9, a pink 5-unit cube at (0, 50, 0),
+/// a 45° vertical field of view. The camera turns about Z then X by
+/// 0.15 rad/s per frame as Bevy's does, at 60 frames per second.
+pub fn sphere_lights(p: SphereParams) -> Scene {
+    let mut rng = Rng::new(p.seed);
+    let rgb = DVec3::new;
+    let golden_ratio = 0.5 * (1.0 + 5f64.sqrt());
+    const EPSILON: f64 = 0.36;
+    let n = p.lights;
+    let lights = (0..n)
+        .map(|i| {
+            let theta = std::f64::consts::TAU * (i as f64 / golden_ratio);
+            let denom = (n as f64 - 1.0 + 2.0 * EPSILON).max(1e-9);
+            let phi = (1.0 - 2.0 * (i as f64 + EPSILON) / denom).clamp(-1.0, 1.0).acos();
+            let (st, ct) = theta.sin_cos();
+            let (sp, cp) = phi.sin_cos();
+            let pos = rgb(ct * sp, st * sp, cp) * (SPHERE_RADIUS - 0.1);
+            // HSL(h, 1, 0.5) is the pure hue.
+            let color = hue(rng.f64());
+            let mut l = Light::point(&format!("light {i}"), pos, color, Attenuation::new(1.0, 0.0, 0.0));
+            l.ambient = DVec3::ZERO;
+            l.with_range(Some(0.3))
+        })
+        .collect();
+    // Deep pink (255, 20, 147) in linear RGB.
+    let pink = rgb(1.0, 0.0070, 0.2918);
+    let materials = vec![
+        Material::new("white matte", rgb(1.0, 1.0, 1.0), rgb(0.0, 0.0, 0.0), 1.0),
+        Material::new("deep pink", pink, rgb(0.2, 0.2, 0.2), 16.0),
+    ];
+    let instances = vec![
+        Instance { mesh: SPHERE, material: 0, transform: place(DVec3::ZERO, DVec3::splat(SPHERE_RADIUS)) },
+        Instance { mesh: CUBE, material: 1, transform: place(rgb(0.0, SPHERE_RADIUS, 0.0), DVec3::splat(5.0)) },
+    ];
+    let delta = 0.15 / 60.0;
+    let step = DQuat::from_rotation_x(delta) * DQuat::from_rotation_z(delta);
+    let mut rot = DQuat::IDENTITY;
+    for _ in 0..p.frame {
+        rot = (step * rot).normalize();
+    }
+    Scene {
+        // Faces within 0.03 of the radius (128 × 64 cells): the lights at 49.9 stay in front of them.
+        meshes: vec![plane(), cube(), sphere(128, 64)],
+        materials,
+        instances,
+        lights,
+        ambient: rgb(0.02, 0.02, 0.02),
+        background: rgb(0.0, 0.0, 0.0),
+        camera: Camera {
+            eye: DVec3::ZERO,
+            target: rot * rgb(0.0, 0.0, -1.0),
+            up: rot * DVec3::Y,
+            projection: Projection::Perspective { fovy: 45f64.to_radians(), near: 0.1, far: 200.0 },
+        },
+    }
+}

@@ -48,6 +48,9 @@ pub enum Error {
     /// Writing an output file failed.
     #[error("writing {path}: {message}")]
     Output { path: String, message: String },
+    /// A render setting is out of range (tile size, cutoff, exposure).
+    #[error("invalid render setting {0}")]
+    Settings(String),
     /// `render` was called before `load_scene`, or with other meshes than were loaded.
     #[error("scene geometry is not loaded: {0}")]
     GeometryNotLoaded(String),

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use serde_json::{json, Value};
 
+use crate::binning::{LightRadii, TileLists};
 use crate::error::{Error, Result};
 use crate::frame::{ViewLight, ViewLightKind, ViewLights};
 use crate::renderer::{GBufferImage, HdrImage};
@@ -82,8 +83,23 @@ fn light_json(l: &ViewLight, scene: &Scene) -> Value {
     o
 }
 
+/// What a tiled frame adds to the dump: its lists, the radii binning used, and its cutoff.
+pub struct TiledDump<'a> {
+    pub lists: &'a TileLists,
+    /// One per point/spot light, in `ViewLights::local` order.
+    pub radii: &'a [LightRadii],
+    pub cutoff: f64,
+}
+
 /// Everything but the pixels: lights in view space, camera, materials, settings.
-pub fn dump_json(scene: &Scene, lights: &ViewLights, settings: &RenderSettings, width: u32, height: u32) -> Value {
+pub fn dump_json(
+    scene: &Scene,
+    lights: &ViewLights,
+    settings: &RenderSettings,
+    width: u32,
+    height: u32,
+    tiled: Option<&TiledDump>,
+) -> Value {
     let cam = &scene.camera;
     let aspect = width as f64 / height as f64;
     let projection = match cam.projection {
@@ -102,7 +118,16 @@ pub fn dump_json(scene: &Scene, lights: &ViewLights, settings: &RenderSettings, 
             json!({"index": i, "name": m.name, "ka": v3(m.ka()), "kd": v3(m.diffuse), "ks": v3(m.specular), "shininess": m.shininess})
         })
         .collect();
-    json!({
+    let mut light_values: Vec<Value> =
+        lights.directional.iter().chain(lights.local.iter()).map(|l| light_json(l, scene)).collect();
+    if let Some(t) = tiled {
+        for (v, r) in light_values[lights.directional.len()..].iter_mut().zip(t.radii) {
+            // null: infinite; negative radii (never above ε) are 0: no pixel lies within them.
+            let radius = if r.radius.is_infinite() { Value::Null } else { json!(r.radius.max(0.0)) };
+            v.as_object_mut().expect("object").insert("radius".into(), radius);
+        }
+    }
+    let mut out = json!({
         "format": "tilelight-dump",
         "version": 1,
         "width": width,
@@ -128,9 +153,23 @@ pub fn dump_json(scene: &Scene, lights: &ViewLights, settings: &RenderSettings, 
             },
         },
         "materials": materials,
-        "lights": lights.directional.iter().chain(lights.local.iter()).map(|l| light_json(l, scene)).collect::<Vec<_>>(),
+        "lights": light_values,
         "lights_off": scene.lights.iter().enumerate().filter(|(_, l)| !l.on).map(|(i, _)| i).collect::<Vec<_>>(),
-    })
+        "lighting": if tiled.is_some() { "tiled" } else { "brute" },
+    });
+    if let Some(t) = tiled {
+        let m = out.as_object_mut().expect("object");
+        m.insert("tile_size".into(), json!(t.lists.grid.tile_size));
+        m.insert("tiles_x".into(), json!(t.lists.grid.tiles_x));
+        m.insert("tiles_y".into(), json!(t.lists.grid.tiles_y));
+        m.insert("cutoff".into(), json!(t.cutoff));
+    }
+    out
+}
+
+fn write_u32s(path: &Path, values: impl Iterator<Item = u32>) -> Result<()> {
+    let bytes: Vec<u8> = values.flat_map(u32::to_le_bytes).collect();
+    std::fs::write(path, bytes).map_err(|e| out_err(path, e))
 }
 
 /// Writes the dump into `dir` (created if missing); returns the files written.
@@ -140,6 +179,7 @@ pub fn write_dump(
     lights: &ViewLights,
     settings: &RenderSettings,
     gbuffer: &GBufferImage,
+    tiled: Option<&TiledDump>,
 ) -> Result<Vec<std::path::PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| out_err(dir, e))?;
     let (w, h) = (gbuffer.width, gbuffer.height);
@@ -182,9 +222,15 @@ pub fn write_dump(
     write_exr_rgb(&file("kd.exr"), w, h, kd)?;
     write_exr_rgb(&file("ks.exr"), w, h, ks)?;
     write_exr_rgb(&file("shininess.exr"), w, h, shin)?;
+    if let Some(t) = tiled {
+        // The lists index the frame's point/spot lights; scene.json lists directional lights first.
+        let n_dir = lights.directional.len() as u32;
+        write_u32s(&file("tile_offsets.bin"), t.lists.offsets.iter().copied())?;
+        write_u32s(&file("tile_lights.bin"), t.lists.entries.iter().map(|i| i + n_dir))?;
+    }
     let json_path = file("scene.json");
-    let text =
-        serde_json::to_string_pretty(&dump_json(scene, lights, settings, w, h)).map_err(|e| out_err(&json_path, e))?;
+    let text = serde_json::to_string_pretty(&dump_json(scene, lights, settings, w, h, tiled))
+        .map_err(|e| out_err(&json_path, e))?;
     std::fs::write(&json_path, text).map_err(|e| out_err(&json_path, e))?;
     Ok(written)
 }

@@ -4,6 +4,7 @@
 
 use glam::{DMat3, DMat4, DVec3};
 
+use crate::binning::{cull_light, influence_radius, LightRadii, LightingMode, TileGrid};
 use crate::gpu::types::*;
 use crate::scene::{Attenuation, LightKind, Scene};
 use crate::settings::RenderSettings;
@@ -149,6 +150,11 @@ pub struct FrameData {
     pub local_lights: Vec<GpuLight>,
     pub key: Option<LightingKey>,
     pub view_lights: ViewLights,
+    /// Influence radii and culling records of `local_lights` (tiled frames only).
+    pub radii: Vec<LightRadii>,
+    pub cull_lights: Vec<GpuCullLight>,
+    /// The camera's near-plane distance (binning clips light spheres by it).
+    pub near: f32,
 }
 
 impl FrameData {
@@ -159,6 +165,10 @@ impl FrameData {
         let aspect = width as f64 / height as f64;
         let proj = scene.camera.projection_matrix(aspect);
         self.view_lights.rebuild(scene, &view);
+        self.near = match scene.camera.projection {
+            crate::scene::Projection::Perspective { near, .. }
+            | crate::scene::Projection::Orthographic { near, .. } => near as f32,
+        };
         self.materials.clear();
         self.materials.extend(scene.materials.iter().map(|m| GpuMaterial {
             ka: f3(m.ka()),
@@ -184,12 +194,23 @@ impl FrameData {
         self.dir_lights.extend(self.view_lights.directional.iter().map(ViewLight::to_gpu));
         self.local_lights.clear();
         self.local_lights.extend(self.view_lights.local.iter().map(ViewLight::to_gpu));
+        let tiled = settings.lighting == LightingMode::Tiled && !self.local_lights.is_empty();
+        self.radii.clear();
+        self.cull_lights.clear();
+        if tiled {
+            let cutoff = settings.cutoff;
+            self.radii.extend(self.view_lights.local.iter().map(|l| influence_radius(l, cutoff)));
+            self.cull_lights.extend(self.view_lights.local.iter().zip(&self.radii).map(|(l, r)| cull_light(l, *r)));
+        }
         self.key = Some(LightingKey {
             has_directional: !self.dir_lights.is_empty(),
             has_local: !self.local_lights.is_empty(),
             has_spot: self.view_lights.has_spot(),
             specular: settings.specular,
+            tiled,
+            accumulate: false,
         });
+        let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
         self.frame = GpuFrame {
             proj: proj.as_mat4().to_cols_array_2d(),
             ambient: f3(scene.ambient),
@@ -200,7 +221,9 @@ impl FrameData {
             n_local: self.local_lights.len() as u32,
             exposure: settings.exposure_ev.exp2() as f32,
             tonemap: settings.tonemap as u32,
-            ..Default::default()
+            tile_size: grid.map_or(0, |g| g.tile_size),
+            tiles_x: grid.map_or(0, |g| g.tiles_x),
+            tiles_y: grid.map_or(0, |g| g.tiles_y),
         };
     }
 

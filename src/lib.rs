@@ -10,6 +10,7 @@
 //! Use it as an engine module with your own device ([`Renderer`]), or
 //! headless through [`gpu::context::GpuContext`] and [`headless::Offscreen`].
 
+pub mod binning;
 pub mod builtin;
 pub mod error;
 pub mod export;
@@ -17,6 +18,7 @@ pub mod frame;
 pub mod geometry;
 pub mod gpu;
 pub mod headless;
+pub mod heatmap;
 pub mod passes;
 pub mod probe;
 pub mod reference;
@@ -26,6 +28,7 @@ pub mod settings;
 pub mod shader;
 pub mod tonemap;
 
+pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
 pub use renderer::{FrameInfo, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};

@@ -7,7 +7,9 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use tilelight::builtin::{self, StressParams};
+use tilelight::binning::{LightingMode, DEFAULT_CUTOFF};
+use tilelight::builtin::{self, SphereParams, StressParams};
+use tilelight::export::TiledDump;
 use tilelight::gpu::context::{describe, list_adapters};
 use tilelight::headless::Offscreen;
 use tilelight::{export, AdapterRequest, GpuContext, RenderSettings, Renderer, SpecularModel, Tonemap};
@@ -29,6 +31,14 @@ struct Cli {
 enum SceneName {
     Lab,
     Stress,
+    /// Bevy's many_lights layout: 100,000 point lights inside a sphere.
+    Sphere,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LightingArg {
+    Tiled,
+    Brute,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -52,10 +62,10 @@ enum Command {
     Render {
         #[arg(long, value_enum, default_value = "lab")]
         scene: SceneName,
-        /// Number of point and spot lights (stress scene).
-        #[arg(long, default_value_t = 1024)]
-        lights: usize,
-        /// RNG seed (stress scene).
+        /// Number of point and spot lights (stress: default 1024; sphere: default 100000).
+        #[arg(long)]
+        lights: Option<usize>,
+        /// RNG seed (stress and sphere scenes).
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Range of each light in scene units (stress scene).
@@ -72,6 +82,21 @@ enum Command {
         tonemap: TonemapArg,
         #[arg(long, value_enum, default_value = "blinn-phong")]
         specular: SpecularArg,
+        /// Tiled light lists, or every light at every pixel (the ground truth).
+        #[arg(long, value_enum, default_value = "tiled")]
+        lighting: LightingArg,
+        /// Tile side in pixels: 8, 16 or 32.
+        #[arg(long, default_value_t = 16)]
+        tile: u32,
+        /// The cutoff ε: a light is binned only where it can add more than ε (0 = no cutoff).
+        #[arg(long, default_value_t = DEFAULT_CUTOFF)]
+        cutoff: f64,
+        /// Which frame of the sphere scene's camera turn to render.
+        #[arg(long, default_value_t = 0)]
+        frame: u64,
+        /// Lights per tile as a PNG heatmap with a colour scale (tiled frames).
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
         /// The tonemapped sRGB PNG.
         #[arg(long)]
         out: PathBuf,
@@ -89,7 +114,25 @@ fn main() -> Result<()> {
     let request = AdapterRequest { backend: cli.backend, adapter: cli.adapter }.or_env();
     match cli.command {
         Command::Info => info(&request),
-        Command::Render { scene, lights, seed, radius, width, height, exposure, tonemap, specular, out, hdr, dump } => {
+        Command::Render {
+            scene,
+            lights,
+            seed,
+            radius,
+            width,
+            height,
+            exposure,
+            tonemap,
+            specular,
+            lighting,
+            tile,
+            cutoff,
+            frame,
+            heatmap,
+            out,
+            hdr,
+            dump,
+        } => {
             if !exposure.is_finite() {
                 bail!("--exposure must be finite, got {exposure}");
             }
@@ -107,13 +150,26 @@ fn main() -> Result<()> {
                     SpecularArg::BlinnPhong => SpecularModel::BlinnPhong,
                     SpecularArg::Phong => SpecularModel::Phong,
                 },
+                lighting: match lighting {
+                    LightingArg::Tiled => LightingMode::Tiled,
+                    LightingArg::Brute => LightingMode::BruteForce,
+                },
+                tile_size: tile,
+                cutoff,
                 ..Default::default()
             };
+            settings.validate().context("bad render options")?;
             let scene = match scene {
                 SceneName::Lab => builtin::lab(),
-                SceneName::Stress => builtin::stress(StressParams { lights, seed, radius, ..Default::default() }),
+                SceneName::Stress => {
+                    builtin::stress(StressParams { lights: lights.unwrap_or(1024), seed, radius, ..Default::default() })
+                }
+                SceneName::Sphere => {
+                    builtin::sphere_lights(SphereParams { lights: lights.unwrap_or(100_000), seed, frame })
+                }
             };
-            render(&request, &scene, settings, width, height, &out, hdr.as_deref(), dump.as_deref())
+            let files = Outputs { png: &out, hdr: hdr.as_deref(), dump: dump.as_deref(), heatmap: heatmap.as_deref() };
+            render(&request, &scene, settings, width, height, &files)
         }
     }
 }
@@ -153,19 +209,25 @@ fn info(request: &AdapterRequest) -> Result<()> {
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The files a render writes.
+struct Outputs<'a> {
+    png: &'a std::path::Path,
+    hdr: Option<&'a std::path::Path>,
+    dump: Option<&'a std::path::Path>,
+    heatmap: Option<&'a std::path::Path>,
+}
+
 fn render(
     request: &AdapterRequest,
     scene: &tilelight::Scene,
     settings: RenderSettings,
     width: u32,
     height: u32,
-    out: &std::path::Path,
-    hdr: Option<&std::path::Path>,
-    dump: Option<&std::path::Path>,
+    files: &Outputs,
 ) -> Result<()> {
+    let (out, hdr, dump) = (files.png, files.hdr, files.dump);
     scene.validate().context("the scene is invalid")?;
-    let steps = 3 + hdr.is_some() as u64 + dump.is_some() as u64;
+    let steps = 3 + hdr.is_some() as u64 + dump.is_some() as u64 + files.heatmap.is_some() as u64;
     let bar = ProgressBar::new(steps).with_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")?);
     bar.set_message("opening the GPU");
     let ctx = GpuContext::new(request)?;
@@ -187,22 +249,66 @@ fn render(
         export::write_hdr_exr(path, &renderer.read_hdr()?)?;
         bar.inc(1);
     }
+    let lists = match info.grid {
+        Some(_) if info.batches == 1 => Some(renderer.read_tile_lists()?),
+        _ => None,
+    };
     if let Some(dir) = dump {
         bar.set_message(format!("writing the dump to {}", dir.display()));
         let gb = renderer.read_gbuffer()?;
-        export::write_dump(dir, scene, renderer.last_view_lights(), &renderer.settings, &gb)?;
+        if info.grid.is_some() && lists.is_none() {
+            eprintln!("note: the frame ran in {} batches of lights; the dump holds no tile lists", info.batches);
+        }
+        let tiled =
+            lists.as_ref().map(|l| TiledDump { lists: l, radii: renderer.last_radii(), cutoff: settings.cutoff });
+        export::write_dump(dir, scene, renderer.last_view_lights(), &renderer.settings, &gb, tiled.as_ref())?;
+        bar.inc(1);
+    }
+    if let Some(path) = files.heatmap {
+        bar.set_message(format!("writing {}", path.display()));
+        match &lists {
+            Some(l) => export::write_png(path, &tilelight::heatmap::heatmap(l, &png))?,
+            None => eprintln!(
+                "note: no heatmap: the frame was not tiled (brute force, no point/spot lights, or several batches)"
+            ),
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
     println!("adapter: {}", ctx.adapter_name());
     println!(
-        "rendered {width}×{height}: {} directional + {} point/spot lights, variant {:?}",
-        info.directional_lights, info.local_lights, info.key
+        "rendered {width}×{height}: {} directional + {} point/spot lights, {} lighting, variant {:?}",
+        info.directional_lights,
+        info.local_lights,
+        info.lighting.name(),
+        info.key
     );
+    if let Some(g) = info.grid {
+        println!(
+            "tiled: {}×{} tiles of {} px (coarse {} px), cutoff {}, {} batch(es), {} list entries ({} coarse){}",
+            g.tiles_x,
+            g.tiles_y,
+            g.tile_size,
+            g.coarse_size,
+            settings.cutoff,
+            info.batches,
+            info.list_entries,
+            info.coarse_entries,
+            if info.redone > 0 { format!(", redone {}× after a list overflow", info.redone) } else { String::new() }
+        );
+        if let Some(l) = &lists {
+            let (mean, max) = l.lights_per_tile();
+            println!(
+                "lights per tile (tiles with geometry): mean {mean:.2}, max {max}; light-pixel pairs evaluated: {}",
+                l.pairs_evaluated()
+            );
+        }
+    }
     match renderer.read_pass_times()? {
         Some(t) => println!(
-            "GPU time: G-buffer {:.3} ms, lighting {:.3} ms, output {:.3} ms (first frame, includes warm-up)",
-            t.gbuffer_ms, t.lighting_ms, t.output_ms
+            "GPU time: G-buffer {:.3} ms, tile bounds {:.3} ms, binning {:.3} ms, lighting {:.3} ms, output {:.3} ms \
+             (first frame, includes warm-up)",
+            t.gbuffer_ms, t.bounds_ms, t.binning_ms, t.lighting_ms, t.output_ms
         ),
         None => println!("GPU time: not measured (the adapter has no TIMESTAMP_QUERY)"),
     }
@@ -213,6 +319,9 @@ fn render(
     }
     if let Some(d) = dump {
         println!("wrote the dump to {}", d.display());
+    }
+    if let (Some(p), Some(_)) = (files.heatmap, &lists) {
+        println!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -235,13 +235,32 @@ pub struct ReferenceImage {
     pub pixels: Vec<Option<Shaded>>,
 }
 
-/// Shades every covered pixel of `gbuffer` in f64.
+/// What a cutoff ε may take from a pixel: ε · max(K_a + K_d + K_s) for each
+/// point/spot light whose influence (DESIGN.md) does not reach p, so binning
+/// may leave it out (the light's term there is at most that much).
+pub fn cutoff_allowance(lights: &[crate::binning::ExactLight], p: DVec3, m: &SurfaceMaterial, cutoff: f64) -> f64 {
+    if cutoff <= 0.0 {
+        return 0.0;
+    }
+    let k = (m.ka + m.kd + m.ks).max_element();
+    lights.iter().filter(|l| !l.reaches(p)).count() as f64 * cutoff * k
+}
+
+/// Shades every covered pixel of `gbuffer` in f64. With `cutoff` > 0 (a
+/// tiled frame) each pixel's bound also allows what the cutoff may take
+/// ([`cutoff_allowance`]); the reference colour is always the whole model.
 pub fn shade_gbuffer(
     scene: &crate::scene::Scene,
     lights: &ViewLights,
     model: SpecularModel,
     gbuffer: &crate::renderer::GBufferImage,
+    cutoff: f64,
 ) -> ReferenceImage {
+    let exact: Vec<crate::binning::ExactLight> = if cutoff > 0.0 {
+        lights.local.iter().map(|l| crate::binning::ExactLight::from_view(l, cutoff)).collect()
+    } else {
+        Vec::new()
+    };
     let ortho = scene.camera.is_orthographic();
     let n = (gbuffer.width * gbuffer.height) as usize;
     let mut pixels = Vec::with_capacity(n);
@@ -252,7 +271,9 @@ pub fn shade_gbuffer(
                 let mat = SurfaceMaterial { ka: m.ka(), kd: m.diffuse, ks: m.specular, shininess: m.shininess };
                 let p = glam::Vec3::from(gbuffer.position(i)).as_dvec3();
                 let nn = glam::Vec3::from(gbuffer.normal(i)).as_dvec3();
-                pixels.push(Some(shade(scene.ambient, lights, p, nn, ortho, &mat, model)));
+                let mut shaded = shade(scene.ambient, lights, p, nn, ortho, &mat, model);
+                shaded.bound += cutoff_allowance(&exact, p, &mat, cutoff);
+                pixels.push(Some(shaded));
             }
             None => pixels.push(None),
         }

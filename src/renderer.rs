@@ -10,23 +10,38 @@
 //! }
 //! ```
 //!
+//! A frame: G-buffer; then, for a tiled frame with point or spot lights, tile
+//! bounds and, per batch of lights, binning and tiled lighting; otherwise one
+//! brute-force lighting pass; then the output pass. After a tiled frame the
+//! renderer reads back the list totals (a few bytes): a frame whose lists
+//! outgrew their buffers is redone with larger ones, so nothing is ever
+//! dropped, and lists that would pass the storage-binding limit make the
+//! lights go in batches that accumulate into the same HDR image.
+//!
 //! Pipelines are compiled on first use of a key and cached; buffers grow only
 //! when a frame needs more room; G-buffer and HDR textures are remade only
 //! when the target size changes. Every wgpu call a frame makes runs inside
 //! error scopes, so a validation failure comes back as [`Error::Gpu`] rather
 //! than a panic in the host.
 
+use crate::binning::{LightingMode, TileGrid, TileLists};
 use crate::error::{Error, Result};
 use crate::frame::{FrameData, ViewLights};
 use crate::geometry::Geometry;
-use crate::gpu::readback::{map_read, read_texture};
+use crate::gpu::buffer::GrowBuffer;
+use crate::gpu::readback::{map_read, read_buffer, read_texture};
+use crate::gpu::tiles::{TileBuffers, TileNeeds, TOTALS_PER_BATCH};
+pub use crate::gpu::timer::PassTimes;
+use crate::gpu::timer::{PassKind, Timer};
 use crate::gpu::types::*;
+use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::{GBufferPass, GBufferTargets};
-use crate::passes::lighting::{LightingPass, HDR_FORMAT};
+use crate::passes::lighting::{LightingPass, LightingResources, HDR_FORMAT};
 use crate::passes::output::OutputPass;
+use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
-use crate::shader::{LightingKey, OutputKey};
+use crate::shader::{BinningKey, LightingKey, OutputKey};
 
 /// The host's view and what it is.
 pub struct RenderTarget<'a> {
@@ -45,122 +60,14 @@ impl<'a> RenderTarget<'a> {
     }
 }
 
-/// A storage buffer that grows (doubling, capped at the device's binding
-/// limit so the whole buffer stays bindable) when a frame needs more room.
-struct GrowBuffer {
-    label: &'static str,
-    usage: wgpu::BufferUsages,
-    buffer: wgpu::Buffer,
-}
-
-impl GrowBuffer {
-    fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages, size: u64) -> Self {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: size.max(256),
-            usage: usage | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        GrowBuffer { label, usage, buffer }
-    }
-
-    /// Writes `data`; returns true when the buffer had to be replaced.
-    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8]) -> bool {
-        let mut grown = false;
-        if data.len() as u64 > self.buffer.size() {
-            let cap = device.limits().max_storage_buffer_binding_size;
-            let size = (data.len() as u64).next_power_of_two().min(cap).max(data.len() as u64);
-            *self = GrowBuffer::new(device, self.label, self.usage, size);
-            grown = true;
-        }
-        if !data.is_empty() {
-            queue.write_buffer(&self.buffer, 0, data);
-        }
-        grown
-    }
-}
-
-/// GPU time of each pass of the last frame, from timestamp queries.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PassTimes {
-    pub gbuffer_ms: f64,
-    pub lighting_ms: f64,
-    pub output_ms: f64,
-}
-
-impl PassTimes {
-    pub fn total_ms(&self) -> f64 {
-        self.gbuffer_ms + self.lighting_ms + self.output_ms
-    }
-}
-
-const QUERIES: u32 = 6;
-
-struct Timer {
-    queries: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    period_ns: f64,
-}
-
-impl Timer {
-    fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Self> {
-        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
-            return None;
-        }
-        let size = QUERIES as u64 * 8;
-        Some(Timer {
-            queries: device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("pass timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: QUERIES,
-            }),
-            resolve: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("timestamp resolve"),
-                size,
-                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            }),
-            readback: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("timestamp readback"),
-                size,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            }),
-            period_ns: queue.get_timestamp_period() as f64,
-        })
-    }
-
-    fn render_writes(&self, pass: u32) -> wgpu::RenderPassTimestampWrites<'_> {
-        wgpu::RenderPassTimestampWrites {
-            query_set: &self.queries,
-            beginning_of_pass_write_index: Some(2 * pass),
-            end_of_pass_write_index: Some(2 * pass + 1),
-        }
-    }
-
-    fn compute_writes(&self, pass: u32) -> wgpu::ComputePassTimestampWrites<'_> {
-        wgpu::ComputePassTimestampWrites {
-            query_set: &self.queries,
-            beginning_of_pass_write_index: Some(2 * pass),
-            end_of_pass_write_index: Some(2 * pass + 1),
-        }
-    }
-}
-
-/// Textures and bind groups that depend on the target size.
+/// Textures that depend on the target size.
 struct SizedTargets {
     width: u32,
     height: u32,
     gbuffer: GBufferTargets,
-    hdr: wgpu::Texture,
-    hdr_view: wgpu::TextureView,
-}
-
-struct BindGroups {
-    gbuffer: wgpu::BindGroup,
-    lighting: wgpu::BindGroup,
-    output: wgpu::BindGroup,
+    /// Two HDR images: batches of lights alternate, each adding to the other's result.
+    hdr: [wgpu::Texture; 2],
+    hdr_views: [wgpu::TextureView; 2],
 }
 
 /// Counters a host or test can watch (e.g. that frames create no pipelines).
@@ -170,15 +77,39 @@ pub struct RendererStats {
     pub pipelines_created: u64,
     pub bind_groups_created: u64,
     pub target_resizes: u64,
+    /// Tiled frames that were redone because a list buffer was too small.
+    pub list_overflows: u64,
+    /// GPU memory held by the tiled path: lists, masks, bounds, culling records, scan scratch.
+    pub list_bytes: u64,
 }
 
 /// What one call of [`Renderer::render`] did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FrameInfo {
-    /// The lighting variant the frame used.
+    /// The lighting variant the frame used (of its first batch).
     pub key: LightingKey,
     pub directional_lights: u32,
     pub local_lights: u32,
+    /// Tiled or brute force, as run: a frame without point or spot lights runs
+    /// no binning and reports `BruteForce` (there is nothing to bin).
+    pub lighting: LightingMode,
+    /// The tile grid of a tiled frame.
+    pub grid: Option<TileGrid>,
+    /// Batches of lights (1 unless the lists would pass the binding limit).
+    pub batches: u32,
+    /// Entries of the fine and coarse lists, summed over batches.
+    pub list_entries: u64,
+    pub coarse_entries: u64,
+    /// How many times this frame was redone because a list overflowed.
+    pub redone: u32,
+}
+
+/// Sizes the tiled path keeps between frames: they only grow.
+#[derive(Clone, Copy, Debug, Default)]
+struct TilePlan {
+    batches: u32,
+    coarse_capacity: u32,
+    fine_capacity: u32,
 }
 
 pub struct Renderer {
@@ -186,6 +117,8 @@ pub struct Renderer {
     queue: wgpu::Queue,
     pub settings: RenderSettings,
     gbuffer_pass: GBufferPass,
+    bounds_pass: TileBoundsPass,
+    binning_pass: BinningPass,
     lighting_pass: LightingPass,
     output_pass: OutputPass,
     frame_buf: wgpu::Buffer,
@@ -193,15 +126,27 @@ pub struct Renderer {
     instances: GrowBuffer,
     dir_lights: GrowBuffer,
     local_lights: GrowBuffer,
+    tiles: TileBuffers,
+    plan: TilePlan,
     geometry: Option<Geometry>,
     targets: Option<SizedTargets>,
-    bind_groups: Option<BindGroups>,
+    /// Bind groups need remaking (a buffer was replaced or the size changed).
+    stale: bool,
     timer: Option<Timer>,
     instance_meshes: Vec<usize>,
     /// This frame's upload, refilled every frame (allocations kept).
     data: FrameData,
+    /// The HDR image the last frame ended in, and whether its lists can be read back.
+    last_hdr: usize,
+    last_info: Option<FrameInfo>,
     stats: RendererStats,
 }
+
+/// First capacities: a frame that needs more overflows once and is redone.
+const INITIAL_COARSE_ENTRIES: u32 = 4096;
+const INITIAL_FINE_ENTRIES: u32 = 16384;
+/// Redos allowed before a frame gives up (each at least doubles a capacity or the batches).
+const MAX_ATTEMPTS: u32 = 8;
 
 impl Renderer {
     /// Builds the passes on the host's device. Fails if the device lacks
@@ -209,8 +154,11 @@ impl Renderer {
     /// [`required_limits`](crate::gpu::context::required_limits).
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, settings: RenderSettings) -> Result<Self> {
         crate::gpu::context::check_device(device)?;
+        settings.validate()?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let gbuffer_pass = GBufferPass::new(device)?;
+        let bounds_pass = TileBoundsPass::new(device)?;
+        let binning_pass = BinningPass::new(device)?;
         let lighting_pass = LightingPass::new(device);
         let output_pass = OutputPass::new(device);
         let storage = wgpu::BufferUsages::STORAGE;
@@ -225,20 +173,27 @@ impl Renderer {
             instances: GrowBuffer::new(device, "instances", storage, 256),
             dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
             local_lights: GrowBuffer::new(device, "point and spot lights", storage, 256),
+            tiles: TileBuffers::new(device),
+            plan: TilePlan { batches: 1, coarse_capacity: INITIAL_COARSE_ENTRIES, fine_capacity: INITIAL_FINE_ENTRIES },
             timer: Timer::new(device, queue),
             device: device.clone(),
             queue: queue.clone(),
             settings,
             gbuffer_pass,
+            bounds_pass,
+            binning_pass,
             lighting_pass,
             output_pass,
             frame_buf,
             geometry: None,
             targets: None,
-            bind_groups: None,
+            stale: true,
             instance_meshes: Vec::new(),
             data: FrameData::default(),
-            stats: RendererStats { pipelines_created: 1, ..Default::default() },
+            last_hdr: 0,
+            last_info: None,
+            // The G-buffer, tile bounds (2) and scan (5) pipelines are made up front.
+            stats: RendererStats { pipelines_created: 8, ..Default::default() },
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu { context: "Renderer::new", message: e.to_string() });
@@ -317,67 +272,69 @@ impl Renderer {
         if self.targets.as_ref().is_some_and(|t| t.width == width && t.height == height) {
             return;
         }
-        let hdr = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("hdr"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: HDR_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let hdr = |label| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: HDR_FORMAT,
+                usage: wgpu::TextureUsages::STORAGE_BINDING
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let hdr = [hdr("hdr 0"), hdr("hdr 1")];
         self.targets = Some(SizedTargets {
             width,
             height,
             gbuffer: GBufferTargets::new(&self.device, width, height),
-            hdr_view: hdr.create_view(&Default::default()),
+            hdr_views: [hdr[0].create_view(&Default::default()), hdr[1].create_view(&Default::default())],
             hdr,
         });
-        self.bind_groups = None;
+        self.stale = true;
         self.stats.target_resizes += 1;
     }
 
     fn make_bind_groups(&mut self) {
         let t = self.targets.as_ref().expect("targets exist");
-        fn buf(b: &wgpu::Buffer) -> wgpu::BindingResource<'_> {
-            b.as_entire_binding()
-        }
-        fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {
-            wgpu::BindGroupEntry { binding, resource }
-        }
-        let gbuffer = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("gbuffer bind group"),
-            layout: &self.gbuffer_pass.bind_group_layout,
-            entries: &[entry(0, buf(&self.frame_buf)), entry(1, buf(&self.instances.buffer))],
-        });
-        let lighting = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lighting bind group"),
-            layout: &self.lighting_pass.bind_group_layout,
-            entries: &[
-                entry(0, buf(&self.frame_buf)),
-                entry(1, buf(&self.materials.buffer)),
-                entry(2, buf(&self.dir_lights.buffer)),
-                entry(3, buf(&self.local_lights.buffer)),
-                entry(4, wgpu::BindingResource::TextureView(&t.gbuffer.position_view)),
-                entry(5, wgpu::BindingResource::TextureView(&t.gbuffer.normal_view)),
-                entry(6, wgpu::BindingResource::TextureView(&t.hdr_view)),
-            ],
-        });
-        let output = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("output bind group"),
-            layout: &self.output_pass.bind_group_layout,
-            entries: &[entry(0, buf(&self.frame_buf)), entry(1, wgpu::BindingResource::TextureView(&t.hdr_view))],
-        });
-        self.stats.bind_groups_created += 3;
-        self.bind_groups = Some(BindGroups { gbuffer, lighting, output });
+        let hdr = [&t.hdr_views[0], &t.hdr_views[1]];
+        let mut n = self.gbuffer_pass.bind(&self.device, &self.frame_buf, &self.instances.buffer);
+        n += self.lighting_pass.bind(
+            &self.device,
+            &LightingResources {
+                frame: &self.frame_buf,
+                materials: &self.materials.buffer,
+                dir_lights: &self.dir_lights.buffer,
+                local_lights: &self.local_lights.buffer,
+                tile_lists: &self.tiles.fine_lists.buffer,
+                position: &t.gbuffer.position_view,
+                normal: &t.gbuffer.normal_view,
+                hdr,
+            },
+        );
+        n += self.output_pass.bind(&self.device, &self.frame_buf, hdr);
+        n += self.bounds_pass.bind(
+            &self.device,
+            &TileBoundsResources {
+                params: &self.tiles.params,
+                position: &t.gbuffer.position_view,
+                fine_bounds: &self.tiles.fine_bounds.buffer,
+                coarse_bounds: &self.tiles.coarse_bounds.buffer,
+            },
+        );
+        n += self.binning_pass.bind(&self.device, &self.queue, &self.tiles);
+        self.stats.bind_groups_created += n;
+        self.stats.list_bytes = self.tiles.bytes() + self.binning_pass.scratch_bytes();
+        self.stale = false;
     }
 
     /// Renders one frame of `scene` into the host's view. The scene is
     /// validated first; nothing is submitted if it fails.
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        self.settings.validate()?;
         // Mesh contents were validated by load_scene; the sizes are checked below.
         scene.validate_frame()?;
         self.check_target(target)?;
@@ -400,7 +357,17 @@ impl Renderer {
             return Err(Error::Gpu { context: "Renderer::render", message: e.to_string() });
         }
         self.stats.frames += 1;
+        self.last_info = Some(info);
         Ok(info)
+    }
+
+    /// The largest list (in entries, after its header) a storage binding can hold.
+    fn max_list_entries(&self, header: usize) -> u64 {
+        let mut bytes = self.device.limits().max_storage_buffer_binding_size;
+        if let Some(b) = self.settings.max_list_bytes {
+            bytes = bytes.min(b);
+        }
+        (bytes / 4).saturating_sub(header as u64 + 1).min(u32::MAX as u64)
     }
 
     fn encode_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
@@ -421,11 +388,23 @@ impl Renderer {
                 )));
             }
         }
-        let key =
-            if self.settings.general_pipeline { LightingKey::general(self.settings.specular) } else { data.key() };
+        let base = data.key();
+        let tiled = base.tiled;
+        let key = |accumulate: bool| {
+            if self.settings.general_pipeline {
+                LightingKey::general(self.settings.specular, tiled, accumulate)
+            } else {
+                LightingKey { accumulate, ..base }
+            }
+        };
+        let (first_key, later_key) = (key(false), key(true));
+        let bin_key = BinningKey { has_spot: self.settings.general_pipeline || base.has_spot };
         let out_key = OutputKey { format: target.format };
-        self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, key)? as u64;
+        self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, first_key)? as u64;
         self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
+        if tiled {
+            self.stats.pipelines_created += self.binning_pass.prepare(&self.device, bin_key)?;
+        }
 
         self.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&data.frame));
         let mut grown = false;
@@ -433,34 +412,226 @@ impl Renderer {
         grown |= self.instances.write(&self.device, &self.queue, bytemuck::cast_slice(&data.instances));
         grown |= self.dir_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.dir_lights));
         grown |= self.local_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.local_lights));
-        if grown || self.bind_groups.is_none() {
-            self.make_bind_groups();
-        }
+        self.stale |= grown;
         self.instance_meshes.clear();
         self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
+        let n_local = self.data.local_lights.len() as u32;
+        let mut info = FrameInfo {
+            key: first_key,
+            directional_lights: self.data.frame.n_dir,
+            local_lights: n_local,
+            lighting: if tiled { LightingMode::Tiled } else { LightingMode::BruteForce },
+            grid: None,
+            batches: 1,
+            list_entries: 0,
+            coarse_entries: 0,
+            redone: 0,
+        };
+        if !tiled {
+            if self.stale {
+                self.make_bind_groups();
+            }
+            self.submit_brute(first_key, out_key, target);
+            return Ok(info);
+        }
 
-        let targets = self.targets.as_ref().expect("sized");
-        let groups = self.bind_groups.as_ref().expect("made");
+        let grid = TileGrid::new(w, h, self.settings.tile_size);
+        info.grid = Some(grid);
+        let max_coarse = self.max_list_entries(grid.n_coarse());
+        let max_fine = self.max_list_entries(grid.n_tiles());
+        for attempt in 0..MAX_ATTEMPTS {
+            let batches = self.plan.batches.min(n_local.max(1));
+            let per_batch = n_local.div_ceil(batches);
+            if batches > 1 {
+                self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, later_key)? as u64;
+            }
+            let needs = TileNeeds {
+                grid,
+                lights: n_local,
+                n_chunks: per_batch.div_ceil(32),
+                coarse_capacity: self.plan.coarse_capacity,
+                fine_capacity: self.plan.fine_capacity,
+                batches,
+            };
+            self.stale |= self.tiles.ensure(&self.device, &needs);
+            if self.stale {
+                self.make_bind_groups();
+            }
+            self.queue.write_buffer(&self.tiles.cull.buffer, 0, bytemuck::cast_slice(&self.data.cull_lights));
+            self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key, out_key, target);
+            // Read back what each batch's lists needed.
+            let bytes = map_read(&self.device, &self.tiles.totals)?;
+            let totals: &[u32] = bytemuck::cast_slice(&bytes);
+            let (mut coarse_need, mut fine_need) = (0u64, 0u64);
+            info.list_entries = 0;
+            info.coarse_entries = 0;
+            for b in 0..batches as usize {
+                let (c, f) = (totals[2 * b] as u64, totals[2 * b + 1] as u64);
+                coarse_need = coarse_need.max(c);
+                fine_need = fine_need.max(f);
+                info.coarse_entries += c;
+                info.list_entries += f;
+            }
+            info.batches = batches;
+            info.redone = attempt;
+            let coarse_ok = coarse_need <= self.tiles.coarse_capacity as u64;
+            let fine_ok = fine_need <= self.tiles.fine_capacity as u64;
+            if coarse_ok && fine_ok {
+                return Ok(info);
+            }
+            self.stats.list_overflows += 1;
+            // A fine total is only trustworthy once its coarse lists were whole.
+            if coarse_need > max_coarse || (coarse_ok && fine_need > max_fine) {
+                let ratio = (coarse_need as f64 / max_coarse as f64).max(fine_need as f64 / max_fine as f64);
+                // Lists grow about linearly with the lights per batch; 10 % spare for uneven batches.
+                self.plan.batches = ((batches as f64 * ratio * 1.1).ceil() as u32).max(batches + 1);
+            }
+            let grow = |need: u64, max: u64, cap: u32| (need + need / 4 + 1024).min(max).max(cap as u64) as u32;
+            self.plan.coarse_capacity = grow(coarse_need, max_coarse, self.plan.coarse_capacity);
+            if coarse_ok {
+                self.plan.fine_capacity = grow(fine_need, max_fine, self.plan.fine_capacity);
+            }
+        }
+        Err(Error::Unsupported(format!("the light lists still overflowed after {MAX_ATTEMPTS} attempts")))
+    }
+
+    fn submit_brute(&mut self, key: LightingKey, out_key: OutputKey, target: &RenderTarget) {
+        let t = self.targets.as_ref().expect("sized");
         let geometry = self.geometry.as_ref().expect("loaded");
-        let timer = self.timer.as_ref();
         let mut encoder =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight frame") });
+        let mut timer = self.timer.as_mut();
+        if let Some(t) = timer.as_deref_mut() {
+            t.begin_frame();
+        }
         self.gbuffer_pass.record(
             &mut encoder,
-            &targets.gbuffer,
-            &groups.gbuffer,
+            &t.gbuffer,
             geometry,
             &self.instance_meshes,
-            timer.map(|t| t.render_writes(0)),
+            timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer)),
         );
-        self.lighting_pass.record(&mut encoder, key, &groups.lighting, w, h, timer.map(|t| t.compute_writes(1)));
-        self.output_pass.record(&mut encoder, out_key, &groups.output, target.view, timer.map(|t| t.render_writes(2)));
+        self.lighting_pass.record(
+            &mut encoder,
+            key,
+            0,
+            t.width,
+            t.height,
+            timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting)),
+        );
+        self.output_pass.record(
+            &mut encoder,
+            out_key,
+            0,
+            target.view,
+            timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output)),
+        );
         if let Some(t) = timer {
-            encoder.resolve_query_set(&t.queries, 0..QUERIES, &t.resolve, 0);
-            encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, QUERIES as u64 * 8);
+            t.resolve(&mut encoder);
         }
         self.queue.submit([encoder.finish()]);
-        Ok(FrameInfo { key, directional_lights: self.data.frame.n_dir, local_lights: self.data.frame.n_local })
+        self.last_hdr = 0;
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn submit_tiled(
+        &mut self,
+        grid: &TileGrid,
+        batches: u32,
+        per_batch: u32,
+        first_key: LightingKey,
+        later_key: LightingKey,
+        bin_key: BinningKey,
+        out_key: OutputKey,
+        target: &RenderTarget,
+    ) {
+        let t = self.targets.as_ref().expect("sized");
+        let geometry = self.geometry.as_ref().expect("loaded");
+        let n_local = self.data.local_lights.len() as u32;
+        let proj = self.data.frame.proj;
+        let near = self.data.near;
+        let mut timer = self.timer.as_mut();
+        if let Some(t) = timer.as_deref_mut() {
+            t.begin_frame();
+        }
+        for b in 0..batches {
+            let begin = b * per_batch;
+            let count = per_batch.min(n_local - begin.min(n_local));
+            let params = GpuBinParams {
+                proj_scale: [proj[0][0], proj[1][1]],
+                near,
+                ortho: self.data.frame.ortho,
+                size: [grid.width, grid.height],
+                tile_size: grid.tile_size,
+                coarse_size: grid.coarse_size,
+                tiles: [grid.tiles_x, grid.tiles_y],
+                coarse: [grid.coarse_x, grid.coarse_y],
+                light_begin: begin,
+                light_count: count,
+                n_chunks: self.tiles.n_chunks,
+                coarse_capacity: self.tiles.coarse_capacity,
+                fine_capacity: self.tiles.fine_capacity,
+                ..Default::default()
+            };
+            self.queue.write_buffer(&self.tiles.params, 0, bytemuck::bytes_of(&params));
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight frame batch") });
+            if b == 0 {
+                self.gbuffer_pass.record(
+                    &mut encoder,
+                    &t.gbuffer,
+                    geometry,
+                    &self.instance_meshes,
+                    timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer)),
+                );
+                self.bounds_pass.record(
+                    &mut encoder,
+                    grid,
+                    timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::TileBounds)),
+                );
+            }
+            self.binning_pass.record(
+                &mut encoder,
+                bin_key,
+                &self.tiles,
+                count,
+                timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Binning)),
+            );
+            let out = (b % 2) as usize;
+            self.lighting_pass.record(
+                &mut encoder,
+                if b == 0 { first_key } else { later_key },
+                out,
+                t.width,
+                t.height,
+                timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting)),
+            );
+            let words = grid.n_coarse() as u64 * self.tiles.n_chunks as u64;
+            let slot = b as u64 * TOTALS_PER_BATCH * 4;
+            encoder.copy_buffer_to_buffer(&self.tiles.mask_offsets.buffer, words * 4, &self.tiles.totals, slot, 4);
+            encoder.copy_buffer_to_buffer(
+                &self.tiles.fine_lists.buffer,
+                grid.n_tiles() as u64 * 4,
+                &self.tiles.totals,
+                slot + 4,
+                4,
+            );
+            if b + 1 == batches {
+                self.output_pass.record(
+                    &mut encoder,
+                    out_key,
+                    out,
+                    target.view,
+                    timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output)),
+                );
+                if let Some(t) = timer.as_deref_mut() {
+                    t.resolve(&mut encoder);
+                }
+                self.last_hdr = out;
+            }
+            self.queue.submit([encoder.finish()]);
+        }
     }
 
     /// The view-space lights of the last frame, in f64 (what the CPU reference shades with).
@@ -468,14 +639,74 @@ impl Renderer {
         &self.data.view_lights
     }
 
+    /// What the last frame did (None before the first).
+    pub fn last_frame(&self) -> Option<FrameInfo> {
+        self.last_info
+    }
+
+    /// The influence radii (f64) binning used for each point/spot light of the last tiled frame.
+    pub fn last_radii(&self) -> &[crate::binning::LightRadii] {
+        &self.data.radii
+    }
+
+    /// The culling records and binning constants of the last tiled frame's
+    /// single batch (what the CPU mirror needs to repeat the binning).
+    pub fn last_binning_inputs(&self) -> Option<(TileGrid, GpuBinParams, &[GpuCullLight])> {
+        let info = self.last_info?;
+        let grid = info.grid?;
+        let proj = self.data.frame.proj;
+        let params = GpuBinParams {
+            proj_scale: [proj[0][0], proj[1][1]],
+            near: self.data.near,
+            ortho: self.data.frame.ortho,
+            size: [grid.width, grid.height],
+            tile_size: grid.tile_size,
+            coarse_size: grid.coarse_size,
+            tiles: [grid.tiles_x, grid.tiles_y],
+            coarse: [grid.coarse_x, grid.coarse_y],
+            light_begin: 0,
+            light_count: self.data.cull_lights.len() as u32,
+            n_chunks: self.tiles.n_chunks,
+            coarse_capacity: self.tiles.coarse_capacity,
+            fine_capacity: self.tiles.fine_capacity,
+            ..Default::default()
+        };
+        Some((grid, params, &self.data.cull_lights))
+    }
+
+    /// The fine tile lists of the last frame (blocking readback), indices into
+    /// the frame's point/spot lights ([`ViewLights::local`]). Only for a tiled
+    /// frame of one batch: with batches, each batch's lists replace the last.
+    pub fn read_tile_lists(&self) -> Result<TileLists> {
+        let info = self.last_info.ok_or_else(|| Error::Readback("nothing rendered yet".into()))?;
+        let grid = info.grid.ok_or_else(|| Error::Readback("the last frame was not tiled".into()))?;
+        if info.batches != 1 {
+            return Err(Error::Readback(format!(
+                "the last frame ran in {} batches of lights; lists are kept only for one",
+                info.batches
+            )));
+        }
+        let n = grid.n_tiles();
+        let total = info.list_entries as usize;
+        let words = read_buffer(&self.device, &self.queue, &self.tiles.fine_lists.buffer, (n + 1 + total) as u64 * 4)?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&words);
+        let bounds = read_buffer(&self.device, &self.queue, &self.tiles.fine_bounds.buffer, n as u64 * 32)?;
+        let bounds: Vec<GpuTileBounds> = bytemuck::pod_collect_to_vec(&bounds);
+        Ok(TileLists {
+            grid,
+            offsets: words[..=n].to_vec(),
+            entries: words[n + 1..].to_vec(),
+            covered: bounds.iter().map(|b| b.covered).collect(),
+        })
+    }
+
     /// GPU time of each pass of the last frame (blocks until it is done);
     /// `None` without TIMESTAMP_QUERY.
     pub fn read_pass_times(&self) -> Result<Option<PassTimes>> {
-        let Some(t) = &self.timer else { return Ok(None) };
-        let bytes = map_read(&self.device, &t.readback)?;
-        let ts: &[u64] = bytemuck::cast_slice(&bytes);
-        let ms = |i: usize| ts[2 * i + 1].saturating_sub(ts[2 * i]) as f64 * t.period_ns * 1e-6;
-        Ok(Some(PassTimes { gbuffer_ms: ms(0), lighting_ms: ms(1), output_ms: ms(2) }))
+        match &self.timer {
+            None => Ok(None),
+            Some(t) => t.read(&self.device).map(Some),
+        }
     }
 
     fn sized(&self) -> Result<&SizedTargets> {
@@ -485,7 +716,7 @@ impl Renderer {
     /// The linear HDR image of the last frame (blocking readback).
     pub fn read_hdr(&self) -> Result<HdrImage> {
         let t = self.sized()?;
-        let bytes = read_texture(&self.device, &self.queue, &t.hdr, 16)?;
+        let bytes = read_texture(&self.device, &self.queue, &t.hdr[self.last_hdr], 16)?;
         Ok(HdrImage { width: t.width, height: t.height, pixels: bytemuck::pod_collect_to_vec(&bytes) })
     }
 

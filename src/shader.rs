@@ -20,6 +20,11 @@ use crate::error::Error;
 pub const SOURCES: &[(&str, &str)] = &[
     ("shared/types.wgsl", include_str!("../shaders/shared/types.wgsl")),
     ("shared/lighting.wgsl", include_str!("../shaders/shared/lighting.wgsl")),
+    ("shared/cull.wgsl", include_str!("../shaders/shared/cull.wgsl")),
+    ("tile_bounds.wgsl", include_str!("../shaders/tile_bounds.wgsl")),
+    ("scan.wgsl", include_str!("../shaders/scan.wgsl")),
+    ("bin_coarse.wgsl", include_str!("../shaders/bin_coarse.wgsl")),
+    ("bin_fine.wgsl", include_str!("../shaders/bin_fine.wgsl")),
     ("gbuffer.wgsl", include_str!("../shaders/gbuffer.wgsl")),
     ("lighting.wgsl", include_str!("../shaders/lighting.wgsl")),
     ("output.wgsl", include_str!("../shaders/output.wgsl")),
@@ -29,7 +34,11 @@ pub const SOURCES: &[(&str, &str)] = &[
 /// The entry files (the others are only included) and the defines each reads.
 pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("gbuffer.wgsl", &[]),
-    ("lighting.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG"]),
+    ("lighting.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "TILED", "ACCUMULATE"]),
+    ("tile_bounds.wgsl", &[]),
+    ("scan.wgsl", &["POPCOUNT"]),
+    ("bin_coarse.wgsl", &["HAS_SPOT"]),
+    ("bin_fine.wgsl", &["HAS_SPOT"]),
     ("output.wgsl", &["ENCODE_SRGB"]),
     ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
 ];
@@ -114,6 +123,10 @@ pub struct LightingKey {
     pub has_local: bool,
     pub has_spot: bool,
     pub specular: SpecularModel,
+    /// Loop over the pixel's tile list instead of every light.
+    pub tiled: bool,
+    /// A later batch of lights: add to the previous batch's image.
+    pub accumulate: bool,
 }
 
 impl LightingKey {
@@ -131,12 +144,36 @@ impl LightingKey {
         if self.specular == SpecularModel::Phong {
             d.push("PHONG");
         }
+        if self.tiled {
+            d.push("TILED");
+        }
+        if self.accumulate {
+            d.push("ACCUMULATE");
+        }
         d
     }
 
-    /// The key that handles every scene (all light kinds compiled in).
-    pub fn general(specular: SpecularModel) -> Self {
-        LightingKey { has_directional: true, has_local: true, has_spot: true, specular }
+    /// The key that handles every scene (all light kinds compiled in), for the
+    /// given lighting mode and batch.
+    pub fn general(specular: SpecularModel, tiled: bool, accumulate: bool) -> Self {
+        LightingKey { has_directional: true, has_local: true, has_spot: true, specular, tiled, accumulate }
+    }
+}
+
+/// What the binning passes are specialized for: without spot lights the cone
+/// test is compiled out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct BinningKey {
+    pub has_spot: bool,
+}
+
+impl BinningKey {
+    pub fn defines(&self) -> Vec<&'static str> {
+        if self.has_spot {
+            vec!["HAS_SPOT"]
+        } else {
+            vec![]
+        }
     }
 }
 

@@ -109,7 +109,7 @@ fn comparison_detects_a_wrong_model() {
     r.render(&scene, &target.target()).unwrap();
     let gb = r.read_gbuffer().unwrap();
     let hdr = r.read_hdr().unwrap();
-    let wrong = shade_gbuffer(&scene, r.last_view_lights(), SpecularModel::Phong, &gb);
+    let wrong = shade_gbuffer(&scene, r.last_view_lights(), SpecularModel::Phong, &gb, 0.0);
     let s = compare(&wrong, &hdr, scene.background);
     println!("Blinn-Phong GPU vs Phong reference: max error/bound {:.1}", s.max_bound_ratio);
     assert!(s.max_bound_ratio > 10.0, "a wrong specular model went unnoticed");

@@ -32,7 +32,7 @@ fn every_variant_validates() {
         }
     }
     println!("{count} shader variants validated");
-    assert!(count >= 1 + 16 + 2 + 4);
+    assert!(count >= 1 + 64 + 2 + 4 + 1 + 2 + 2 + 2);
 }
 
 #[test]
@@ -96,7 +96,7 @@ fn rust_layouts() -> Vec<Layout> {
         layout!(
             "Frame",
             GpuFrame,
-            [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, _pad0, _pad1, _pad2]
+            [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, tile_size, tiles_x, tiles_y]
         ),
         layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1]),
         layout!(
@@ -109,21 +109,53 @@ fn rust_layouts() -> Vec<Layout> {
         ),
         layout!("Instance", GpuInstance, [model_view, normal_matrix, material, _pad0, _pad1, _pad2]),
         layout!("ProbeCase", GpuProbeCase, [p, ortho, n, _pad0, light, material]),
+        layout!(
+            "BinParams",
+            GpuBinParams,
+            [
+                proj_scale,
+                near,
+                ortho,
+                size,
+                tile_size,
+                coarse_size,
+                tiles,
+                coarse,
+                light_begin,
+                light_count,
+                n_chunks,
+                coarse_capacity,
+                fine_capacity,
+                _pad0,
+                _pad1,
+                _pad2
+            ]
+        ),
+        layout!("CullLight", GpuCullLight, [center, radius, axis, ambient_radius, cos_outer, sin_outer, kind, _pad0]),
+        layout!("TileBounds", GpuTileBounds, [lo, covered, hi, _pad0]),
+        layout!("ScanParams", GpuScanParams, [n, in_offset, out_offset, sum_offset]),
     ]
 }
 
 #[test]
 fn wgsl_structs_match_rust_mirrors() {
-    let src = compose("probe.wgsl", &["HAS_SPOT"]).unwrap();
-    let module = parse_and_validate("probe.wgsl", &src);
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
+    // Every struct appears in at least one of these modules.
+    let modules: Vec<(naga::Module, naga::proc::Layouter)> = ["probe.wgsl", "bin_fine.wgsl", "scan.wgsl"]
+        .iter()
+        .map(|file| {
+            let src = compose(file, &["HAS_SPOT"]).unwrap();
+            let module = parse_and_validate(file, &src);
+            let mut layouter = naga::proc::Layouter::default();
+            layouter.update(module.to_ctx()).unwrap();
+            (module, layouter)
+        })
+        .collect();
     for (name, rust_size, rust_members) in rust_layouts() {
-        let (handle, ty) = module
-            .types
+        let (module, layouter) = modules
             .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .find(|(m, _)| m.types.iter().any(|(_, t)| t.name.as_deref() == Some(name)))
             .unwrap_or_else(|| panic!("WGSL struct {name} not found"));
+        let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap();
         let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("{name} is not a struct") };
         assert_eq!(*span as usize, rust_size, "{name}: WGSL size {span} vs Rust {rust_size}");
         assert_eq!(layouter[handle].size as usize, rust_size, "{name}: layouter size");

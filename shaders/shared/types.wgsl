@@ -18,9 +18,10 @@ struct Frame {
     exposure: f32,
     // 0 = clamp, 1 = Reinhard, 2 = ACES (fitted).
     tonemap: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    // Fine tile side in pixels and the tile grid (tiled lighting; 0 otherwise).
+    tile_size: u32,
+    tiles_x: u32,
+    tiles_y: u32,
 }
 
 // A Blinn-Phong material (K_a already defaulted to K_d on the CPU when absent).

@@ -1,5 +1,8 @@
-//! GPU plumbing: context creation, struct mirrors, readback.
+//! GPU plumbing: context creation, struct mirrors, growable buffers, pass timing, readback.
 
+pub mod buffer;
 pub mod context;
 pub mod readback;
+pub mod tiles;
+pub mod timer;
 pub mod types;

@@ -22,9 +22,9 @@ pub struct GpuFrame {
     pub n_local: u32,
     pub exposure: f32,
     pub tonemap: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    pub tile_size: u32,
+    pub tiles_x: u32,
+    pub tiles_y: u32,
 }
 
 #[repr(C)]
@@ -69,6 +69,63 @@ pub struct GpuInstance {
     pub _pad2: u32,
 }
 
+/// Per-batch constants of the tile bounds and binning passes (shaders/shared/cull.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuBinParams {
+    pub proj_scale: [f32; 2],
+    pub near: f32,
+    pub ortho: u32,
+    pub size: [u32; 2],
+    pub tile_size: u32,
+    pub coarse_size: u32,
+    pub tiles: [u32; 2],
+    pub coarse: [u32; 2],
+    pub light_begin: u32,
+    pub light_count: u32,
+    pub n_chunks: u32,
+    pub coarse_capacity: u32,
+    pub fine_capacity: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// What binning knows of a point or spot light: 48 bytes against the 96 of
+/// [`GpuLight`], so the binning passes read half the memory per light.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuCullLight {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub axis: [f32; 3],
+    pub ambient_radius: f32,
+    pub cos_outer: f32,
+    pub sin_outer: f32,
+    pub kind: u32,
+    pub _pad0: u32,
+}
+
+/// View-space box of a tile's covered pixels.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTileBounds {
+    pub lo: [f32; 3],
+    pub covered: u32,
+    pub hi: [f32; 3],
+    pub _pad0: u32,
+}
+
+/// One level of a prefix sum (shaders/scan.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuScanParams {
+    pub n: u32,
+    pub in_offset: u32,
+    pub out_offset: u32,
+    pub sum_offset: u32,
+}
+
 /// One vertex of the G-buffer pass: position and normal, mesh-local.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -82,3 +139,7 @@ const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 96);
 const _: () = assert!(std::mem::size_of::<GpuInstance>() == 128);
 const _: () = assert!(std::mem::size_of::<GpuVertex>() == 24);
+const _: () = assert!(std::mem::size_of::<GpuBinParams>() == 80);
+const _: () = assert!(std::mem::size_of::<GpuCullLight>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuTileBounds>() == 32);
+const _: () = assert!(std::mem::size_of::<GpuScanParams>() == 16);

@@ -58,6 +58,7 @@ impl GBufferTargets {
 pub struct GBufferPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     pipeline: wgpu::RenderPipeline,
+    bind_group: Option<wgpu::BindGroup>,
 }
 
 impl GBufferPass {
@@ -112,7 +113,18 @@ impl GBufferPass {
             multiview_mask: None,
             cache: None,
         });
-        Ok(GBufferPass { bind_group_layout, pipeline })
+        Ok(GBufferPass { bind_group_layout, pipeline, bind_group: None })
+    }
+
+    /// Remakes the bind group; returns how many it made.
+    pub fn bind(&mut self, device: &wgpu::Device, frame: &wgpu::Buffer, instances: &wgpu::Buffer) -> u64 {
+        self.bind_group = Some(super::bind_group(
+            device,
+            "gbuffer bind group",
+            &self.bind_group_layout,
+            &[(0, frame.as_entire_binding()), (1, instances.as_entire_binding())],
+        ));
+        1
     }
 
     /// Clears the G-buffer and draws every instance.
@@ -120,7 +132,6 @@ impl GBufferPass {
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &GBufferTargets,
-        bind_group: &wgpu::BindGroup,
         geometry: &Geometry,
         instance_meshes: &[usize],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
@@ -161,7 +172,7 @@ impl GBufferPass {
             return;
         }
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_bind_group(0, self.bind_group.as_ref().expect("GBufferPass::bind ran"), &[]);
         pass.set_vertex_buffer(0, geometry.vertices.slice(..));
         pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
         for (i, &mesh) in instance_meshes.iter().enumerate() {

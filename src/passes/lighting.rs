@@ -1,4 +1,4 @@
-//! Lighting pass (compute, brute force): see shaders/lighting.wgsl.
+//! Lighting pass (compute): brute force or tiled, see shaders/lighting.wgsl.
 
 use std::collections::HashMap;
 
@@ -9,10 +9,25 @@ use crate::shader::LightingKey;
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const WORKGROUP: u32 = 8;
 
+/// What the pass reads and writes; `hdr_out` and `hdr_prev` are the two HDR
+/// images a frame of several light batches alternates between.
+pub struct LightingResources<'a> {
+    pub frame: &'a wgpu::Buffer,
+    pub materials: &'a wgpu::Buffer,
+    pub dir_lights: &'a wgpu::Buffer,
+    pub local_lights: &'a wgpu::Buffer,
+    pub tile_lists: &'a wgpu::Buffer,
+    pub position: &'a wgpu::TextureView,
+    pub normal: &'a wgpu::TextureView,
+    pub hdr: [&'a wgpu::TextureView; 2],
+}
+
 pub struct LightingPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     pipelines: HashMap<LightingKey, wgpu::ComputePipeline>,
+    /// bind_groups[k] writes HDR image k and reads the other.
+    bind_groups: Vec<wgpu::BindGroup>,
 }
 
 impl LightingPass {
@@ -37,14 +52,13 @@ impl LightingPass {
                     },
                     count: None,
                 },
+                // The fourth storage buffer of the stage: WebGPU's downlevel limits allow four.
+                storage_entry(7, c),
+                texture_entry(8, c, wgpu::TextureSampleType::Float { filterable: false }),
             ],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("lighting pipeline layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
-        LightingPass { bind_group_layout, layout, pipelines: HashMap::new() }
+        let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
+        LightingPass { bind_group_layout, layout, pipelines: HashMap::new(), bind_groups: Vec::new() }
     }
 
     /// Compiles the pipeline for `key` unless cached; returns whether it compiled one.
@@ -52,27 +66,44 @@ impl LightingPass {
         if self.pipelines.contains_key(&key) {
             return Ok(false);
         }
-        let defines = key.defines();
-        let module = shader_module(device, "lighting.wgsl", &defines)?;
-        let label = format!("lighting pipeline {key:?}");
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(&label),
-            layout: Some(&self.layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let module = shader_module(device, "lighting.wgsl", &key.defines())?;
+        let pipeline =
+            super::compute_pipeline(device, &format!("lighting pipeline {key:?}"), &self.layout, &module, "main");
         self.pipelines.insert(key, pipeline);
         Ok(true)
     }
 
-    /// Records the pass; `prepare(key)` must have run.
+    /// Remakes both bind groups; returns how many it made.
+    pub fn bind(&mut self, device: &wgpu::Device, r: &LightingResources) -> u64 {
+        self.bind_groups = (0..2)
+            .map(|k| {
+                super::bind_group(
+                    device,
+                    "lighting bind group",
+                    &self.bind_group_layout,
+                    &[
+                        (0, r.frame.as_entire_binding()),
+                        (1, r.materials.as_entire_binding()),
+                        (2, r.dir_lights.as_entire_binding()),
+                        (3, r.local_lights.as_entire_binding()),
+                        (4, wgpu::BindingResource::TextureView(r.position)),
+                        (5, wgpu::BindingResource::TextureView(r.normal)),
+                        (6, wgpu::BindingResource::TextureView(r.hdr[k])),
+                        (7, r.tile_lists.as_entire_binding()),
+                        (8, wgpu::BindingResource::TextureView(r.hdr[1 - k])),
+                    ],
+                )
+            })
+            .collect();
+        2
+    }
+
+    /// Records the pass into HDR image `out`; `prepare(key)` and `bind` must have run.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         key: LightingKey,
-        bind_group: &wgpu::BindGroup,
+        out: usize,
         width: u32,
         height: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
@@ -80,7 +111,7 @@ impl LightingPass {
         let mut pass =
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
         pass.set_pipeline(&self.pipelines[&key]);
-        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_bind_group(0, &self.bind_groups[out], &[]);
         pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
     }
 }

@@ -4,15 +4,22 @@
 //!
 //! A frame is, in order:
 //! 1. [`gbuffer`] (raster): view-space position, normal, material index per pixel;
-//! 2. [`lighting`] (compute): every light at every pixel into the f32 HDR target;
-//! 3. [`output`] (raster): exposure + tonemap into the host's view.
+//! 2. [`tile_bounds`] (compute): the view-space box of each tile's covered pixels;
+//! 3. [`binning`] (compute, with [`scan`]): each point/spot light into the
+//!    tiles it can reach — ascending lists, no cap (see `crate::binning`);
+//! 4. [`lighting`] (compute): each pixel's tile list (or every light, brute
+//!    force) into the f32 HDR target;
+//! 5. [`output`] (raster): exposure + tonemap into the host's view.
 //!
-//! A tiled light-binning pass slots in between 1 and 2 and hands the lighting
-//! pass per-tile light lists; the brute-force lighting stays as ground truth.
+//! Passes 2 and 3 run only for tiled frames with point or spot lights; 3 and 4
+//! repeat per batch of lights when the lists would outgrow a storage binding.
 
+pub mod binning;
 pub mod gbuffer;
 pub mod lighting;
 pub mod output;
+pub mod scan;
+pub mod tile_bounds;
 
 use crate::error::Result;
 
@@ -40,6 +47,68 @@ pub(crate) fn storage_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgp
         },
         count: None,
     }
+}
+
+pub(crate) fn storage_rw_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: false },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// Workgroups for `n` linear work items in a 2D grid: one dispatch dimension
+/// holds at most 65535 workgroups (the shaders rebuild the linear index).
+pub(crate) fn grid_1d(n: u32) -> (u32, u32) {
+    const X: u32 = 32768;
+    if n <= X {
+        (n.max(1), 1)
+    } else {
+        (X, n.div_ceil(X))
+    }
+}
+
+pub(crate) fn compute_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+pub(crate) fn pipeline_layout(device: &wgpu::Device, label: &str, bgl: &wgpu::BindGroupLayout) -> wgpu::PipelineLayout {
+    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(bgl)],
+        immediate_size: 0,
+    })
+}
+
+pub(crate) fn bind_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    resources: &[(u32, wgpu::BindingResource<'_>)],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
+        .iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
 }
 
 pub(crate) fn texture_entry(

@@ -11,6 +11,8 @@ pub struct OutputPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     pipelines: HashMap<OutputKey, wgpu::RenderPipeline>,
+    /// bind_groups[k] reads HDR image k.
+    bind_groups: Vec<wgpu::BindGroup>,
 }
 
 impl OutputPass {
@@ -25,7 +27,7 @@ impl OutputPass {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        OutputPass { bind_group_layout, layout, pipelines: HashMap::new() }
+        OutputPass { bind_group_layout, layout, pipelines: HashMap::new(), bind_groups: Vec::new() }
     }
 
     /// Compiles the pipeline for the target format unless cached; returns whether it compiled one.
@@ -60,11 +62,28 @@ impl OutputPass {
         Ok(true)
     }
 
+    /// Remakes the bind groups (one per HDR image); returns how many it made.
+    pub fn bind(&mut self, device: &wgpu::Device, frame: &wgpu::Buffer, hdr: [&wgpu::TextureView; 2]) -> u64 {
+        self.bind_groups = hdr
+            .iter()
+            .map(|view| {
+                super::bind_group(
+                    device,
+                    "output bind group",
+                    &self.bind_group_layout,
+                    &[(0, frame.as_entire_binding()), (1, wgpu::BindingResource::TextureView(view))],
+                )
+            })
+            .collect();
+        2
+    }
+
+    /// Records the pass reading HDR image `hdr`.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         key: OutputKey,
-        bind_group: &wgpu::BindGroup,
+        hdr: usize,
         target: &wgpu::TextureView,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
@@ -82,7 +101,7 @@ impl OutputPass {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipelines[&key]);
-        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_bind_group(0, &self.bind_groups[hdr], &[]);
         pass.draw(0..3, 0..1);
     }
 }

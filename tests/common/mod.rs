@@ -38,9 +38,18 @@ pub fn render(scene: &Scene, settings: RenderSettings, width: u32, height: u32) 
     let hdr = r.read_hdr().expect("hdr");
     let gbuffer = r.read_gbuffer().expect("gbuffer");
     let png = target.read_rgba8(&ctx.device, &ctx.queue).expect("png");
-    let reference = shade_gbuffer(scene, r.last_view_lights(), settings.specular, &gbuffer);
+    let reference =
+        shade_gbuffer(scene, r.last_view_lights(), settings.specular, &gbuffer, frame_cutoff(&r, &settings));
     let stats = compare(&reference, &hdr, scene.background);
     Rendered { hdr, gbuffer, png, stats }
+}
+
+/// The cutoff the last frame binned with (0 for a brute-force frame).
+pub fn frame_cutoff(r: &Renderer, settings: &RenderSettings) -> f64 {
+    match r.last_frame() {
+        Some(info) if info.lighting == tilelight::LightingMode::Tiled => settings.cutoff,
+        _ => 0.0,
+    }
 }
 
 /// Asserts a frame is finite, matches the reference within the stated bound,

@@ -1,0 +1,140 @@
+// Exclusive prefix sum (compute) of a u32 array, in blocks of 1024 with a recursive scan of the block sums; the total lands after the last element.
+//
+// A scan of n elements is planned on the CPU (src/passes/scan.rs): level 0
+// scans `input` into `output` block by block and writes each block's sum to
+// `sums`; each further level scans the previous level's sums in place; then
+// `add_*` passes walk back down adding each block's scanned offset. Every
+// level writes its total at index n, so output[n] is the grand total.
+// Defines: POPCOUNT — level 0 reads countOneBits(input[i]) (light masks).
+
+struct ScanParams {
+    // Elements at this level.
+    n: u32,
+    // Where this level reads (input or sums) and writes (output or sums).
+    in_offset: u32,
+    out_offset: u32,
+    // Where this level's block sums go (scan) or are read from (add).
+    sum_offset: u32,
+}
+
+@group(0) @binding(0) var<uniform> sp: ScanParams;
+@group(0) @binding(1) var<storage, read> input: array<u32>;
+@group(0) @binding(2) var<storage, read_write> output: array<u32>;
+@group(0) @binding(3) var<storage, read_write> sums: array<u32>;
+
+const BLOCK: u32 = 1024u;
+
+var<workgroup> wg: array<u32, 256>;
+
+fn load_input(i: u32) -> u32 {
+    if (i >= sp.n) {
+        return 0u;
+    }
+#if POPCOUNT
+    return countOneBits(input[sp.in_offset + i]);
+#else
+    return input[sp.in_offset + i];
+#endif
+}
+
+fn load_sums(i: u32) -> u32 {
+    if (i >= sp.n) {
+        return 0u;
+    }
+    return sums[sp.in_offset + i];
+}
+
+// Exclusive scan of the workgroup's 256 per-thread totals (Hillis-Steele); returns this thread's offset and leaves the block total in wg[255].
+fn scan_workgroup(lid: u32, own: u32) -> u32 {
+    wg[lid] = own;
+    for (var stride = 1u; stride < 256u; stride = stride << 1u) {
+        workgroupBarrier();
+        var v = wg[lid];
+        if (lid >= stride) {
+            v += wg[lid - stride];
+        }
+        workgroupBarrier();
+        wg[lid] = v;
+    }
+    workgroupBarrier();
+    return wg[lid] - own;
+}
+
+@compute @workgroup_size(256, 1, 1)
+fn scan_input(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let block = wid.x + wid.y * nwg.x;
+    let base = block * BLOCK + lid * 4u;
+    let a = load_input(base);
+    let b = load_input(base + 1u);
+    let c = load_input(base + 2u);
+    let d = load_input(base + 3u);
+    let off = scan_workgroup(lid, a + b + c + d);
+    let vals = array<u32, 4>(off, off + a, off + a + b, off + a + b + c);
+    for (var k = 0u; k < 4u; k++) {
+        if (base + k < sp.n) {
+            output[sp.out_offset + base + k] = vals[k];
+        }
+    }
+    if (lid == 255u) {
+        let total = wg[255];
+        sums[sp.sum_offset + block] = total;
+        if (sp.n <= BLOCK) {
+            output[sp.out_offset + sp.n] = total;
+        }
+    }
+}
+
+@compute @workgroup_size(256, 1, 1)
+fn scan_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let block = wid.x + wid.y * nwg.x;
+    let base = block * BLOCK + lid * 4u;
+    let a = load_sums(base);
+    let b = load_sums(base + 1u);
+    let c = load_sums(base + 2u);
+    let d = load_sums(base + 3u);
+    let off = scan_workgroup(lid, a + b + c + d);
+    let vals = array<u32, 4>(off, off + a, off + a + b, off + a + b + c);
+    for (var k = 0u; k < 4u; k++) {
+        if (base + k < sp.n) {
+            sums[sp.out_offset + base + k] = vals[k];
+        }
+    }
+    if (lid == 255u) {
+        let total = wg[255];
+        sums[sp.sum_offset + block] = total;
+        if (sp.n <= BLOCK) {
+            sums[sp.out_offset + sp.n] = total;
+        }
+    }
+}
+
+// Adds each block's scanned offset (sums[sum_offset + block]) to its elements; the total comes from the level above.
+@compute @workgroup_size(256, 1, 1)
+fn add_output(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let block = wid.x + wid.y * nwg.x;
+    let add = sums[sp.sum_offset + block];
+    for (var k = 0u; k < 4u; k++) {
+        let i = block * BLOCK + lid * 4u + k;
+        if (i < sp.n) {
+            output[sp.out_offset + i] += add;
+        }
+    }
+    if (block == 0u && lid == 0u) {
+        output[sp.out_offset + sp.n] = sums[sp.sum_offset + (sp.n + BLOCK - 1u) / BLOCK];
+    }
+}
+
+@compute @workgroup_size(256, 1, 1)
+fn add_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let block = wid.x + wid.y * nwg.x;
+    let add = sums[sp.sum_offset + block];
+    for (var k = 0u; k < 4u; k++) {
+        let i = block * BLOCK + lid * 4u + k;
+        if (i < sp.n) {
+            sums[sp.out_offset + i] += add;
+        }
+    }
+    if (block == 0u && lid == 0u) {
+        sums[sp.out_offset + sp.n] = sums[sp.sum_offset + (sp.n + BLOCK - 1u) / BLOCK];
+    }
+}

@@ -1,0 +1,183 @@
+// Light culling shared by the tile-bounds and binning passes: structs and the tests that decide whether a light can reach a tile.
+//
+// Mirror: src/binning/mirror.rs runs these tests in f32 on the CPU, line by line.
+// A light is listed for a tile when its influence sphere reaches the tile's
+// view-space box; a spot light whose ambient cannot reach ε there is further
+// tested by its outer cone against the box's bounding sphere (Wronski, "Cull
+// that cone!", 2016). Both tests are conservative: the CPU inflates every
+// radius so that f32 rounding never drops a light the f64 exact set holds.
+
+// Per-batch constants of the tile bounds and binning passes.
+struct BinParams {
+    // proj[0][0] and proj[1][1]: NDC per view-space unit (orthographic) or per unit of x/−z (perspective).
+    proj_scale: vec2<f32>,
+    // Distance of the near plane along −Z.
+    near: f32,
+    ortho: u32,
+    // Render size in pixels.
+    size: vec2<u32>,
+    // Fine tile side in pixels (8, 16 or 32) and coarse tile side (a power-of-two multiple of it).
+    tile_size: u32,
+    coarse_size: u32,
+    // Fine and coarse tile grids.
+    tiles: vec2<u32>,
+    coarse: vec2<u32>,
+    // This batch's lights: indices light_begin .. light_begin + light_count of the local-light arrays.
+    light_begin: u32,
+    light_count: u32,
+    // ceil(light_count / 32): one mask word per (coarse tile, chunk of 32 lights).
+    n_chunks: u32,
+    // Entries the coarse and fine list buffers hold after their headers.
+    coarse_capacity: u32,
+    fine_capacity: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// What binning knows of a point or spot light (the shading record is `Light`).
+struct CullLight {
+    // View-space centre.
+    center: vec3<f32>,
+    // Influence radius, inflated for f32 rounding; < 0: reaches nothing.
+    radius: f32,
+    // Unit cone axis (the direction the spot shines), spot lights only.
+    axis: vec3<f32>,
+    // Radius within which the spot's ambient can exceed ε (< 0: nowhere); inside it the cone does not cull.
+    ambient_radius: f32,
+    cos_outer: f32,
+    sin_outer: f32,
+    kind: u32,
+    _pad0: u32,
+}
+
+// View-space box of the covered pixels of one tile.
+struct TileBounds {
+    lo: vec3<f32>,
+    // Pixels of the tile that geometry covers; 0 = an empty tile (no lights, no lighting work).
+    covered: u32,
+    hi: vec3<f32>,
+    _pad0: u32,
+}
+
+// Does the sphere (c, r) reach the box [lo, hi]?
+fn sphere_meets_box(c: vec3<f32>, r: f32, lo: vec3<f32>, hi: vec3<f32>) -> bool {
+    if (r < 0.0) {
+        return false;
+    }
+    let d = max(max(lo - c, c - hi), vec3<f32>(0.0));
+    return dot(d, d) <= r * r;
+}
+
+// Can the cone (apex, unit axis, half-angle via cos/sin, length) reach the sphere (s, rs)?
+fn cone_meets_sphere(apex: vec3<f32>, axis: vec3<f32>, cos_a: f32, sin_a: f32, len: f32, s: vec3<f32>, rs: f32) -> bool {
+    let v = s - apex;
+    let v_len2 = dot(v, v);
+    let v1 = dot(v, axis);
+    let dist_closest = cos_a * sqrt(max(v_len2 - v1 * v1, 0.0)) - v1 * sin_a;
+    // The margin covers the rounding of the lines above.
+    let rm = rs + 1e-5 * (sqrt(v_len2) + rs);
+    let angle_cull = dist_closest > rm;
+    let front_cull = v1 > rm + len;
+    let back_cull = v1 < -rm;
+    return !(angle_cull || front_cull || back_cull);
+}
+
+// The binning test: can `light` contribute more than ε to a covered pixel of the tile?
+fn light_meets_tile(light: CullLight, b: TileBounds) -> bool {
+    if (b.covered == 0u) {
+        return false;
+    }
+    if (!sphere_meets_box(light.center, light.radius, b.lo, b.hi)) {
+        return false;
+    }
+#if HAS_SPOT
+    if (light.kind == LIGHT_SPOT && !sphere_meets_box(light.center, light.ambient_radius, b.lo, b.hi)) {
+        let c = 0.5 * (b.lo + b.hi);
+        let rs = 0.5 * length(b.hi - b.lo);
+        return cone_meets_sphere(light.center, light.axis, light.cos_outer, light.sin_outer, light.radius, c, rs);
+    }
+#endif
+    return true;
+}
+
+// A linear workgroup index from a 2D dispatch (one dimension holds at most 65535 workgroups).
+fn linear_workgroup(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return wid.x + wid.y * nwg.x;
+}
+
+const BIG_RADIUS: f32 = 1.0e30;
+
+// Range of a/w over the disc (ca, cw, r) cut by w ≥ near (w = −z, the depth in front of the eye): the
+// projected extent of a sphere along one screen axis (Mara & McGuire, JCGT 2013, per axis). Empty: x > y.
+fn perspective_extent(ca: f32, cw: f32, r: f32, near: f32) -> vec2<f32> {
+    if (cw + r < near) {
+        return vec2<f32>(1.0, -1.0);
+    }
+    let d2 = ca * ca + cw * cw;
+    if (r >= BIG_RADIUS || d2 <= r * r) {
+        return vec2<f32>(-BIG_RADIUS, BIG_RADIUS);
+    }
+    var lo = BIG_RADIUS;
+    var hi = -BIG_RADIUS;
+    let t = sqrt(d2 - r * r);
+    for (var s = -1.0; s <= 1.0; s += 2.0) {
+        // Tangent point of the line from the eye: (t/d²)·(t·ca − s·r·cw, t·cw + s·r·ca).
+        let pa = t * (t * ca - s * r * cw) / d2;
+        let pw = t * (t * cw + s * r * ca) / d2;
+        if (pw >= near) {
+            lo = min(lo, pa / pw);
+            hi = max(hi, pa / pw);
+        }
+    }
+    let dn = near - cw;
+    if (dn * dn < r * r) {
+        // Where the circle crosses the near plane.
+        let h = sqrt(r * r - dn * dn);
+        lo = min(lo, (ca - h) / near);
+        hi = max(hi, (ca + h) / near);
+    }
+    return vec2<f32>(lo, hi);
+}
+
+// Conservative pixel rectangle (x0, y0, x1, y1) the sphere can cover; empty when x0 > x1.
+fn light_pixel_rect(c: vec3<f32>, r: f32, params: BinParams) -> vec4<f32> {
+    if (r < 0.0) {
+        return vec4<f32>(1.0, 1.0, -1.0, -1.0);
+    }
+    var ex: vec2<f32>;
+    var ey: vec2<f32>;
+    if (params.ortho != 0u) {
+        if (-c.z + r < params.near) {
+            return vec4<f32>(1.0, 1.0, -1.0, -1.0);
+        }
+        ex = vec2<f32>(c.x - r, c.x + r);
+        ey = vec2<f32>(c.y - r, c.y + r);
+    } else {
+        ex = perspective_extent(c.x, -c.z, r, params.near);
+        ey = perspective_extent(c.y, -c.z, r, params.near);
+        if (ex.x > ex.y || ey.x > ey.y) {
+            return vec4<f32>(1.0, 1.0, -1.0, -1.0);
+        }
+    }
+    let size = vec2<f32>(params.size);
+    let sx = clamp(ex * params.proj_scale.x, vec2<f32>(-4.0), vec2<f32>(4.0));
+    let sy = clamp(ey * params.proj_scale.y, vec2<f32>(-4.0), vec2<f32>(4.0));
+    // NDC → pixels (y down), one pixel of margin for the rounding of the lines above.
+    let x0 = (sx.x + 1.0) * 0.5 * size.x - 1.0;
+    let x1 = (sx.y + 1.0) * 0.5 * size.x + 1.0;
+    let y0 = (1.0 - sy.y) * 0.5 * size.y - 1.0;
+    let y1 = (1.0 - sy.x) * 0.5 * size.y + 1.0;
+    return vec4<f32>(x0, y0, x1, y1);
+}
+
+// The tiles (of `tile` pixels, `grid` of them) the pixel rectangle touches: (tx0, ty0, tx1, ty1) inclusive; empty when tx0 > tx1.
+fn rect_tiles(rect: vec4<f32>, tile: u32, grid: vec2<u32>, size: vec2<u32>) -> vec4<u32> {
+    let s = vec2<f32>(size);
+    if (rect.x > rect.z || rect.z < 0.0 || rect.w < 0.0 || rect.x >= s.x || rect.y >= s.y) {
+        return vec4<u32>(1u, 1u, 0u, 0u);
+    }
+    let lo = vec2<u32>(max(rect.xy, vec2<f32>(0.0))) / tile;
+    let hi = min(vec2<u32>(min(rect.zw, s - 1.0)) / tile, grid - 1u);
+    return vec4<u32>(lo, hi);
+}

@@ -1,0 +1,124 @@
+// Tile bounds (compute): the view-space box and covered-pixel count of every fine tile, then of every coarse tile.
+//
+// `from_pixels`: one 8×8 workgroup per fine tile; each thread folds the
+// G-buffer positions of its pixels (stride 8 in x and y) into a box, then the
+// workgroup reduces the 64 boxes in shared memory. Uncovered pixels (position
+// w = 0) are skipped, so a tile that spans foreground and sky is bounded by
+// its geometry alone.
+// `merge`: one 64-thread workgroup per coarse tile folds its fine tiles' boxes.
+// Min and max are exact in f32, so the boxes hold every covered position.
+
+#include "shared/types.wgsl"
+#include "shared/cull.wgsl"
+
+@group(0) @binding(0) var<uniform> params: BinParams;
+@group(0) @binding(1) var gb_position: texture_2d<u32>;
+@group(0) @binding(2) var<storage, read_write> fine_bounds: array<TileBounds>;
+@group(0) @binding(3) var<storage, read_write> coarse_bounds: array<TileBounds>;
+
+const BIG: f32 = 3.0e38;
+
+var<workgroup> wg_lo: array<vec3<f32>, 64>;
+var<workgroup> wg_hi: array<vec3<f32>, 64>;
+var<workgroup> wg_covered: array<u32, 64>;
+
+// Folds the 64 per-thread boxes into slot 0.
+fn reduce(lid: u32) {
+    for (var stride = 32u; stride > 0u; stride = stride >> 1u) {
+        workgroupBarrier();
+        if (lid < stride) {
+            wg_lo[lid] = min(wg_lo[lid], wg_lo[lid + stride]);
+            wg_hi[lid] = max(wg_hi[lid], wg_hi[lid + stride]);
+            wg_covered[lid] = wg_covered[lid] + wg_covered[lid + stride];
+        }
+    }
+    workgroupBarrier();
+}
+
+fn write_bounds(covered: u32, lo: vec3<f32>, hi: vec3<f32>) -> TileBounds {
+    var b: TileBounds;
+    b.covered = covered;
+    if (covered == 0u) {
+        b.lo = vec3<f32>(BIG);
+        b.hi = vec3<f32>(-BIG);
+    } else {
+        b.lo = lo;
+        b.hi = hi;
+    }
+    return b;
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn from_pixels(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_id) lid3: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let t = linear_workgroup(wid, nwg);
+    let n_tiles = params.tiles.x * params.tiles.y;
+    // The whole workgroup leaves together, so the barriers below stay uniform.
+    if (t >= n_tiles) {
+        return;
+    }
+    let origin = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
+    var lo = vec3<f32>(BIG);
+    var hi = vec3<f32>(-BIG);
+    var covered = 0u;
+    for (var y = lid3.y; y < params.tile_size; y += 8u) {
+        for (var x = lid3.x; x < params.tile_size; x += 8u) {
+            let px = origin + vec2<u32>(x, y);
+            if (px.x < params.size.x && px.y < params.size.y) {
+                let p = textureLoad(gb_position, vec2<i32>(px), 0);
+                if (p.w != 0u) {
+                    let v = bitcast<vec3<f32>>(p.xyz);
+                    lo = min(lo, v);
+                    hi = max(hi, v);
+                    covered += 1u;
+                }
+            }
+        }
+    }
+    wg_lo[lid] = lo;
+    wg_hi[lid] = hi;
+    wg_covered[lid] = covered;
+    reduce(lid);
+    if (lid == 0u) {
+        fine_bounds[t] = write_bounds(wg_covered[0], wg_lo[0], wg_hi[0]);
+    }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn merge(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let t = linear_workgroup(wid, nwg);
+    if (t >= params.coarse.x * params.coarse.y) {
+        return;
+    }
+    let ratio = params.coarse_size / params.tile_size;
+    let first = vec2<u32>(t % params.coarse.x, t / params.coarse.x) * ratio;
+    let last = min(first + vec2<u32>(ratio), params.tiles);
+    let span = last - first;
+    var lo = vec3<f32>(BIG);
+    var hi = vec3<f32>(-BIG);
+    var covered = 0u;
+    for (var i = lid; i < span.x * span.y; i += 64u) {
+        let ft = first + vec2<u32>(i % span.x, i / span.x);
+        let b = fine_bounds[ft.y * params.tiles.x + ft.x];
+        if (b.covered != 0u) {
+            lo = min(lo, b.lo);
+            hi = max(hi, b.hi);
+            covered += b.covered;
+        }
+    }
+    wg_lo[lid] = lo;
+    wg_hi[lid] = hi;
+    wg_covered[lid] = covered;
+    reduce(lid);
+    if (lid == 0u) {
+        coarse_bounds[t] = write_bounds(wg_covered[0], wg_lo[0], wg_hi[0]);
+    }
+}

@@ -1,0 +1,229 @@
+//! The exact sets of DESIGN.md's "Influence radius", in f64: tile t must list
+//! light j when j's influence sphere reaches the view-space position of a
+//! covered pixel of t, unless j is a spot light whose outer cone excludes
+//! that pixel and whose ambient there, A·f(d), is at most ε. The GPU lists
+//! must hold these sets (conservative) and not many more (tight).
+
+use std::path::Path;
+
+use glam::DVec3;
+use serde_json::Value;
+
+use super::{influence_radius, TileGrid, TileLists};
+use crate::error::{Error, Result};
+use crate::frame::{ViewLight, ViewLightKind};
+use crate::reference::attenuation;
+
+/// One point or spot light as the exact test sees it.
+#[derive(Clone, Debug)]
+pub struct ExactLight {
+    pub center: DVec3,
+    /// f64 influence radius; infinite or negative as in [`super::LightRadii`].
+    pub radius: f64,
+    /// Spot lights: (unit vector towards the light's back = −cone direction, cos φ_outer, max ambient channel, c0, c1, c2).
+    pub spot: Option<(DVec3, f64, f64, [f64; 3])>,
+    pub cutoff: f64,
+}
+
+impl ExactLight {
+    pub fn from_view(l: &ViewLight, cutoff: f64) -> Self {
+        let radius = influence_radius(l, cutoff).radius;
+        let a = &l.attenuation;
+        let spot = (l.kind == ViewLightKind::Spot)
+            .then(|| (l.to_light, l.cos_outer, l.ambient.max_element(), [a.c0, a.c1, a.c2]));
+        ExactLight { center: l.position, radius, spot, cutoff }
+    }
+
+    /// Does this light belong in the list of a tile holding pixel position p?
+    pub fn reaches(&self, p: DVec3) -> bool {
+        let to = self.center - p;
+        let d = to.length();
+        if self.radius < 0.0 || d > self.radius {
+            return false;
+        }
+        let Some((to_light, cos_outer, ambient, c)) = self.spot else { return true };
+        if d == 0.0 || (to / d).dot(to_light) >= cos_outer {
+            return true;
+        }
+        ambient * attenuation(c[0], c[1], c[2], d) > self.cutoff
+    }
+}
+
+/// Exact lists per fine tile (ascending light indices) and their total.
+pub struct ExactSets {
+    pub sets: Vec<Vec<u32>>,
+    pub total: u64,
+}
+
+/// The exact sets from per-pixel view-space positions (None where uncovered).
+/// Boxes per tile reject most (tile, light) pairs before the pixel loop.
+pub fn exact_tile_sets(grid: &TileGrid, positions: &[Option<DVec3>], lights: &[ExactLight]) -> ExactSets {
+    let n = grid.n_tiles();
+    let mut pixels: Vec<Vec<DVec3>> = vec![Vec::new(); n];
+    for y in 0..grid.height {
+        for x in 0..grid.width {
+            if let Some(p) = positions[(y * grid.width + x) as usize] {
+                pixels[grid.tile_of(x, y)].push(p);
+            }
+        }
+    }
+    let boxes: Vec<(DVec3, DVec3)> = pixels
+        .iter()
+        .map(|ps| ps.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p))))
+        .collect();
+    let mut sets = vec![Vec::new(); n];
+    let mut total = 0;
+    for (j, l) in lights.iter().enumerate() {
+        if l.radius < 0.0 {
+            continue;
+        }
+        for t in 0..n {
+            if pixels[t].is_empty() {
+                continue;
+            }
+            let (lo, hi) = boxes[t];
+            let d = (lo - l.center).max(l.center - hi).max(DVec3::ZERO);
+            if d.length() > l.radius {
+                continue;
+            }
+            if pixels[t].iter().any(|p| l.reaches(*p)) {
+                sets[t].push(j as u32);
+                total += 1;
+            }
+        }
+    }
+    ExactSets { sets, total }
+}
+
+/// What [`check_dump`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DumpCheck {
+    pub tiles: usize,
+    /// Entries in the dumped lists.
+    pub entries: u64,
+    /// Entries of the exact sets.
+    pub exact_entries: u64,
+    /// (tile, light index in scene.json's `lights`) pairs the lists miss.
+    pub missing: Vec<(usize, u32)>,
+    /// Lists that are not strictly ascending, or name a light that is not point or spot.
+    pub malformed: Vec<usize>,
+}
+
+impl DumpCheck {
+    /// List entries per exact entry (1 = exact).
+    pub fn tightness(&self) -> f64 {
+        if self.exact_entries == 0 {
+            if self.entries == 0 {
+                1.0
+            } else {
+                f64::INFINITY
+            }
+        } else {
+            self.entries as f64 / self.exact_entries as f64
+        }
+    }
+}
+
+fn dump_err(path: &Path, message: impl std::fmt::Display) -> Error {
+    Error::Output { path: path.display().to_string(), message: message.to_string() }
+}
+
+fn read_u32s(path: &Path) -> Result<Vec<u32>> {
+    let bytes = std::fs::read(path).map_err(|e| dump_err(path, e))?;
+    if bytes.len() % 4 != 0 {
+        return Err(dump_err(path, "length is not a multiple of 4"));
+    }
+    Ok(bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+}
+
+fn num(v: &Value, path: &Path, what: &str) -> Result<f64> {
+    v.as_f64().ok_or_else(|| dump_err(path, format!("`{what}` is not a number")))
+}
+
+fn vec3(v: &Value, path: &Path, what: &str) -> Result<DVec3> {
+    let a =
+        v.as_array().filter(|a| a.len() == 3).ok_or_else(|| dump_err(path, format!("`{what}` is not [x, y, z]")))?;
+    Ok(DVec3::new(num(&a[0], path, what)?, num(&a[1], path, what)?, num(&a[2], path, what)?))
+}
+
+/// Recomputes the exact sets of a tiled frame's dump from its files alone
+/// (position.exr, scene.json's lights and radii, tile_offsets.bin,
+/// tile_lights.bin) and compares them with the dumped lists.
+pub fn check_dump(dir: &Path) -> Result<DumpCheck> {
+    let json_path = dir.join("scene.json");
+    let text = std::fs::read_to_string(&json_path).map_err(|e| dump_err(&json_path, e))?;
+    let json: Value = serde_json::from_str(&text).map_err(|e| dump_err(&json_path, e))?;
+    if json["lighting"] != "tiled" {
+        return Err(dump_err(&json_path, "not a tiled frame (`lighting` is not \"tiled\")"));
+    }
+    let get_u32 =
+        |k: &str| json[k].as_u64().map(|v| v as u32).ok_or_else(|| dump_err(&json_path, format!("`{k}` missing")));
+    let (width, height, tile) = (get_u32("width")?, get_u32("height")?, get_u32("tile_size")?);
+    let grid = TileGrid::new(width, height, tile);
+    if (grid.tiles_x, grid.tiles_y) != (get_u32("tiles_x")?, get_u32("tiles_y")?) {
+        return Err(dump_err(&json_path, "tiles_x/tiles_y do not match width, height and tile_size"));
+    }
+    let cutoff = num(&json["cutoff"], &json_path, "cutoff")?;
+    let lights_json = json["lights"].as_array().ok_or_else(|| dump_err(&json_path, "`lights` missing"))?;
+    let mut lights = Vec::new();
+    let mut local_index = Vec::new();
+    for (k, l) in lights_json.iter().enumerate() {
+        let kind = l["kind"].as_str().unwrap_or("");
+        if kind == "directional" {
+            continue;
+        }
+        let radius = match &l["radius"] {
+            Value::Null => f64::INFINITY,
+            r => num(r, &json_path, "radius")?,
+        };
+        let att = l["attenuation"].as_array().ok_or_else(|| dump_err(&json_path, "light `attenuation` missing"))?;
+        let c = [num(&att[0], &json_path, "c0")?, num(&att[1], &json_path, "c1")?, num(&att[2], &json_path, "c2")?];
+        let spot = if kind == "spot" {
+            let ambient = vec3(&l["ambient"], &json_path, "ambient")?.max_element();
+            Some((
+                vec3(&l["to_light"], &json_path, "to_light")?,
+                num(&l["cos_outer"], &json_path, "cos_outer")?,
+                ambient,
+                c,
+            ))
+        } else {
+            None
+        };
+        lights.push(ExactLight { center: vec3(&l["position"], &json_path, "position")?, radius, spot, cutoff });
+        local_index.push(k as u32);
+    }
+    let pos_path = dir.join("position.exr");
+    let img = image::open(&pos_path).map_err(|e| dump_err(&pos_path, e))?.to_rgba32f();
+    if img.dimensions() != (width, height) {
+        return Err(dump_err(&pos_path, "size differs from scene.json"));
+    }
+    let positions: Vec<Option<DVec3>> =
+        img.pixels().map(|p| (p[3] != 0.0).then(|| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))).collect();
+    let exact = exact_tile_sets(&grid, &positions, &lights);
+    let offsets = read_u32s(&dir.join("tile_offsets.bin"))?;
+    let entries = read_u32s(&dir.join("tile_lights.bin"))?;
+    if offsets.len() != grid.n_tiles() + 1 || *offsets.last().unwrap_or(&0) as usize != entries.len() {
+        return Err(dump_err(dir, "tile_offsets.bin does not fit the grid or tile_lights.bin"));
+    }
+    let lists = TileLists { grid, offsets, entries, covered: vec![0; grid.n_tiles()] };
+    let mut check = DumpCheck {
+        tiles: grid.n_tiles(),
+        entries: lists.entries.len() as u64,
+        exact_entries: exact.total,
+        missing: Vec::new(),
+        malformed: Vec::new(),
+    };
+    for t in 0..grid.n_tiles() {
+        let list = lists.list(t);
+        if list.windows(2).any(|w| w[0] >= w[1]) || list.iter().any(|i| local_index.binary_search(i).is_err()) {
+            check.malformed.push(t);
+        }
+        for &j in &exact.sets[t] {
+            let idx = local_index[j as usize];
+            if list.binary_search(&idx).is_err() {
+                check.missing.push((t, idx));
+            }
+        }
+    }
+    Ok(check)
+}

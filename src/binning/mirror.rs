@@ -1,0 +1,206 @@
+//! The binning passes in f32 on the CPU, written to read line by line like
+//! shaders/shared/cull.wgsl, tile_bounds.wgsl, bin_coarse.wgsl and
+//! bin_fine.wgsl, so a test can say exactly which tile missed which light.
+
+use glam::Vec3;
+
+use super::{TileGrid, TileLists};
+use crate::gpu::types::{GpuBinParams, GpuCullLight, GpuTileBounds, LIGHT_SPOT};
+use crate::renderer::GBufferImage;
+
+const BIG: f32 = 3.0e38;
+const BIG_RADIUS: f32 = 1.0e30;
+
+fn v3(a: [f32; 3]) -> Vec3 {
+    Vec3::from_array(a)
+}
+
+fn sphere_meets_box(c: Vec3, r: f32, lo: Vec3, hi: Vec3) -> bool {
+    if r < 0.0 {
+        return false;
+    }
+    let d = (lo - c).max(c - hi).max(Vec3::ZERO);
+    d.dot(d) <= r * r
+}
+
+fn cone_meets_sphere(apex: Vec3, axis: Vec3, cos_a: f32, sin_a: f32, len: f32, s: Vec3, rs: f32) -> bool {
+    let v = s - apex;
+    let v_len2 = v.dot(v);
+    let v1 = v.dot(axis);
+    let dist_closest = cos_a * (v_len2 - v1 * v1).max(0.0).sqrt() - v1 * sin_a;
+    let rm = rs + 1e-5 * (v_len2.sqrt() + rs);
+    let angle_cull = dist_closest > rm;
+    let front_cull = v1 > rm + len;
+    let back_cull = v1 < -rm;
+    !(angle_cull || front_cull || back_cull)
+}
+
+/// shared/cull.wgsl `light_meets_tile` (with HAS_SPOT).
+pub fn light_meets_tile(light: &GpuCullLight, b: &GpuTileBounds) -> bool {
+    if b.covered == 0 {
+        return false;
+    }
+    let (lo, hi, c) = (v3(b.lo), v3(b.hi), v3(light.center));
+    if !sphere_meets_box(c, light.radius, lo, hi) {
+        return false;
+    }
+    if light.kind == LIGHT_SPOT && !sphere_meets_box(c, light.ambient_radius, lo, hi) {
+        let center = 0.5 * (lo + hi);
+        let rs = 0.5 * (hi - lo).length();
+        return cone_meets_sphere(c, v3(light.axis), light.cos_outer, light.sin_outer, light.radius, center, rs);
+    }
+    true
+}
+
+fn perspective_extent(ca: f32, cw: f32, r: f32, near: f32) -> [f32; 2] {
+    if cw + r < near {
+        return [1.0, -1.0];
+    }
+    let d2 = ca * ca + cw * cw;
+    if r >= BIG_RADIUS || d2 <= r * r {
+        return [-BIG_RADIUS, BIG_RADIUS];
+    }
+    let (mut lo, mut hi) = (BIG_RADIUS, -BIG_RADIUS);
+    let t = (d2 - r * r).sqrt();
+    for s in [-1.0f32, 1.0] {
+        let pa = t * (t * ca - s * r * cw) / d2;
+        let pw = t * (t * cw + s * r * ca) / d2;
+        if pw >= near {
+            lo = lo.min(pa / pw);
+            hi = hi.max(pa / pw);
+        }
+    }
+    let dn = near - cw;
+    if dn * dn < r * r {
+        let h = (r * r - dn * dn).sqrt();
+        lo = lo.min((ca - h) / near);
+        hi = hi.max((ca + h) / near);
+    }
+    [lo, hi]
+}
+
+/// shared/cull.wgsl `light_pixel_rect`: (x0, y0, x1, y1) in pixels; empty when x0 > x1.
+pub fn light_pixel_rect(c: [f32; 3], r: f32, p: &GpuBinParams) -> [f32; 4] {
+    const EMPTY: [f32; 4] = [1.0, 1.0, -1.0, -1.0];
+    if r < 0.0 {
+        return EMPTY;
+    }
+    let (ex, ey);
+    if p.ortho != 0 {
+        if -c[2] + r < p.near {
+            return EMPTY;
+        }
+        ex = [c[0] - r, c[0] + r];
+        ey = [c[1] - r, c[1] + r];
+    } else {
+        ex = perspective_extent(c[0], -c[2], r, p.near);
+        ey = perspective_extent(c[1], -c[2], r, p.near);
+        if ex[0] > ex[1] || ey[0] > ey[1] {
+            return EMPTY;
+        }
+    }
+    let (w, h) = (p.size[0] as f32, p.size[1] as f32);
+    let sx = [(ex[0] * p.proj_scale[0]).clamp(-4.0, 4.0), (ex[1] * p.proj_scale[0]).clamp(-4.0, 4.0)];
+    let sy = [(ey[0] * p.proj_scale[1]).clamp(-4.0, 4.0), (ey[1] * p.proj_scale[1]).clamp(-4.0, 4.0)];
+    [
+        (sx[0] + 1.0) * 0.5 * w - 1.0,
+        (1.0 - sy[1]) * 0.5 * h - 1.0,
+        (sx[1] + 1.0) * 0.5 * w + 1.0,
+        (1.0 - sy[0]) * 0.5 * h + 1.0,
+    ]
+}
+
+/// shared/cull.wgsl `rect_tiles`: inclusive (tx0, ty0, tx1, ty1), or None.
+fn rect_tiles(rect: [f32; 4], tile: u32, grid: [u32; 2], size: [u32; 2]) -> Option<[u32; 4]> {
+    let (sw, sh) = (size[0] as f32, size[1] as f32);
+    if rect[0] > rect[2] || rect[2] < 0.0 || rect[3] < 0.0 || rect[0] >= sw || rect[1] >= sh {
+        return None;
+    }
+    let lo = [rect[0].max(0.0) as u32 / tile, rect[1].max(0.0) as u32 / tile];
+    let hi = [
+        (rect[2].min(sw - 1.0) as u32 / tile).min(grid[0] - 1),
+        (rect[3].min(sh - 1.0) as u32 / tile).min(grid[1] - 1),
+    ];
+    Some([lo[0], lo[1], hi[0], hi[1]])
+}
+
+fn empty_bounds() -> GpuTileBounds {
+    GpuTileBounds { lo: [BIG; 3], covered: 0, hi: [-BIG; 3], _pad0: 0 }
+}
+
+fn fold(b: &mut GpuTileBounds, lo: [f32; 3], hi: [f32; 3], covered: u32) {
+    for k in 0..3 {
+        b.lo[k] = b.lo[k].min(lo[k]);
+        b.hi[k] = b.hi[k].max(hi[k]);
+    }
+    b.covered += covered;
+}
+
+/// tile_bounds.wgsl `from_pixels` and `merge`: fine and coarse boxes.
+pub fn tile_bounds(grid: &TileGrid, gb: &GBufferImage) -> (Vec<GpuTileBounds>, Vec<GpuTileBounds>) {
+    let mut fine = vec![empty_bounds(); grid.n_tiles()];
+    for y in 0..grid.height {
+        for x in 0..grid.width {
+            let i = (y * grid.width + x) as usize;
+            if gb.position[i][3] != 0 {
+                let p = gb.position(i);
+                fold(&mut fine[grid.tile_of(x, y)], p, p, 1);
+            }
+        }
+    }
+    let mut coarse = vec![empty_bounds(); grid.n_coarse()];
+    for (t, b) in fine.iter().enumerate() {
+        if b.covered != 0 {
+            fold(&mut coarse[grid.parent(t)], b.lo, b.hi, b.covered);
+        }
+    }
+    for b in fine.iter_mut().chain(coarse.iter_mut()) {
+        if b.covered == 0 {
+            *b = empty_bounds();
+        }
+    }
+    (fine, coarse)
+}
+
+/// The CPU mirror's result: coarse and fine lists of one batch.
+pub struct CpuBinning {
+    pub coarse: Vec<Vec<u32>>,
+    pub fine: TileLists,
+}
+
+/// Bins lights `p.light_begin .. p.light_begin + p.light_count` of `lights`
+/// exactly as the GPU passes do (in f32), from the G-buffer the GPU wrote.
+pub fn cpu_binning(grid: &TileGrid, p: &GpuBinParams, lights: &[GpuCullLight], gb: &GBufferImage) -> CpuBinning {
+    let (fine_bounds, coarse_bounds) = tile_bounds(grid, gb);
+    // bin_coarse.wgsl: lights in ascending order, so each coarse list comes out ascending.
+    let mut coarse = vec![Vec::new(); grid.n_coarse()];
+    for i in 0..p.light_count {
+        let index = p.light_begin + i;
+        let light = &lights[index as usize];
+        let rect = light_pixel_rect(light.center, light.radius, p);
+        let Some(t) = rect_tiles(rect, p.coarse_size, p.coarse, p.size) else { continue };
+        for ty in t[1]..=t[3] {
+            for tx in t[0]..=t[2] {
+                let ct = (ty * p.coarse[0] + tx) as usize;
+                if light_meets_tile(light, &coarse_bounds[ct]) {
+                    coarse[ct].push(index);
+                }
+            }
+        }
+    }
+    // bin_fine.wgsl: each fine tile filters its parent's list in order.
+    let mut offsets = vec![0u32];
+    let mut entries = Vec::new();
+    for (t, b) in fine_bounds.iter().enumerate() {
+        if b.covered != 0 {
+            for &index in &coarse[grid.parent(t)] {
+                if light_meets_tile(&lights[index as usize], b) {
+                    entries.push(index);
+                }
+            }
+        }
+        offsets.push(entries.len() as u32);
+    }
+    let covered = fine_bounds.iter().map(|b| b.covered).collect();
+    CpuBinning { coarse, fine: TileLists { grid: *grid, offsets, entries, covered } }
+}

@@ -1,0 +1,95 @@
+//! Tiled light binning, CPU side: the tile grid, each light's influence
+//! radius and culling record, the f32 mirror of the GPU passes, and the f64
+//! exact sets the GPU lists are checked against.
+//!
+//! The GPU passes (src/passes/tile_bounds.rs, src/passes/binning.rs) run, per
+//! batch of lights:
+//! 1. tile bounds: the view-space box of each fine tile's covered pixels, then
+//!    each coarse tile's box from its fine tiles;
+//! 2. coarse binning: each light tests only the coarse tiles its projected
+//!    sphere covers and sets its bit in the (tile, chunk of 32 lights) mask;
+//!    a scan of the masks' popcounts and a fill give ascending coarse lists;
+//! 3. fine binning: each fine tile tests its coarse tile's list against its
+//!    own box; count → scan → ordered fill into one compact index buffer.
+//!
+//! No pass is tiles × lights: the coarse pass costs lights plus the coarse
+//! tiles they overlap, the fine pass the coarse entries times the fine tiles
+//! of a coarse tile. Lists have no cap; a frame whose lists outgrow their
+//! buffers is detected from the read-back totals and redone, and lists that
+//! would pass the storage-binding limit are split into batches of lights.
+
+mod exact;
+mod grid;
+mod mirror;
+mod radius;
+
+pub use exact::{check_dump, exact_tile_sets, DumpCheck, ExactLight, ExactSets};
+pub use grid::TileGrid;
+pub use mirror::{cpu_binning, light_meets_tile, light_pixel_rect, CpuBinning};
+pub use radius::{cull_light, influence_radius, LightRadii};
+
+/// How the lighting pass finds its lights.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LightingMode {
+    /// Each pixel loops over its tile's list (the default).
+    #[default]
+    Tiled,
+    /// Every light at every pixel: the ground truth the tiled path is tested against.
+    BruteForce,
+}
+
+impl LightingMode {
+    pub fn name(&self) -> &'static str {
+        match self {
+            LightingMode::Tiled => "tiled",
+            LightingMode::BruteForce => "brute",
+        }
+    }
+}
+
+/// Tile sides the binning supports, in pixels.
+pub const TILE_SIZES: [u32; 3] = [8, 16, 32];
+
+/// The default cutoff ε: a light is binned only where its largest channel,
+/// attenuated, exceeds it. 1/4096 of the HDR range is a sixteenth of an 8-bit
+/// step at mid-grey before tonemapping.
+pub const DEFAULT_CUTOFF: f64 = 1.0 / 4096.0;
+
+/// Lists per tile, read back from the GPU (or computed by the CPU mirror):
+/// `offsets` has one entry per tile plus the total, tiles row-major from the
+/// top-left; `entries[offsets[t]..offsets[t + 1]]` is tile t's list.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct TileLists {
+    pub grid: TileGrid,
+    pub offsets: Vec<u32>,
+    pub entries: Vec<u32>,
+    /// Covered pixels per fine tile (0: an empty tile, never lit).
+    pub covered: Vec<u32>,
+}
+
+impl TileLists {
+    pub fn list(&self, t: usize) -> &[u32] {
+        &self.entries[self.offsets[t] as usize..self.offsets[t + 1] as usize]
+    }
+
+    /// Lights per tile over tiles with geometry: (mean, max).
+    pub fn lights_per_tile(&self) -> (f64, u32) {
+        let mut sum = 0u64;
+        let mut n = 0u64;
+        let mut max = 0;
+        for t in 0..self.grid.n_tiles() {
+            if self.covered[t] > 0 {
+                let len = self.offsets[t + 1] - self.offsets[t];
+                sum += len as u64;
+                n += 1;
+                max = max.max(len);
+            }
+        }
+        (if n > 0 { sum as f64 / n as f64 } else { 0.0 }, max)
+    }
+
+    /// Light-pixel pairs the lighting pass evaluates: Σ list length × covered pixels.
+    pub fn pairs_evaluated(&self) -> u64 {
+        (0..self.grid.n_tiles()).map(|t| (self.offsets[t + 1] - self.offsets[t]) as u64 * self.covered[t] as u64).sum()
+    }
+}

@@ -1,0 +1,102 @@
+//! Influence radii (DESIGN.md, "Influence radius") and the culling record.
+//!
+//! f(d) never reaches zero, so a light is binned only within the radius r
+//! where its largest channel, attenuated, falls to the cutoff ε:
+//! max(A, D, S) · f(r) = ε, i.e. c0 + c1·r + c2·r² = max/ε, capped by the
+//! light's range R. Beyond r every channel of the light's term is at most
+//! ε · (K_a + K_d + K_s), which is the error bound the cutoff states.
+
+use glam::DVec3;
+
+use crate::frame::{ViewLight, ViewLightKind};
+use crate::gpu::types::{GpuCullLight, LIGHT_POINT, LIGHT_SPOT};
+
+/// The radii binning uses for one light, in f64. `f64::INFINITY`: reaches
+/// everywhere; negative: reaches nowhere above ε (the light is never listed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightRadii {
+    /// Where the light's largest channel exceeds ε.
+    pub radius: f64,
+    /// Where its ambient alone exceeds ε (a spot is culled by its cone only beyond this).
+    pub ambient: f64,
+}
+
+/// The distance at which intensity × f(d) falls to `cutoff`, or −1 if it never exceeds it.
+fn reach(intensity: f64, c0: f64, c1: f64, c2: f64, cutoff: f64) -> f64 {
+    if cutoff <= 0.0 {
+        return if intensity > 0.0 { f64::INFINITY } else { -1.0 };
+    }
+    if intensity <= cutoff {
+        return -1.0;
+    }
+    let k = intensity / cutoff;
+    if c0 >= k {
+        return -1.0;
+    }
+    let q = k - c0;
+    if c2 > 0.0 {
+        // The root of c2·r² + c1·r − q = 0 written without cancellation.
+        2.0 * q / (c1 + (c1 * c1 + 4.0 * c2 * q).sqrt())
+    } else if c1 > 0.0 {
+        q / c1
+    } else {
+        f64::INFINITY
+    }
+}
+
+fn max3(v: DVec3) -> f64 {
+    v.x.max(v.y).max(v.z)
+}
+
+/// The influence radii of a point or spot light at cutoff ε (0 = no cutoff).
+pub fn influence_radius(light: &ViewLight, cutoff: f64) -> LightRadii {
+    let a = &light.attenuation;
+    let peak = max3(light.ambient).max(max3(light.diffuse)).max(max3(light.specular));
+    let mut radius = reach(peak, a.c0, a.c1, a.c2, cutoff);
+    let mut ambient = reach(max3(light.ambient), a.c0, a.c1, a.c2, cutoff);
+    if let Some(r) = light.range {
+        radius = radius.min(r);
+        ambient = ambient.min(r);
+    }
+    LightRadii { radius, ambient }
+}
+
+/// The GPU radius for an f64 radius around centre `c`: inflated so that the
+/// f32 distance tests never drop a pixel the f64 test keeps (the centre is
+/// rounded to f32, and the box test rounds a few times more).
+fn gpu_radius(r: f64, c: DVec3) -> f32 {
+    if r < 0.0 {
+        return -1.0;
+    }
+    let eps = 2f64.powi(-20);
+    let inflated = r * (1.0 + eps) + (c.length() + r) * eps + f64::MIN_POSITIVE;
+    if inflated >= 1e30 {
+        return 3.0e38;
+    }
+    // Round up, not to nearest.
+    let f = inflated as f32;
+    if (f as f64) < inflated {
+        f.next_up()
+    } else {
+        f
+    }
+}
+
+/// The culling record the binning passes read.
+pub fn cull_light(light: &ViewLight, radii: LightRadii) -> GpuCullLight {
+    let spot = light.kind == ViewLightKind::Spot;
+    let axis = -light.to_light;
+    let (cos_outer, sin_outer) =
+        if spot { (light.cos_outer, (1.0 - light.cos_outer * light.cos_outer).max(0.0).sqrt()) } else { (0.0, 0.0) };
+    GpuCullLight {
+        center: light.position.as_vec3().to_array(),
+        radius: gpu_radius(radii.radius, light.position),
+        axis: axis.as_vec3().to_array(),
+        ambient_radius: if spot { gpu_radius(radii.ambient, light.position) } else { 0.0 },
+        // Rounded outwards so the f32 cone is never narrower than the f64 one.
+        cos_outer: (cos_outer as f32).next_down().max(-1.0),
+        sin_outer: (sin_outer as f32).next_up().min(1.0),
+        kind: if spot { LIGHT_SPOT } else { LIGHT_POINT },
+        _pad0: 0,
+    }
+}

@@ -1,0 +1,205 @@
+//! Light binning pass (compute): coarse masks → scan → coarse lists, then
+//! fine counts → scan → fine lists, in one compute pass per batch of lights.
+//! See shaders/bin_coarse.wgsl, shaders/bin_fine.wgsl and `crate::binning`.
+
+use std::collections::HashMap;
+
+use super::scan::{ScanJob, ScanPass};
+use super::{
+    compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_entry, storage_rw_entry, uniform_entry,
+};
+use crate::binning::TileGrid;
+use crate::error::Result;
+use crate::gpu::tiles::TileBuffers;
+use crate::shader::BinningKey;
+
+struct Pipelines {
+    mask: wgpu::ComputePipeline,
+    coarse_fill: wgpu::ComputePipeline,
+    fine_count: wgpu::ComputePipeline,
+    fine_fill: wgpu::ComputePipeline,
+}
+
+/// The bind groups of one set of [`TileBuffers`]; remade when a buffer is replaced.
+struct Bindings {
+    mask: wgpu::BindGroup,
+    coarse_fill: wgpu::BindGroup,
+    fine_count: wgpu::BindGroup,
+    fine_fill: wgpu::BindGroup,
+    coarse_scan: ScanJob,
+    fine_scan: ScanJob,
+}
+
+pub struct BinningPass {
+    mask_bgl: wgpu::BindGroupLayout,
+    coarse_fill_bgl: wgpu::BindGroupLayout,
+    fine_count_bgl: wgpu::BindGroupLayout,
+    fine_fill_bgl: wgpu::BindGroupLayout,
+    layouts: [wgpu::PipelineLayout; 4],
+    pipelines: HashMap<BinningKey, Pipelines>,
+    scan: ScanPass,
+    bindings: Option<Bindings>,
+}
+
+fn bgl(device: &wgpu::Device, label: &str, entries: &[wgpu::BindGroupLayoutEntry]) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries })
+}
+
+impl BinningPass {
+    pub fn new(device: &wgpu::Device) -> Result<Self> {
+        let c = wgpu::ShaderStages::COMPUTE;
+        let mask_bgl = bgl(
+            device,
+            "coarse mask bind group layout",
+            &[uniform_entry(0, c), storage_entry(1, c), storage_entry(2, c), storage_rw_entry(3, c)],
+        );
+        let coarse_fill_bgl = bgl(
+            device,
+            "coarse fill bind group layout",
+            &[uniform_entry(0, c), storage_entry(4, c), storage_entry(5, c), storage_rw_entry(6, c)],
+        );
+        let fine_count_bgl = bgl(
+            device,
+            "fine count bind group layout",
+            &[
+                uniform_entry(0, c),
+                storage_entry(1, c),
+                storage_entry(2, c),
+                storage_entry(3, c),
+                storage_rw_entry(4, c),
+            ],
+        );
+        let fine_fill_bgl = bgl(
+            device,
+            "fine fill bind group layout",
+            &[
+                uniform_entry(0, c),
+                storage_entry(1, c),
+                storage_entry(2, c),
+                storage_entry(3, c),
+                storage_rw_entry(5, c),
+            ],
+        );
+        let layouts = [
+            pipeline_layout(device, "coarse mask pipeline layout", &mask_bgl),
+            pipeline_layout(device, "coarse fill pipeline layout", &coarse_fill_bgl),
+            pipeline_layout(device, "fine count pipeline layout", &fine_count_bgl),
+            pipeline_layout(device, "fine fill pipeline layout", &fine_fill_bgl),
+        ];
+        Ok(BinningPass {
+            mask_bgl,
+            coarse_fill_bgl,
+            fine_count_bgl,
+            fine_fill_bgl,
+            layouts,
+            pipelines: HashMap::new(),
+            scan: ScanPass::new(device)?,
+            bindings: None,
+        })
+    }
+
+    /// Compiles the pipelines for `key` unless cached; returns how many it compiled.
+    pub fn prepare(&mut self, device: &wgpu::Device, key: BinningKey) -> Result<u64> {
+        if self.pipelines.contains_key(&key) {
+            return Ok(0);
+        }
+        let coarse = shader_module(device, "bin_coarse.wgsl", &key.defines())?;
+        let fine = shader_module(device, "bin_fine.wgsl", &key.defines())?;
+        let l = &self.layouts;
+        let pipelines = Pipelines {
+            mask: compute_pipeline(device, &format!("coarse mask {key:?}"), &l[0], &coarse, "mask"),
+            coarse_fill: compute_pipeline(device, &format!("coarse fill {key:?}"), &l[1], &coarse, "fill"),
+            fine_count: compute_pipeline(device, &format!("fine count {key:?}"), &l[2], &fine, "count"),
+            fine_fill: compute_pipeline(device, &format!("fine fill {key:?}"), &l[3], &fine, "fill"),
+        };
+        self.pipelines.insert(key, pipelines);
+        Ok(4)
+    }
+
+    /// Remakes the bind groups and scan plans for `buffers`; returns how many bind groups it made.
+    pub fn bind(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, b: &TileBuffers) -> u64 {
+        fn e(buf: &wgpu::Buffer) -> wgpu::BindingResource<'_> {
+            buf.as_entire_binding()
+        }
+        let bg = |label: &str, layout: &wgpu::BindGroupLayout, res: &[(u32, wgpu::BindingResource<'_>)]| {
+            super::bind_group(device, label, layout, res)
+        };
+        let params = e(&b.params);
+        let mask = bg(
+            "coarse mask bind group",
+            &self.mask_bgl,
+            &[(0, params.clone()), (1, e(&b.cull.buffer)), (2, e(&b.coarse_bounds.buffer)), (3, e(&b.masks.buffer))],
+        );
+        let coarse_fill = bg(
+            "coarse fill bind group",
+            &self.coarse_fill_bgl,
+            &[
+                (0, params.clone()),
+                (4, e(&b.masks.buffer)),
+                (5, e(&b.mask_offsets.buffer)),
+                (6, e(&b.coarse_lists.buffer)),
+            ],
+        );
+        let shared = [
+            (0, params.clone()),
+            (1, e(&b.cull.buffer)),
+            (2, e(&b.coarse_lists.buffer)),
+            (3, e(&b.fine_bounds.buffer)),
+        ];
+        let mut count_res = shared.to_vec();
+        count_res.push((4, e(&b.fine_counts.buffer)));
+        let mut fill_res = shared.to_vec();
+        fill_res.push((5, e(&b.fine_lists.buffer)));
+        let fine_count = bg("fine count bind group", &self.fine_count_bgl, &count_res);
+        let fine_fill = bg("fine fill bind group", &self.fine_fill_bgl, &fill_res);
+        let n_words = b.grid.n_coarse() as u32 * b.n_chunks;
+        let coarse_scan =
+            self.scan.job(device, queue, "coarse scan", n_words, true, &b.masks.buffer, &b.mask_offsets.buffer);
+        let fine_scan = self.scan.job(
+            device,
+            queue,
+            "fine scan",
+            b.grid.n_tiles() as u32,
+            false,
+            &b.fine_counts.buffer,
+            &b.fine_lists.buffer,
+        );
+        self.bindings = Some(Bindings { mask, coarse_fill, fine_count, fine_fill, coarse_scan, fine_scan });
+        6
+    }
+
+    /// Bytes of scan scratch memory in use.
+    pub fn scratch_bytes(&self) -> u64 {
+        self.bindings.as_ref().map_or(0, |b| b.coarse_scan.scratch_bytes() + b.fine_scan.scratch_bytes())
+    }
+
+    /// Records one batch: clears the masks, then the six steps in one compute pass.
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        key: BinningKey,
+        buffers: &TileBuffers,
+        light_count: u32,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        let p = &self.pipelines[&key];
+        let b = self.bindings.as_ref().expect("BinningPass::bind ran");
+        let grid: &TileGrid = &buffers.grid;
+        let n_words = grid.n_coarse() as u64 * buffers.n_chunks as u64;
+        encoder.clear_buffer(&buffers.masks.buffer, 0, Some(n_words.max(1) * 4));
+        let mut pass =
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("binning pass"), timestamp_writes });
+        let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, group, n: u32| {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, group, &[]);
+            let (x, y) = grid_1d(n);
+            pass.dispatch_workgroups(x, y, 1);
+        };
+        dispatch(&mut pass, &p.mask, &b.mask, light_count.div_ceil(64));
+        self.scan.record(&mut pass, &b.coarse_scan);
+        dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, (n_words as u32).div_ceil(64));
+        dispatch(&mut pass, &p.fine_count, &b.fine_count, grid.n_tiles() as u32);
+        self.scan.record(&mut pass, &b.fine_scan);
+        dispatch(&mut pass, &p.fine_fill, &b.fine_fill, grid.n_tiles() as u32);
+    }
+}

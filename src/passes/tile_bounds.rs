@@ -1,0 +1,78 @@
+//! Tile bounds pass (compute): see shaders/tile_bounds.wgsl.
+
+use super::{
+    compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_rw_entry, texture_entry, uniform_entry,
+};
+use crate::binning::TileGrid;
+use crate::error::Result;
+
+pub struct TileBoundsPass {
+    pub bind_group_layout: wgpu::BindGroupLayout,
+    from_pixels: wgpu::ComputePipeline,
+    merge: wgpu::ComputePipeline,
+    bind_group: Option<wgpu::BindGroup>,
+}
+
+/// What the pass reads and writes.
+pub struct TileBoundsResources<'a> {
+    pub params: &'a wgpu::Buffer,
+    pub position: &'a wgpu::TextureView,
+    pub fine_bounds: &'a wgpu::Buffer,
+    pub coarse_bounds: &'a wgpu::Buffer,
+}
+
+impl TileBoundsPass {
+    pub fn new(device: &wgpu::Device) -> Result<Self> {
+        let c = wgpu::ShaderStages::COMPUTE;
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("tile bounds bind group layout"),
+            entries: &[
+                uniform_entry(0, c),
+                texture_entry(1, c, wgpu::TextureSampleType::Uint),
+                storage_rw_entry(2, c),
+                storage_rw_entry(3, c),
+            ],
+        });
+        let layout = pipeline_layout(device, "tile bounds pipeline layout", &bind_group_layout);
+        let module = shader_module(device, "tile_bounds.wgsl", &[])?;
+        Ok(TileBoundsPass {
+            from_pixels: compute_pipeline(device, "tile bounds from pixels", &layout, &module, "from_pixels"),
+            merge: compute_pipeline(device, "tile bounds merge", &layout, &module, "merge"),
+            bind_group_layout,
+            bind_group: None,
+        })
+    }
+
+    /// Remakes the bind group; returns how many it made.
+    pub fn bind(&mut self, device: &wgpu::Device, r: &TileBoundsResources) -> u64 {
+        self.bind_group = Some(super::bind_group(
+            device,
+            "tile bounds bind group",
+            &self.bind_group_layout,
+            &[
+                (0, r.params.as_entire_binding()),
+                (1, wgpu::BindingResource::TextureView(r.position)),
+                (2, r.fine_bounds.as_entire_binding()),
+                (3, r.coarse_bounds.as_entire_binding()),
+            ],
+        ));
+        1
+    }
+
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        grid: &TileGrid,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("tile bounds pass"), timestamp_writes });
+        pass.set_bind_group(0, self.bind_group.as_ref().expect("TileBoundsPass::bind ran"), &[]);
+        pass.set_pipeline(&self.from_pixels);
+        let (x, y) = grid_1d(grid.n_tiles() as u32);
+        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(&self.merge);
+        let (x, y) = grid_1d(grid.n_coarse() as u32);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}
