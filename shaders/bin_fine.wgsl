@@ -38,11 +38,19 @@ fn parent_list(t: u32) -> Parent {
     return p;
 }
 
-fn passes(k: u32, end: u32, b: TileBounds) -> bool {
+// The pixel rectangle of fine tile t: (x0, y0, x1, y1), last pixel inclusive.
+fn tile_rect(t: u32) -> vec4<f32> {
+    let o = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
+    let e = min(o + vec2<u32>(params.tile_size), params.size) - 1u;
+    return vec4<f32>(vec2<f32>(o), vec2<f32>(e) + 1.0);
+}
+
+fn passes(k: u32, end: u32, b: TileBounds, rect: vec4<f32>) -> bool {
     if (k >= end) {
         return false;
     }
-    return light_meets_tile(cull_lights[coarse_lists[k]], b);
+    let light = cull_lights[coarse_lists[k]];
+    return light_meets_tile(light, b) && sphere_meets_frustum(light.center, light.radius, rect, params);
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -56,7 +64,7 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     if (b.covered != 0u) {
         let p = parent_list(t);
         for (var k = p.begin + lid; k < p.end; k += 64u) {
-            n += u32(passes(k, p.end, b));
+            n += u32(passes(k, p.end, b, tile_rect(t)));
         }
     }
     wg_flags[lid] = n;
@@ -83,11 +91,12 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         return;
     }
     let p = parent_list(t);
+    let rect = tile_rect(t);
     let header = n_tiles + 1u;
     var pos = fine_lists[t];
     for (var base = p.begin; base < p.end; base += 64u) {
         let k = base + lid;
-        let hit = passes(k, p.end, b);
+        let hit = passes(k, p.end, b, rect);
         // Inclusive prefix sum of the 64 pass flags (Hillis-Steele).
         wg_flags[lid] = u32(hit);
         for (var stride = 1u; stride < 64u; stride = stride << 1u) {

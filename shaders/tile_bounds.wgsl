@@ -7,6 +7,8 @@
 // its geometry alone.
 // `merge`: one 64-thread workgroup per coarse tile folds its fine tiles' boxes.
 // Min and max are exact in f32, so the boxes hold every covered position.
+// A fine tile also gets a slab along the normal of its centre pixel (the
+// coarse tiles get none: their axis is zero).
 
 #include "shared/types.wgsl"
 #include "shared/cull.wgsl"
@@ -15,12 +17,15 @@
 @group(0) @binding(1) var gb_position: texture_2d<u32>;
 @group(0) @binding(2) var<storage, read_write> fine_bounds: array<TileBounds>;
 @group(0) @binding(3) var<storage, read_write> coarse_bounds: array<TileBounds>;
+@group(0) @binding(4) var gb_normal: texture_2d<u32>;
 
 const BIG: f32 = 3.0e38;
 
 var<workgroup> wg_lo: array<vec3<f32>, 64>;
 var<workgroup> wg_hi: array<vec3<f32>, 64>;
 var<workgroup> wg_covered: array<u32, 64>;
+var<workgroup> wg_slab: array<vec2<f32>, 64>;
+var<workgroup> wg_mask: atomic<u32>;
 
 // Folds the 64 per-thread boxes into slot 0.
 fn reduce(lid: u32) {
@@ -30,20 +35,30 @@ fn reduce(lid: u32) {
             wg_lo[lid] = min(wg_lo[lid], wg_lo[lid + stride]);
             wg_hi[lid] = max(wg_hi[lid], wg_hi[lid + stride]);
             wg_covered[lid] = wg_covered[lid] + wg_covered[lid + stride];
+            wg_slab[lid] = vec2<f32>(min(wg_slab[lid].x, wg_slab[lid + stride].x), max(wg_slab[lid].y, wg_slab[lid + stride].y));
         }
     }
     workgroupBarrier();
 }
 
-fn write_bounds(covered: u32, lo: vec3<f32>, hi: vec3<f32>) -> TileBounds {
+fn write_bounds(covered: u32, lo: vec3<f32>, hi: vec3<f32>, axis: vec3<f32>, slab: vec2<f32>) -> TileBounds {
     var b: TileBounds;
     b.covered = covered;
+    b.axis = vec3<f32>(0.0);
+    b.slab_lo = 0.0;
+    b.slab_hi = 0.0;
+    b.depth_mask = 0xffffffffu;
     if (covered == 0u) {
         b.lo = vec3<f32>(BIG);
         b.hi = vec3<f32>(-BIG);
     } else {
         b.lo = lo;
         b.hi = hi;
+        if (any(axis != vec3<f32>(0.0))) {
+            b.axis = axis;
+            b.slab_lo = slab.x;
+            b.slab_hi = slab.y;
+        }
     }
     return b;
 }
@@ -62,8 +77,15 @@ fn from_pixels(
         return;
     }
     let origin = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
+    let centre = vec2<i32>(min(origin + vec2<u32>(params.tile_size / 2u), params.size - 1u));
+    let nm = textureLoad(gb_normal, centre, 0);
+    var axis = vec3<f32>(0.0);
+    if (nm.w != BACKGROUND) {
+        axis = bitcast<vec3<f32>>(nm.xyz);
+    }
     var lo = vec3<f32>(BIG);
     var hi = vec3<f32>(-BIG);
+    var slab = vec2<f32>(BIG, -BIG);
     var covered = 0u;
     for (var y = lid3.y; y < params.tile_size; y += 8u) {
         for (var x = lid3.x; x < params.tile_size; x += 8u) {
@@ -74,6 +96,8 @@ fn from_pixels(
                     let v = bitcast<vec3<f32>>(p.xyz);
                     lo = min(lo, v);
                     hi = max(hi, v);
+                    let d = dot(v, axis);
+                    slab = vec2<f32>(min(slab.x, d), max(slab.y, d));
                     covered += 1u;
                 }
             }
@@ -82,9 +106,34 @@ fn from_pixels(
     wg_lo[lid] = lo;
     wg_hi[lid] = hi;
     wg_covered[lid] = covered;
-    reduce(lid);
+    wg_slab[lid] = slab;
     if (lid == 0u) {
-        fine_bounds[t] = write_bounds(wg_covered[0], wg_lo[0], wg_hi[0]);
+        atomicStore(&wg_mask, 0u);
+    }
+    reduce(lid);
+    // Second look at the pixels: which depth slices between the box's z bounds they occupy.
+    let z0 = wg_lo[0].z;
+    let z1 = wg_hi[0].z;
+    var mask = 0u;
+    for (var y = lid3.y; y < params.tile_size; y += 8u) {
+        for (var x = lid3.x; x < params.tile_size; x += 8u) {
+            let px = origin + vec2<u32>(x, y);
+            if (px.x < params.size.x && px.y < params.size.y) {
+                let p = textureLoad(gb_position, vec2<i32>(px), 0);
+                if (p.w != 0u) {
+                    mask |= 1u << u32(depth_slice(bitcast<f32>(p.z), z0, z1));
+                }
+            }
+        }
+    }
+    atomicOr(&wg_mask, mask);
+    workgroupBarrier();
+    if (lid == 0u) {
+        var b = write_bounds(wg_covered[0], wg_lo[0], wg_hi[0], axis, wg_slab[0]);
+        if (b.covered != 0u) {
+            b.depth_mask = atomicLoad(&wg_mask);
+        }
+        fine_bounds[t] = b;
     }
 }
 
@@ -117,8 +166,9 @@ fn merge(
     wg_lo[lid] = lo;
     wg_hi[lid] = hi;
     wg_covered[lid] = covered;
+    wg_slab[lid] = vec2<f32>(0.0);
     reduce(lid);
     if (lid == 0u) {
-        coarse_bounds[t] = write_bounds(wg_covered[0], wg_lo[0], wg_hi[0]);
+        coarse_bounds[t] = write_bounds(wg_covered[0], wg_lo[0], wg_hi[0], vec3<f32>(0.0), vec2<f32>(0.0));
     }
 }

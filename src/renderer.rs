@@ -321,6 +321,7 @@ impl Renderer {
             &TileBoundsResources {
                 params: &self.tiles.params,
                 position: &t.gbuffer.position_view,
+                normal: &t.gbuffer.normal_view,
                 fine_bounds: &self.tiles.fine_bounds.buffer,
                 coarse_bounds: &self.tiles.coarse_bounds.buffer,
             },
@@ -690,7 +691,8 @@ impl Renderer {
         let total = info.list_entries as usize;
         let words = read_buffer(&self.device, &self.queue, &self.tiles.fine_lists.buffer, (n + 1 + total) as u64 * 4)?;
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&words);
-        let bounds = read_buffer(&self.device, &self.queue, &self.tiles.fine_bounds.buffer, n as u64 * 32)?;
+        let bounds_size = std::mem::size_of::<GpuTileBounds>() as u64;
+        let bounds = read_buffer(&self.device, &self.queue, &self.tiles.fine_bounds.buffer, n as u64 * bounds_size)?;
         let bounds: Vec<GpuTileBounds> = bytemuck::pod_collect_to_vec(&bounds);
         Ok(TileLists {
             grid,

@@ -132,7 +132,11 @@ fn rust_layouts() -> Vec<Layout> {
             ]
         ),
         layout!("CullLight", GpuCullLight, [center, radius, axis, ambient_radius, cos_outer, sin_outer, kind, _pad0]),
-        layout!("TileBounds", GpuTileBounds, [lo, covered, hi, _pad0]),
+        layout!(
+            "TileBounds",
+            GpuTileBounds,
+            [lo, covered, hi, slab_lo, axis, slab_hi, depth_mask, _pad0, _pad1, _pad2]
+        ),
         layout!("ScanParams", GpuScanParams, [n, in_offset, out_offset, sum_offset]),
     ]
 }

@@ -7,6 +7,9 @@
 // that cone!", 2016). Both tests are conservative: the CPU inflates every
 // radius so that f32 rounding never drops a light the f64 exact set holds.
 
+// A radius at least this large reaches everywhere (the CPU writes 3e38 for "infinite").
+const BIG_RADIUS: f32 = 1.0e30;
+
 // Per-batch constants of the tile bounds and binning passes.
 struct BinParams {
     // proj[0][0] and proj[1][1]: NDC per view-space unit (orthographic) or per unit of x/−z (perspective).
@@ -51,13 +54,48 @@ struct CullLight {
     _pad0: u32,
 }
 
-// View-space box of the covered pixels of one tile.
+// View-space box of the covered pixels of one tile, and a slab along one normal that holds them too:
+// a tile of a tilted floor has a deep box but a thin slab, so a light above the floor that
+// reaches the box's empty corner is still culled.
 struct TileBounds {
     lo: vec3<f32>,
     // Pixels of the tile that geometry covers; 0 = an empty tile (no lights, no lighting work).
     covered: u32,
     hi: vec3<f32>,
+    // min over the covered pixels of dot(p, axis)
+    slab_lo: f32,
+    // The G-buffer normal at the tile's centre pixel; zero (no slab test) when that pixel is uncovered.
+    axis: vec3<f32>,
+    slab_hi: f32,
+    // "2.5D culling": bit k set when a covered pixel's depth lies in slice k of 32 between
+    // lo.z and hi.z, so a tile that spans a foreground object and the floor behind it does
+    // not take the lights of the empty depths between them. All ones for coarse tiles.
+    depth_mask: u32,
     _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// The depth slice of z in a tile spanning [z0, z1] (32 slices).
+fn depth_slice(z: f32, z0: f32, z1: f32) -> i32 {
+    let scale = 32.0 / max(z1 - z0, 1e-30);
+    return clamp(i32(floor((z - z0) * scale)), 0, 31);
+}
+
+// Does the sphere's depth range [cz − r, cz + r] meet a slice the tile's pixels occupy?
+// One slice of margin on each side covers the rounding of the slice arithmetic.
+fn depth_mask_meets(cz: f32, r: f32, b: TileBounds) -> bool {
+    if (b.depth_mask == 0xffffffffu || r >= BIG_RADIUS) {
+        return true;
+    }
+    let s0 = max(depth_slice(cz - r, b.lo.z, b.hi.z) - 1, 0);
+    let s1 = min(depth_slice(cz + r, b.lo.z, b.hi.z) + 1, 31);
+    let width = u32(s1 - s0 + 1);
+    var range = 0xffffffffu;
+    if (width < 32u) {
+        range = ((1u << width) - 1u) << u32(s0);
+    }
+    return (b.depth_mask & range) != 0u;
 }
 
 // Does the sphere (c, r) reach the box [lo, hi]?
@@ -91,6 +129,16 @@ fn light_meets_tile(light: CullLight, b: TileBounds) -> bool {
     if (!sphere_meets_box(light.center, light.radius, b.lo, b.hi)) {
         return false;
     }
+    // The slab: the sphere's extent along the axis must overlap the pixels'. The margin covers
+    // the f32 rounding of both dot products.
+    let dc = dot(light.center, b.axis);
+    let tol = 4e-6 * (length(light.center) + light.radius + length(max(abs(b.lo), abs(b.hi))));
+    if (dc - light.radius > b.slab_hi + tol || dc + light.radius < b.slab_lo - tol) {
+        return false;
+    }
+    if (!depth_mask_meets(light.center.z, light.radius, b)) {
+        return false;
+    }
 #if HAS_SPOT
     if (light.kind == LIGHT_SPOT && !sphere_meets_box(light.center, light.ambient_radius, b.lo, b.hi)) {
         let c = 0.5 * (b.lo + b.hi);
@@ -101,12 +149,38 @@ fn light_meets_tile(light: CullLight, b: TileBounds) -> bool {
     return true;
 }
 
+// Does the sphere (c, r) meet the frustum of the pixel rectangle [x0, x1] × [y0, y1] (pixels, y down)?
+// Its four side planes, widened by half a pixel, through the eye (perspective) or parallel to −Z (orthographic).
+fn sphere_meets_frustum(c: vec3<f32>, r: f32, rect: vec4<f32>, params: BinParams) -> bool {
+    if (r >= BIG_RADIUS) {
+        return true;
+    }
+    let size = vec2<f32>(params.size);
+    // NDC of the edges; x to the right, y up.
+    let nx0 = (rect.x - 0.5) / size.x * 2.0 - 1.0;
+    let nx1 = (rect.z + 0.5) / size.x * 2.0 - 1.0;
+    let ny0 = 1.0 - (rect.w + 0.5) / size.y * 2.0;
+    let ny1 = 1.0 - (rect.y - 0.5) / size.y * 2.0;
+    let sx0 = nx0 / params.proj_scale.x;
+    let sx1 = nx1 / params.proj_scale.x;
+    let sy0 = ny0 / params.proj_scale.y;
+    let sy1 = ny1 / params.proj_scale.y;
+    let rm = r * 1.00001 + 1e-6 * length(c);
+    if (params.ortho != 0u) {
+        return c.x + rm >= sx0 && c.x - rm <= sx1 && c.y + rm >= sy0 && c.y - rm <= sy1;
+    }
+    // Inside where x/(−z) ≥ sx0: x + sx0·z ≥ 0, and so on; n is not unit, so r scales by |n|.
+    let left = c.x + sx0 * c.z + rm * sqrt(1.0 + sx0 * sx0);
+    let right = -c.x - sx1 * c.z + rm * sqrt(1.0 + sx1 * sx1);
+    let bottom = c.y + sy0 * c.z + rm * sqrt(1.0 + sy0 * sy0);
+    let top = -c.y - sy1 * c.z + rm * sqrt(1.0 + sy1 * sy1);
+    return left >= 0.0 && right >= 0.0 && bottom >= 0.0 && top >= 0.0;
+}
+
 // A linear workgroup index from a 2D dispatch (one dimension holds at most 65535 workgroups).
 fn linear_workgroup(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wid.x + wid.y * nwg.x;
 }
-
-const BIG_RADIUS: f32 = 1.0e30;
 
 // Range of a/w over the disc (ca, cw, r) cut by w ≥ near (w = −z, the depth in front of the eye): the
 // projected extent of a sphere along one screen axis (Mara & McGuire, JCGT 2013, per axis). Empty: x > y.

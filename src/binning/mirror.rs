@@ -23,6 +23,22 @@ fn sphere_meets_box(c: Vec3, r: f32, lo: Vec3, hi: Vec3) -> bool {
     d.dot(d) <= r * r
 }
 
+fn depth_slice(z: f32, z0: f32, z1: f32) -> i32 {
+    let scale = 32.0 / (z1 - z0).max(1e-30);
+    (((z - z0) * scale).floor() as i32).clamp(0, 31)
+}
+
+fn depth_mask_meets(cz: f32, r: f32, b: &GpuTileBounds) -> bool {
+    if b.depth_mask == u32::MAX || r >= BIG_RADIUS {
+        return true;
+    }
+    let s0 = (depth_slice(cz - r, b.lo[2], b.hi[2]) - 1).max(0);
+    let s1 = (depth_slice(cz + r, b.lo[2], b.hi[2]) + 1).min(31);
+    let width = (s1 - s0 + 1) as u32;
+    let range = if width < 32 { ((1u32 << width) - 1) << s0 as u32 } else { u32::MAX };
+    b.depth_mask & range != 0
+}
+
 fn cone_meets_sphere(apex: Vec3, axis: Vec3, cos_a: f32, sin_a: f32, len: f32, s: Vec3, rs: f32) -> bool {
     let v = s - apex;
     let v_len2 = v.dot(v);
@@ -42,6 +58,14 @@ pub fn light_meets_tile(light: &GpuCullLight, b: &GpuTileBounds) -> bool {
     }
     let (lo, hi, c) = (v3(b.lo), v3(b.hi), v3(light.center));
     if !sphere_meets_box(c, light.radius, lo, hi) {
+        return false;
+    }
+    let dc = c.dot(v3(b.axis));
+    let tol = 4e-6 * (c.length() + light.radius + lo.abs().max(hi.abs()).length());
+    if dc - light.radius > b.slab_hi + tol || dc + light.radius < b.slab_lo - tol {
+        return false;
+    }
+    if !depth_mask_meets(c.z, light.radius, b) {
         return false;
     }
     if light.kind == LIGHT_SPOT && !sphere_meets_box(c, light.ambient_radius, lo, hi) {
@@ -77,6 +101,36 @@ fn perspective_extent(ca: f32, cw: f32, r: f32, near: f32) -> [f32; 2] {
         hi = hi.max((ca + h) / near);
     }
     [lo, hi]
+}
+
+/// shared/cull.wgsl `sphere_meets_frustum`.
+fn sphere_meets_frustum(c: [f32; 3], r: f32, rect: [f32; 4], p: &GpuBinParams) -> bool {
+    if r >= BIG_RADIUS {
+        return true;
+    }
+    let (w, h) = (p.size[0] as f32, p.size[1] as f32);
+    let nx0 = (rect[0] - 0.5) / w * 2.0 - 1.0;
+    let nx1 = (rect[2] + 0.5) / w * 2.0 - 1.0;
+    let ny0 = 1.0 - (rect[3] + 0.5) / h * 2.0;
+    let ny1 = 1.0 - (rect[1] - 0.5) / h * 2.0;
+    let (sx0, sx1) = (nx0 / p.proj_scale[0], nx1 / p.proj_scale[0]);
+    let (sy0, sy1) = (ny0 / p.proj_scale[1], ny1 / p.proj_scale[1]);
+    let rm = r * 1.00001 + 1e-6 * v3(c).length();
+    if p.ortho != 0 {
+        return c[0] + rm >= sx0 && c[0] - rm <= sx1 && c[1] + rm >= sy0 && c[1] - rm <= sy1;
+    }
+    let left = c[0] + sx0 * c[2] + rm * (1.0 + sx0 * sx0).sqrt();
+    let right = -c[0] - sx1 * c[2] + rm * (1.0 + sx1 * sx1).sqrt();
+    let bottom = c[1] + sy0 * c[2] + rm * (1.0 + sy0 * sy0).sqrt();
+    let top = -c[1] - sy1 * c[2] + rm * (1.0 + sy1 * sy1).sqrt();
+    left >= 0.0 && right >= 0.0 && bottom >= 0.0 && top >= 0.0
+}
+
+/// bin_fine.wgsl `tile_rect`.
+fn tile_rect(grid: &TileGrid, t: usize) -> [f32; 4] {
+    let (ox, oy) = ((t as u32 % grid.tiles_x) * grid.tile_size, (t as u32 / grid.tiles_x) * grid.tile_size);
+    let (ex, ey) = ((ox + grid.tile_size).min(grid.width) - 1, (oy + grid.tile_size).min(grid.height) - 1);
+    [ox as f32, oy as f32, ex as f32 + 1.0, ey as f32 + 1.0]
 }
 
 /// shared/cull.wgsl `light_pixel_rect`: (x0, y0, x1, y1) in pixels; empty when x0 > x1.
@@ -125,7 +179,16 @@ fn rect_tiles(rect: [f32; 4], tile: u32, grid: [u32; 2], size: [u32; 2]) -> Opti
 }
 
 fn empty_bounds() -> GpuTileBounds {
-    GpuTileBounds { lo: [BIG; 3], covered: 0, hi: [-BIG; 3], _pad0: 0 }
+    GpuTileBounds {
+        lo: [BIG; 3],
+        covered: 0,
+        hi: [-BIG; 3],
+        slab_lo: 0.0,
+        axis: [0.0; 3],
+        slab_hi: 0.0,
+        depth_mask: u32::MAX,
+        ..Default::default()
+    }
 }
 
 fn fold(b: &mut GpuTileBounds, lo: [f32; 3], hi: [f32; 3], covered: u32) {
@@ -136,15 +199,47 @@ fn fold(b: &mut GpuTileBounds, lo: [f32; 3], hi: [f32; 3], covered: u32) {
     b.covered += covered;
 }
 
-/// tile_bounds.wgsl `from_pixels` and `merge`: fine and coarse boxes.
+/// tile_bounds.wgsl `from_pixels` and `merge`: fine boxes and slabs, coarse boxes.
 pub fn tile_bounds(grid: &TileGrid, gb: &GBufferImage) -> (Vec<GpuTileBounds>, Vec<GpuTileBounds>) {
     let mut fine = vec![empty_bounds(); grid.n_tiles()];
+    let mut slabs = vec![[BIG, -BIG]; grid.n_tiles()];
+    for (t, b) in fine.iter_mut().enumerate() {
+        let (tx, ty) = (t as u32 % grid.tiles_x, t as u32 / grid.tiles_x);
+        let cx = (tx * grid.tile_size + grid.tile_size / 2).min(grid.width - 1);
+        let cy = (ty * grid.tile_size + grid.tile_size / 2).min(grid.height - 1);
+        let c = (cy * grid.width + cx) as usize;
+        if gb.material(c).is_some() {
+            b.axis = gb.normal(c);
+        }
+    }
     for y in 0..grid.height {
         for x in 0..grid.width {
             let i = (y * grid.width + x) as usize;
             if gb.position[i][3] != 0 {
                 let p = gb.position(i);
-                fold(&mut fine[grid.tile_of(x, y)], p, p, 1);
+                let t = grid.tile_of(x, y);
+                fold(&mut fine[t], p, p, 1);
+                let d = v3(p).dot(v3(fine[t].axis));
+                slabs[t] = [slabs[t][0].min(d), slabs[t][1].max(d)];
+            }
+        }
+    }
+    for (b, s) in fine.iter_mut().zip(&slabs) {
+        if b.covered != 0 && b.axis != [0.0; 3] {
+            (b.slab_lo, b.slab_hi) = (s[0], s[1]);
+        } else {
+            b.axis = [0.0; 3];
+        }
+        if b.covered != 0 {
+            b.depth_mask = 0;
+        }
+    }
+    for y in 0..grid.height {
+        for x in 0..grid.width {
+            let i = (y * grid.width + x) as usize;
+            if gb.position[i][3] != 0 {
+                let b = &mut fine[grid.tile_of(x, y)];
+                b.depth_mask |= 1 << depth_slice(gb.position(i)[2], b.lo[2], b.hi[2]);
             }
         }
     }
@@ -154,6 +249,7 @@ pub fn tile_bounds(grid: &TileGrid, gb: &GBufferImage) -> (Vec<GpuTileBounds>, V
             fold(&mut coarse[grid.parent(t)], b.lo, b.hi, b.covered);
         }
     }
+    // Empty tiles are reset whole, as write_bounds does.
     for b in fine.iter_mut().chain(coarse.iter_mut()) {
         if b.covered == 0 {
             *b = empty_bounds();
@@ -193,8 +289,10 @@ pub fn cpu_binning(grid: &TileGrid, p: &GpuBinParams, lights: &[GpuCullLight], g
     let mut entries = Vec::new();
     for (t, b) in fine_bounds.iter().enumerate() {
         if b.covered != 0 {
+            let rect = tile_rect(grid, t);
             for &index in &coarse[grid.parent(t)] {
-                if light_meets_tile(&lights[index as usize], b) {
+                let l = &lights[index as usize];
+                if light_meets_tile(l, b) && sphere_meets_frustum(l.center, l.radius, rect, p) {
                     entries.push(index);
                 }
             }

@@ -106,14 +106,20 @@ pub struct GpuCullLight {
     pub _pad0: u32,
 }
 
-/// View-space box of a tile's covered pixels.
+/// View-space box of a tile's covered pixels, their slab along one normal, and their depth slices.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuTileBounds {
     pub lo: [f32; 3],
     pub covered: u32,
     pub hi: [f32; 3],
+    pub slab_lo: f32,
+    pub axis: [f32; 3],
+    pub slab_hi: f32,
+    pub depth_mask: u32,
     pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// One level of a prefix sum (shaders/scan.wgsl).
@@ -141,5 +147,5 @@ const _: () = assert!(std::mem::size_of::<GpuInstance>() == 128);
 const _: () = assert!(std::mem::size_of::<GpuVertex>() == 24);
 const _: () = assert!(std::mem::size_of::<GpuBinParams>() == 80);
 const _: () = assert!(std::mem::size_of::<GpuCullLight>() == 48);
-const _: () = assert!(std::mem::size_of::<GpuTileBounds>() == 32);
+const _: () = assert!(std::mem::size_of::<GpuTileBounds>() == 64);
 const _: () = assert!(std::mem::size_of::<GpuScanParams>() == 16);

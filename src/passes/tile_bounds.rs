@@ -17,6 +17,7 @@ pub struct TileBoundsPass {
 pub struct TileBoundsResources<'a> {
     pub params: &'a wgpu::Buffer,
     pub position: &'a wgpu::TextureView,
+    pub normal: &'a wgpu::TextureView,
     pub fine_bounds: &'a wgpu::Buffer,
     pub coarse_bounds: &'a wgpu::Buffer,
 }
@@ -31,6 +32,7 @@ impl TileBoundsPass {
                 texture_entry(1, c, wgpu::TextureSampleType::Uint),
                 storage_rw_entry(2, c),
                 storage_rw_entry(3, c),
+                texture_entry(4, c, wgpu::TextureSampleType::Uint),
             ],
         });
         let layout = pipeline_layout(device, "tile bounds pipeline layout", &bind_group_layout);
@@ -54,6 +56,7 @@ impl TileBoundsPass {
                 (1, wgpu::BindingResource::TextureView(r.position)),
                 (2, r.fine_bounds.as_entire_binding()),
                 (3, r.coarse_bounds.as_entire_binding()),
+                (4, wgpu::BindingResource::TextureView(r.normal)),
             ],
         ));
         1

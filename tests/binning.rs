@@ -1,0 +1,368 @@
+//! Tiled light binning against its slow twins: every GPU tile list holds the
+//! f64 exact set of DESIGN.md's "Influence radius" (conservative), is close
+//! to it (tight), equals the CPU mirror's list, and the tiled image equals
+//! brute force within the cutoff's stated bound (and within 1e-5 relative
+//! without a cutoff). Also: 10,000 lights in one tile, bit-identical frames,
+//! a list overflow and a batch split.
+
+mod common;
+
+use common::gpu;
+use glam::DVec3;
+use tilelight::binning::{cpu_binning, exact_tile_sets, ExactLight, LightingMode, TileLists};
+use tilelight::builtin::{self, Rng, SphereParams, StressParams};
+use tilelight::headless::Offscreen;
+use tilelight::scene::*;
+use tilelight::{FrameInfo, GBufferImage, HdrImage, RenderSettings, Renderer};
+
+struct Frame {
+    hdr: HdrImage,
+    gbuffer: GBufferImage,
+    info: FrameInfo,
+    lists: Option<TileLists>,
+    renderer: Renderer,
+}
+
+fn render(scene: &Scene, settings: RenderSettings, w: u32, h: u32) -> Frame {
+    let ctx = gpu();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue, settings).expect("renderer");
+    renderer.load_scene(scene).expect("load");
+    let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let info = renderer.render(scene, &target.target()).expect("render");
+    let lists = (info.grid.is_some() && info.batches == 1).then(|| renderer.read_tile_lists().expect("lists"));
+    Frame { hdr: renderer.read_hdr().unwrap(), gbuffer: renderer.read_gbuffer().unwrap(), info, lists, renderer }
+}
+
+fn brute(settings: RenderSettings) -> RenderSettings {
+    RenderSettings { lighting: LightingMode::BruteForce, ..settings }
+}
+
+/// What one scene's binning check found.
+struct Report {
+    entries: u64,
+    exact: u64,
+    mirror_diffs: usize,
+}
+
+/// Checks a tiled frame's lists (conservative, ascending, mirror) and image
+/// (against brute force within the cutoff bound); returns the figures.
+fn check(name: &str, scene: &Scene, settings: RenderSettings, w: u32, h: u32) -> Report {
+    let tiled = render(scene, settings, w, h);
+    let lists = tiled.lists.as_ref().unwrap_or_else(|| panic!("{name}: not a single-batch tiled frame"));
+    let grid = lists.grid;
+    let gb = &tiled.gbuffer;
+    let positions: Vec<Option<DVec3>> =
+        (0..gb.position.len()).map(|i| gb.material(i).map(|_| glam::Vec3::from(gb.position(i)).as_dvec3())).collect();
+    let view = tiled.renderer.last_view_lights();
+    let exact_lights: Vec<ExactLight> = view.local.iter().map(|l| ExactLight::from_view(l, settings.cutoff)).collect();
+    let exact = exact_tile_sets(&grid, &positions, &exact_lights);
+    for t in 0..grid.n_tiles() {
+        let list = lists.list(t);
+        assert!(list.windows(2).all(|w| w[0] < w[1]), "{name}: tile {t}'s list is not strictly ascending: {list:?}");
+        for j in &exact.sets[t] {
+            assert!(
+                list.binary_search(j).is_ok(),
+                "{name}: tile {t} ({}, {}) misses light {j} (\"{}\"), which reaches one of its pixels",
+                t as u32 % grid.tiles_x,
+                t as u32 / grid.tiles_x,
+                scene.lights[view.local[*j as usize].source].name
+            );
+        }
+    }
+    // The CPU mirror repeats the binning in f32 from the same G-buffer.
+    let (mgrid, params, cull) = tiled.renderer.last_binning_inputs().expect("binning inputs");
+    assert_eq!(mgrid, grid);
+    let mirror = cpu_binning(&grid, &params, cull, gb);
+    let mut mirror_diffs = 0;
+    for t in 0..grid.n_tiles() {
+        let (g, c) = (lists.list(t), mirror.fine.list(t));
+        if g != c {
+            let extra: Vec<_> = g.iter().filter(|j| !c.contains(j)).collect();
+            let lacking: Vec<_> = c.iter().filter(|j| !g.contains(j)).collect();
+            println!("{name}: borderline tile {t}: GPU-only {extra:?}, mirror-only {lacking:?}");
+            mirror_diffs += extra.len() + lacking.len();
+        }
+    }
+    assert!(
+        mirror_diffs as u64 <= 1 + lists.entries.len() as u64 / 1000,
+        "{name}: {mirror_diffs} entries differ from the CPU mirror"
+    );
+    // The image: tiled = brute force, up to ε · K for every light a tile left out, plus f32 summation order.
+    let reference = render(scene, brute(settings), w, h);
+    let n_local = view.local.len();
+    let mut worst = 0.0f64;
+    for (i, (a, b)) in tiled.hdr.pixels.iter().zip(&reference.hdr.pixels).enumerate() {
+        assert!(a.iter().all(|c| c.is_finite()), "{name}: pixel {i} is not finite");
+        let Some(mi) = gb.material(i) else {
+            assert_eq!(a, b, "{name}: background pixel {i}");
+            continue;
+        };
+        let m = &scene.materials[mi];
+        let k = (m.ka() + m.diffuse + m.specular).max_element();
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        let cut = n_local - lists.list(grid.tile_of(x, y)).len();
+        for c in 0..3 {
+            let allowed = settings.cutoff * k * cut as f64 + 1e-5 * (b[c] as f64).abs() + 1e-7;
+            let err = (a[c] as f64 - b[c] as f64).abs();
+            worst = worst.max(err / allowed);
+            assert!(
+                err <= allowed,
+                "{name}: pixel ({x}, {y}) channel {c}: tiled {} vs brute {} (allowed {allowed:.3e})",
+                a[c],
+                b[c]
+            );
+        }
+    }
+    let (mean, max) = lists.lights_per_tile();
+    println!(
+        "{name}: {}×{} tiles of {}, {} entries vs {} exact ({:.3}×), lights/tile mean {mean:.1} max {max}, \
+         mirror diffs {mirror_diffs}, image error/bound {worst:.3}",
+        grid.tiles_x,
+        grid.tiles_y,
+        grid.tile_size,
+        lists.entries.len(),
+        exact.total,
+        lists.entries.len() as f64 / exact.total.max(1) as f64,
+    );
+    Report { entries: lists.entries.len() as u64, exact: exact.total, mirror_diffs }
+}
+
+/// Lights of every awkward kind over the lab's geometry.
+fn awkward_scene(seed: u64, ortho: bool) -> Scene {
+    let mut rng = Rng::new(seed);
+    let mut scene = builtin::lab();
+    scene.lights.truncate(1);
+    if ortho {
+        scene.camera.projection = Projection::Orthographic { height: 12.0, near: 0.1, far: 100.0 };
+    }
+    let eye = scene.camera.eye;
+    let forward = (scene.camera.target - eye).normalize();
+    for i in 0..60 {
+        let colour = DVec3::new(rng.range(0.1, 2.0), rng.range(0.1, 2.0), rng.range(0.1, 2.0));
+        let pos = match i % 6 {
+            // Behind the camera, some reaching forward past the eye.
+            0 => eye - forward * rng.range(0.05, 3.0) + DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0),
+            // Straddling the near plane.
+            1 => eye + forward * rng.range(0.0, 0.3) + DVec3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), 0.0),
+            _ => DVec3::new(rng.range(-7.0, 7.0), rng.range(0.0, 3.0), rng.range(-6.0, 5.0)),
+        };
+        let att = Attenuation::new(rng.range(0.0, 1.0), rng.range(0.0, 1.0), rng.range(0.0, 2.0));
+        let range = match i % 5 {
+            0 => None,
+            1 => Some(0.01),
+            2 => Some(rng.range(0.5, 3.0)),
+            3 => Some(100.0),
+            _ => Some(rng.range(2.0, 8.0)),
+        };
+        let mut l = if i % 3 == 0 {
+            let (inner, outer) = match i % 4 {
+                0 => (std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2),
+                1 => (0.0, 1e-3),
+                2 => (0.3, 0.3),
+                _ => (rng.range(0.0, 0.6), rng.range(0.6, 1.2)),
+            };
+            let dir = DVec3::new(rng.range(-1.0, 1.0), -1.0, rng.range(-1.0, 1.0));
+            Light::spot(&format!("spot {i}"), pos, dir, colour, att, inner, outer)
+        } else {
+            Light::point(&format!("point {i}"), pos, colour, att)
+        };
+        l.ambient = colour * if i % 2 == 0 { 0.0 } else { 0.05 };
+        scene.lights.push(l.with_range(range));
+    }
+    // No attenuation at all and no range: reaches everywhere, whatever ε.
+    scene.lights.push(Light::point("everywhere", DVec3::new(0.0, 2.0, 0.0), DVec3::splat(0.05), Attenuation::NONE));
+    scene
+}
+
+#[test]
+fn awkward_lights_are_binned_conservatively() {
+    for (seed, ortho) in [(1, false), (2, false), (3, true)] {
+        let scene = awkward_scene(seed, ortho);
+        for tile in [8, 16, 32] {
+            let settings = RenderSettings { tile_size: tile, ..Default::default() };
+            check(&format!("awkward seed {seed} ortho {ortho} tile {tile}"), &scene, settings, 160, 96);
+        }
+    }
+}
+
+/// Lights whose centres project onto tile corners and edges of a top-down view.
+#[test]
+fn lights_on_tile_corners_leave_no_gaps() {
+    let mut scene = builtin::lab();
+    scene.lights.truncate(1);
+    let (w, h) = (128u32, 96u32);
+    scene.camera = Camera {
+        eye: DVec3::new(0.0, 10.0, 0.0),
+        target: DVec3::ZERO,
+        up: DVec3::NEG_Z,
+        projection: Projection::Orthographic { height: 12.0, near: 0.1, far: 100.0 },
+    };
+    // Orthographic, looking down: pixel (x, y) sees world (x, z) linearly.
+    let px_size = 12.0 / h as f64;
+    for ty in 0..=h / 16 {
+        for tx in 0..=w / 16 {
+            let wx = (tx * 16) as f64 * px_size - 0.5 * w as f64 * px_size;
+            let wz = (ty * 16) as f64 * px_size - 0.5 * h as f64 * px_size;
+            let i = scene.lights.len();
+            let l = Light::point(
+                &format!("corner {tx},{ty}"),
+                DVec3::new(wx, 0.02, wz),
+                DVec3::splat(0.8),
+                Attenuation::new(1.0, 0.0, 4.0),
+            );
+            scene.lights.push(l.with_range(Some(if i % 2 == 0 { 0.3 } else { 0.05 })));
+        }
+    }
+    check("tile corners", &scene, RenderSettings::default(), w, h);
+    check("tile corners, no cutoff", &scene, RenderSettings { cutoff: 0.0, ..Default::default() }, w, h);
+}
+
+#[test]
+fn lists_are_tight_on_stress_and_sphere_scenes() {
+    let stress = builtin::stress(StressParams { lights: 1500, seed: 3, ..Default::default() });
+    let sphere = builtin::sphere_lights(SphereParams { lights: 20_000, seed: 1, frame: 400 });
+    for (name, scene, w, h) in [("stress", &stress, 320, 180), ("sphere", &sphere, 320, 180)] {
+        for tile in [8, 16] {
+            let r = check(
+                &format!("{name} tile {tile}"),
+                scene,
+                RenderSettings { tile_size: tile, ..Default::default() },
+                w,
+                h,
+            );
+            let ratio = r.entries as f64 / r.exact as f64;
+            assert!(r.exact > 1000, "{name}: too few exact entries ({}) to measure tightness", r.exact);
+            assert!(ratio <= 1.25, "{name} tile {tile}: {} entries for {} exact ({ratio:.3}×)", r.entries, r.exact);
+            assert_eq!(r.mirror_diffs, 0, "{name} tile {tile}: lists differ from the CPU mirror");
+        }
+    }
+}
+
+#[test]
+fn no_cutoff_equals_brute_force() {
+    let scene = builtin::stress(StressParams { lights: 400, seed: 5, ..Default::default() });
+    let settings = RenderSettings { cutoff: 0.0, ..Default::default() };
+    let tiled = render(&scene, settings, 160, 90);
+    let reference = render(&scene, brute(settings), 160, 90);
+    let mut worst = 0.0f64;
+    for (a, b) in tiled.hdr.pixels.iter().zip(&reference.hdr.pixels) {
+        for c in 0..3 {
+            let rel = (a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6);
+            worst = worst.max(rel);
+        }
+    }
+    println!("ε = 0: tiled vs brute force, max relative difference {worst:.2e}");
+    assert!(worst <= 1e-5, "tiled differs from brute force by {worst:.2e} relative without a cutoff");
+    // With lights of unbounded reach every covered tile lists every light.
+    let mut lab = builtin::lab();
+    lab.lights.truncate(7);
+    let f = render(&lab, RenderSettings { cutoff: 0.0, ..Default::default() }, 96, 54);
+    let lists = f.lists.unwrap();
+    for t in 0..lists.grid.n_tiles() {
+        if lists.covered[t] > 0 {
+            assert_eq!(lists.list(t), &[0, 1, 2, 3, 4, 5], "tile {t}");
+        }
+    }
+}
+
+/// Ten thousand lights overlapping one tile: no cap, nothing dropped.
+#[test]
+fn ten_thousand_lights_in_one_tile() {
+    let mut scene = builtin::lab();
+    scene.lights.clear();
+    scene.camera = Camera {
+        eye: DVec3::new(0.0, 4.0, 0.0),
+        target: DVec3::ZERO,
+        up: DVec3::NEG_Z,
+        projection: Projection::Perspective { fovy: 0.8, near: 0.1, far: 50.0 },
+    };
+    let mut rng = Rng::new(9);
+    for i in 0..10_000 {
+        let p = DVec3::new(rng.range(-0.01, 0.01), rng.range(0.05, 0.1), rng.range(-0.01, 0.01));
+        let l = Light::point(&format!("candle {i}"), p, DVec3::splat(1e-4), Attenuation::new(1.0, 0.0, 1.0));
+        scene.lights.push(l.with_range(Some(0.2)));
+    }
+    let settings = RenderSettings { cutoff: 0.0, tile_size: 32, ..Default::default() };
+    let f = render(&scene, settings, 64, 64);
+    let lists = f.lists.as_ref().unwrap();
+    let centre = lists.grid.tile_of(32, 32);
+    assert_eq!(lists.list(centre).len(), 10_000, "the centre tile must list all 10,000 lights");
+    assert!(lists.list(centre).iter().copied().eq(0..10_000));
+    let reference = render(&scene, brute(settings), 64, 64);
+    let c = 32 * 64 + 32;
+    let (a, b) = (f.hdr.pixels[c], reference.hdr.pixels[c]);
+    println!("10,000 lights at one pixel: tiled {:?}, brute {:?}", a, b);
+    for k in 0..3 {
+        assert!(a[k].is_finite() && a[k] > 0.1, "the sum of 10,000 lights is {}", a[k]);
+        assert!((a[k] - b[k]).abs() <= 1e-5 * b[k], "tiled {} vs brute {}", a[k], b[k]);
+    }
+}
+
+#[test]
+fn the_same_frame_twice_is_bit_identical() {
+    let scene = builtin::stress(StressParams { lights: 3000, seed: 11, ..Default::default() });
+    let ctx = gpu();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings { tile_size: 8, ..Default::default() }).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 160, 90, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let mut frames = Vec::new();
+    for _ in 0..3 {
+        r.render(&scene, &target.target()).unwrap();
+        frames.push((r.read_hdr().unwrap().pixels, r.read_tile_lists().unwrap()));
+    }
+    assert!(frames[1] == frames[0] && frames[2] == frames[0], "frames of the same scene differ");
+}
+
+/// A first frame overflows its small initial lists and is redone; a lowered
+/// list limit splits the lights into batches; both images match brute force.
+#[test]
+fn overflow_is_redone_and_batches_accumulate() {
+    let scene = builtin::stress(StressParams { lights: 2000, seed: 2, ..Default::default() });
+    let settings = RenderSettings { cutoff: 0.0, tile_size: 8, ..Default::default() };
+    let reference = render(&scene, brute(settings), 320, 180);
+    let close = |name: &str, f: &Frame| {
+        let mut worst = 0.0f64;
+        for (a, b) in f.hdr.pixels.iter().zip(&reference.hdr.pixels) {
+            for c in 0..3 {
+                worst = worst.max((a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6));
+            }
+        }
+        println!("{name}: batches {}, redone {}, max relative difference {worst:.2e}", f.info.batches, f.info.redone);
+        assert!(worst <= 1e-5, "{name}: differs from brute force by {worst:.2e}");
+    };
+    let first = render(&scene, settings, 320, 180);
+    assert!(first.info.redone >= 1, "the first frame's lists should overflow the initial buffers");
+    assert!(first.renderer.stats().list_overflows >= 1);
+    close("overflow", &first);
+
+    let limited = RenderSettings { max_list_bytes: Some(64 * 1024), ..settings };
+    let split = render(&scene, limited, 320, 180);
+    assert!(split.info.batches > 1, "a 64 KiB list limit must split {} entries", split.info.list_entries);
+    close("batches", &split);
+    assert!(split.renderer.read_tile_lists().is_err(), "lists of a batched frame are not readable as one");
+}
+
+#[test]
+fn a_steady_frame_does_no_extra_work() {
+    let scene = builtin::stress(StressParams { lights: 800, seed: 4, ..Default::default() });
+    let ctx = gpu();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 128, 72, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &target.target()).unwrap();
+    let after_first = r.stats();
+    for _ in 0..3 {
+        let info = r.render(&scene, &target.target()).unwrap();
+        assert_eq!(info.redone, 0, "a steady frame was redone");
+    }
+    let s = r.stats();
+    assert_eq!(s.list_overflows, after_first.list_overflows);
+    assert_eq!(s.pipelines_created, after_first.pipelines_created);
+    assert_eq!(s.bind_groups_created, after_first.bind_groups_created);
+    assert!(s.list_bytes > 0);
+    // Switching a light off removes it from every list at no cost.
+    let mut off = scene.clone();
+    off.lights[0].on = false;
+    let info = r.render(&off, &target.target()).unwrap();
+    assert_eq!(info.local_lights as usize, scene.lights.len() - 1);
+}
