@@ -5,7 +5,8 @@
 // Target 1 (rgba32uint):  normal xyz as f32 bits, w = material index
 //                         (BACKGROUND where nothing was drawn).
 // Normals are two-sided: a back face gets its normal flipped towards the
-// viewer. A zero-length interpolated normal falls back to the face normal
+// viewer. A mirrored instance (negative determinant) reverses its triangles'
+// winding on screen, so there the rasterizer's front_facing is inverted. A zero-length interpolated normal falls back to the face normal
 // from screen-space derivatives.
 
 #include "shared/types.wgsl"
@@ -23,6 +24,7 @@ struct VsOut {
     @location(0) view_pos: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
+    @location(3) @interpolate(flat) mirrored: u32,
 }
 
 @vertex
@@ -34,6 +36,7 @@ fn vs_main(v: VsIn, @builtin(instance_index) instance_index: u32) -> VsOut {
     out.view_pos = view_pos.xyz;
     out.normal = inst.normal_matrix * v.normal;
     out.material = inst.material;
+    out.mirrored = inst.mirrored;
     return out;
 }
 
@@ -54,7 +57,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front_facing: bool) -> GBufferOut {
     let len2 = dot(in.normal, in.normal);
     if (len2 > 1e-20) {
         n = in.normal * inverseSqrt(len2);
-        if (!front_facing) {
+        if (front_facing == (in.mirrored != 0u)) {
             n = -n;
         }
     } else if (dot(face, face) > 0.0) {

@@ -211,7 +211,8 @@ impl Default for StressParams {
     }
 }
 
-fn hue(h: f64) -> DVec3 {
+/// A saturated colour of hue h ∈ [0, 1) (red → green → blue → red).
+pub fn hue(h: f64) -> DVec3 {
     let k = |n: f64| {
         let k = (n + h * 6.0) % 6.0;
         1.0 - k.min(4.0 - k).clamp(0.0, 1.0)

@@ -48,6 +48,9 @@ pub enum Error {
     /// Writing an output file failed.
     #[error("writing {path}: {message}")]
     Output { path: String, message: String },
+    /// A glTF file could not be read or converted; names the file and the object in it.
+    #[error("{file}: {message}")]
+    Gltf { file: String, message: String },
     /// `render` was called before `load_scene`, or with other meshes than were loaded.
     #[error("scene geometry is not loaded: {0}")]
     GeometryNotLoaded(String),

@@ -171,12 +171,14 @@ impl FrameData {
         self.instances.clear();
         self.instances.extend(scene.instances.iter().map(|inst| {
             let mv = view * inst.transform;
-            let nm = DMat3::from_mat4(mv).inverse().transpose();
+            let m3 = DMat3::from_mat4(mv);
+            let nm = m3.inverse().transpose();
             let col = |c: DVec3| [c.x as f32, c.y as f32, c.z as f32, 0.0];
             GpuInstance {
                 model_view: mv.as_mat4().to_cols_array_2d(),
                 normal_matrix: [col(nm.x_axis), col(nm.y_axis), col(nm.z_axis)],
                 material: inst.material as u32,
+                mirrored: (m3.determinant() < 0.0) as u32,
                 ..Default::default()
             }
         }));

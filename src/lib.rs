@@ -15,6 +15,7 @@ pub mod error;
 pub mod export;
 pub mod frame;
 pub mod geometry;
+pub mod gltf;
 pub mod gpu;
 pub mod headless;
 pub mod passes;

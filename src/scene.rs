@@ -56,7 +56,9 @@ impl Material {
 pub struct Instance {
     pub mesh: usize,
     pub material: usize,
-    /// Model → world, in f64.
+    /// Model → world, in f64. A negative determinant (a mirror, common in
+    /// exported files) is allowed: the G-buffer pass then swaps which side
+    /// of its triangles counts as the front, so normals still face outwards.
     pub transform: DMat4,
 }
 
@@ -167,6 +169,8 @@ impl Light {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
     /// Vertical field of view in radians; near and far distances along −Z.
+    /// `far` may be `f64::INFINITY` (glTF's absent `zfar`): reversed Z then
+    /// maps depth to near/distance, which never reaches 0.
     Perspective { fovy: f64, near: f64, far: f64 },
     /// Height of the view volume in world units.
     Orthographic { height: f64, near: f64, far: f64 },
@@ -199,8 +203,9 @@ impl Camera {
         match self.projection {
             Projection::Perspective { fovy, near, far } => {
                 let f = 1.0 / (fovy * 0.5).tan();
-                let a = near / (far - near);
-                let b = near * far / (far - near);
+                // The limits of both terms as far → ∞ (the finite formula gives ∞/∞ there).
+                let (a, b) =
+                    if far.is_infinite() { (0.0, near) } else { (near / (far - near), near * far / (far - near)) };
                 DMat4::from_cols_array(&[
                     f / aspect,
                     0.0,
@@ -432,7 +437,7 @@ impl Camera {
         if forward.normalize().cross(self.up.normalize()).length_squared() < 1e-24 {
             return Err(SceneError::invalid(object, "up", "must not be parallel to the view direction".into()));
         }
-        let (near, far) = match self.projection {
+        let (near, far, far_may_be_infinite) = match self.projection {
             Projection::Perspective { fovy, near, far } => {
                 if !(fovy.is_finite() && fovy > 0.0 && fovy < std::f64::consts::PI) {
                     return Err(SceneError::invalid(object, "fovy", format!("must be in (0, π) radians, got {fovy}")));
@@ -440,7 +445,10 @@ impl Camera {
                 if !(near > 0.0) {
                     return Err(SceneError::invalid(object, "near", format!("must be > 0, got {near}")));
                 }
-                (near, far)
+                if !near.is_finite() {
+                    return Err(SceneError::invalid(object, "near", format!("must be finite, got {near}")));
+                }
+                (near, far, true)
             }
             Projection::Orthographic { height, near, far } => {
                 if !(height.is_finite() && height > 0.0) {
@@ -449,11 +457,13 @@ impl Camera {
                 if !near.is_finite() {
                     return Err(SceneError::invalid(object, "near", format!("must be finite, got {near}")));
                 }
-                (near, far)
+                (near, far, false)
             }
         };
-        if !(far.is_finite() && far > near) {
-            return Err(SceneError::invalid(object, "far", format!("must be finite and > near ({near}), got {far}")));
+        let far_ok = far.is_finite() || (far_may_be_infinite && far == f64::INFINITY);
+        if !(far_ok && far > near) {
+            let what = if far_may_be_infinite { "finite or +∞" } else { "finite" };
+            return Err(SceneError::invalid(object, "far", format!("must be {what} and > near ({near}), got {far}")));
         }
         Ok(())
     }

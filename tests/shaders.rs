@@ -107,7 +107,7 @@ fn rust_layouts() -> Vec<Layout> {
                 source, _pad0
             ]
         ),
-        layout!("Instance", GpuInstance, [model_view, normal_matrix, material, _pad0, _pad1, _pad2]),
+        layout!("Instance", GpuInstance, [model_view, normal_matrix, material, mirrored, _pad1, _pad2]),
         layout!("ProbeCase", GpuProbeCase, [p, ortho, n, _pad0, light, material]),
     ]
 }

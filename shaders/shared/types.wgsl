@@ -63,7 +63,8 @@ struct Instance {
     // Inverse transpose of model_view's upper 3×3.
     normal_matrix: mat3x3<f32>,
     material: u32,
-    _pad0: u32,
+    // 1 when model_view mirrors (negative determinant): front and back faces swap.
+    mirrored: u32,
     _pad1: u32,
     _pad2: u32,
 }

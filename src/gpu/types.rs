@@ -64,7 +64,9 @@ pub struct GpuInstance {
     /// mat3x3<f32>: three columns, each padded to 16 bytes.
     pub normal_matrix: [[f32; 4]; 3],
     pub material: u32,
-    pub _pad0: u32,
+    /// 1 when the model → view transform has a negative determinant (a mirror):
+    /// its triangles' winding is reversed on screen.
+    pub mirrored: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
