@@ -49,7 +49,7 @@ pub const PHOTOMETRIC_SCALE: f64 = 1.0 / (4.0 * std::f64::consts::PI);
 
 /// Largest element count read from an accessor that has no buffer view (its
 /// zeros would otherwise be allocated from a number in the JSON alone).
-const MAX_VIRTUAL_ELEMENTS: usize = 1 << 24;
+const MAX_VIRTUAL_ELEMENTS: usize = 1 << 22;
 
 /// Scene ambient I_a of a loaded file (glTF has none).
 pub const DEFAULT_AMBIENT: f64 = 0.03;
@@ -144,7 +144,26 @@ fn parse(bytes: &[u8]) -> R<(gl::Document, Option<Vec<u8>>)> {
             ));
         }
     }
-    let document = gl::Document::from_json(json).map_err(|e| match e {
+    // gltf-json's validation indexes the POSITION accessor unchecked (a panic on
+    // an out-of-range index in 1.4.1): check that one first.
+    for (mi, mesh) in json.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(i) = prim.attributes.get(&gl::json::validation::Checked::Valid(gl::Semantic::Positions)) {
+                if i.value() >= json.accessors.len() {
+                    return Err(format!(
+                        "invalid glTF: meshes[{mi}].primitives[{pi}].attributes.POSITION: accessor {} does not \
+                         exist ({} accessors)",
+                        i.value(),
+                        json.accessors.len()
+                    ));
+                }
+            }
+        }
+    }
+    // Backstop for other such bugs in the parser: an error, not a crashed host.
+    let validated = std::panic::catch_unwind(move || gl::Document::from_json(json))
+        .map_err(|_| "the glTF parser failed on this file (a bug in the gltf crate; please report it)".to_string())?;
+    let document = validated.map_err(|e| match e {
         gl::Error::Validation(list) => {
             let shown: Vec<String> =
                 list.iter().take(8).map(|(path, err)| format!("{}: {err}", path.as_str())).collect();
@@ -481,7 +500,7 @@ fn load_primitive(
         }
         None => (0..positions.len() as u32).collect(),
     };
-    if mode == gl::mesh::Mode::Triangles && seq.len() % 3 != 0 {
+    if mode == gl::mesh::Mode::Triangles && !seq.len().is_multiple_of(3) {
         warnings.push(format!(
             "{label}: {} indices is not a multiple of 3; the last {} dropped",
             seq.len(),

@@ -47,15 +47,27 @@ enum SpecularArg {
 #[derive(Subcommand)]
 enum Command {
     /// List adapters; print the chosen one's backend, features and limits.
-    Info,
-    /// Render a built-in scene to PNG (and optionally EXR and a G-buffer dump).
+    /// With a FILE: list what the glTF file holds and what will be skipped.
+    Info {
+        /// A .gltf or .glb file.
+        file: Option<PathBuf>,
+    },
+    /// Render a built-in scene or a glTF file to PNG (and optionally EXR and a G-buffer dump).
     Render {
-        #[arg(long, value_enum, default_value = "lab")]
+        /// A .gltf or .glb file to render instead of a built-in scene.
+        file: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "lab", conflicts_with = "file")]
         scene: SceneName,
+        /// glTF: index of the file's camera to view through (default: the first one placed).
+        #[arg(long)]
+        camera: Option<usize>,
+        /// glTF: add N point and spot lights scattered in the scene's bounds (seeded by --seed).
+        #[arg(long, default_value_t = 0)]
+        add_lights: usize,
         /// Number of point and spot lights (stress scene).
         #[arg(long, default_value_t = 1024)]
         lights: usize,
-        /// RNG seed (stress scene).
+        /// RNG seed (stress scene, --add-lights).
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Range of each light in scene units (stress scene).
@@ -88,8 +100,25 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     let request = AdapterRequest { backend: cli.backend, adapter: cli.adapter }.or_env();
     match cli.command {
-        Command::Info => info(&request),
-        Command::Render { scene, lights, seed, radius, width, height, exposure, tonemap, specular, out, hdr, dump } => {
+        Command::Info { file: None } => info(&request),
+        Command::Info { file: Some(file) } => gltf_cli::info(&file),
+        Command::Render {
+            file,
+            scene,
+            camera,
+            add_lights,
+            lights,
+            seed,
+            radius,
+            width,
+            height,
+            exposure,
+            tonemap,
+            specular,
+            out,
+            hdr,
+            dump,
+        } => {
             if !exposure.is_finite() {
                 bail!("--exposure must be finite, got {exposure}");
             }
@@ -109,10 +138,16 @@ fn main() -> Result<()> {
                 },
                 ..Default::default()
             };
-            let scene = match scene {
-                SceneName::Lab => builtin::lab(),
-                SceneName::Stress => builtin::stress(StressParams { lights, seed, radius, ..Default::default() }),
+            let scene = match (&file, scene) {
+                (Some(path), _) => gltf_cli::load(path, camera, add_lights, seed, width, height)?,
+                (None, SceneName::Lab) => builtin::lab(),
+                (None, SceneName::Stress) => {
+                    builtin::stress(StressParams { lights, seed, radius, ..Default::default() })
+                }
             };
+            if file.is_none() && (camera.is_some() || add_lights > 0) {
+                bail!("--camera and --add-lights apply to a glTF file (tilelight render FILE.gltf …)");
+            }
             render(&request, &scene, settings, width, height, &out, hdr.as_deref(), dump.as_deref())
         }
     }
@@ -215,4 +250,86 @@ fn render(
         println!("wrote the dump to {}", d.display());
     }
     Ok(())
+}
+
+/// The glTF commands: `render FILE` and `info FILE` (kept apart from the built-in scenes).
+mod gltf_cli {
+    use std::path::Path;
+
+    use anyhow::{Context, Result};
+    use tilelight::gltf::{load as load_gltf, scatter_lights, LoadOptions};
+    use tilelight::Scene;
+
+    fn print_log(loaded: &tilelight::gltf::Loaded) {
+        for n in &loaded.notes {
+            eprintln!("note: {n}");
+        }
+        for w in &loaded.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+
+    /// The file's scene, with its warnings printed to stderr.
+    pub fn load(
+        path: &Path,
+        camera: Option<usize>,
+        add_lights: usize,
+        seed: u64,
+        width: u32,
+        height: u32,
+    ) -> Result<Scene> {
+        let options = LoadOptions { camera, aspect: width as f64 / height.max(1) as f64 };
+        let loaded = load_gltf(path, &options).context("cannot load the glTF file")?;
+        print_log(&loaded);
+        let mut scene = loaded.scene;
+        if add_lights > 0 {
+            match loaded.bounds {
+                Some(b) => {
+                    scatter_lights(&mut scene, b, add_lights, seed);
+                    eprintln!("note: added {add_lights} point/spot lights in the scene's bounds (seed {seed})");
+                }
+                None => eprintln!("warning: --add-lights ignored: the file has no geometry to scatter lights in"),
+            }
+        }
+        Ok(scene)
+    }
+
+    pub fn info(path: &Path) -> Result<()> {
+        let loaded = load_gltf(path, &LoadOptions::default()).context("cannot load the glTF file")?;
+        let c = &loaded.contents;
+        println!("{}", path.display());
+        for (title, lines) in [
+            ("meshes", &c.meshes),
+            ("materials (as Blinn-Phong)", &c.materials),
+            ("textures", &c.textures),
+            ("lights", &c.lights),
+            ("cameras", &c.cameras),
+            ("other", &c.other),
+        ] {
+            println!("{title}: {}", lines.len());
+            for l in lines {
+                println!("  {l}");
+            }
+        }
+        let s = &loaded.scene;
+        println!(
+            "scene: {} meshes, {} instances, {} materials, {} lights",
+            s.meshes.len(),
+            s.instances.len(),
+            s.materials.len(),
+            s.lights.len()
+        );
+        match loaded.bounds {
+            Some((lo, hi)) => println!("bounds: {:?} .. {:?}", lo.to_array(), hi.to_array()),
+            None => println!("bounds: none (no geometry)"),
+        }
+        println!("skipped or substituted: {}", if loaded.warnings.is_empty() { "nothing" } else { "" });
+        for w in &loaded.warnings {
+            println!("  {w}");
+        }
+        for n in &loaded.notes {
+            println!("note: {n}");
+        }
+        Ok(())
+    }
 }
