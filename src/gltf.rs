@@ -41,10 +41,11 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual"];
 /// luminance K_d/π · I/d² · cos θ; the model gives K_d · D_l · f(d) · cos θ
 /// with f ≈ 1/d² (attenuation (1, 0, 1)). D_l = I/(4π) therefore renders a
 /// quarter of the physical luminance in cd/m² (the same holds for lux and
-/// directional lights): a fixed exposure of −2 EV against nits. Blender's
-/// exporter writes its 3.2 spots of LightsSpot.gltf as 450 cd, 5 m above the
-/// plane; this puts the red spot's centre at 0.8·450/(4π)·0.8/26 ≈ 0.88, well
-/// inside ACES's range at the default exposure.
+/// directional lights): a fixed exposure of −2 EV against nits. The spots of
+/// LightsSpot.gltf (a Blender 3.2 export: 450 cd, 5 m above a plane of
+/// K_d = 0.8) give 0.8·450/(4π)·0.8/26 ≈ 0.88 of diffuse at the red spot's
+/// centre; with ambient and specular the GPU renders 0.948 there
+/// (`tests/gltf.rs`), inside ACES's range at the default exposure.
 pub const PHOTOMETRIC_SCALE: f64 = 1.0 / (4.0 * std::f64::consts::PI);
 
 /// Largest element count read from an accessor that has no buffer view (its

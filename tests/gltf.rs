@@ -495,6 +495,25 @@ fn files_without_camera_lights_or_geometry_get_defaults() {
     l.scene.validate().unwrap();
 }
 
+#[test]
+fn infinite_far_plane_is_valid_for_perspective_cameras_only() {
+    let mut c = tilelight::builtin::lab().camera;
+    c.projection = Projection::Perspective { fovy: 0.8, near: 0.5, far: f64::INFINITY };
+    c.validate().unwrap();
+    let p = c.projection_matrix(2.0);
+    assert!(p.is_finite());
+    let depth = |z: f64| {
+        let v = p * DVec4::new(0.0, 0.0, z, 1.0);
+        v.z / v.w
+    };
+    assert_eq!(depth(-0.5), 1.0, "reversed Z: the near plane is at depth 1");
+    assert!(depth(-1e12) > 0.0 && depth(-1e12) < 1e-12, "depth tends to 0 at infinity");
+    c.projection = Projection::Orthographic { height: 2.0, near: 0.5, far: f64::INFINITY };
+    assert_eq!(c.validate().unwrap_err().field, "far");
+    c.projection = Projection::Perspective { fovy: 0.8, near: 0.5, far: f64::NAN };
+    assert_eq!(c.validate().unwrap_err().field, "far");
+}
+
 // ---------------------------------------------------------------- bad files (no GPU)
 
 #[test]
