@@ -9,6 +9,7 @@
 //!
 //! Use it as an engine module with your own device ([`Renderer`]), or
 //! headless through [`gpu::context::GpuContext`] and [`headless::Offscreen`].
+//! Scenes come from [`builtin`] or from glTF 2.0 files ([`gltf::load`]).
 
 pub mod builtin;
 pub mod error;
