@@ -51,6 +51,9 @@ pub enum Error {
     /// A render setting is out of range (tile size, cutoff, exposure).
     #[error("invalid render setting {0}")]
     Settings(String),
+    /// A glTF file could not be read or converted; names the file and the object in it.
+    #[error("{file}: {message}")]
+    Gltf { file: String, message: String },
     /// `render` was called before `load_scene`, or with other meshes than were loaded.
     #[error("scene geometry is not loaded: {0}")]
     GeometryNotLoaded(String),

@@ -9,6 +9,7 @@
 //!
 //! Use it as an engine module with your own device ([`Renderer`]), or
 //! headless through [`gpu::context::GpuContext`] and [`headless::Offscreen`].
+//! Scenes come from [`builtin`] or from glTF 2.0 files ([`gltf::load`]).
 
 pub mod binning;
 pub mod builtin;
@@ -16,6 +17,7 @@ pub mod error;
 pub mod export;
 pub mod frame;
 pub mod geometry;
+pub mod gltf;
 pub mod gpu;
 pub mod headless;
 pub mod heatmap;
