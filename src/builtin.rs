@@ -257,7 +257,8 @@ pub fn stress(p: StressParams) -> Scene {
     let c2 = 12.0 / (p.radius * p.radius);
     let lights = (0..p.lights)
         .map(|i| {
-            let pos = rgb(rng.range(-half, half), rng.range(0.3, 3.0), rng.range(-half, half));
+            // Heights scale with the range (0.3 to 3 at the default 3), so every light reaches the floor.
+            let pos = rgb(rng.range(-half, half), rng.range(0.1, 1.0) * p.radius, rng.range(-half, half));
             let color = hue(rng.f64()) * rng.range(0.6, 1.2);
             let att = Attenuation::new(1.0, 0.0, c2);
             let is_spot = rng.f64() < p.spot_share;
@@ -296,11 +297,13 @@ pub struct SphereParams {
     pub seed: u64,
     /// Which frame of the camera's turn to show (0 = looking down −Z).
     pub frame: u64,
+    /// Each light's range (Bevy's 0.3; the benchmark's fixed density shrinks it as N grows).
+    pub range: f64,
 }
 
 impl Default for SphereParams {
     fn default() -> Self {
-        SphereParams { lights: 100_000, seed: 1, frame: 0 }
+        SphereParams { lights: 100_000, seed: 1, frame: 0, range: 0.3 }
     }
 }
 
@@ -331,7 +334,7 @@ pub fn sphere_lights(p: SphereParams) -> Scene {
             let color = hue(rng.f64());
             let mut l = Light::point(&format!("light {i}"), pos, color, Attenuation::new(1.0, 0.0, 0.0));
             l.ambient = DVec3::ZERO;
-            l.with_range(Some(0.3))
+            l.with_range(Some(p.range))
         })
         .collect();
     // Deep pink (255, 20, 147) in linear RGB.
@@ -344,12 +347,6 @@ pub fn sphere_lights(p: SphereParams) -> Scene {
         Instance { mesh: SPHERE, material: 0, transform: place(DVec3::ZERO, DVec3::splat(SPHERE_RADIUS)) },
         Instance { mesh: CUBE, material: 1, transform: place(rgb(0.0, SPHERE_RADIUS, 0.0), DVec3::splat(5.0)) },
     ];
-    let delta = 0.15 / 60.0;
-    let step = DQuat::from_rotation_x(delta) * DQuat::from_rotation_z(delta);
-    let mut rot = DQuat::IDENTITY;
-    for _ in 0..p.frame {
-        rot = (step * rot).normalize();
-    }
     Scene {
         // Faces within 0.03 of the radius (128 × 64 cells): the lights at 49.9 stay in front of them.
         meshes: vec![plane(), cube(), sphere(128, 64)],
@@ -358,11 +355,22 @@ pub fn sphere_lights(p: SphereParams) -> Scene {
         lights,
         ambient: rgb(0.02, 0.02, 0.02),
         background: rgb(0.0, 0.0, 0.0),
-        camera: Camera {
-            eye: DVec3::ZERO,
-            target: rot * rgb(0.0, 0.0, -1.0),
-            up: rot * DVec3::Y,
-            projection: Projection::Perspective { fovy: 45f64.to_radians(), near: 0.1, far: 200.0 },
-        },
+        camera: sphere_camera(p.frame),
+    }
+}
+
+/// The `sphere` scene's camera at `frame` of its turn (0.15 rad/s about Z then X, 60 frames a second).
+pub fn sphere_camera(frame: u64) -> Camera {
+    let delta = 0.15 / 60.0;
+    let step = DQuat::from_rotation_x(delta) * DQuat::from_rotation_z(delta);
+    let mut rot = DQuat::IDENTITY;
+    for _ in 0..frame {
+        rot = (step * rot).normalize();
+    }
+    Camera {
+        eye: DVec3::ZERO,
+        target: rot * DVec3::new(0.0, 0.0, -1.0),
+        up: rot * DVec3::Y,
+        projection: Projection::Perspective { fovy: 45f64.to_radians(), near: 0.1, far: 200.0 },
     }
 }

@@ -11,6 +11,8 @@
 //! headless through [`gpu::context::GpuContext`] and [`headless::Offscreen`].
 //! Scenes come from [`builtin`] or from glTF 2.0 files ([`gltf::load`]).
 
+#[cfg(feature = "cli")]
+pub mod bench;
 pub mod binning;
 pub mod builtin;
 pub mod error;
@@ -33,7 +35,7 @@ pub mod tonemap;
 pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
-pub use renderer::{FrameInfo, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
+pub use renderer::{FrameInfo, FrameTiming, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
 pub use scene::{Attenuation, Camera, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
 pub use settings::RenderSettings;
 pub use shader::{LightingKey, SpecularModel};

@@ -1,4 +1,4 @@
-//! `tilelight` command line: `info` and `render`.
+//! `tilelight` command line: `info`, `render` and `bench`.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -54,8 +54,73 @@ enum SpecularArg {
     Phong,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum BenchSceneArg {
+    Stress,
+    Sphere,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum DensityArg {
+    /// Fixed density: the range shrinks as 1/√N.
+    Fixed,
+    /// Fixed radius (range).
+    Radius,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Scenes (comma list).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "stress")]
+    scene: Vec<BenchSceneArg>,
+    /// Point/spot light counts (comma list).
+    #[arg(long, value_delimiter = ',', default_value = "8,64,512,4096,32768")]
+    lights: Vec<usize>,
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    /// Tile sides (comma list of 8, 16, 32).
+    #[arg(long, value_delimiter = ',', default_value = "16")]
+    tile: Vec<u32>,
+    /// Lighting modes (comma list).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "tiled")]
+    lighting: Vec<LightingArg>,
+    /// Fixed light density, fixed light radius, or both (comma list).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "radius")]
+    density: Vec<DensityArg>,
+    /// Also run every case with the lights moving every frame.
+    #[arg(long)]
+    moving: bool,
+    /// Timed frames per case (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    frames: usize,
+    /// Untimed frames before them.
+    #[arg(long, default_value_t = 2)]
+    warmup: usize,
+    /// Skip brute force where a frame is estimated to take longer (seconds).
+    #[arg(long, default_value_t = 2.0)]
+    brute_max_s: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Run the cases BENCHMARKS.md's targets need instead of the lists (1280×720; long).
+    #[arg(long)]
+    full: bool,
+    /// Write the rows as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write the rows as CSV.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Write PNG plots into this directory.
+    #[arg(long)]
+    plots: Option<PathBuf>,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Sweep light counts, tile sizes and lighting modes; report per-pass GPU, CPU and wall times.
+    Bench(BenchArgs),
     /// List adapters; print the chosen one's backend, features and limits.
     /// With a FILE: list what the glTF file holds and what will be skipped.
     Info {
@@ -127,6 +192,7 @@ fn main() -> Result<()> {
     match cli.command {
         Command::Info { file: None } => info(&request),
         Command::Info { file: Some(file) } => gltf_cli::info(&file),
+        Command::Bench(args) => bench(&request, args),
         Command::Render {
             file,
             scene,
@@ -182,7 +248,7 @@ fn main() -> Result<()> {
                     builtin::stress(StressParams { lights: lights.unwrap_or(1024), seed, radius, ..Default::default() })
                 }
                 (None, SceneName::Sphere) => {
-                    builtin::sphere_lights(SphereParams { lights: lights.unwrap_or(100_000), seed, frame })
+                    builtin::sphere_lights(SphereParams { lights: lights.unwrap_or(100_000), seed, frame, ..Default::default() })
                 }
             };
             if file.is_none() && (camera.is_some() || add_lights > 0) {
@@ -342,6 +408,80 @@ fn render(
     }
     if let (Some(p), Some(_)) = (files.heatmap, &lists) {
         println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn bench(request: &AdapterRequest, a: BenchArgs) -> Result<()> {
+    use tilelight::bench::{self, BenchScene, Density};
+    let lighting: Vec<LightingMode> = a
+        .lighting
+        .iter()
+        .map(|l| match l {
+            LightingArg::Tiled => LightingMode::Tiled,
+            LightingArg::Brute => LightingMode::BruteForce,
+        })
+        .collect();
+    if let Some(t) = a.tile.iter().find(|t| !tilelight::binning::TILE_SIZES.contains(t)) {
+        bail!("--tile {t}: tile sides are {:?}", tilelight::binning::TILE_SIZES);
+    }
+    if a.lights.is_empty() || a.tile.is_empty() {
+        bail!("--lights and --tile need at least one value");
+    }
+    if !(a.brute_max_s.is_finite() && a.brute_max_s >= 0.0) {
+        bail!("--brute-max-s must be finite and ≥ 0, got {}", a.brute_max_s);
+    }
+    let scenes: Vec<BenchScene> = a
+        .scene
+        .iter()
+        .map(|s| match s {
+            BenchSceneArg::Stress => BenchScene::Stress,
+            BenchSceneArg::Sphere => BenchScene::Sphere,
+        })
+        .collect();
+    let densities: Vec<Density> = a
+        .density
+        .iter()
+        .map(|d| match d {
+            DensityArg::Fixed => Density::Fixed,
+            DensityArg::Radius => Density::Radius,
+        })
+        .collect();
+    let moving: &[bool] = if a.moving { &[false, true] } else { &[false] };
+    let (cases, width, height, brute_max_s) = if a.full {
+        (bench::full_cases(), 1280, 720, a.brute_max_s.max(60.0))
+    } else {
+        (bench::product(&scenes, &a.lights, &a.tile, &lighting, &densities, moving), a.width, a.height, a.brute_max_s)
+    };
+    if width == 0 || height == 0 {
+        bail!("--width and --height must be > 0");
+    }
+    let opts = bench::BenchOptions { cases, width, height, frames: a.frames, warmup: a.warmup, brute_max_s, seed: a.seed };
+    let ctx = GpuContext::new(request)?;
+    eprintln!(
+        "{} cases at {width}×{height}, {} + {} frames each; expected to take about {:.0} s on llvmpipe",
+        opts.cases.len(),
+        opts.warmup,
+        opts.frames,
+        bench::estimate_run_s(&opts)
+    );
+    let run = bench::run(&ctx, &opts)?;
+    println!("adapter: {}; {width}×{height}; median of {} frames after {} warm-up", run.adapter, opts.frames, opts.warmup);
+    print!("{}", bench::report::table(&run.rows));
+    println!("took {:.0} s", run.elapsed.as_secs_f64());
+    if let Some(p) = &a.json {
+        let json = bench::report::to_json(&run.adapter, width, height, &run.rows);
+        std::fs::write(p, serde_json::to_string_pretty(&json)?).with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
+    }
+    if let Some(p) = &a.csv {
+        std::fs::write(p, bench::report::to_csv(&run.rows)).with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
+    }
+    if let Some(dir) = &a.plots {
+        for p in bench::plots::write_plots(dir, &run.adapter, width, height, &run.rows)? {
+            println!("wrote {}", p.display());
+        }
     }
     Ok(())
 }

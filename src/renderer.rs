@@ -41,6 +41,7 @@ use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
+use std::time::{Duration, Instant};
 use crate::shader::{BinningKey, LightingKey, OutputKey};
 
 /// The host's view and what it is.
@@ -140,6 +141,24 @@ pub struct Renderer {
     last_hdr: usize,
     last_info: Option<FrameInfo>,
     stats: RendererStats,
+    /// CPU timing of the frame in progress and of the last one.
+    frame_start: Instant,
+    waited: Duration,
+    last_timing: FrameTiming,
+}
+
+/// Where the CPU time of the last [`Renderer::render`] went.
+///
+/// `cpu` runs from the call's start (validation included) to the submit of
+/// the frame's last command buffer, less the time spent blocked on the GPU
+/// before it (a frame redone after a list overflow waits for the failed
+/// attempt's totals). `wait` is the blocking readback of the list totals that
+/// a tiled frame does after its last submit to detect an overflow: GPU time
+/// as seen from the CPU, not CPU work.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTiming {
+    pub cpu: Duration,
+    pub wait: Duration,
 }
 
 /// First capacities: a frame that needs more overflows once and is redone.
@@ -192,6 +211,9 @@ impl Renderer {
             data: FrameData::default(),
             last_hdr: 0,
             last_info: None,
+            frame_start: Instant::now(),
+            waited: Duration::ZERO,
+            last_timing: FrameTiming::default(),
             // The G-buffer, tile bounds (2) and scan (5) pipelines are made up front.
             stats: RendererStats { pipelines_created: 8, ..Default::default() },
         };
@@ -335,6 +357,8 @@ impl Renderer {
     /// Renders one frame of `scene` into the host's view. The scene is
     /// validated first; nothing is submitted if it fails.
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        self.frame_start = Instant::now();
+        self.waited = Duration::ZERO;
         self.settings.validate()?;
         // Mesh contents were validated by load_scene; the sizes are checked below.
         scene.validate_frame()?;
@@ -360,6 +384,16 @@ impl Renderer {
         self.stats.frames += 1;
         self.last_info = Some(info);
         Ok(info)
+    }
+
+    /// CPU time of the last frame up to its last submit, and the wait after it (see [`FrameTiming`]).
+    pub fn last_timing(&self) -> FrameTiming {
+        self.last_timing
+    }
+
+    /// Marks the frame's last submit: what came before it, less the waits, is CPU time.
+    fn mark_submitted(&mut self) {
+        self.last_timing = FrameTiming { cpu: self.frame_start.elapsed().saturating_sub(self.waited), wait: Duration::ZERO };
     }
 
     /// The largest list (in entries, after its header) a storage binding can hold.
@@ -433,6 +467,7 @@ impl Renderer {
                 self.make_bind_groups();
             }
             self.submit_brute(first_key, out_key, target);
+            self.mark_submitted();
             return Ok(info);
         }
 
@@ -460,8 +495,13 @@ impl Renderer {
             }
             self.queue.write_buffer(&self.tiles.cull.buffer, 0, bytemuck::cast_slice(&self.data.cull_lights));
             self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key, out_key, target);
+            self.mark_submitted();
             // Read back what each batch's lists needed.
+            let blocked = Instant::now();
             let bytes = map_read(&self.device, &self.tiles.totals)?;
+            let wait = blocked.elapsed();
+            self.waited += wait;
+            self.last_timing.wait = wait;
             let totals: &[u32] = bytemuck::cast_slice(&bytes);
             let (mut coarse_need, mut fine_need) = (0u64, 0u64);
             info.list_entries = 0;

@@ -269,54 +269,72 @@ fn nonneg3(v: DVec3) -> bool {
     v.x >= 0.0 && v.y >= 0.0 && v.z >= 0.0
 }
 
-/// Names an object in errors: `light 3 "key"`.
-fn label(kind: &str, index: usize, name: &str) -> String {
-    if name.is_empty() {
-        format!("{kind} {index}")
-    } else {
-        format!("{kind} {index} \"{name}\"")
+/// Names an object in errors: `light 3 "key"`. Formatted only when an error
+/// is made: a frame of a million valid lights formats no string at all.
+#[derive(Clone, Copy)]
+struct Label<'a> {
+    kind: &'a str,
+    index: usize,
+    name: &'a str,
+}
+
+fn label<'a>(kind: &'a str, index: usize, name: &'a str) -> Label<'a> {
+    Label { kind, index, name }
+}
+
+impl std::fmt::Display for Label<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.name.is_empty() {
+            write!(f, "{} {}", self.kind, self.index)
+        } else {
+            write!(f, "{} {} \"{}\"", self.kind, self.index, self.name)
+        }
     }
 }
 
-fn check_rgb(object: &str, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+fn invalid(object: &dyn std::fmt::Display, field: &'static str, reason: String) -> SceneError {
+    SceneError { object: object.to_string(), field, reason }
+}
+
+fn check_rgb(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> Result<(), SceneError> {
     if !finite3(v) {
-        return Err(SceneError::invalid(object, field, format!("must be finite, got {v:?}")));
+        return Err(invalid(object, field, format!("must be finite, got {v:?}")));
     }
     if !nonneg3(v) {
-        return Err(SceneError::invalid(object, field, format!("must be ≥ 0 per channel, got {v:?}")));
+        return Err(invalid(object, field, format!("must be ≥ 0 per channel, got {v:?}")));
     }
     if v.max_element() > F32_MAX {
-        return Err(SceneError::invalid(object, field, format!("{v:?} does not fit in f32")));
+        return Err(invalid(object, field, format!("{v:?} does not fit in f32")));
     }
     Ok(())
 }
 
-fn check_scalar(object: &str, field: &'static str, v: f64) -> Result<(), SceneError> {
+fn check_scalar(object: &dyn std::fmt::Display, field: &'static str, v: f64) -> Result<(), SceneError> {
     if !v.is_finite() {
-        return Err(SceneError::invalid(object, field, format!("must be finite, got {v}")));
+        return Err(invalid(object, field, format!("must be finite, got {v}")));
     }
     if v < 0.0 {
-        return Err(SceneError::invalid(object, field, format!("must be ≥ 0, got {v}")));
+        return Err(invalid(object, field, format!("must be ≥ 0, got {v}")));
     }
     if v > F32_MAX {
-        return Err(SceneError::invalid(object, field, format!("{v} does not fit in f32")));
+        return Err(invalid(object, field, format!("{v} does not fit in f32")));
     }
     Ok(())
 }
 
-fn check_direction(object: &str, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+fn check_direction(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> Result<(), SceneError> {
     if !finite3(v) {
-        return Err(SceneError::invalid(object, field, format!("must be finite, got {v:?}")));
+        return Err(invalid(object, field, format!("must be finite, got {v:?}")));
     }
     if v.length_squared() == 0.0 || !v.length_squared().is_normal() {
-        return Err(SceneError::invalid(object, field, format!("must be a non-zero vector, got {v:?}")));
+        return Err(invalid(object, field, format!("must be a non-zero vector, got {v:?}")));
     }
     Ok(())
 }
 
-fn check_position(object: &str, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+fn check_position(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> Result<(), SceneError> {
     if !finite3(v) {
-        return Err(SceneError::invalid(object, field, format!("must be finite, got {v:?}")));
+        return Err(invalid(object, field, format!("must be finite, got {v:?}")));
     }
     Ok(())
 }
@@ -336,7 +354,7 @@ impl Light {
         let check_range = |r: Option<f64>| -> Result<(), SceneError> {
             match r {
                 Some(r) if !(r.is_finite() && r > 0.0) => {
-                    Err(SceneError::invalid(&object, "range", format!("must be finite and > 0, got {r}")))
+                    Err(invalid(&object, "range", format!("must be finite and > 0, got {r}")))
                 }
                 _ => Ok(()),
             }
@@ -356,7 +374,7 @@ impl Light {
                 let half_pi = std::f64::consts::FRAC_PI_2;
                 for (field, v) in [("inner", *inner), ("outer", *outer)] {
                     if !v.is_finite() || !(0.0..=half_pi).contains(&v) {
-                        return Err(SceneError::invalid(
+                        return Err(invalid(
                             &object,
                             field,
                             format!("cone half-angle must be in [0, π/2] radians, got {v}"),
@@ -364,7 +382,7 @@ impl Light {
                     }
                 }
                 if inner > outer {
-                    return Err(SceneError::invalid(
+                    return Err(invalid(
                         &object,
                         "inner",
                         format!("inner cone angle {inner} is greater than outer cone angle {outer}"),
@@ -392,32 +410,32 @@ impl Mesh {
     pub fn validate(&self, index: usize) -> Result<(), SceneError> {
         let object = label("mesh", index, &self.name);
         if !self.indices.len().is_multiple_of(3) {
-            return Err(SceneError::invalid(
+            return Err(invalid(
                 &object,
                 "indices",
                 format!("a triangle list needs a multiple of 3 indices, got {}", self.indices.len()),
             ));
         }
         if let Some(i) = self.indices.iter().position(|&i| i as usize >= self.positions.len()) {
-            return Err(SceneError::invalid(
+            return Err(invalid(
                 &object,
                 "indices",
                 format!("index {} at {} is out of range for {} vertices", self.indices[i], i, self.positions.len()),
             ));
         }
         if let Some(i) = self.positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Err(SceneError::invalid(&object, "positions", format!("vertex {i} is not finite")));
+            return Err(invalid(&object, "positions", format!("vertex {i} is not finite")));
         }
         if let Some(normals) = &self.normals {
             if normals.len() != self.positions.len() {
-                return Err(SceneError::invalid(
+                return Err(invalid(
                     &object,
                     "normals",
                     format!("{} normals for {} vertices", normals.len(), self.positions.len()),
                 ));
             }
             if let Some(i) = normals.iter().position(|n| !n.iter().all(|c| c.is_finite())) {
-                return Err(SceneError::invalid(&object, "normals", format!("normal {i} is not finite")));
+                return Err(invalid(&object, "normals", format!("normal {i} is not finite")));
             }
         }
         Ok(())
@@ -426,36 +444,36 @@ impl Mesh {
 
 impl Camera {
     pub fn validate(&self) -> Result<(), SceneError> {
-        let object = "camera";
+        let object: &dyn std::fmt::Display = &"camera";
         check_position(object, "eye", self.eye)?;
         check_position(object, "target", self.target)?;
         check_direction(object, "up", self.up)?;
         let forward = self.target - self.eye;
         if !(forward.length_squared() > 0.0) {
-            return Err(SceneError::invalid(object, "target", "must differ from eye".into()));
+            return Err(invalid(object, "target", "must differ from eye".into()));
         }
         if forward.normalize().cross(self.up.normalize()).length_squared() < 1e-24 {
-            return Err(SceneError::invalid(object, "up", "must not be parallel to the view direction".into()));
+            return Err(invalid(object, "up", "must not be parallel to the view direction".into()));
         }
         let (near, far, far_may_be_infinite) = match self.projection {
             Projection::Perspective { fovy, near, far } => {
                 if !(fovy.is_finite() && fovy > 0.0 && fovy < std::f64::consts::PI) {
-                    return Err(SceneError::invalid(object, "fovy", format!("must be in (0, π) radians, got {fovy}")));
+                    return Err(invalid(object, "fovy", format!("must be in (0, π) radians, got {fovy}")));
                 }
                 if !(near > 0.0) {
-                    return Err(SceneError::invalid(object, "near", format!("must be > 0, got {near}")));
+                    return Err(invalid(object, "near", format!("must be > 0, got {near}")));
                 }
                 if !near.is_finite() {
-                    return Err(SceneError::invalid(object, "near", format!("must be finite, got {near}")));
+                    return Err(invalid(object, "near", format!("must be finite, got {near}")));
                 }
                 (near, far, true)
             }
             Projection::Orthographic { height, near, far } => {
                 if !(height.is_finite() && height > 0.0) {
-                    return Err(SceneError::invalid(object, "height", format!("must be finite and > 0, got {height}")));
+                    return Err(invalid(object, "height", format!("must be finite and > 0, got {height}")));
                 }
                 if !near.is_finite() {
-                    return Err(SceneError::invalid(object, "near", format!("must be finite, got {near}")));
+                    return Err(invalid(object, "near", format!("must be finite, got {near}")));
                 }
                 (near, far, false)
             }
@@ -463,7 +481,7 @@ impl Camera {
         let far_ok = far.is_finite() || (far_may_be_infinite && far == f64::INFINITY);
         if !(far_ok && far > near) {
             let what = if far_may_be_infinite { "finite or +∞" } else { "finite" };
-            return Err(SceneError::invalid(object, "far", format!("must be {what} and > near ({near}), got {far}")));
+            return Err(invalid(object, "far", format!("must be {what} and > near ({near}), got {far}")));
         }
         Ok(())
     }
@@ -482,8 +500,8 @@ impl Scene {
     /// Everything but the mesh contents (checked once, when meshes are
     /// loaded): what can change from frame to frame.
     pub fn validate_frame(&self) -> Result<(), SceneError> {
-        check_rgb("scene", "ambient", self.ambient)?;
-        check_rgb("scene", "background", self.background)?;
+        check_rgb(&"scene", "ambient", self.ambient)?;
+        check_rgb(&"scene", "background", self.background)?;
         self.camera.validate()?;
         for (i, m) in self.materials.iter().enumerate() {
             m.validate(i)?;
@@ -492,27 +510,27 @@ impl Scene {
             l.validate(i)?;
         }
         for (i, inst) in self.instances.iter().enumerate() {
-            let object = format!("instance {i}");
+            let object = label("instance", i, "");
             if inst.mesh >= self.meshes.len() {
-                return Err(SceneError::invalid(
+                return Err(invalid(
                     &object,
                     "mesh",
                     format!("mesh {} does not exist ({} meshes)", inst.mesh, self.meshes.len()),
                 ));
             }
             if inst.material >= self.materials.len() {
-                return Err(SceneError::invalid(
+                return Err(invalid(
                     &object,
                     "material",
                     format!("material {} does not exist ({} materials)", inst.material, self.materials.len()),
                 ));
             }
             if !inst.transform.is_finite() {
-                return Err(SceneError::invalid(&object, "transform", "must be finite".into()));
+                return Err(invalid(&object, "transform", "must be finite".into()));
             }
             let det = inst.transform.determinant();
             if !(det.abs() > 0.0) || !det.is_finite() {
-                return Err(SceneError::invalid(
+                return Err(invalid(
                     &object,
                     "transform",
                     format!("must be invertible (determinant {det})"),

@@ -220,7 +220,7 @@ fn lights_on_tile_corners_leave_no_gaps() {
 #[test]
 fn lists_are_tight_on_stress_and_sphere_scenes() {
     let stress = builtin::stress(StressParams { lights: 1500, seed: 3, ..Default::default() });
-    let sphere = builtin::sphere_lights(SphereParams { lights: 20_000, seed: 1, frame: 400 });
+    let sphere = builtin::sphere_lights(SphereParams { lights: 20_000, seed: 1, frame: 400, ..Default::default() });
     for (name, scene, w, h) in [("stress", &stress, 320, 180), ("sphere", &sphere, 320, 180)] {
         for tile in [8, 16] {
             let r = check(

@@ -1,0 +1,289 @@
+//! `tilelight bench`: the stress benchmark. Sweeps light counts, tile sizes,
+//! tiled against brute-force lighting, fixed light range against fixed light
+//! density, and lights still against lights moving every frame, on the
+//! `stress` or `sphere` scene; reports per case the median over K frames
+//! (after warm-up) of each pass's GPU time (timestamp queries), of the CPU
+//! time of the frame (from `Renderer::render`'s start to its last submit,
+//! less any blocking wait before it: [`crate::FrameTiming`]) and of the wall
+//! time of the whole frame (from the scene change to finished GPU work).
+//! After the timed frames it reads the last frame's lists back for the list
+//! statistics: entries per tile, entries visited per lit pixel, and the
+//! light-pixel pairs that really contribute (the f64 test of
+//! [`crate::binning::ExactLight::reaches`] on the G-buffer's positions).
+//!
+//! Writes a Markdown table to stdout and, on request, JSON, CSV and PNG
+//! plots (`report`, `plots`).
+
+pub mod plots;
+pub mod report;
+pub mod scenes;
+
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::binning::{ExactLight, LightingMode};
+use crate::headless::Offscreen;
+use crate::{GpuContext, RenderSettings, Renderer};
+pub use report::Row;
+pub use scenes::{BenchScene, Density};
+
+/// One case of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Case {
+    pub scene: BenchScene,
+    pub lights: usize,
+    pub lighting: LightingMode,
+    /// Fine tile side (ignored by brute force, which is run once per tile list).
+    pub tile: u32,
+    pub density: Density,
+    pub moving: bool,
+}
+
+/// What a run measures.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    pub cases: Vec<Case>,
+    pub width: u32,
+    pub height: u32,
+    /// Timed frames per case (the median is reported).
+    pub frames: usize,
+    /// Untimed frames first: pipelines compile, buffers grow, an overflowing list is redone.
+    pub warmup: usize,
+    /// Brute force is skipped where its estimated frame would take longer (seconds).
+    pub brute_max_s: f64,
+    pub seed: u64,
+}
+
+/// The cartesian product of the lists: brute force once per (scene, lights,
+/// density, motion), tiled once per tile size; tiled before brute so a
+/// brute-force estimate can use what the tiled case measured.
+pub fn product(
+    scenes: &[BenchScene],
+    lights: &[usize],
+    tiles: &[u32],
+    lighting: &[LightingMode],
+    densities: &[Density],
+    moving: &[bool],
+) -> Vec<Case> {
+    let mut cases = Vec::new();
+    for &scene in scenes {
+        for &density in densities {
+            for &m in moving {
+                for &n in lights {
+                    if lighting.contains(&LightingMode::Tiled) {
+                        for &tile in tiles {
+                            let lighting = LightingMode::Tiled;
+                            cases.push(Case { scene, lights: n, lighting, tile, density, moving: m });
+                        }
+                    }
+                    if lighting.contains(&LightingMode::BruteForce) {
+                        let lighting = LightingMode::BruteForce;
+                        cases.push(Case { scene, lights: n, lighting, tile: tiles[0], density, moving: m });
+                    }
+                }
+            }
+        }
+    }
+    cases
+}
+
+/// What the targets of BENCHMARKS.md need, at 1280×720: the sphere scene at
+/// 1, 10,000, 100,000 and 1,000,000 lights; the stress scene at fixed density
+/// at 1,024, 4,096 and 65,536 lights on every tile size, brute force at 1,024
+/// and 4,096, lights moving at 1,024, 65,536 and 1,000,000.
+pub fn full_cases() -> Vec<Case> {
+    let t = LightingMode::Tiled;
+    let b = LightingMode::BruteForce;
+    let mut cases = product(&[BenchScene::Sphere], &[1, 10_000, 100_000, 1_000_000], &[16], &[t], &[Density::Radius], &[false]);
+    cases.extend(product(&[BenchScene::Sphere], &[100_000], &[8, 32], &[t], &[Density::Radius], &[false]));
+    cases.extend(product(&[BenchScene::Stress], &[1024, 4096, 65_536], &[8, 16, 32], &[t], &[Density::Fixed], &[false]));
+    cases.extend(product(&[BenchScene::Stress], &[1024, 4096], &[16], &[b], &[Density::Fixed], &[false]));
+    cases.extend(product(&[BenchScene::Stress], &[1_000_000], &[16], &[t], &[Density::Fixed], &[false]));
+    cases.extend(product(&[BenchScene::Stress], &[1024, 65_536, 1_000_000], &[16], &[t], &[Density::Fixed], &[true]));
+    cases
+}
+
+/// Rough cost of one frame on lavapipe at `px` pixels (seconds), for the
+/// time a run announces and for skipping brute force. Constants measured on
+/// llvmpipe (Vulkan, 2 cores), 2026-12-14: a base frame of about 60 ms per
+/// megapixel, 5 ns per light·pixel term, 0.25 µs per light for upload and
+/// binning, and for tiled lighting about 20 terms per pixel.
+pub fn estimate_frame_s(case: &Case, px: f64) -> f64 {
+    let base = 0.060 * px / 1e6;
+    match case.lighting {
+        LightingMode::BruteForce => base + case.lights as f64 * px * 5e-9,
+        LightingMode::Tiled => base + case.lights as f64 * 0.25e-6 + px * 20.0 * 5e-9,
+    }
+}
+
+fn brute_skip(case: &Case, opts: &BenchOptions, ns_per_pair: f64) -> Option<String> {
+    if case.lighting != LightingMode::BruteForce {
+        return None;
+    }
+    let px = opts.width as f64 * opts.height as f64;
+    let est = case.lights as f64 * px * ns_per_pair * 1e-9;
+    (est > opts.brute_max_s).then(|| format!("brute force ≈ {est:.0} s a frame > {} s", opts.brute_max_s))
+}
+
+/// Seconds the whole run is expected to take.
+pub fn estimate_run_s(opts: &BenchOptions) -> f64 {
+    let px = opts.width as f64 * opts.height as f64;
+    opts.cases
+        .iter()
+        .filter(|c| brute_skip(c, opts, 5.0).is_none())
+        .map(|c| (opts.frames + opts.warmup) as f64 * estimate_frame_s(c, px) + c.lights as f64 * 2e-6)
+        .sum()
+}
+
+/// What a run produced.
+pub struct BenchRun {
+    pub adapter: String,
+    pub rows: Vec<Row>,
+    pub elapsed: Duration,
+}
+
+/// Runs every case of `opts` on `ctx`'s device.
+pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
+    if opts.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let started = Instant::now();
+    let adapter = ctx.adapter_name();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default())?;
+    if !renderer.has_timestamps() {
+        bail!("the adapter {adapter} has no TIMESTAMP_QUERY: GPU pass times cannot be measured");
+    }
+    let target = Offscreen::new(&ctx.device, opts.width, opts.height, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let total: u64 = opts.cases.len() as u64 * (opts.frames + opts.warmup) as u64;
+    let bar = ProgressBar::new(total).with_style(ProgressStyle::with_template(
+        "{bar:30} {pos}/{len} frames [{elapsed_precise}, eta {eta}] {msg}",
+    )?);
+    let mut rows = Vec::new();
+    let mut ns_per_pair = 5.0;
+    let mut current: Option<(BenchScene, Density, usize, scenes::BenchFrameScene)> = None;
+    let mut frame_counter = 0u64;
+    for case in &opts.cases {
+        let range = scenes::light_range(case.scene, case.density, case.lights);
+        let mut row = Row {
+            scene: case.scene.name().into(),
+            lights: case.lights,
+            lighting: case.lighting.name().into(),
+            tile: (case.lighting == LightingMode::Tiled).then_some(case.tile),
+            density: case.density.name().into(),
+            range,
+            moving: case.moving,
+            frames: opts.frames,
+            ..Default::default()
+        };
+        if let Some(why) = brute_skip(case, opts, ns_per_pair) {
+            row.skipped = Some(why);
+            bar.inc((opts.frames + opts.warmup) as u64);
+            rows.push(row);
+            continue;
+        }
+        bar.set_message(format!(
+            "{} {} lights, {}{}, {} density, {}",
+            case.scene.name(),
+            case.lights,
+            case.lighting.name(),
+            if case.lighting == LightingMode::Tiled { format!(" tile {}", case.tile) } else { String::new() },
+            case.density.name(),
+            if case.moving { "moving" } else { "still" }
+        ));
+        let same = matches!(&current, Some((s, d, n, _)) if *s == case.scene && *d == case.density && *n == case.lights);
+        if !same {
+            let built = scenes::build(case.scene, case.density, case.lights, opts.seed);
+            renderer.load_scene(&built.scene)?;
+            current = Some((case.scene, case.density, case.lights, built));
+        }
+        let bench_scene = &mut current.as_mut().expect("built").3;
+        renderer.settings.lighting = case.lighting;
+        renderer.settings.tile_size = case.tile;
+        let (mut passes, mut cpu, mut wall, mut wait) =
+            (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
+        let mut info = None;
+        for k in 0..opts.warmup + opts.frames {
+            let t0 = Instant::now();
+            bench_scene.set_frame(frame_counter, case.moving);
+            frame_counter += 1;
+            let i = renderer.render(&bench_scene.scene, &target.target()).with_context(|| format!("{case:?}"))?;
+            ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
+            let w = t0.elapsed();
+            let times = renderer.read_pass_times()?.context("timestamps")?;
+            bar.inc(1);
+            if k < opts.warmup {
+                continue;
+            }
+            let timing = renderer.last_timing();
+            cpu.push(timing.cpu.as_secs_f64() * 1e3);
+            wait.push(timing.wait.as_secs_f64() * 1e3);
+            wall.push(w.as_secs_f64() * 1e3);
+            for (v, ms) in passes.iter_mut().zip([
+                times.gbuffer_ms,
+                times.bounds_ms,
+                times.binning_ms,
+                times.lighting_ms,
+                times.output_ms,
+            ]) {
+                v.push(ms);
+            }
+            info = Some(i);
+        }
+        let info = info.expect("at least one timed frame");
+        for (out, v) in row.passes.iter_mut().zip(passes.iter_mut()) {
+            *out = report::median(v);
+        }
+        row.cpu_ms = report::median(&mut cpu);
+        row.wall_ms = report::median(&mut wall);
+        row.wait_ms = report::median(&mut wait);
+        row.list_entries = info.list_entries;
+        row.batches = info.batches;
+        if info.lighting == LightingMode::BruteForce {
+            row.visited_per_px = Some(info.local_lights as f64);
+            let px = opts.width as f64 * opts.height as f64;
+            if info.local_lights > 0 {
+                ns_per_pair = row.pass("lighting") * 1e6 / (info.local_lights as f64 * px);
+            }
+        } else if info.grid.is_some() && info.batches == 1 {
+            list_stats(&renderer, &mut row)?;
+        }
+        rows.push(row);
+    }
+    bar.finish_and_clear();
+    Ok(BenchRun { adapter, rows, elapsed: started.elapsed() })
+}
+
+/// Entries per tile, entries visited and pairs contributing per lit pixel, from the last frame.
+fn list_stats(renderer: &Renderer, row: &mut Row) -> Result<()> {
+    let lists = renderer.read_tile_lists()?;
+    let gb = renderer.read_gbuffer()?;
+    let (mean, max) = lists.lights_per_tile();
+    row.lights_per_tile_mean = Some(mean);
+    row.lights_per_tile_max = Some(max);
+    let lit: u64 = lists.covered.iter().map(|&c| c as u64).sum();
+    row.lit_pixels = Some(lit);
+    if lit == 0 {
+        return Ok(());
+    }
+    row.visited_per_px = Some(lists.pairs_evaluated() as f64 / lit as f64);
+    let cutoff = renderer.settings.cutoff;
+    let exact: Vec<ExactLight> =
+        renderer.last_view_lights().local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
+    let g = lists.grid;
+    let mut contributing = 0u64;
+    for y in 0..gb.height {
+        for x in 0..gb.width {
+            let i = (y * gb.width + x) as usize;
+            if gb.material(i).is_none() {
+                continue;
+            }
+            let p = glam::Vec3::from(gb.position(i)).as_dvec3();
+            let t = ((y / g.tile_size) * g.tiles_x + x / g.tile_size) as usize;
+            contributing += lists.list(t).iter().filter(|&&j| exact[j as usize].reaches(p)).count() as u64;
+        }
+    }
+    row.contributing_per_px = Some(contributing as f64 / lit as f64);
+    Ok(())
+}
