@@ -30,7 +30,7 @@ fn mask(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (i >= params.light_count) {
         return;
     }
-    let light = cull_lights[params.light_begin + i];
+    let light = cull_lights[params.light_begin - params.light_base + i];
     let rect = light_pixel_rect(light.center, light.radius, params);
     let tiles = rect_tiles(rect, params.coarse_size, params.coarse, params.size);
     let chunk = i / 32u;

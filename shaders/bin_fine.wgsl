@@ -49,7 +49,7 @@ fn passes(k: u32, end: u32, b: TileBounds, rect: vec4<f32>) -> bool {
     if (k >= end) {
         return false;
     }
-    let light = cull_lights[coarse_lists[k]];
+    let light = cull_lights[coarse_lists[k] - params.light_base];
     return light_meets_tile(light, b) && sphere_meets_frustum(light.center, light.radius, rect, params);
 }
 

@@ -8,9 +8,12 @@
 // TILED — loop over tile_lists (bin_fine.wgsl's [offsets | entries]) instead
 // of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
 // (the previous batch's image, ambient and directional lights already in it).
+// Lights past the storage-binding limit are bound a window at a time (a
+// dynamic offset): list entries stay scene-order indices, less batch.light_base.
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
+#include "shared/cull.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> materials: array<Material>;
@@ -21,6 +24,8 @@
 @group(0) @binding(6) var hdr_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(8) var hdr_prev: texture_2d<f32>;
+// This batch's binning constants: light_base is the first light of the bound window of local_lights.
+@group(0) @binding(9) var<uniform> batch: BinParams;
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -56,7 +61,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // A list cut short by an overflow is never shown: the renderer redoes that frame.
     let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
     for (var k = header + tile_lists[t]; k < end; k++) {
-        color += shade_local(local_lights[tile_lists[k]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k] - batch.light_base], p, n, v, mat);
     }
 #else
     for (var i = 0u; i < frame.n_local; i++) {

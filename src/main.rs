@@ -84,7 +84,7 @@ struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "16")]
     tile: Vec<u32>,
     /// Lighting modes (comma list).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "tiled")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "tiled,brute")]
     lighting: Vec<LightingArg>,
     /// Fixed light density, fixed light radius, or both (comma list).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "radius")]
@@ -98,7 +98,7 @@ struct BenchArgs {
     /// Untimed frames before them.
     #[arg(long, default_value_t = 2)]
     warmup: usize,
-    /// Skip brute force where a frame is estimated to take longer (seconds).
+    /// Skip brute force where a frame is estimated to take longer (seconds; --full: at least 120).
     #[arg(long, default_value_t = 2.0)]
     brute_max_s: f64,
     #[arg(long, default_value_t = 1)]
@@ -449,7 +449,7 @@ fn bench(request: &AdapterRequest, a: BenchArgs) -> Result<()> {
         .collect();
     let moving: &[bool] = if a.moving { &[false, true] } else { &[false] };
     let (cases, width, height, brute_max_s) = if a.full {
-        (bench::full_cases(), 1280, 720, a.brute_max_s.max(60.0))
+        (bench::full_cases(), 1280, 720, a.brute_max_s.max(120.0))
     } else {
         (bench::product(&scenes, &a.lights, &a.tile, &lighting, &densities, moving), a.width, a.height, a.brute_max_s)
     };

@@ -41,6 +41,7 @@ use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
+use std::mem::size_of;
 use std::time::{Duration, Instant};
 use crate::shader::{BinningKey, LightingKey, OutputKey};
 
@@ -141,6 +142,9 @@ pub struct Renderer {
     last_hdr: usize,
     last_info: Option<FrameInfo>,
     stats: RendererStats,
+    /// Lights per window of the light buffers when they pass the binding
+    /// limit (each batch binds its window by a dynamic offset); None: bound whole.
+    light_window: Option<u32>,
     /// CPU timing of the frame in progress and of the last one.
     frame_start: Instant,
     waited: Duration,
@@ -211,6 +215,7 @@ impl Renderer {
             data: FrameData::default(),
             last_hdr: 0,
             last_info: None,
+            light_window: None,
             frame_start: Instant::now(),
             waited: Duration::ZERO,
             last_timing: FrameTiming::default(),
@@ -331,6 +336,8 @@ impl Renderer {
                 materials: &self.materials.buffer,
                 dir_lights: &self.dir_lights.buffer,
                 local_lights: &self.local_lights.buffer,
+                local_window: self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuLight>() as u64),
+                batch: &self.tiles.params,
                 tile_lists: &self.tiles.fine_lists.buffer,
                 position: &t.gbuffer.position_view,
                 normal: &t.gbuffer.normal_view,
@@ -348,6 +355,7 @@ impl Renderer {
                 coarse_bounds: &self.tiles.coarse_bounds.buffer,
             },
         );
+        self.tiles.cull_window = self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuCullLight>() as u64);
         n += self.binning_pass.bind(&self.device, &self.queue, &self.tiles);
         self.stats.bind_groups_created += n;
         self.stats.list_bytes = self.tiles.bytes() + self.binning_pass.scratch_bytes();
@@ -386,6 +394,26 @@ impl Renderer {
         Ok(info)
     }
 
+    /// Lights per window (a multiple of [`Self::light_step`]) when the
+    /// frame's lights pass what one storage binding holds; None otherwise.
+    fn light_window_for(&self, n_local: u32) -> Option<u32> {
+        let mut bytes = self.device.limits().max_storage_buffer_binding_size;
+        if let Some(b) = self.settings.max_light_bytes {
+            bytes = bytes.min(b);
+        }
+        let step = self.light_step() as u64;
+        let max = (bytes / size_of::<GpuLight>() as u64 / step * step).min(u32::MAX as u64) as u32;
+        (n_local > max).then_some(max)
+    }
+
+    /// The fewest lights whose shading and culling records both fill whole
+    /// steps of the storage-offset alignment (16 for 256-byte alignment).
+    fn light_step(&self) -> u32 {
+        let align = self.device.limits().min_storage_buffer_offset_alignment.max(1);
+        let fits = |k: u32| (k * size_of::<GpuLight>() as u32) % align == 0 && (k * size_of::<GpuCullLight>() as u32) % align == 0;
+        (1..=align).find(|&k| fits(k)).unwrap_or(align)
+    }
+
     /// CPU time of the last frame up to its last submit, and the wait after it (see [`FrameTiming`]).
     pub fn last_timing(&self) -> FrameTiming {
         self.last_timing
@@ -411,8 +439,15 @@ impl Renderer {
         self.data.rebuild(scene, &self.settings, w, h);
         let data = &self.data;
         let max_binding = self.device.limits().max_storage_buffer_binding_size;
+        let light_bytes = std::mem::size_of_val(data.local_lights.as_slice());
+        if !data.key().tiled && light_bytes as u64 > max_binding {
+            return Err(Error::Unsupported(format!(
+                "brute-force lighting binds every light at once: the point and spot lights need {light_bytes} bytes, \
+                 but the device binds at most {max_binding} bytes per storage buffer (tiled lighting binds them in \
+                 windows)"
+            )));
+        }
         for (what, bytes) in [
-            ("point and spot lights", std::mem::size_of_val(data.local_lights.as_slice())),
             ("directional lights", std::mem::size_of_val(data.dir_lights.as_slice())),
             ("instances", std::mem::size_of_val(data.instances.as_slice())),
             ("materials", std::mem::size_of_val(data.materials.as_slice())),
@@ -446,11 +481,17 @@ impl Renderer {
         grown |= self.materials.write(&self.device, &self.queue, bytemuck::cast_slice(&data.materials));
         grown |= self.instances.write(&self.device, &self.queue, bytemuck::cast_slice(&data.instances));
         grown |= self.dir_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.dir_lights));
-        grown |= self.local_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.local_lights));
-        self.stale |= grown;
+        let n_local = self.data.local_lights.len() as u32;
+        let window = if tiled { self.light_window_for(n_local) } else { None };
+        if let Some(w) = window {
+            // Room for the last batch's whole window past its offset.
+            grown |= self.local_lights.reserve(&self.device, (n_local + w) as u64 * size_of::<GpuLight>() as u64);
+        }
+        grown |= self.local_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&self.data.local_lights));
+        self.stale |= grown || window != self.light_window;
+        self.light_window = window;
         self.instance_meshes.clear();
         self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
-        let n_local = self.data.local_lights.len() as u32;
         let mut info = FrameInfo {
             key: first_key,
             directional_lights: self.data.frame.n_dir,
@@ -476,14 +517,20 @@ impl Renderer {
         let max_coarse = self.max_list_entries(grid.n_coarse());
         let max_fine = self.max_list_entries(grid.n_tiles());
         for attempt in 0..MAX_ATTEMPTS {
-            let batches = self.plan.batches.min(n_local.max(1));
-            let per_batch = n_local.div_ceil(batches);
+            let min_batches = window.map_or(1, |w| n_local.div_ceil(w));
+            let mut batches = self.plan.batches.max(min_batches).min(n_local.max(1));
+            let mut per_batch = n_local.div_ceil(batches);
+            if let Some(w) = window {
+                // Window offsets must stay aligned: whole steps of lights per batch.
+                per_batch = per_batch.next_multiple_of(self.light_step()).min(w);
+                batches = n_local.div_ceil(per_batch);
+            }
             if batches > 1 {
                 self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, later_key)? as u64;
             }
             let needs = TileNeeds {
                 grid,
-                lights: n_local,
+                lights: n_local + window.unwrap_or(0),
                 n_chunks: per_batch.div_ceil(32),
                 coarse_capacity: self.plan.coarse_capacity,
                 fine_capacity: self.plan.fine_capacity,
@@ -556,6 +603,7 @@ impl Renderer {
             &mut encoder,
             key,
             0,
+            0,
             t.width,
             t.height,
             timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting)),
@@ -598,6 +646,7 @@ impl Renderer {
         for b in 0..batches {
             let begin = b * per_batch;
             let count = per_batch.min(n_local - begin.min(n_local));
+            let light_base = if self.light_window.is_some() { begin } else { 0 };
             let params = GpuBinParams {
                 proj_scale: [proj[0][0], proj[1][1]],
                 near,
@@ -612,6 +661,7 @@ impl Renderer {
                 n_chunks: self.tiles.n_chunks,
                 coarse_capacity: self.tiles.coarse_capacity,
                 fine_capacity: self.tiles.fine_capacity,
+                light_base,
                 ..Default::default()
             };
             self.queue.write_buffer(&self.tiles.params, 0, bytemuck::bytes_of(&params));
@@ -637,6 +687,7 @@ impl Renderer {
                 bin_key,
                 &self.tiles,
                 count,
+                light_base * size_of::<GpuCullLight>() as u32,
                 timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Binning)),
             );
             let out = (b % 2) as usize;
@@ -644,6 +695,7 @@ impl Renderer {
                 &mut encoder,
                 if b == 0 { first_key } else { later_key },
                 out,
+                light_base * size_of::<GpuLight>() as u32,
                 t.width,
                 t.height,
                 timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting)),

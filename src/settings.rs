@@ -26,6 +26,9 @@ pub struct RenderSettings {
     /// Lower the largest list buffer below the device's storage-binding limit
     /// (bytes), e.g. to make a test split the lights into batches.
     pub max_list_bytes: Option<u64>,
+    /// Lower the storage-binding limit the light buffers are bound within
+    /// (bytes), e.g. to make a test bind the lights a window at a time.
+    pub max_light_bytes: Option<u64>,
 }
 
 impl Default for RenderSettings {
@@ -39,6 +42,7 @@ impl Default for RenderSettings {
             tile_size: 16,
             cutoff: DEFAULT_CUTOFF,
             max_list_bytes: None,
+            max_light_bytes: None,
         }
     }
 }
@@ -58,6 +62,9 @@ impl RenderSettings {
         }
         if self.max_list_bytes.is_some_and(|b| b < 4096) {
             return bad("max_list_bytes", "must be at least 4096".into());
+        }
+        if self.max_light_bytes.is_some_and(|b| b < 4096) {
+            return bad("max_light_bytes", "must be at least 4096".into());
         }
         Ok(())
     }

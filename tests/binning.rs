@@ -366,3 +366,24 @@ fn a_steady_frame_does_no_extra_work() {
     let info = r.render(&off, &target.target()).unwrap();
     assert_eq!(info.local_lights as usize, scene.lights.len() - 1);
 }
+
+/// Lights past the storage-binding limit are bound a window at a time, each
+/// batch at its own dynamic offset: lowered to 4 KiB (at most 42 lights of
+/// 96 bytes a window), 2,000 lights go in at least 48 batches and the image
+/// still matches brute force.
+#[test]
+fn lights_past_the_binding_limit_go_in_windows() {
+    let scene = builtin::stress(StressParams { lights: 2000, seed: 3, ..Default::default() });
+    let settings = RenderSettings { cutoff: 0.0, tile_size: 16, max_light_bytes: Some(4096), ..Default::default() };
+    let reference = render(&scene, brute(RenderSettings { max_light_bytes: None, ..settings }), 160, 90);
+    let windowed = render(&scene, settings, 160, 90);
+    assert!(windowed.info.batches >= 48, "{} batches for 2,000 lights in windows of ≤ 42", windowed.info.batches);
+    let mut worst = 0.0f64;
+    for (a, b) in windowed.hdr.pixels.iter().zip(&reference.hdr.pixels) {
+        for c in 0..3 {
+            worst = worst.max((a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6));
+        }
+    }
+    println!("light windows: {} batches, max relative difference to brute force {worst:.2e}", windowed.info.batches);
+    assert!(worst <= 1e-5, "windowed lights differ from brute force by {worst:.2e}");
+}

@@ -126,7 +126,7 @@ fn rust_layouts() -> Vec<Layout> {
                 n_chunks,
                 coarse_capacity,
                 fine_capacity,
-                _pad0,
+                light_base,
                 _pad1,
                 _pad2
             ]

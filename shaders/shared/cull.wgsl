@@ -33,7 +33,9 @@ struct BinParams {
     // Entries the coarse and fine list buffers hold after their headers.
     coarse_capacity: u32,
     fine_capacity: u32,
-    _pad0: u32,
+    // First light of the window of the light arrays bound for this batch (0 unless the lights
+    // pass the storage-binding limit): light i is at index i − light_base of cull_lights and local_lights.
+    light_base: u32,
     _pad1: u32,
     _pad2: u32,
 }

@@ -106,17 +106,24 @@ pub fn full_cases() -> Vec<Case> {
 }
 
 /// Rough cost of one frame on lavapipe at `px` pixels (seconds), for the
-/// time a run announces and for skipping brute force. Constants measured on
-/// llvmpipe (Vulkan, 2 cores), 2026-12-14: a base frame of about 60 ms per
-/// megapixel, 5 ns per light·pixel term, 0.25 µs per light for upload and
-/// binning, and for tiled lighting about 20 terms per pixel.
+/// time a run announces. Constants from the first runs on llvmpipe (Vulkan,
+/// 2 cores), 2026-12-14, at 1280×720: a base frame of about 0.2 s per
+/// megapixel, brute force 28 ns per light·pixel, tiled about 10 ns per list
+/// entry visited (some 30 a pixel) and up to 6 µs per light for binning.
 pub fn estimate_frame_s(case: &Case, px: f64) -> f64 {
-    let base = 0.060 * px / 1e6;
+    let base = 0.2 * px / 1e6;
     match case.lighting {
-        LightingMode::BruteForce => base + case.lights as f64 * px * 5e-9,
-        LightingMode::Tiled => base + case.lights as f64 * 0.25e-6 + px * 20.0 * 5e-9,
+        LightingMode::BruteForce => base + case.lights as f64 * px * BRUTE_NS_PER_PAIR * 1e-9,
+        LightingMode::Tiled => base + case.lights as f64 * 6e-6 + px * 30.0 * 10e-9,
     }
 }
+
+/// Brute force's cost per light·pixel before a run has measured its own.
+const BRUTE_NS_PER_PAIR: f64 = 28.0;
+
+/// A case whose frames are this slow (estimated, seconds) runs one timed
+/// frame and no warm-up: pipeline compilation is lost in it.
+const SLOW_FRAME_S: f64 = 5.0;
 
 fn brute_skip(case: &Case, opts: &BenchOptions, ns_per_pair: f64) -> Option<String> {
     if case.lighting != LightingMode::BruteForce {
@@ -132,9 +139,22 @@ pub fn estimate_run_s(opts: &BenchOptions) -> f64 {
     let px = opts.width as f64 * opts.height as f64;
     opts.cases
         .iter()
-        .filter(|c| brute_skip(c, opts, 5.0).is_none())
-        .map(|c| (opts.frames + opts.warmup) as f64 * estimate_frame_s(c, px) + c.lights as f64 * 2e-6)
+        .filter(|c| brute_skip(c, opts, BRUTE_NS_PER_PAIR).is_none())
+        .map(|c| {
+            let f = estimate_frame_s(c, px);
+            let (frames, warmup) = frames_for(opts, f);
+            (frames + warmup) as f64 * f + c.lights as f64 * 2e-6
+        })
         .sum()
+}
+
+/// Timed and warm-up frames of a case whose frame takes about `frame_s`.
+fn frames_for(opts: &BenchOptions, frame_s: f64) -> (usize, usize) {
+    if frame_s > SLOW_FRAME_S {
+        (1, 0)
+    } else {
+        (opts.frames, opts.warmup)
+    }
 }
 
 /// What a run produced.
@@ -161,7 +181,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
         "{bar:30} {pos}/{len} frames [{elapsed_precise}, eta {eta}] {msg}",
     )?);
     let mut rows = Vec::new();
-    let mut ns_per_pair = 5.0;
+    let mut ns_per_pair = BRUTE_NS_PER_PAIR;
+    let px = opts.width as f64 * opts.height as f64;
     let mut current: Option<(BenchScene, Density, usize, scenes::BenchFrameScene)> = None;
     let mut frame_counter = 0u64;
     for case in &opts.cases {
@@ -199,12 +220,21 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             current = Some((case.scene, case.density, case.lights, built));
         }
         let bench_scene = &mut current.as_mut().expect("built").3;
+        let est = match case.lighting {
+            LightingMode::BruteForce => px * case.lights as f64 * ns_per_pair * 1e-9,
+            LightingMode::Tiled => estimate_frame_s(case, px),
+        };
+        let (frames, warmup) = frames_for(opts, est);
+        row.frames = frames;
+        if frames + warmup < opts.frames + opts.warmup {
+            bar.inc((opts.frames + opts.warmup - frames - warmup) as u64);
+        }
         renderer.settings.lighting = case.lighting;
         renderer.settings.tile_size = case.tile;
         let (mut passes, mut cpu, mut wall, mut wait) =
             (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
         let mut info = None;
-        for k in 0..opts.warmup + opts.frames {
+        for k in 0..warmup + frames {
             let t0 = Instant::now();
             bench_scene.set_frame(frame_counter, case.moving);
             frame_counter += 1;
@@ -213,7 +243,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             let w = t0.elapsed();
             let times = renderer.read_pass_times()?.context("timestamps")?;
             bar.inc(1);
-            if k < opts.warmup {
+            if k < warmup {
                 continue;
             }
             let timing = renderer.last_timing();
@@ -242,7 +272,6 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
         row.batches = info.batches;
         if info.lighting == LightingMode::BruteForce {
             row.visited_per_px = Some(info.local_lights as f64);
-            let px = opts.width as f64 * opts.height as f64;
             if info.local_lights > 0 {
                 ns_per_pair = row.pass("lighting") * 1e6 / (info.local_lights as f64 * px);
             }

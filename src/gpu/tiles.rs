@@ -19,6 +19,8 @@ pub struct TileBuffers {
     pub fine_capacity: u32,
     pub params: wgpu::Buffer,
     pub cull: GrowBuffer,
+    /// Bytes of `cull` bound at a time (None: all of it).
+    pub cull_window: Option<u64>,
     pub fine_bounds: GrowBuffer,
     pub coarse_bounds: GrowBuffer,
     pub masks: GrowBuffer,
@@ -66,6 +68,7 @@ impl TileBuffers {
                 mapped_at_creation: false,
             }),
             cull: GrowBuffer::new(device, "culling records", s, 256),
+            cull_window: None,
             fine_bounds: GrowBuffer::new(device, "fine tile bounds", src, 256),
             coarse_bounds: GrowBuffer::new(device, "coarse tile bounds", s, 256),
             masks: GrowBuffer::new(device, "coarse masks", s, 256),

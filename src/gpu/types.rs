@@ -88,7 +88,9 @@ pub struct GpuBinParams {
     pub n_chunks: u32,
     pub coarse_capacity: u32,
     pub fine_capacity: u32,
-    pub _pad0: u32,
+    /// First light of the bound window of the light buffers (0 unless the
+    /// lights pass the storage-binding limit): shaders index `i − light_base`.
+    pub light_base: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }

@@ -6,7 +6,8 @@ use std::collections::HashMap;
 
 use super::scan::{ScanJob, ScanPass};
 use super::{
-    compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_entry, storage_rw_entry, uniform_entry,
+    compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_entry, storage_rw_entry, storage_window_entry,
+    uniform_entry, window,
 };
 use crate::binning::TileGrid;
 use crate::error::Result;
@@ -51,7 +52,7 @@ impl BinningPass {
         let mask_bgl = bgl(
             device,
             "coarse mask bind group layout",
-            &[uniform_entry(0, c), storage_entry(1, c), storage_entry(2, c), storage_rw_entry(3, c)],
+            &[uniform_entry(0, c), storage_window_entry(1, c), storage_entry(2, c), storage_rw_entry(3, c)],
         );
         let coarse_fill_bgl = bgl(
             device,
@@ -63,7 +64,7 @@ impl BinningPass {
             "fine count bind group layout",
             &[
                 uniform_entry(0, c),
-                storage_entry(1, c),
+                storage_window_entry(1, c),
                 storage_entry(2, c),
                 storage_entry(3, c),
                 storage_rw_entry(4, c),
@@ -74,7 +75,7 @@ impl BinningPass {
             "fine fill bind group layout",
             &[
                 uniform_entry(0, c),
-                storage_entry(1, c),
+                storage_window_entry(1, c),
                 storage_entry(2, c),
                 storage_entry(3, c),
                 storage_rw_entry(5, c),
@@ -128,7 +129,12 @@ impl BinningPass {
         let mask = bg(
             "coarse mask bind group",
             &self.mask_bgl,
-            &[(0, params.clone()), (1, e(&b.cull.buffer)), (2, e(&b.coarse_bounds.buffer)), (3, e(&b.masks.buffer))],
+            &[
+                (0, params.clone()),
+                (1, window(&b.cull.buffer, b.cull_window)),
+                (2, e(&b.coarse_bounds.buffer)),
+                (3, e(&b.masks.buffer)),
+            ],
         );
         let coarse_fill = bg(
             "coarse fill bind group",
@@ -142,7 +148,7 @@ impl BinningPass {
         );
         let shared = [
             (0, params.clone()),
-            (1, e(&b.cull.buffer)),
+            (1, window(&b.cull.buffer, b.cull_window)),
             (2, e(&b.coarse_lists.buffer)),
             (3, e(&b.fine_bounds.buffer)),
         ];
@@ -174,12 +180,15 @@ impl BinningPass {
     }
 
     /// Records one batch: clears the masks, then the six steps in one compute pass.
+    /// `cull_offset`: where the batch's window of culling records starts (bytes).
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         key: BinningKey,
         buffers: &TileBuffers,
         light_count: u32,
+        cull_offset: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let p = &self.pipelines[&key];
@@ -189,17 +198,18 @@ impl BinningPass {
         encoder.clear_buffer(&buffers.masks.buffer, 0, Some(n_words.max(1) * 4));
         let mut pass =
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("binning pass"), timestamp_writes });
-        let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, group, n: u32| {
+        let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, group, offsets: &[u32], n: u32| {
             pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, group, &[]);
+            pass.set_bind_group(0, group, offsets);
             let (x, y) = grid_1d(n);
             pass.dispatch_workgroups(x, y, 1);
         };
-        dispatch(&mut pass, &p.mask, &b.mask, light_count.div_ceil(64));
+        let cull = [cull_offset];
+        dispatch(&mut pass, &p.mask, &b.mask, &cull, light_count.div_ceil(64));
         self.scan.record(&mut pass, &b.coarse_scan);
-        dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, (n_words as u32).div_ceil(64));
-        dispatch(&mut pass, &p.fine_count, &b.fine_count, grid.n_tiles() as u32);
+        dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, &[], (n_words as u32).div_ceil(64));
+        dispatch(&mut pass, &p.fine_count, &b.fine_count, &cull, grid.n_tiles() as u32);
         self.scan.record(&mut pass, &b.fine_scan);
-        dispatch(&mut pass, &p.fine_fill, &b.fine_fill, grid.n_tiles() as u32);
+        dispatch(&mut pass, &p.fine_fill, &b.fine_fill, &cull, grid.n_tiles() as u32);
     }
 }

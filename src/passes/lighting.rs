@@ -2,7 +2,7 @@
 
 use std::collections::HashMap;
 
-use super::{shader_module, storage_entry, texture_entry, uniform_entry};
+use super::{shader_module, storage_entry, storage_window_entry, texture_entry, uniform_entry, window};
 use crate::error::Result;
 use crate::shader::LightingKey;
 
@@ -16,6 +16,10 @@ pub struct LightingResources<'a> {
     pub materials: &'a wgpu::Buffer,
     pub dir_lights: &'a wgpu::Buffer,
     pub local_lights: &'a wgpu::Buffer,
+    /// Bytes of `local_lights` bound at a time (None: all of it); see shaders/lighting.wgsl.
+    pub local_window: Option<u64>,
+    /// The binning constants of the batch (its `light_base`).
+    pub batch: &'a wgpu::Buffer,
     pub tile_lists: &'a wgpu::Buffer,
     pub position: &'a wgpu::TextureView,
     pub normal: &'a wgpu::TextureView,
@@ -39,7 +43,7 @@ impl LightingPass {
                 uniform_entry(0, c),
                 storage_entry(1, c),
                 storage_entry(2, c),
-                storage_entry(3, c),
+                storage_window_entry(3, c),
                 texture_entry(4, c, wgpu::TextureSampleType::Uint),
                 texture_entry(5, c, wgpu::TextureSampleType::Uint),
                 wgpu::BindGroupLayoutEntry {
@@ -55,6 +59,7 @@ impl LightingPass {
                 // The fourth storage buffer of the stage: WebGPU's downlevel limits allow four.
                 storage_entry(7, c),
                 texture_entry(8, c, wgpu::TextureSampleType::Float { filterable: false }),
+                uniform_entry(9, c),
             ],
         });
         let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
@@ -85,12 +90,13 @@ impl LightingPass {
                         (0, r.frame.as_entire_binding()),
                         (1, r.materials.as_entire_binding()),
                         (2, r.dir_lights.as_entire_binding()),
-                        (3, r.local_lights.as_entire_binding()),
+                        (3, window(r.local_lights, r.local_window)),
                         (4, wgpu::BindingResource::TextureView(r.position)),
                         (5, wgpu::BindingResource::TextureView(r.normal)),
                         (6, wgpu::BindingResource::TextureView(r.hdr[k])),
                         (7, r.tile_lists.as_entire_binding()),
                         (8, wgpu::BindingResource::TextureView(r.hdr[1 - k])),
+                        (9, r.batch.as_entire_binding()),
                     ],
                 )
             })
@@ -99,11 +105,14 @@ impl LightingPass {
     }
 
     /// Records the pass into HDR image `out`; `prepare(key)` and `bind` must have run.
+    /// `light_offset`: where the batch's window of `local_lights` starts (bytes).
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         key: LightingKey,
         out: usize,
+        light_offset: u32,
         width: u32,
         height: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
@@ -111,7 +120,7 @@ impl LightingPass {
         let mut pass =
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
         pass.set_pipeline(&self.pipelines[&key]);
-        pass.set_bind_group(0, &self.bind_groups[out], &[]);
+        pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
         pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
     }
 }

@@ -36,6 +36,32 @@ pub(crate) fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgp
     }
 }
 
+/// A read-only storage buffer bound a window at a time: each dispatch names the window's offset.
+pub(crate) fn storage_window_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: true,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// `size` bytes from the start of `buffer` (a window moved by dynamic offsets), or all of it.
+pub(crate) fn window(buffer: &wgpu::Buffer, size: Option<u64>) -> wgpu::BindingResource<'_> {
+    match size {
+        None => buffer.as_entire_binding(),
+        Some(s) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer,
+            offset: 0,
+            size: std::num::NonZeroU64::new(s.min(buffer.size())),
+        }),
+    }
+}
+
 pub(crate) fn storage_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
