@@ -84,7 +84,7 @@ struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "16")]
     tile: Vec<u32>,
     /// Lighting modes (comma list).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "tiled,brute")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "tiled")]
     lighting: Vec<LightingArg>,
     /// Fixed light density, fixed light radius, or both (comma list).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "radius")]

@@ -1,0 +1,138 @@
+//! `tilelight bench`: the scenes' densities, the report formats, and one tiny
+//! run of the command end to end (its JSON, CSV, plots and skipped cases).
+//! Timings are never asserted: they belong to BENCHMARKS.md.
+
+use std::process::Command;
+
+use serde_json::Value;
+use tilelight::bench::report::{to_csv, to_json, Row, PASSES};
+use tilelight::bench::scenes::{build, light_range, BenchScene, Density};
+use tilelight::scene::LightKind;
+
+/// (height above the floor, range) of a point or spot light.
+fn height_and_range(l: &tilelight::Light) -> (f64, Option<f64>) {
+    match &l.kind {
+        LightKind::Point { position, range, .. } | LightKind::Spot { position, range, .. } => (position.y, *range),
+        LightKind::Directional { .. } => (f64::NAN, None),
+    }
+}
+
+#[test]
+fn fixed_density_shrinks_the_range_and_the_heights_with_it() {
+    for n in [64, 4096, 262_144] {
+        let r = light_range(BenchScene::Stress, Density::Fixed, n);
+        let expect = (tilelight::bench::scenes::STRESS_DENSITY_C / n as f64).sqrt();
+        assert!((r - expect).abs() < 1e-12, "{n} lights: range {r}");
+        assert_eq!(light_range(BenchScene::Stress, Density::Radius, n), 3.0);
+    }
+    let s = build(BenchScene::Stress, Density::Fixed, 4096, 1);
+    let r = light_range(BenchScene::Stress, Density::Fixed, 4096);
+    for l in &s.scene.lights {
+        let (h, range) = height_and_range(l);
+        assert!(h >= 0.1 * r - 1e-12 && h <= r, "a light at height {h} cannot reach the floor with range {r}");
+        assert!(range.is_some_and(|lr| (lr - r).abs() < 1e-12));
+    }
+}
+
+#[test]
+fn moving_lights_move_and_the_sphere_camera_turns() {
+    let mut s = build(BenchScene::Stress, Density::Fixed, 100, 1);
+    let before = s.scene.lights.clone();
+    s.set_frame(7, false);
+    assert_eq!(s.scene.lights, before, "still lights moved");
+    s.set_frame(7, true);
+    let moved = s.scene.lights.iter().zip(&before).filter(|(a, b)| a != b).count();
+    assert_eq!(moved, 100, "every light moves");
+    s.scene.validate().expect("a moved scene stays valid");
+    let mut sphere = build(BenchScene::Sphere, Density::Radius, 10, 1);
+    let cam = sphere.scene.camera.clone();
+    sphere.set_frame(60, false);
+    assert_ne!(sphere.scene.camera.target, cam.target, "the sphere's camera turns");
+}
+
+#[test]
+fn json_and_csv_carry_every_field() {
+    let row = Row {
+        scene: "stress".into(),
+        lights: 64,
+        lighting: "tiled".into(),
+        tile: Some(16),
+        density: "fixed".into(),
+        frames: 3,
+        passes: [1.0, 2.0, 3.0, 4.0, 5.0],
+        cpu_ms: 0.5,
+        wall_ms: 20.0,
+        list_entries: 99,
+        ..Default::default()
+    };
+    let brute = Row { lighting: "brute".into(), tile: None, skipped: Some("too slow, really".into()), ..row.clone() };
+    let json = to_json("llvmpipe", 160, 90, &[row.clone(), brute]);
+    for key in ["adapter", "width", "height", "rows"] {
+        assert!(json.get(key).is_some(), "missing {key}");
+    }
+    let r = &json["rows"][0];
+    for key in
+        ["scene", "lights", "lighting", "tile", "density", "moving", "frames", "gpu_ms", "cpu_ms", "wall_ms", "passes", "list_entries"]
+    {
+        assert!(r.get(key).is_some(), "row lacks {key}");
+    }
+    assert_eq!(r["gpu_ms"].as_f64(), Some(15.0), "gpu_ms is the sum of the passes");
+    for p in PASSES {
+        assert!(r["passes"][p].is_number(), "passes lacks {p}");
+    }
+    assert!(json["rows"][1]["tile"].is_null());
+    let csv = to_csv(&[row]);
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let values: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), values.len(), "CSV header and row differ in columns");
+    let col = |name: &str| values[header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"))];
+    assert_eq!(col("gpu_ms"), "15.0000");
+    assert_eq!(col("lighting_ms"), "4.0000");
+    assert_eq!(col("tile"), "16");
+}
+
+/// The command end to end at 160×90: two light counts, tiled and brute force
+/// (the second brute-force case is skipped by its budget and says so).
+#[test]
+fn bench_command_writes_table_json_csv_and_plots() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bench-cli");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tilelight"))
+        .args(["bench", "--lights", "8,2000", "--width", "160", "--height", "90", "--frames", "2", "--warmup", "1"])
+        .args(["--lighting", "tiled,brute", "--tile", "8,16", "--brute-max-s", "0.1"])
+        .arg("--json")
+        .arg(dir.join("b.json"))
+        .arg("--csv")
+        .arg(dir.join("b.csv"))
+        .arg("--plots")
+        .arg(dir.join("plots"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "bench failed: {stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    println!("{stdout}");
+    assert!(stdout.contains("| scene | lights |"), "no table");
+    assert!(stdout.contains("skipped: brute force"), "the slow brute-force case must say it was skipped");
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("b.json")).unwrap()).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6, "2 light counts × (2 tiles + brute)");
+    for r in rows.iter().filter(|r| r["skipped"].is_null()) {
+        let sum: f64 = PASSES.iter().map(|p| r["passes"][p].as_f64().unwrap()).sum();
+        assert!((r["gpu_ms"].as_f64().unwrap() - sum).abs() < 1e-9);
+        assert!(r["wall_ms"].as_f64().unwrap() > 0.0 && r["cpu_ms"].as_f64().unwrap() > 0.0);
+        if r["lighting"] == "tiled" {
+            assert!(r["passes"]["binning"].as_f64().unwrap() > 0.0, "a tiled case times its binning");
+            assert!(r["contributing_per_px"].as_f64().unwrap() <= r["visited_per_px"].as_f64().unwrap());
+        }
+    }
+    assert_eq!(std::fs::read_to_string(dir.join("b.csv")).unwrap().lines().count(), 7);
+    let plots: Vec<_> = std::fs::read_dir(dir.join("plots")).unwrap().flatten().map(|e| e.file_name()).collect();
+    for name in ["passes_stress_radius_t8_still.png", "passes_stress_radius_t16_still.png", "speedup_stress_radius_still.png"]
+    {
+        assert!(plots.iter().any(|p| p == name), "missing plot {name}: {plots:?}");
+        let img = image::open(dir.join("plots").join(name)).unwrap();
+        assert_eq!((img.width(), img.height()), (960, 600));
+    }
+}
