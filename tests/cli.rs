@@ -152,3 +152,90 @@ fn missing_adapter_says_how_to_install_one() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("mesa-vulkan-drivers"));
 }
+
+fn run_render(args: &[&str]) -> String {
+    let out = tilelight().arg("render").args(args).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "render {args:?} failed");
+    stdout
+}
+
+/// `render --scene stress --lights 2048 --cutoff 0` equals `--lighting brute`
+/// (at 320×180 here; `TILELIGHT_CLI_SIZE=1280x720` runs it at the size).
+#[test]
+fn stress_without_cutoff_equals_brute_force() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_brute");
+    std::fs::create_dir_all(&dir).unwrap();
+    let size = std::env::var("TILELIGHT_CLI_SIZE").unwrap_or_else(|_| "320x180".into());
+    let (w, h) = size.split_once('x').expect("TILELIGHT_CLI_SIZE is WxH");
+    let (tiled, brute) = (dir.join("tiled.exr"), dir.join("brute.exr"));
+    let common = ["--scene", "stress", "--lights", "2048", "--width", w, "--height", h];
+    let t = [&common[..], &["--cutoff", "0", "--out", "/dev/null", "--hdr", tiled.to_str().unwrap()]].concat();
+    let b = [&common[..], &["--lighting", "brute", "--out", "/dev/null", "--hdr", brute.to_str().unwrap()]].concat();
+    assert!(run_render(&t).contains("tiled lighting"));
+    assert!(run_render(&b).contains("brute lighting"));
+    let (a, b) = (exr(&tiled), exr(&brute));
+    let mut worst = 0.0f64;
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        for c in 0..3 {
+            worst = worst.max((p[c] - q[c]).abs() as f64 / (q[c].abs() as f64).max(1e-6));
+        }
+    }
+    println!("stress 2048 at {size}, ε = 0: tiled vs brute force, max relative difference {worst:.2e}");
+    assert!(worst <= 1e-5);
+}
+
+/// The dumps of a tiled stress frame and of a 100,000-light sphere frame hold
+/// lists that contain the exact sets recomputed from the dumped positions alone.
+#[test]
+fn tiled_dumps_hold_the_exact_sets() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_tiles");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, args) in
+        [("stress", ["--scene", "stress", "--lights", "2048"]), ("sphere", ["--scene", "sphere", "--lights", "100000"])]
+    {
+        let dump = dir.join(name);
+        let heat = dir.join(format!("{name}_heatmap.png"));
+        let size = ["--width", "320", "--height", "180", "--out", "/dev/null", "--dump", dump.to_str().unwrap()];
+        let stdout = run_render(&[&args[..], &size[..], &["--heatmap", heat.to_str().unwrap()]].concat());
+        assert!(stdout.contains("lights per tile") && stdout.contains("light-pixel pairs evaluated"));
+        let check = tilelight::binning::check_dump(&dump).unwrap();
+        println!(
+            "{name}: {} tiles, {} entries vs {} exact ({:.3}×), {} missing, {} malformed",
+            check.tiles,
+            check.entries,
+            check.exact_entries,
+            check.tightness(),
+            check.missing.len(),
+            check.malformed.len()
+        );
+        assert!(check.missing.is_empty(), "{name}: lists miss {:?}", &check.missing[..check.missing.len().min(10)]);
+        assert!(check.malformed.is_empty(), "{name}: malformed lists in tiles {:?}", check.malformed);
+        assert!(check.exact_entries > 500 && check.tightness() <= 1.25, "{name}: tightness {:.3}", check.tightness());
+        let img = image::open(&heat).unwrap();
+        assert_eq!(img.width(), 320);
+        assert!(img.height() > 180, "the heatmap has its colour bar below the image");
+    }
+    // A dump that lost a light fails the check.
+    let lights = dir.join("stress/tile_lights.bin");
+    let mut bytes = std::fs::read(&lights).unwrap();
+    let offsets = std::fs::read(dir.join("stress/tile_offsets.bin")).unwrap();
+    let n = offsets.len() / 4;
+    // Drop the first entry of the list, shifting every offset after it.
+    bytes.drain(0..4);
+    let shifted: Vec<u8> = offsets
+        .chunks(4)
+        .enumerate()
+        .flat_map(|(i, c)| {
+            let v = u32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+            (if i == 0 || v == 0 { v } else { v - 1 }).to_le_bytes()
+        })
+        .collect();
+    assert_eq!(shifted.len() / 4, n);
+    std::fs::write(&lights, bytes).unwrap();
+    std::fs::write(dir.join("stress/tile_offsets.bin"), shifted).unwrap();
+    let broken = tilelight::binning::check_dump(&dir.join("stress")).unwrap();
+    assert!(!broken.missing.is_empty(), "the check must notice a dropped light");
+}
