@@ -210,7 +210,7 @@ fn lights_on_tile_corners_leave_no_gaps() {
                 DVec3::splat(0.8),
                 Attenuation::new(1.0, 0.0, 4.0),
             );
-            scene.lights.push(l.with_range(Some(if i % 2 == 0 { 0.3 } else { 0.05 })));
+            scene.lights.push(l.with_range(Some(if i.is_multiple_of(2) { 0.3 } else { 0.05 })));
         }
     }
     check("tile corners", &scene, RenderSettings::default(), w, h);

@@ -27,9 +27,11 @@ pub fn optional_features() -> wgpu::Features {
     wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS | wgpu::Features::SHADER_F16
 }
 
-/// The limits tilelight needs: WebGPU's downlevel defaults (8 storage
-/// buffers per stage, 32 color-attachment bytes per sample: the G-buffer uses
-/// exactly 32). Larger storage-buffer limits only raise how many lights fit.
+/// The limits tilelight needs: WebGPU's downlevel defaults. Every pass stays
+/// within their 4 storage buffers per shader stage (the tiled lighting pass uses
+/// all four: materials, directional lights, point/spot lights, tile lists) and the
+/// G-buffer within their 32 colour-attachment bytes per sample (it uses all 32).
+/// Larger storage-buffer limits only raise how many lights fit in one batch.
 pub fn required_limits() -> wgpu::Limits {
     wgpu::Limits::downlevel_defaults()
 }

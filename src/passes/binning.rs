@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use super::scan::{ScanJob, ScanPass};
+use super::scan::{ScanInput, ScanJob, ScanPass};
 use super::{
     compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_entry, storage_rw_entry, uniform_entry,
 };
@@ -153,17 +153,10 @@ impl BinningPass {
         let fine_count = bg("fine count bind group", &self.fine_count_bgl, &count_res);
         let fine_fill = bg("fine fill bind group", &self.fine_fill_bgl, &fill_res);
         let n_words = b.grid.n_coarse() as u32 * b.n_chunks;
-        let coarse_scan =
-            self.scan.job(device, queue, "coarse scan", n_words, true, &b.masks.buffer, &b.mask_offsets.buffer);
-        let fine_scan = self.scan.job(
-            device,
-            queue,
-            "fine scan",
-            b.grid.n_tiles() as u32,
-            false,
-            &b.fine_counts.buffer,
-            &b.fine_lists.buffer,
-        );
+        let masks = ScanInput { buffer: &b.masks.buffer, n: n_words, popcount: true };
+        let coarse_scan = self.scan.job(device, queue, "coarse scan", masks, &b.mask_offsets.buffer);
+        let counts = ScanInput { buffer: &b.fine_counts.buffer, n: b.grid.n_tiles() as u32, popcount: false };
+        let fine_scan = self.scan.job(device, queue, "fine scan", counts, &b.fine_lists.buffer);
         self.bindings = Some(Bindings { mask, coarse_fill, fine_count, fine_fill, coarse_scan, fine_scan });
         6
     }

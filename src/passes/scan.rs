@@ -25,6 +25,13 @@ enum Step {
     AddSums,
 }
 
+/// What a scan reads: the first `n` u32 of `buffer`, or their popcounts.
+pub struct ScanInput<'a> {
+    pub buffer: &'a wgpu::Buffer,
+    pub n: u32,
+    pub popcount: bool,
+}
+
 /// One planned scan: output[0..n] = exclusive prefix sums of input[0..n], output[n] = total.
 pub struct ScanJob {
     pub n: u32,
@@ -70,18 +77,16 @@ impl ScanPass {
         })
     }
 
-    /// Plans a scan of `n` elements of `input` (popcounts of them with
-    /// `popcount`) into `output`, which must hold n + 1 u32.
+    /// Plans a scan of `input` into `output`, which must hold n + 1 u32.
     pub fn job(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         label: &str,
-        n: u32,
-        popcount: bool,
-        input: &wgpu::Buffer,
+        input: ScanInput,
         output: &wgpu::Buffer,
     ) -> ScanJob {
+        let ScanInput { buffer: input, n, popcount } = input;
         // Level k scans n_k elements; its block sums go to region k of `sums` (n_{k+1} + 1 slots).
         let mut sizes = vec![n];
         while *sizes.last().unwrap() > BLOCK {
