@@ -7,7 +7,9 @@
 // Defines: HAS_DIRECTIONAL, HAS_LOCAL, HAS_SPOT, PHONG (see src/shader.rs);
 // TILED — loop over tile_lists (bin_fine.wgsl's [offsets | entries]) instead
 // of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
-// (the previous batch's image, ambient and directional lights already in it).
+// (the previous batch's image, ambient and directional lights already in it);
+// NO_SPECULAR, NO_LIGHT_AMBIENT — see shared/lighting.wgsl. A tiled variant has the
+// tile side as the pipeline constant TILE_SIZE.
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
@@ -21,6 +23,10 @@
 @group(0) @binding(6) var hdr_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(8) var hdr_prev: texture_2d<f32>;
+
+#if TILED
+override TILE_SIZE: u32 = 16u;
+#endif
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -50,7 +56,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #endif
 #if HAS_LOCAL
 #if TILED
-    let tile = gid.xy / frame.tile_size;
+    let tile = gid.xy / TILE_SIZE;
     let t = tile.y * frame.tiles_x + tile.x;
     let header = frame.tiles_x * frame.tiles_y + 1u;
     // A list cut short by an overflow is never shown: the renderer redoes that frame.

@@ -204,13 +204,21 @@ impl FrameData {
             self.radii.extend(self.view_lights.local.iter().map(|l| influence_radius(l, cutoff)));
             self.cull_lights.extend(self.view_lights.local.iter().zip(&self.radii).map(|(l, r)| cull_light(l, *r)));
         }
+        let lights_on = || scene.lights.iter().filter(|l| l.on);
+        let has_specular = scene.materials.iter().any(|m| m.specular.max_element() > 0.0)
+            && lights_on().any(|l| l.specular.max_element() > 0.0);
+        let has_light_ambient = lights_on().any(|l| l.ambient.max_element() > 0.0);
         self.key = Some(LightingKey {
             has_directional: !self.dir_lights.is_empty(),
             has_local: !self.local_lights.is_empty(),
             has_spot: self.view_lights.has_spot(),
-            specular: settings.specular,
+            // One pipeline for both models where neither is compiled in.
+            specular: if has_specular { settings.specular } else { crate::shader::SpecularModel::BlinnPhong },
             tiled,
             accumulate: false,
+            has_specular,
+            has_light_ambient,
+            tile_size: if tiled { settings.tile_size } else { 0 },
         });
         let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
         self.frame = GpuFrame {

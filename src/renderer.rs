@@ -392,10 +392,11 @@ impl Renderer {
         let base = data.key();
         let tiled = base.tiled;
         let key = |accumulate: bool| {
+            let k = LightingKey { accumulate, ..base };
             if self.settings.general_pipeline {
-                LightingKey::general(self.settings.specular, tiled, accumulate)
+                LightingKey { specular: self.settings.specular, ..k.general() }
             } else {
-                LightingKey { accumulate, ..base }
+                k
             }
         };
         let (first_key, later_key) = (key(false), key(true));

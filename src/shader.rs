@@ -34,7 +34,19 @@ pub const SOURCES: &[(&str, &str)] = &[
 /// The entry files (the others are only included) and the defines each reads.
 pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("gbuffer.wgsl", &[]),
-    ("lighting.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "TILED", "ACCUMULATE"]),
+    (
+        "lighting.wgsl",
+        &[
+            "HAS_DIRECTIONAL",
+            "HAS_LOCAL",
+            "HAS_SPOT",
+            "PHONG",
+            "TILED",
+            "ACCUMULATE",
+            "NO_SPECULAR",
+            "NO_LIGHT_AMBIENT",
+        ],
+    ),
     ("tile_bounds.wgsl", &[]),
     ("scan.wgsl", &["POPCOUNT"]),
     ("bin_coarse.wgsl", &["HAS_SPOT"]),
@@ -127,6 +139,14 @@ pub struct LightingKey {
     pub tiled: bool,
     /// A later batch of lights: add to the previous batch's image.
     pub accumulate: bool,
+    /// Some material has K_s > 0 and some light S > 0: without, the specular
+    /// term (pow, half vector, gate) is compiled out.
+    pub has_specular: bool,
+    /// Some light has ambient A > 0: without, the per-light ambient term is compiled out.
+    pub has_light_ambient: bool,
+    /// Tile side of a tiled variant (a pipeline constant: the pixel → tile
+    /// division becomes a shift); 0 for brute force.
+    pub tile_size: u32,
 }
 
 impl LightingKey {
@@ -150,13 +170,36 @@ impl LightingKey {
         if self.accumulate {
             d.push("ACCUMULATE");
         }
+        if !self.has_specular {
+            d.push("NO_SPECULAR");
+        }
+        if !self.has_light_ambient {
+            d.push("NO_LIGHT_AMBIENT");
+        }
         d
     }
 
-    /// The key that handles every scene (all light kinds compiled in), for the
-    /// given lighting mode and batch.
-    pub fn general(specular: SpecularModel, tiled: bool, accumulate: bool) -> Self {
-        LightingKey { has_directional: true, has_local: true, has_spot: true, specular, tiled, accumulate }
+    /// Pipeline-overridable constants of the variant.
+    pub fn constants(&self) -> Vec<(&'static str, f64)> {
+        if self.tiled {
+            vec![("TILE_SIZE", self.tile_size as f64)]
+        } else {
+            vec![]
+        }
+    }
+
+    /// The same lighting mode (specular model, tiled, batch, tile size) with
+    /// every scene-derived feature compiled in: the variant that handles every
+    /// scene, which the specialized ones are checked against.
+    pub fn general(self) -> Self {
+        LightingKey {
+            has_directional: true,
+            has_local: true,
+            has_spot: true,
+            has_specular: true,
+            has_light_ambient: true,
+            ..self
+        }
     }
 }
 

@@ -106,11 +106,16 @@ fn same_frame_twice_is_bit_identical() {
     assert_eq!(bits(&a), bits(&b));
 }
 
+/// Every key the scene can derive, tiled and brute force, each against the
+/// general pipeline of the same lighting mode. Light kinds compiled out leave
+/// the arithmetic as it was: bit-identical. A specular or per-light ambient
+/// term compiled out is an exact zero in the general variant, but the shader
+/// compiler then fuses the remaining multiply-adds differently (measured: one
+/// ulp, 2.3e-7 relative, on llvmpipe): within 1e-5 relative.
 #[test]
 fn specialized_pipelines_equal_the_general_one() {
     let ctx = gpu();
     let mut variants = Vec::new();
-    // No lights; only directional; only points; points + spots; everything.
     let full = builtin::lab();
     let mut none = full.clone();
     none.lights.clear();
@@ -118,31 +123,70 @@ fn specialized_pipelines_equal_the_general_one() {
     dir_only.lights.retain(|l| l.kind_name() == "directional");
     let mut points = full.clone();
     points.lights.retain(|l| l.kind_name() == "point");
+    let mut spots = full.clone();
+    spots.lights.retain(|l| l.kind_name() == "spot");
     let mut local = full.clone();
     local.lights.retain(|l| l.kind_name() != "directional");
-    for (name, scene) in
-        [("none", none), ("directional", dir_only), ("points", points), ("local", local), ("all", full)]
-    {
-        let mut hdrs = Vec::new();
-        for general in [false, true] {
-            let mut r = Renderer::new(
-                &ctx.device,
-                &ctx.queue,
-                RenderSettings { general_pipeline: general, ..Default::default() },
-            )
-            .unwrap();
-            r.load_scene(&scene).unwrap();
-            let t = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
-            let info = r.render(&scene, &t.target()).unwrap();
-            if !general {
-                variants.push(info.key);
-            }
-            hdrs.push(r.read_hdr().unwrap().pixels);
-        }
-        assert_eq!(hdrs[0], hdrs[1], "{name}: specialized output differs from the general pipeline");
+    let mut matte = full.clone();
+    for m in &mut matte.materials {
+        m.specular = DVec3::ZERO;
     }
+    let mut no_light_ambient = full.clone();
+    for l in &mut no_light_ambient.lights {
+        l.ambient = DVec3::ZERO;
+    }
+    let mut matte_points = points.clone();
+    matte_points.materials = matte.materials.clone();
+    for l in &mut matte_points.lights {
+        l.ambient = DVec3::ZERO;
+    }
+    // (name, scene, relative tolerance)
+    let scenes = [
+        ("none", none, 0.0),
+        ("directional", dir_only, 0.0),
+        ("points", points, 0.0),
+        ("spots", spots, 0.0),
+        ("local", local, 0.0),
+        ("no specular", matte, 1e-5),
+        ("no light ambient", no_light_ambient, 1e-5),
+        ("matte points, no light ambient", matte_points, 1e-5),
+        ("all", full, 0.0),
+    ];
+    for lighting in [tilelight::LightingMode::Tiled, tilelight::LightingMode::BruteForce] {
+        for (name, scene, tolerance) in &scenes {
+            let mut hdrs = Vec::new();
+            for general in [false, true] {
+                let settings = RenderSettings { general_pipeline: general, lighting, ..Default::default() };
+                let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+                r.load_scene(scene).unwrap();
+                let t = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+                let info = r.render(scene, &t.target()).unwrap();
+                if !general {
+                    variants.push(info.key);
+                } else {
+                    assert!(info.key.has_specular && info.key.has_light_ambient && info.key.has_spot);
+                }
+                hdrs.push(r.read_hdr().unwrap().pixels);
+            }
+            let differing = hdrs[0].iter().zip(&hdrs[1]).filter(|(a, b)| a != b).count();
+            let worst = hdrs[0]
+                .iter()
+                .zip(&hdrs[1])
+                .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-30)))
+                .fold(0.0f64, f64::max);
+            println!("{name} ({lighting:?}): {differing} pixels differ, max relative {worst:.2e}");
+            assert!(
+                worst <= *tolerance,
+                "{name} ({lighting:?}): {differing} pixels of the specialized output differ from the general \
+                 pipeline's (max relative {worst:.2e}, allowed {tolerance:.0e})"
+            );
+        }
+    }
+    let n = variants.len();
+    variants.sort_by_key(|k| format!("{k:?}"));
     variants.dedup();
-    assert_eq!(variants.len(), 5, "each scene gets its own variant: {variants:?}");
+    // Scenes without point/spot lights run no binning, so tiled and brute force share their variants.
+    assert_eq!(variants.len(), n - 2, "each scene gets its own variant: {variants:?}");
 }
 
 #[test]
@@ -264,4 +308,34 @@ fn minimal_host_device_works() {
     r.render(&scene, &t.target()).unwrap();
     assert_eq!(r.read_pass_times().unwrap(), None);
     assert_eq!(images[0], images[1]);
+}
+
+/// Variants are compiled on first use and cached: after every key and size
+/// has been seen once, frames and resizes create no pipelines.
+#[test]
+fn pipeline_count_stays_flat_across_frames_and_resizes() {
+    let ctx = gpu();
+    let lab = builtin::lab();
+    let mut matte = lab.clone();
+    for m in &mut matte.materials {
+        m.specular = DVec3::ZERO;
+    }
+    let mut r = renderer();
+    r.load_scene(&lab).unwrap();
+    let sizes = [(64, 36), (17, 9), (128, 72)];
+    let mut after_warm_up = None;
+    for round in 0..3 {
+        for (w, h) in sizes {
+            let t = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+            for scene in [&lab, &matte] {
+                r.render(scene, &t.target()).unwrap();
+            }
+        }
+        if round == 0 {
+            after_warm_up = Some(r.stats().pipelines_created);
+        }
+    }
+    let s = r.stats();
+    assert_eq!(s.pipelines_created, after_warm_up.unwrap(), "frames or resizes created pipelines");
+    assert_eq!(s.target_resizes, 9);
 }

@@ -77,12 +77,22 @@ struct LightTerms {
     direct: vec3<f32>,
 }
 
+// NO_SPECULAR / NO_LIGHT_AMBIENT (src/shader.rs): a scene with no specular, or no light
+// ambient, compiles the term out; the general variant adds an exact zero there instead.
 fn light_terms(light: Light, l: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> LightTerms {
     let n_dot_l = dot(n, l);
-    let spec = specular_factor(n, l, v, n_dot_l, mat.shininess);
     var t: LightTerms;
+#if NO_LIGHT_AMBIENT
+    t.ambient = vec3<f32>(0.0);
+#else
     t.ambient = light.ambient * mat.ka;
+#endif
+#if NO_SPECULAR
+    t.direct = light.diffuse * mat.kd * max(n_dot_l, 0.0);
+#else
+    let spec = specular_factor(n, l, v, n_dot_l, mat.shininess);
     t.direct = light.diffuse * mat.kd * max(n_dot_l, 0.0) + light.specular * mat.ks * spec;
+#endif
     return t;
 }
 

@@ -67,8 +67,15 @@ impl LightingPass {
             return Ok(false);
         }
         let module = shader_module(device, "lighting.wgsl", &key.defines())?;
-        let pipeline =
-            super::compute_pipeline(device, &format!("lighting pipeline {key:?}"), &self.layout, &module, "main");
+        let constants = key.constants();
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&format!("lighting pipeline {key:?}")),
+            layout: Some(&self.layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+            cache: None,
+        });
         self.pipelines.insert(key, pipeline);
         Ok(true)
     }
