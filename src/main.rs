@@ -247,9 +247,12 @@ fn main() -> Result<()> {
                 (None, SceneName::Stress) => {
                     builtin::stress(StressParams { lights: lights.unwrap_or(1024), seed, radius, ..Default::default() })
                 }
-                (None, SceneName::Sphere) => {
-                    builtin::sphere_lights(SphereParams { lights: lights.unwrap_or(100_000), seed, frame, ..Default::default() })
-                }
+                (None, SceneName::Sphere) => builtin::sphere_lights(SphereParams {
+                    lights: lights.unwrap_or(100_000),
+                    seed,
+                    frame,
+                    ..Default::default()
+                }),
             };
             if file.is_none() && (camera.is_some() || add_lights > 0) {
                 bail!("--camera and --add-lights apply to a glTF file (tilelight render FILE.gltf …)");
@@ -456,7 +459,8 @@ fn bench(request: &AdapterRequest, a: BenchArgs) -> Result<()> {
     if width == 0 || height == 0 {
         bail!("--width and --height must be > 0");
     }
-    let opts = bench::BenchOptions { cases, width, height, frames: a.frames, warmup: a.warmup, brute_max_s, seed: a.seed };
+    let opts =
+        bench::BenchOptions { cases, width, height, frames: a.frames, warmup: a.warmup, brute_max_s, seed: a.seed };
     let ctx = GpuContext::new(request)?;
     eprintln!(
         "{} cases at {width}×{height}, {} + {} frames each; expected to take about {:.0} s on llvmpipe",
@@ -466,7 +470,10 @@ fn bench(request: &AdapterRequest, a: BenchArgs) -> Result<()> {
         bench::estimate_run_s(&opts)
     );
     let run = bench::run(&ctx, &opts)?;
-    println!("adapter: {}; {width}×{height}; median of {} frames after {} warm-up", run.adapter, opts.frames, opts.warmup);
+    println!(
+        "adapter: {}; {width}×{height}; median of {} frames after {} warm-up",
+        run.adapter, opts.frames, opts.warmup
+    );
     print!("{}", bench::report::table(&run.rows));
     println!("took {:.0} s", run.elapsed.as_secs_f64());
     if let Some(p) = &a.json {

@@ -41,9 +41,9 @@ use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
+use crate::shader::{BinningKey, LightingKey, OutputKey};
 use std::mem::size_of;
 use std::time::{Duration, Instant};
-use crate::shader::{BinningKey, LightingKey, OutputKey};
 
 /// The host's view and what it is.
 pub struct RenderTarget<'a> {
@@ -410,7 +410,10 @@ impl Renderer {
     /// steps of the storage-offset alignment (16 for 256-byte alignment).
     fn light_step(&self) -> u32 {
         let align = self.device.limits().min_storage_buffer_offset_alignment.max(1);
-        let fits = |k: u32| (k * size_of::<GpuLight>() as u32) % align == 0 && (k * size_of::<GpuCullLight>() as u32) % align == 0;
+        let fits = |k: u32| {
+            (k * size_of::<GpuLight>() as u32).is_multiple_of(align)
+                && (k * size_of::<GpuCullLight>() as u32).is_multiple_of(align)
+        };
         (1..=align).find(|&k| fits(k)).unwrap_or(align)
     }
 
@@ -421,7 +424,8 @@ impl Renderer {
 
     /// Marks the frame's last submit: what came before it, less the waits, is CPU time.
     fn mark_submitted(&mut self) {
-        self.last_timing = FrameTiming { cpu: self.frame_start.elapsed().saturating_sub(self.waited), wait: Duration::ZERO };
+        self.last_timing =
+            FrameTiming { cpu: self.frame_start.elapsed().saturating_sub(self.waited), wait: Duration::ZERO };
     }
 
     /// The largest list (in entries, after its header) a storage binding can hold.
@@ -461,10 +465,11 @@ impl Renderer {
         let base = data.key();
         let tiled = base.tiled;
         let key = |accumulate: bool| {
+            let k = LightingKey { accumulate, ..base };
             if self.settings.general_pipeline {
-                LightingKey::general(self.settings.specular, tiled, accumulate)
+                LightingKey { specular: self.settings.specular, ..k.general() }
             } else {
-                LightingKey { accumulate, ..base }
+                k
             }
         };
         let (first_key, later_key) = (key(false), key(true));

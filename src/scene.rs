@@ -530,11 +530,7 @@ impl Scene {
             }
             let det = inst.transform.determinant();
             if !(det.abs() > 0.0) || !det.is_finite() {
-                return Err(invalid(
-                    &object,
-                    "transform",
-                    format!("must be invertible (determinant {det})"),
-                ));
+                return Err(invalid(&object, "transform", format!("must be invertible (determinant {det})")));
             }
         }
         Ok(())

@@ -34,18 +34,28 @@ fn fixed_density_shrinks_the_range_and_the_heights_with_it() {
     }
 }
 
+fn light_position(l: &tilelight::Light) -> [f64; 3] {
+    match &l.kind {
+        LightKind::Point { position, .. } | LightKind::Spot { position, .. } => position.to_array(),
+        LightKind::Directional { .. } => [f64::NAN; 3],
+    }
+}
+
 #[test]
 fn moving_lights_move_and_the_sphere_camera_turns() {
     let mut s = build(BenchScene::Stress, Density::Fixed, 100, 1);
-    let before = s.scene.lights.clone();
+    let positions = |s: &tilelight::bench::scenes::BenchFrameScene| -> Vec<[f64; 3]> {
+        s.scene.lights.iter().map(light_position).collect()
+    };
+    let before = positions(&s);
     s.set_frame(7, false);
-    assert_eq!(s.scene.lights, before, "still lights moved");
+    assert_eq!(positions(&s), before, "still lights moved");
     s.set_frame(7, true);
-    let moved = s.scene.lights.iter().zip(&before).filter(|(a, b)| a != b).count();
+    let moved = positions(&s).iter().zip(&before).filter(|(a, b)| a != b).count();
     assert_eq!(moved, 100, "every light moves");
     s.scene.validate().expect("a moved scene stays valid");
     let mut sphere = build(BenchScene::Sphere, Density::Radius, 10, 1);
-    let cam = sphere.scene.camera.clone();
+    let cam = sphere.scene.camera;
     sphere.set_frame(60, false);
     assert_ne!(sphere.scene.camera.target, cam.target, "the sphere's camera turns");
 }
@@ -71,9 +81,20 @@ fn json_and_csv_carry_every_field() {
         assert!(json.get(key).is_some(), "missing {key}");
     }
     let r = &json["rows"][0];
-    for key in
-        ["scene", "lights", "lighting", "tile", "density", "moving", "frames", "gpu_ms", "cpu_ms", "wall_ms", "passes", "list_entries"]
-    {
+    for key in [
+        "scene",
+        "lights",
+        "lighting",
+        "tile",
+        "density",
+        "moving",
+        "frames",
+        "gpu_ms",
+        "cpu_ms",
+        "wall_ms",
+        "passes",
+        "list_entries",
+    ] {
         assert!(r.get(key).is_some(), "row lacks {key}");
     }
     assert_eq!(r["gpu_ms"].as_f64(), Some(15.0), "gpu_ms is the sum of the passes");
@@ -129,7 +150,8 @@ fn bench_command_writes_table_json_csv_and_plots() {
     }
     assert_eq!(std::fs::read_to_string(dir.join("b.csv")).unwrap().lines().count(), 7);
     let plots: Vec<_> = std::fs::read_dir(dir.join("plots")).unwrap().flatten().map(|e| e.file_name()).collect();
-    for name in ["passes_stress_radius_t8_still.png", "passes_stress_radius_t16_still.png", "speedup_stress_radius_still.png"]
+    for name in
+        ["passes_stress_radius_t8_still.png", "passes_stress_radius_t16_still.png", "speedup_stress_radius_still.png"]
     {
         assert!(plots.iter().any(|p| p == name), "missing plot {name}: {plots:?}");
         let img = image::open(dir.join("plots").join(name)).unwrap();

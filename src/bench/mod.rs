@@ -96,9 +96,17 @@ pub fn product(
 pub fn full_cases() -> Vec<Case> {
     let t = LightingMode::Tiled;
     let b = LightingMode::BruteForce;
-    let mut cases = product(&[BenchScene::Sphere], &[1, 10_000, 100_000, 1_000_000], &[16], &[t], &[Density::Radius], &[false]);
+    let mut cases =
+        product(&[BenchScene::Sphere], &[1, 10_000, 100_000, 1_000_000], &[16], &[t], &[Density::Radius], &[false]);
     cases.extend(product(&[BenchScene::Sphere], &[100_000], &[8, 32], &[t], &[Density::Radius], &[false]));
-    cases.extend(product(&[BenchScene::Stress], &[1024, 4096, 65_536], &[8, 16, 32], &[t], &[Density::Fixed], &[false]));
+    cases.extend(product(
+        &[BenchScene::Stress],
+        &[1024, 4096, 65_536],
+        &[8, 16, 32],
+        &[t],
+        &[Density::Fixed],
+        &[false],
+    ));
     cases.extend(product(&[BenchScene::Stress], &[1024, 4096], &[16], &[b], &[Density::Fixed], &[false]));
     cases.extend(product(&[BenchScene::Stress], &[1_000_000], &[16], &[t], &[Density::Fixed], &[false]));
     cases.extend(product(&[BenchScene::Stress], &[1024, 65_536, 1_000_000], &[16], &[t], &[Density::Fixed], &[true]));
@@ -177,9 +185,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
     }
     let target = Offscreen::new(&ctx.device, opts.width, opts.height, wgpu::TextureFormat::Rgba8UnormSrgb);
     let total: u64 = opts.cases.len() as u64 * (opts.frames + opts.warmup) as u64;
-    let bar = ProgressBar::new(total).with_style(ProgressStyle::with_template(
-        "{bar:30} {pos}/{len} frames [{elapsed_precise}, eta {eta}] {msg}",
-    )?);
+    let bar = ProgressBar::new(total)
+        .with_style(ProgressStyle::with_template("{bar:30} {pos}/{len} frames [{elapsed_precise}, eta {eta}] {msg}")?);
     let mut rows = Vec::new();
     let mut ns_per_pair = BRUTE_NS_PER_PAIR;
     let px = opts.width as f64 * opts.height as f64;
@@ -213,7 +220,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             case.density.name(),
             if case.moving { "moving" } else { "still" }
         ));
-        let same = matches!(&current, Some((s, d, n, _)) if *s == case.scene && *d == case.density && *n == case.lights);
+        let same =
+            matches!(&current, Some((s, d, n, _)) if *s == case.scene && *d == case.density && *n == case.lights);
         if !same {
             let built = scenes::build(case.scene, case.density, case.lights, opts.seed);
             renderer.load_scene(&built.scene)?;

@@ -73,7 +73,7 @@ struct Series {
     dashed: bool,
 }
 
-fn log_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Result<()> {
+fn log_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Result<()> {
     let pts = || series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in pts() {
@@ -92,7 +92,7 @@ fn log_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Resu
         let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 22))
+            .caption(title, ("sans-serif", 20))
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(70)
@@ -100,7 +100,7 @@ fn log_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Resu
             .map_err(|e| anyhow!("{e:?}"))?;
         chart
             .configure_mesh()
-            .x_desc("point/spot lights")
+            .x_desc(x_label)
             .y_desc(y_label)
             .x_label_formatter(&|x| format_count(*x))
             .y_label_formatter(&|y| format_value(*y))
@@ -127,9 +127,7 @@ fn log_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Resu
                     .label(s.name.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
             }
-            chart
-                .draw_series(line.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                .map_err(|e| anyhow!("{e:?}"))?;
+            chart.draw_series(line.iter().map(|&p| Circle::new(p, 3, color.filled()))).map_err(|e| anyhow!("{e:?}"))?;
         }
         chart
             .configure_series_labels()
@@ -198,7 +196,7 @@ pub fn write_plots(dir: &Path, adapter: &str, width: u32, height: u32, rows: &[R
         });
         let path = dir.join(format!("passes_{scene}_{density}_t{tile}_{}.png", motion(moving)));
         let title = format!("{scene}, {density} density, tile {tile}, lights {}: {width}×{height}", motion(moving));
-        log_chart(&path, &format!("{title} — {adapter}"), "median ms", &series)?;
+        log_chart(&path, &title, &format!("point/spot lights — {adapter}"), "median ms", &series)?;
         written.push(path);
     }
     // Speed-up of tiled over brute force (wall time), one line per tile size.
@@ -231,8 +229,8 @@ pub fn write_plots(dir: &Path, adapter: &str, width: u32, height: u32, rows: &[R
             continue;
         }
         let path = dir.join(format!("speedup_{scene}_{density}_{}.png", motion(moving)));
-        let title = format!("tiled over brute force (wall), {scene}, {density} density: {width}×{height} — {adapter}");
-        log_chart(&path, &title, "speed-up ×", &series)?;
+        let title = format!("tiled over brute force (wall), {scene}, {density} density, {width}×{height}");
+        log_chart(&path, &title, &format!("point/spot lights — {adapter}"), "speed-up ×", &series)?;
         written.push(path);
     }
     Ok(written)
