@@ -61,7 +61,7 @@ fn passes(c: &mut Criterion) {
         let mut f = gpu_time(&ctx, RenderSettings::default(), lights, |t| t.lighting_ms);
         lighting.bench_function(BenchmarkId::new("tiled, tile 16", lights), |b| b.iter_custom(&mut f));
     }
-    for lights in [64, 256] {
+    for lights in [16, 64] {
         let settings = RenderSettings { lighting: LightingMode::BruteForce, ..Default::default() };
         let mut f = gpu_time(&ctx, settings, lights, |t| t.lighting_ms);
         lighting.bench_function(BenchmarkId::new("brute force", lights), |b| b.iter_custom(&mut f));
