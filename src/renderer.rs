@@ -517,7 +517,7 @@ impl Renderer {
             return Ok(info);
         }
 
-        let grid = TileGrid::new(w, h, self.settings.tile_size);
+        let grid = TileGrid::for_lights(w, h, self.settings.tile_size, n_local);
         info.grid = Some(grid);
         let max_coarse = self.max_list_entries(grid.n_coarse());
         let max_fine = self.max_list_entries(grid.n_tiles());

@@ -387,3 +387,20 @@ fn lights_past_the_binding_limit_go_in_windows() {
     println!("light windows: {} batches, max relative difference to brute force {worst:.2e}", windowed.info.batches);
     assert!(worst <= 1e-5, "windowed lights differ from brute force by {worst:.2e}");
 }
+
+/// Coarse tiles shrink while the masks fit their budget: the fine pass walks
+/// shorter lists. Never finer than twice the fine side, never coarser than `new`'s.
+#[test]
+fn coarse_tiles_follow_the_light_count() {
+    use tilelight::binning::TileGrid;
+    let coarse = |tile, lights| TileGrid::for_lights(1280, 720, tile, lights).coarse_size;
+    assert_eq!(coarse(16, 65_536), 32, "65,536 lights: 920 coarse tiles × 2,048 words fit 4 Mi words");
+    assert_eq!(coarse(8, 65_536), 32);
+    assert_eq!(coarse(32, 100), 64, "at least twice the fine side");
+    assert_eq!(coarse(16, 1_000_000), TileGrid::new(1280, 720, 16).coarse_size, "a million lights: 64 coarse tiles");
+    for lights in [1, 1000, 100_000, 10_000_000] {
+        let g = TileGrid::for_lights(1280, 720, 16, lights);
+        let words = g.n_coarse() as u64 * lights.div_ceil(32) as u64;
+        assert!(g.n_coarse() <= 64 || words <= tilelight::binning::MASK_WORDS_BUDGET, "{lights}: {words} words");
+    }
+}

@@ -4,6 +4,15 @@
 /// (coarse tile, 32 lights), 8 bytes per light at 64 tiles.
 pub const MAX_COARSE_TILES: u32 = 64;
 
+/// A frame's coarse masks may take this many words (16 MiB) before its
+/// coarse tiles grow: more, smaller coarse tiles shorten the lists that
+/// every fine tile walks, fewer keep the masks small.
+pub const MASK_WORDS_BUDGET: u64 = 1 << 22;
+
+/// Never more coarse tiles than this, however few the lights: a light then
+/// tests at most the coarse tiles its sphere covers, not fine-tile counts of them.
+pub const MAX_COARSE_TILES_FEW_LIGHTS: u64 = 1024;
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TileGrid {
     pub width: u32,
@@ -13,7 +22,8 @@ pub struct TileGrid {
     pub tiles_x: u32,
     pub tiles_y: u32,
     /// Coarse tile side: the smallest power-of-two multiple of the fine side
-    /// that leaves at most [`MAX_COARSE_TILES`] coarse tiles.
+    /// that leaves at most [`MAX_COARSE_TILES`] coarse tiles ([`TileGrid::new`]),
+    /// or as many as the frame's lights allow ([`TileGrid::for_lights`]).
     pub coarse_size: u32,
     pub coarse_x: u32,
     pub coarse_y: u32,
@@ -21,8 +31,23 @@ pub struct TileGrid {
 
 impl TileGrid {
     pub fn new(width: u32, height: u32, tile_size: u32) -> Self {
-        let mut coarse_size = tile_size;
-        while width.div_ceil(coarse_size) * height.div_ceil(coarse_size) > MAX_COARSE_TILES {
+        Self::with_max_coarse(width, height, tile_size, MAX_COARSE_TILES as u64, 1)
+    }
+
+    /// The grid binning uses for `lights` point/spot lights: as many coarse
+    /// tiles as [`MASK_WORDS_BUDGET`] allows (at least [`MAX_COARSE_TILES`],
+    /// at most [`MAX_COARSE_TILES_FEW_LIGHTS`]), each at least twice the fine side.
+    /// Measured on llvmpipe, 1280×720, 65,536 lights at fixed density (BENCHMARKS.md):
+    /// 128-pixel coarse tiles made the fine pass walk lists of a 128×128 region per 16-pixel tile.
+    pub fn for_lights(width: u32, height: u32, tile_size: u32, lights: u32) -> Self {
+        let chunks = lights.div_ceil(32).max(1) as u64;
+        let max = (MASK_WORDS_BUDGET / chunks).clamp(MAX_COARSE_TILES as u64, MAX_COARSE_TILES_FEW_LIGHTS);
+        Self::with_max_coarse(width, height, tile_size, max, 2)
+    }
+
+    fn with_max_coarse(width: u32, height: u32, tile_size: u32, max_coarse: u64, min_ratio: u32) -> Self {
+        let mut coarse_size = tile_size * min_ratio;
+        while width.div_ceil(coarse_size) as u64 * height.div_ceil(coarse_size) as u64 > max_coarse {
             coarse_size *= 2;
         }
         TileGrid {

@@ -24,7 +24,7 @@ mod mirror;
 mod radius;
 
 pub use exact::{check_dump, exact_tile_sets, DumpCheck, ExactLight, ExactSets};
-pub use grid::TileGrid;
+pub use grid::{TileGrid, MASK_WORDS_BUDGET};
 pub use mirror::{cpu_binning, light_meets_tile, light_pixel_rect, CpuBinning};
 pub use radius::{cull_light, influence_radius, LightRadii};
 
