@@ -8,7 +8,7 @@
 
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
 use tilelight::bench::scenes::{build, BenchScene, Density};
 use tilelight::binning::LightingMode;
 use tilelight::headless::Offscreen;
@@ -46,7 +46,9 @@ fn gpu_time(
 fn passes(c: &mut Criterion) {
     let ctx = GpuContext::new(&AdapterRequest::from_env()).expect("a GPU adapter (see README: lavapipe)");
     let mut binning = c.benchmark_group(format!("binning (bounds + binning), stress fixed density, {W}x{H}"));
-    binning.sample_size(10).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(2));
+    // Flat sampling: 10 samples of equal iteration counts, not criterion's 55 iterations at least.
+    binning.sample_size(10).sampling_mode(SamplingMode::Flat);
+    binning.warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(2));
     for lights in [1024, 16_384] {
         for tile in [8, 16, 32] {
             let settings = RenderSettings { tile_size: tile, ..Default::default() };
@@ -56,7 +58,8 @@ fn passes(c: &mut Criterion) {
     }
     binning.finish();
     let mut lighting = c.benchmark_group(format!("lighting pass, stress fixed density, {W}x{H}"));
-    lighting.sample_size(10).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(2));
+    lighting.sample_size(10).sampling_mode(SamplingMode::Flat);
+    lighting.warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(2));
     for lights in [64, 1024, 16_384] {
         let mut f = gpu_time(&ctx, RenderSettings::default(), lights, |t| t.lighting_ms);
         lighting.bench_function(BenchmarkId::new("tiled, tile 16", lights), |b| b.iter_custom(&mut f));
