@@ -39,7 +39,8 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
 @fragment
 fn fs_main(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let px = vec2<i32>(pos.xy);
-    let c = max(textureLoad(hdr, px, 0).rgb * frame.exposure, vec3<f32>(0.0));
+    // Capped at 1e18 (display white under every tonemap): the curves square c, which overflows f32 past 1.8e19.
+    let c = clamp(textureLoad(hdr, px, 0).rgb * frame.exposure, vec3<f32>(0.0), vec3<f32>(1e18));
     var out = tonemap(c);
 #if ENCODE_SRGB
     out = srgb_encode(out);

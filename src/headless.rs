@@ -12,10 +12,21 @@ pub struct Offscreen {
 }
 
 impl Offscreen {
+    /// An offscreen colour target; panics where [`Offscreen::try_new`] fails
+    /// (tests and examples with sizes known to fit).
     pub fn new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat) -> Self {
+        Self::try_new(device, width, height, format).unwrap_or_else(|e| panic!("Offscreen::new: {e}"))
+    }
+
+    /// An offscreen colour target, or [`Error::Target`] for a size the device
+    /// cannot hold ([`check_target_size`](crate::gpu::target::check_target_size);
+    /// the tile-size part is the renderer's), checked before any texture is made.
+    pub fn try_new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat) -> Result<Self> {
+        crate::gpu::target::check_target_size(&device.limits(), width, height, &[])?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen target"),
-            size: wgpu::Extent3d { width: width.max(1), height: height.max(1), depth_or_array_layers: 1 },
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -23,7 +34,10 @@ impl Offscreen {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
-        Offscreen { view: texture.create_view(&Default::default()), texture, format }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Target(format!("{width}×{height} {format:?}: {e}")));
+        }
+        Ok(Offscreen { view: texture.create_view(&Default::default()), texture, format })
     }
 
     pub fn target(&self) -> RenderTarget<'_> {

@@ -32,6 +32,7 @@ pub mod tonemap;
 
 pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
+pub use gpu::target::check_target_size;
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
 pub use renderer::{FrameInfo, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
 pub use scene::{Attenuation, Camera, Instance, Light, LightKind, Material, Mesh, Projection, Scene};

@@ -251,12 +251,15 @@ fn render(
     let bar = ProgressBar::new(steps).with_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")?);
     bar.set_message("opening the GPU");
     let ctx = GpuContext::new(request)?;
+    // Before any GPU work: a size the device cannot hold is a named error, not a panic inside wgpu.
+    tilelight::check_target_size(&ctx.device.limits(), width, height, &[settings.tile_size])
+        .with_context(|| format!("cannot render {width}×{height} on {}", ctx.adapter_name()))?;
     bar.inc(1);
     bar.set_message(format!("rendering {width}×{height}, {} lights", scene.lights.len()));
     let t0 = Instant::now();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue, settings)?;
     renderer.load_scene(scene)?;
-    let target = Offscreen::new(&ctx.device, width, height, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let target = Offscreen::try_new(&ctx.device, width, height, wgpu::TextureFormat::Rgba8UnormSrgb)?;
     let info = renderer.render(scene, &target.target())?;
     let png = target.read_rgba8(&ctx.device, &ctx.queue)?;
     let wall = t0.elapsed();

@@ -231,16 +231,8 @@ impl Renderer {
     }
 
     fn check_target(&self, target: &RenderTarget) -> Result<()> {
-        let max = self.device.limits().max_texture_dimension_2d;
-        if target.width == 0 || target.height == 0 {
-            return Err(Error::Target(format!("size {}×{} has a zero side", target.width, target.height)));
-        }
-        if target.width > max || target.height > max {
-            return Err(Error::Target(format!(
-                "size {}×{} exceeds the device's max_texture_dimension_2d {max}",
-                target.width, target.height
-            )));
-        }
+        let limits = self.device.limits();
+        crate::gpu::target::check_target_size(&limits, target.width, target.height, &[self.settings.tile_size])?;
         let tex = target.view.texture();
         if (tex.width(), tex.height()) != (target.width, target.height) {
             return Err(Error::Target(format!(

@@ -261,6 +261,14 @@ pub struct Scene {
 
 const F32_MAX: f64 = f32::MAX as f64;
 
+/// How far (scene units) a light may be from the camera: the shaders square
+/// view-space distances in f32, which overflow past about 1.8e19.
+pub const MAX_LIGHT_DISTANCE: f64 = 1e18;
+
+/// The most one pixel may add up to before exposure: a quarter of f32's
+/// range, so the f32 sum (and its rounding) never reaches Inf.
+pub const MAX_PIXEL_SUM: f64 = F32_MAX / 4.0;
+
 fn finite3(v: DVec3) -> bool {
     v.is_finite()
 }
@@ -338,6 +346,12 @@ impl Light {
                 Some(r) if !(r.is_finite() && r > 0.0) => {
                     Err(SceneError::invalid(&object, "range", format!("must be finite and > 0, got {r}")))
                 }
+                // 1/R is uploaded as f32: below f32's smallest normal it is infinite.
+                Some(r) if r < f32::MIN_POSITIVE as f64 => Err(SceneError::invalid(
+                    &object,
+                    "range",
+                    format!("{r} is below f32's smallest normal {:e}: 1/R would be infinite in f32", f32::MIN_POSITIVE),
+                )),
                 _ => Ok(()),
             }
         };
@@ -491,6 +505,7 @@ impl Scene {
         for (i, l) in self.lights.iter().enumerate() {
             l.validate(i)?;
         }
+        self.validate_f32_range()?;
         for (i, inst) in self.instances.iter().enumerate() {
             let object = format!("instance {i}");
             if inst.mesh >= self.meshes.len() {
@@ -518,6 +533,65 @@ impl Scene {
                     format!("must be invertible (determinant {det})"),
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// Values each field's own check lets through but f32 cannot hold once
+    /// combined: a light too far from the camera (distances are squared in
+    /// f32), an instance whose model-view or normal matrix overflows f32, and
+    /// intensities whose largest possible sum at one pixel overflows f32
+    /// (rejected, not clamped: a clamped sum would be a wrong picture).
+    fn validate_f32_range(&self) -> Result<(), SceneError> {
+        let view = self.camera.view_matrix();
+        for (i, l) in self.lights.iter().enumerate() {
+            if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &l.kind {
+                let d = view.transform_point3(*position).length();
+                if !(d <= MAX_LIGHT_DISTANCE) {
+                    return Err(SceneError::invalid(
+                        &label("light", i, &l.name),
+                        "position",
+                        format!(
+                            "{d:e} from the camera: at most {MAX_LIGHT_DISTANCE:e} (the shaders square view-space \
+                             distances in f32)"
+                        ),
+                    ));
+                }
+            }
+        }
+        let fits = |m: glam::DMat4| m.to_cols_array().iter().all(|v| v.abs() <= F32_MAX);
+        for (i, inst) in self.instances.iter().enumerate() {
+            let mv = view * inst.transform;
+            let nm = glam::DMat4::from_mat3(glam::DMat3::from_mat4(mv).inverse().transpose());
+            if inst.transform.is_finite() && inst.transform.determinant() != 0.0 && !(fits(mv) && fits(nm)) {
+                return Err(SceneError::invalid(
+                    &format!("instance {i}"),
+                    "transform",
+                    "its model-view or normal matrix does not fit in f32".into(),
+                ));
+            }
+        }
+        let k = |f: fn(&Material) -> DVec3| self.materials.iter().map(|m| f(m).max_element()).fold(0.0, f64::max);
+        let (ka, kd, ks) = (k(|m| m.ka()), k(|m| m.diffuse), k(|m| m.specular));
+        let mut sum = self.ambient.max_element() * ka;
+        let mut largest = (0.0, None);
+        for (i, l) in self.lights.iter().enumerate().filter(|(_, l)| l.on) {
+            let term = l.ambient.max_element() * ka + l.diffuse.max_element() * kd + l.specular.max_element() * ks;
+            sum += term;
+            if term > largest.0 {
+                largest = (term, Some(i));
+            }
+        }
+        if !(sum <= MAX_PIXEL_SUM) {
+            let who = largest.1.map_or(String::from("the scene ambient"), |i| label("light", i, &self.lights[i].name));
+            return Err(SceneError::invalid(
+                "scene",
+                "lights",
+                format!(
+                    "the intensities times the largest material coefficients can sum to {sum:e} at one pixel, beyond \
+                     {MAX_PIXEL_SUM:e} (f32's range / 4): the pixel would overflow to Inf (largest term: {who})"
+                ),
+            ));
         }
         Ok(())
     }

@@ -5,6 +5,9 @@ use crate::error::{Error, Result};
 use crate::shader::SpecularModel;
 use crate::tonemap::Tonemap;
 
+/// The exposure range, in stops: 2^100 ≈ 1.3e30 keeps 2^EV finite in f32.
+pub const MAX_EXPOSURE_EV: f64 = 100.0;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
     /// Exposure in stops: the HDR image is multiplied by 2^EV before tonemapping.
@@ -47,8 +50,9 @@ impl RenderSettings {
     /// Checks the values a frame cannot be computed with.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, why: String| Err(Error::Settings(format!("`{field}`: {why}")));
-        if !self.exposure_ev.is_finite() {
-            return bad("exposure_ev", format!("must be finite, got {}", self.exposure_ev));
+        // 2^EV is uploaded as f32; past ±100 stops it would be Inf (and 0 × Inf = NaN) or 0.
+        if !(self.exposure_ev.abs() <= MAX_EXPOSURE_EV) {
+            return bad("exposure_ev", format!("must be within ±{MAX_EXPOSURE_EV} stops, got {}", self.exposure_ev));
         }
         if !TILE_SIZES.contains(&self.tile_size) {
             return bad("tile_size", format!("must be one of {TILE_SIZES:?}, got {}", self.tile_size));

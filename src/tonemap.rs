@@ -34,7 +34,7 @@ impl Tonemap {
 
     /// One channel, exposure already applied.
     pub fn apply(self, c: f64) -> f64 {
-        let c = c.max(0.0);
+        let c = c.clamp(0.0, 1e18);
         match self {
             Tonemap::Clamp => c.clamp(0.0, 1.0),
             Tonemap::Reinhard => c / (1.0 + c),

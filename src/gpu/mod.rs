@@ -3,6 +3,7 @@
 pub mod buffer;
 pub mod context;
 pub mod readback;
+pub mod target;
 pub mod tiles;
 pub mod timer;
 pub mod types;

@@ -2,7 +2,6 @@
 //! fine counts → scan → fine lists, in one compute pass per batch of lights.
 //! See shaders/bin_coarse.wgsl, shaders/bin_fine.wgsl and `crate::binning`.
 
-use std::collections::HashMap;
 
 use super::scan::{ScanJob, ScanPass};
 use super::{
@@ -36,7 +35,7 @@ pub struct BinningPass {
     fine_count_bgl: wgpu::BindGroupLayout,
     fine_fill_bgl: wgpu::BindGroupLayout,
     layouts: [wgpu::PipelineLayout; 4],
-    pipelines: HashMap<BinningKey, Pipelines>,
+    pipelines: super::PipelineCache<BinningKey, Pipelines>,
     scan: ScanPass,
     bindings: Option<Bindings>,
 }
@@ -92,7 +91,7 @@ impl BinningPass {
             fine_count_bgl,
             fine_fill_bgl,
             layouts,
-            pipelines: HashMap::new(),
+            pipelines: super::PipelineCache::default(),
             scan: ScanPass::new(device)?,
             bindings: None,
         })
@@ -100,20 +99,18 @@ impl BinningPass {
 
     /// Compiles the pipelines for `key` unless cached; returns how many it compiled.
     pub fn prepare(&mut self, device: &wgpu::Device, key: BinningKey) -> Result<u64> {
-        if self.pipelines.contains_key(&key) {
-            return Ok(0);
-        }
-        let coarse = shader_module(device, "bin_coarse.wgsl", &key.defines())?;
-        let fine = shader_module(device, "bin_fine.wgsl", &key.defines())?;
         let l = &self.layouts;
-        let pipelines = Pipelines {
-            mask: compute_pipeline(device, &format!("coarse mask {key:?}"), &l[0], &coarse, "mask"),
-            coarse_fill: compute_pipeline(device, &format!("coarse fill {key:?}"), &l[1], &coarse, "fill"),
-            fine_count: compute_pipeline(device, &format!("fine count {key:?}"), &l[2], &fine, "count"),
-            fine_fill: compute_pipeline(device, &format!("fine fill {key:?}"), &l[3], &fine, "fill"),
-        };
-        self.pipelines.insert(key, pipelines);
-        Ok(4)
+        let made = self.pipelines.prepare(device, "binning pipelines", key, || {
+            let coarse = shader_module(device, "bin_coarse.wgsl", &key.defines())?;
+            let fine = shader_module(device, "bin_fine.wgsl", &key.defines())?;
+            Ok(Pipelines {
+                mask: compute_pipeline(device, &format!("coarse mask {key:?}"), &l[0], &coarse, "mask"),
+                coarse_fill: compute_pipeline(device, &format!("coarse fill {key:?}"), &l[1], &coarse, "fill"),
+                fine_count: compute_pipeline(device, &format!("fine count {key:?}"), &l[2], &fine, "count"),
+                fine_fill: compute_pipeline(device, &format!("fine fill {key:?}"), &l[3], &fine, "fill"),
+            })
+        })?;
+        Ok(if made { 4 } else { 0 })
     }
 
     /// Remakes the bind groups and scan plans for `buffers`; returns how many bind groups it made.
@@ -182,7 +179,7 @@ impl BinningPass {
         light_count: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let p = &self.pipelines[&key];
+        let p = self.pipelines.get(&key);
         let b = self.bindings.as_ref().expect("BinningPass::bind ran");
         let grid: &TileGrid = &buffers.grid;
         let n_words = grid.n_coarse() as u64 * buffers.n_chunks as u64;

@@ -1,8 +1,6 @@
 //! Lighting pass (compute): brute force or tiled, see shaders/lighting.wgsl.
 
-use std::collections::HashMap;
-
-use super::{shader_module, storage_entry, texture_entry, uniform_entry};
+use super::{shader_module, storage_entry, texture_entry, uniform_entry, PipelineCache};
 use crate::error::Result;
 use crate::shader::LightingKey;
 
@@ -25,7 +23,7 @@ pub struct LightingResources<'a> {
 pub struct LightingPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: HashMap<LightingKey, wgpu::ComputePipeline>,
+    pipelines: PipelineCache<LightingKey, wgpu::ComputePipeline>,
     /// bind_groups[k] writes HDR image k and reads the other.
     bind_groups: Vec<wgpu::BindGroup>,
 }
@@ -58,19 +56,16 @@ impl LightingPass {
             ],
         });
         let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
-        LightingPass { bind_group_layout, layout, pipelines: HashMap::new(), bind_groups: Vec::new() }
+        LightingPass { bind_group_layout, layout, pipelines: PipelineCache::default(), bind_groups: Vec::new() }
     }
 
     /// Compiles the pipeline for `key` unless cached; returns whether it compiled one.
     pub fn prepare(&mut self, device: &wgpu::Device, key: LightingKey) -> Result<bool> {
-        if self.pipelines.contains_key(&key) {
-            return Ok(false);
-        }
-        let module = shader_module(device, "lighting.wgsl", &key.defines())?;
-        let pipeline =
-            super::compute_pipeline(device, &format!("lighting pipeline {key:?}"), &self.layout, &module, "main");
-        self.pipelines.insert(key, pipeline);
-        Ok(true)
+        let layout = &self.layout;
+        self.pipelines.prepare(device, "lighting pipeline", key, || {
+            let module = shader_module(device, "lighting.wgsl", &key.defines())?;
+            Ok(super::compute_pipeline(device, &format!("lighting pipeline {key:?}"), layout, &module, "main"))
+        })
     }
 
     /// Remakes both bind groups; returns how many it made.
@@ -110,7 +105,7 @@ impl LightingPass {
     ) {
         let mut pass =
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
-        pass.set_pipeline(&self.pipelines[&key]);
+        pass.set_pipeline(self.pipelines.get(&key));
         pass.set_bind_group(0, &self.bind_groups[out], &[]);
         pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
     }

@@ -137,3 +137,59 @@ pub(crate) fn shader_module(device: &wgpu::Device, file: &str, defines: &[&str])
         source: wgpu::ShaderSource::Wgsl(source.into()),
     }))
 }
+
+/// Pipelines by specialization key, compiled on first use. Creation runs in
+/// a validation error scope, and a pipeline wgpu reported an error for is
+/// not kept: an invalid pipeline cached under its key would fail every later
+/// frame with that key, far from the cause.
+pub struct PipelineCache<K, P> {
+    map: std::collections::HashMap<K, P>,
+}
+
+impl<K: std::hash::Hash + Eq + std::fmt::Debug, P> Default for PipelineCache<K, P> {
+    fn default() -> Self {
+        PipelineCache { map: std::collections::HashMap::new() }
+    }
+}
+
+impl<K: std::hash::Hash + Eq + std::fmt::Debug, P> PipelineCache<K, P> {
+    /// Makes the pipeline(s) for `key` unless cached; returns whether it made them.
+    /// An error (composition, or one wgpu reports while `make` runs) caches nothing.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        context: &'static str,
+        key: K,
+        make: impl FnOnce() -> Result<P>,
+    ) -> Result<bool> {
+        if self.map.contains_key(&key) {
+            return Ok(false);
+        }
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let made = make();
+        let error = pollster::block_on(scope.pop());
+        let pipeline = made?;
+        if let Some(e) = error {
+            return Err(crate::error::Error::Gpu { context, message: format!("{key:?}: {e}") });
+        }
+        self.map.insert(key, pipeline);
+        Ok(true)
+    }
+
+    pub fn contains(&self, key: &K) -> bool {
+        self.map.contains_key(key)
+    }
+
+    pub fn len(&self) -> usize {
+        self.map.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.map.is_empty()
+    }
+
+    /// The pipeline(s) of a key that `prepare` made (a bug otherwise).
+    pub fn get(&self, key: &K) -> &P {
+        self.map.get(key).unwrap_or_else(|| panic!("pipeline {key:?} was not prepared"))
+    }
+}

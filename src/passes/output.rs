@@ -1,16 +1,14 @@
 //! Output pass (raster): exposure + tonemap into the host's view; see shaders/output.wgsl.
 //! A raster pass because an sRGB view cannot be a storage texture.
 
-use std::collections::HashMap;
-
-use super::{shader_module, texture_entry, uniform_entry};
+use super::{shader_module, texture_entry, uniform_entry, PipelineCache};
 use crate::error::Result;
 use crate::shader::OutputKey;
 
 pub struct OutputPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: HashMap<OutputKey, wgpu::RenderPipeline>,
+    pipelines: PipelineCache<OutputKey, wgpu::RenderPipeline>,
     /// bind_groups[k] reads HDR image k.
     bind_groups: Vec<wgpu::BindGroup>,
 }
@@ -27,39 +25,37 @@ impl OutputPass {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        OutputPass { bind_group_layout, layout, pipelines: HashMap::new(), bind_groups: Vec::new() }
+        OutputPass { bind_group_layout, layout, pipelines: PipelineCache::default(), bind_groups: Vec::new() }
     }
 
     /// Compiles the pipeline for the target format unless cached; returns whether it compiled one.
     pub fn prepare(&mut self, device: &wgpu::Device, key: OutputKey) -> Result<bool> {
-        if self.pipelines.contains_key(&key) {
-            return Ok(false);
-        }
-        let module = shader_module(device, "output.wgsl", &key.defines())?;
-        let label = format!("output pipeline {:?}", key.format);
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(&label),
-            layout: Some(&self.layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(key.format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        self.pipelines.insert(key, pipeline);
-        Ok(true)
+        let layout = &self.layout;
+        self.pipelines.prepare(device, "output pipeline", key, || {
+            let module = shader_module(device, "output.wgsl", &key.defines())?;
+            let label = format!("output pipeline {:?}", key.format);
+            Ok(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(key.format.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            }))
+        })
     }
 
     /// Remakes the bind groups (one per HDR image); returns how many it made.
@@ -100,7 +96,7 @@ impl OutputPass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipelines[&key]);
+        pass.set_pipeline(self.pipelines.get(&key));
         pass.set_bind_group(0, &self.bind_groups[hdr], &[]);
         pass.draw(0..3, 0..1);
     }
