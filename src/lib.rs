@@ -23,6 +23,7 @@ pub mod headless;
 pub mod heatmap;
 pub mod passes;
 pub mod probe;
+pub mod raytrace;
 pub mod reference;
 pub mod renderer;
 pub mod scene;

@@ -65,7 +65,8 @@ pub fn range_window(inv_range: f64, d: f64) -> f64 {
 pub fn spot_factor(cos_theta: f64, cos_inner: f64, cos_outer: f64) -> f64 {
     let width = cos_inner - cos_outer;
     if width <= 0.0 {
-        return if cos_theta >= cos_outer { 1.0 } else { 0.0 };
+        // A zero-width cone (cos φ_outer = 1) has no inside.
+        return if cos_theta >= cos_outer && cos_outer < 1.0 { 1.0 } else { 0.0 };
     }
     ((cos_theta - cos_outer) / width).clamp(0.0, 1.0)
 }

@@ -31,10 +31,11 @@ fn range_window(inv_range: f32, d: f32) -> f32 {
 }
 
 // s = clamp((cos θ − cos φ_outer)/(cos φ_inner − cos φ_outer), 0, 1); a step when inner = outer.
+// A cone of zero width (cos φ_outer = 1) has no inside: s = 0 (else cos θ rounding to 1 lights a dot).
 fn spot_factor(cos_theta: f32, cos_inner: f32, cos_outer: f32) -> f32 {
     let width = cos_inner - cos_outer;
     if (width <= 0.0) {
-        return select(0.0, 1.0, cos_theta >= cos_outer);
+        return select(0.0, 1.0, cos_theta >= cos_outer && cos_outer < 1.0);
     }
     return clamp((cos_theta - cos_outer) / width, 0.0, 1.0);
 }
