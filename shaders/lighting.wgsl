@@ -12,6 +12,12 @@
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
 
+// llvmpipe (lavapipe, Mesa 22.3) ends a shader invocation's loops after 65,535
+// iterations in total, silently dropping every light after that; so each
+// iteration of the light loops shades eight lights, in the same order (same
+// sums, bit for bit). The renderer keeps a pass's lights within
+// MAX_LIGHTS_PER_PASS (src/passes/lighting.rs).
+
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> materials: array<Material>;
 @group(0) @binding(2) var<storage, read> dir_lights: array<Light>;
@@ -43,8 +49,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #else
     var color = frame.ambient * mat.ka;
 #if HAS_DIRECTIONAL
-    for (var i = 0u; i < frame.n_dir; i++) {
-        color += shade_directional(dir_lights[i], n, v, mat);
+    var j = 0u;
+    for (; j + 8u <= frame.n_dir; j += 8u) {
+        color += shade_directional(dir_lights[j], n, v, mat);
+        color += shade_directional(dir_lights[j + 1u], n, v, mat);
+        color += shade_directional(dir_lights[j + 2u], n, v, mat);
+        color += shade_directional(dir_lights[j + 3u], n, v, mat);
+        color += shade_directional(dir_lights[j + 4u], n, v, mat);
+        color += shade_directional(dir_lights[j + 5u], n, v, mat);
+        color += shade_directional(dir_lights[j + 6u], n, v, mat);
+        color += shade_directional(dir_lights[j + 7u], n, v, mat);
+    }
+    for (; j < frame.n_dir; j++) {
+        color += shade_directional(dir_lights[j], n, v, mat);
     }
 #endif
 #endif
@@ -55,11 +72,33 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let header = frame.tiles_x * frame.tiles_y + 1u;
     // A list cut short by an overflow is never shown: the renderer redoes that frame.
     let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
-    for (var k = header + tile_lists[t]; k < end; k++) {
+    var k = header + tile_lists[t];
+    for (; k + 8u <= end; k += 8u) {
+        color += shade_local(local_lights[tile_lists[k]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k + 1u]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k + 2u]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k + 3u]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k + 4u]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k + 5u]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k + 6u]], p, n, v, mat);
+        color += shade_local(local_lights[tile_lists[k + 7u]], p, n, v, mat);
+    }
+    for (; k < end; k++) {
         color += shade_local(local_lights[tile_lists[k]], p, n, v, mat);
     }
 #else
-    for (var i = 0u; i < frame.n_local; i++) {
+    var i = 0u;
+    for (; i + 8u <= frame.n_local; i += 8u) {
+        color += shade_local(local_lights[i], p, n, v, mat);
+        color += shade_local(local_lights[i + 1u], p, n, v, mat);
+        color += shade_local(local_lights[i + 2u], p, n, v, mat);
+        color += shade_local(local_lights[i + 3u], p, n, v, mat);
+        color += shade_local(local_lights[i + 4u], p, n, v, mat);
+        color += shade_local(local_lights[i + 5u], p, n, v, mat);
+        color += shade_local(local_lights[i + 6u], p, n, v, mat);
+        color += shade_local(local_lights[i + 7u], p, n, v, mat);
+    }
+    for (; i < frame.n_local; i++) {
         color += shade_local(local_lights[i], p, n, v, mat);
     }
 #endif

@@ -33,8 +33,8 @@ pub mod tonemap;
 
 pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
-pub use gpu::target::check_target_size;
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
+pub use gpu::target::check_target_size;
 pub use renderer::{FrameInfo, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
 pub use scene::{Attenuation, Camera, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
 pub use settings::RenderSettings;

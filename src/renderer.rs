@@ -36,7 +36,9 @@ use crate::gpu::timer::{PassKind, Timer};
 use crate::gpu::types::*;
 use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::{GBufferPass, GBufferTargets};
-use crate::passes::lighting::{LightingPass, LightingResources, HDR_FORMAT};
+use crate::passes::lighting::{
+    LightingPass, LightingResources, HDR_FORMAT, MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS,
+};
 use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
@@ -409,6 +411,14 @@ impl Renderer {
         self.instance_meshes.clear();
         self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
         let n_local = self.data.local_lights.len() as u32;
+        let n_dir = self.data.dir_lights.len() as u32;
+        if n_dir > MAX_DIRECTIONAL_LIGHTS || (!tiled && n_local > MAX_LIGHTS_PER_PASS) {
+            return Err(Error::Unsupported(format!(
+                "{n_dir} directional and {n_local} point/spot lights: a lighting pass shades at most \
+                 {MAX_DIRECTIONAL_LIGHTS} directional lights, and a brute-force frame at most {MAX_LIGHTS_PER_PASS} \
+                 point/spot lights (llvmpipe stops a shader's loops after 65,535 iterations; tiled frames batch)"
+            )));
+        }
         let mut info = FrameInfo {
             key: first_key,
             directional_lights: self.data.frame.n_dir,
@@ -433,7 +443,8 @@ impl Renderer {
         let max_coarse = self.max_list_entries(grid.n_coarse());
         let max_fine = self.max_list_entries(grid.n_tiles());
         for attempt in 0..MAX_ATTEMPTS {
-            let batches = self.plan.batches.min(n_local.max(1));
+            // No batch may hold more lights than one lighting pass can loop over.
+            let batches = self.plan.batches.max(n_local.div_ceil(MAX_LIGHTS_PER_PASS)).min(n_local.max(1));
             let per_batch = n_local.div_ceil(batches);
             if batches > 1 {
                 self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, later_key)? as u64;

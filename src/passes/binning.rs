@@ -2,7 +2,6 @@
 //! fine counts → scan → fine lists, in one compute pass per batch of lights.
 //! See shaders/bin_coarse.wgsl, shaders/bin_fine.wgsl and `crate::binning`.
 
-
 use super::scan::{ScanJob, ScanPass};
 use super::{
     compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_entry, storage_rw_entry, uniform_entry,

@@ -7,6 +7,16 @@ use crate::shader::LightingKey;
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const WORKGROUP: u32 = 8;
 
+/// Point/spot lights one lighting pass may shade at a pixel. llvmpipe
+/// (lavapipe, Mesa 22.3) ends an invocation's loops after 65,535 iterations in
+/// all and drops what is left, without an error; the shader shades eight
+/// lights per iteration, so 60,000 iterations for these and 4,096 for
+/// [`MAX_DIRECTIONAL_LIGHTS`] stay inside that. A tiled frame with more lights
+/// runs in batches of at most this many; a brute-force frame is refused.
+pub const MAX_LIGHTS_PER_PASS: u32 = 8 * 60_000;
+/// Directional lights a frame may hold (every pass shades all of them).
+pub const MAX_DIRECTIONAL_LIGHTS: u32 = 8 * 4096;
+
 /// What the pass reads and writes; `hdr_out` and `hdr_prev` are the two HDR
 /// images a frame of several light batches alternates between.
 pub struct LightingResources<'a> {
