@@ -51,7 +51,7 @@ impl RenderSettings {
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, why: String| Err(Error::Settings(format!("`{field}`: {why}")));
         // 2^EV is uploaded as f32; past ±100 stops it would be Inf (and 0 × Inf = NaN) or 0.
-        if !(self.exposure_ev.abs() <= MAX_EXPOSURE_EV) {
+        if self.exposure_ev.is_nan() || self.exposure_ev.abs() > MAX_EXPOSURE_EV {
             return bad("exposure_ev", format!("must be within ±{MAX_EXPOSURE_EV} stops, got {}", self.exposure_ev));
         }
         if !TILE_SIZES.contains(&self.tile_size) {
