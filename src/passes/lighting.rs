@@ -74,7 +74,15 @@ impl LightingPass {
         let layout = &self.layout;
         self.pipelines.prepare(device, "lighting pipeline", key, || {
             let module = shader_module(device, "lighting.wgsl", &key.defines())?;
-            Ok(super::compute_pipeline(device, &format!("lighting pipeline {key:?}"), layout, &module, "main"))
+            let constants = key.constants();
+            Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&format!("lighting pipeline {key:?}")),
+                layout: Some(layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+                cache: None,
+            }))
         })
     }
 
