@@ -350,7 +350,10 @@ impl Light {
                 Some(r) if r < f32::MIN_POSITIVE as f64 => Err(SceneError::invalid(
                     &object,
                     "range",
-                    format!("{r:e} is below f32's smallest normal {:e}: 1/R would be infinite in f32", f32::MIN_POSITIVE),
+                    format!(
+                        "{r:e} is below f32's smallest normal {:e}: 1/R would be infinite in f32",
+                        f32::MIN_POSITIVE
+                    ),
                 )),
                 _ => Ok(()),
             }
