@@ -497,6 +497,23 @@ fn bad_targets_are_named_errors() {
         let e = Offscreen::try_new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb).err().expect("must fail");
         assert!(e.to_string().contains(needle), "Offscreen {w}×{h}: {e}");
     }
+    // The CLI: a named error and no file, not a 1-pixel PNG or a panic inside wgpu.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("hard_cases_cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (w, h, needle) in [("0", "4", "zero side"), ("16385", "4", "max_texture_dimension_2d")] {
+        let out = dir.join(format!("{w}x{h}.png"));
+        let _ = std::fs::remove_file(&out);
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_tilelight"))
+            .args(["render", "--scene", "lab", "--width", w, "--height", h, "--out"])
+            .arg(&out)
+            .env("RUST_BACKTRACE", "0")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success() && stderr.contains(needle), "render --width {w}: {stderr}");
+        assert!(!stderr.contains("panicked"), "render --width {w} panicked: {stderr}");
+        assert!(!out.exists(), "render --width {w} wrote a file");
+    }
     // Tile bounds past the storage-binding limit: a small limit makes a legal size fail by name.
     let small = wgpu::Limits { max_storage_buffer_binding_size: 1 << 16, ..limits.clone() };
     let e = tilelight::check_target_size(&small, 1280, 720, &[8]).unwrap_err();
