@@ -94,6 +94,7 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let rect = tile_rect(t);
     let header = n_tiles + 1u;
     var pos = fine_lists[t];
+    let end = fine_lists[t + 1u];
     for (var base = p.begin; base < p.end; base += 64u) {
         let k = base + lid;
         let hit = passes(k, p.end, b, rect);
@@ -111,7 +112,10 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         workgroupBarrier();
         if (hit) {
             let at = pos + wg_flags[lid] - 1u;
-            if (at < params.fine_capacity) {
+            // Never past this tile's own range: count and fill run the same tests, but
+            // were the two compiled differently, a borderline light could otherwise
+            // spill into the next tile's list.
+            if (at < params.fine_capacity && at < end) {
                 fine_lists[header + at] = coarse_lists[k];
             }
         }

@@ -5,6 +5,7 @@
 // `sums`; each further level scans the previous level's sums in place; then
 // `add_*` passes walk back down adding each block's scanned offset. Every
 // level writes its total at index n, so output[n] is the grand total.
+// Sums saturate at 2³² − 1 (a total that large reads as an overflow on the CPU).
 // Defines: POPCOUNT — level 0 reads countOneBits(input[i]) (light masks).
 
 struct ScanParams {
@@ -26,6 +27,17 @@ const BLOCK: u32 = 1024u;
 
 var<workgroup> wg: array<u32, 256>;
 
+// a + b, saturating at 2³² − 1: a list total past u32 must read as "too large", never wrap to a small number.
+fn sat_add(a: u32, b: u32) -> u32 {
+    let s = a + b;
+    return select(s, 0xffffffffu, s < a);
+}
+
+// Blocks of this level; a 2D dispatch may launch a few more workgroups than that.
+fn n_blocks() -> u32 {
+    return (sp.n + BLOCK - 1u) / BLOCK;
+}
+
 fn load_input(i: u32) -> u32 {
     if (i >= sp.n) {
         return 0u;
@@ -44,32 +56,41 @@ fn load_sums(i: u32) -> u32 {
     return sums[sp.in_offset + i];
 }
 
-// Exclusive scan of the workgroup's 256 per-thread totals (Hillis-Steele); returns this thread's offset and leaves the block total in wg[255].
+// Exclusive scan of the workgroup's 256 per-thread totals (Hillis-Steele, inclusive, then shifted); returns this thread's offset and leaves the block total in wg[255].
 fn scan_workgroup(lid: u32, own: u32) -> u32 {
     wg[lid] = own;
     for (var stride = 1u; stride < 256u; stride = stride << 1u) {
         workgroupBarrier();
         var v = wg[lid];
         if (lid >= stride) {
-            v += wg[lid - stride];
+            v = sat_add(v, wg[lid - stride]);
         }
         workgroupBarrier();
         wg[lid] = v;
     }
     workgroupBarrier();
-    return wg[lid] - own;
+    // The exclusive sum is the previous thread's inclusive one (exact, also where a later sum saturated).
+    if (lid == 0u) {
+        return 0u;
+    }
+    return wg[lid - 1u];
 }
 
 @compute @workgroup_size(256, 1, 1)
 fn scan_input(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let block = wid.x + wid.y * nwg.x;
+    if (block >= max(n_blocks(), 1u)) {
+        return;
+    }
     let base = block * BLOCK + lid * 4u;
     let a = load_input(base);
     let b = load_input(base + 1u);
     let c = load_input(base + 2u);
     let d = load_input(base + 3u);
-    let off = scan_workgroup(lid, a + b + c + d);
-    let vals = array<u32, 4>(off, off + a, off + a + b, off + a + b + c);
+    let ab = sat_add(a, b);
+    let abc = sat_add(ab, c);
+    let off = scan_workgroup(lid, sat_add(abc, d));
+    let vals = array<u32, 4>(off, sat_add(off, a), sat_add(off, ab), sat_add(off, abc));
     for (var k = 0u; k < 4u; k++) {
         if (base + k < sp.n) {
             output[sp.out_offset + base + k] = vals[k];
@@ -87,13 +108,18 @@ fn scan_input(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
 @compute @workgroup_size(256, 1, 1)
 fn scan_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let block = wid.x + wid.y * nwg.x;
+    if (block >= max(n_blocks(), 1u)) {
+        return;
+    }
     let base = block * BLOCK + lid * 4u;
     let a = load_sums(base);
     let b = load_sums(base + 1u);
     let c = load_sums(base + 2u);
     let d = load_sums(base + 3u);
-    let off = scan_workgroup(lid, a + b + c + d);
-    let vals = array<u32, 4>(off, off + a, off + a + b, off + a + b + c);
+    let ab = sat_add(a, b);
+    let abc = sat_add(ab, c);
+    let off = scan_workgroup(lid, sat_add(abc, d));
+    let vals = array<u32, 4>(off, sat_add(off, a), sat_add(off, ab), sat_add(off, abc));
     for (var k = 0u; k < 4u; k++) {
         if (base + k < sp.n) {
             sums[sp.out_offset + base + k] = vals[k];
@@ -112,29 +138,35 @@ fn scan_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
 @compute @workgroup_size(256, 1, 1)
 fn add_output(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let block = wid.x + wid.y * nwg.x;
+    if (block >= n_blocks()) {
+        return;
+    }
     let add = sums[sp.sum_offset + block];
     for (var k = 0u; k < 4u; k++) {
         let i = block * BLOCK + lid * 4u + k;
         if (i < sp.n) {
-            output[sp.out_offset + i] += add;
+            output[sp.out_offset + i] = sat_add(output[sp.out_offset + i], add);
         }
     }
     if (block == 0u && lid == 0u) {
-        output[sp.out_offset + sp.n] = sums[sp.sum_offset + (sp.n + BLOCK - 1u) / BLOCK];
+        output[sp.out_offset + sp.n] = sums[sp.sum_offset + n_blocks()];
     }
 }
 
 @compute @workgroup_size(256, 1, 1)
 fn add_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let block = wid.x + wid.y * nwg.x;
+    if (block >= n_blocks()) {
+        return;
+    }
     let add = sums[sp.sum_offset + block];
     for (var k = 0u; k < 4u; k++) {
         let i = block * BLOCK + lid * 4u + k;
         if (i < sp.n) {
-            sums[sp.out_offset + i] += add;
+            sums[sp.out_offset + i] = sat_add(sums[sp.out_offset + i], add);
         }
     }
     if (block == 0u && lid == 0u) {
-        sums[sp.out_offset + sp.n] = sums[sp.sum_offset + (sp.n + BLOCK - 1u) / BLOCK];
+        sums[sp.out_offset + sp.n] = sums[sp.sum_offset + n_blocks()];
     }
 }

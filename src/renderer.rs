@@ -335,6 +335,8 @@ impl Renderer {
     /// Renders one frame of `scene` into the host's view. The scene is
     /// validated first; nothing is submitted if it fails.
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        // A failed frame leaves nothing to read back as if it were the last one.
+        self.last_info = None;
         self.settings.validate()?;
         // Mesh contents were validated by load_scene; the sizes are checked below.
         scene.validate_frame()?;
@@ -441,9 +443,16 @@ impl Renderer {
         info.grid = Some(grid);
         let max_coarse = self.max_list_entries(grid.n_coarse());
         let max_fine = self.max_list_entries(grid.n_tiles());
+        if max_coarse < 1024 || max_fine < 1024 {
+            return Err(Error::Settings(format!(
+                "`max_list_bytes`: a list buffer must hold the {} tile offsets of a {w}×{h} frame and 1024 entries",
+                grid.n_tiles() + 1
+            )));
+        }
         for attempt in 0..MAX_ATTEMPTS {
-            let batches = self.plan.batches.min(n_local.max(1));
-            let per_batch = n_local.div_ceil(batches);
+            let per_batch = n_local.div_ceil(self.plan.batches.clamp(1, n_local.max(1)));
+            // No empty last batch: the batch count follows from the batch size.
+            let batches = n_local.div_ceil(per_batch.max(1)).max(1);
             if batches > 1 {
                 self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, later_key)? as u64;
             }
@@ -453,6 +462,8 @@ impl Renderer {
                 n_chunks: per_batch.div_ceil(32),
                 coarse_capacity: self.plan.coarse_capacity,
                 fine_capacity: self.plan.fine_capacity,
+                coarse_limit: max_coarse as u32,
+                fine_limit: max_fine as u32,
                 batches,
             };
             self.stale |= self.tiles.ensure(&self.device, &needs);
@@ -460,8 +471,8 @@ impl Renderer {
                 self.make_bind_groups();
             }
             self.queue.write_buffer(&self.tiles.cull.buffer, 0, bytemuck::cast_slice(&self.data.cull_lights));
-            self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key, out_key, target);
-            // Read back what each batch's lists needed.
+            self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key);
+            // Read back what each batch's lists needed (saturated at u32::MAX: "more than that").
             let bytes = map_read(&self.device, &self.tiles.totals)?;
             let totals: &[u32] = bytemuck::cast_slice(&bytes);
             let (mut coarse_need, mut fine_need) = (0u64, 0u64);
@@ -479,6 +490,8 @@ impl Renderer {
             let coarse_ok = coarse_need <= self.tiles.coarse_capacity as u64;
             let fine_ok = fine_need <= self.tiles.fine_capacity as u64;
             if coarse_ok && fine_ok {
+                // Only a frame whose lists were whole reaches the host's view.
+                self.submit_output(out_key, target);
                 return Ok(info);
             }
             self.stats.list_overflows += 1;
@@ -488,13 +501,31 @@ impl Renderer {
                 // Lists grow about linearly with the lights per batch; 10 % spare for uneven batches.
                 self.plan.batches = ((batches as f64 * ratio * 1.1).ceil() as u32).max(batches + 1);
             }
-            let grow = |need: u64, max: u64, cap: u32| (need + need / 4 + 1024).min(max).max(cap as u64) as u32;
+            let grow = |need: u64, max: u64, cap: u32| (need + need / 4 + 1024).max(cap as u64).min(max) as u32;
             self.plan.coarse_capacity = grow(coarse_need, max_coarse, self.plan.coarse_capacity);
             if coarse_ok {
                 self.plan.fine_capacity = grow(fine_need, max_fine, self.plan.fine_capacity);
             }
         }
         Err(Error::Unsupported(format!("the light lists still overflowed after {MAX_ATTEMPTS} attempts")))
+    }
+
+    /// The output pass (and the frame's timestamps) into the host's view, from the image the frame ended in.
+    fn submit_output(&mut self, out_key: OutputKey, target: &RenderTarget) {
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight output") });
+        let mut timer = self.timer.as_mut();
+        self.output_pass.record(
+            &mut encoder,
+            out_key,
+            self.last_hdr,
+            target.view,
+            timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output)),
+        );
+        if let Some(t) = timer {
+            t.resolve(&mut encoder);
+        }
+        self.queue.submit([encoder.finish()]);
     }
 
     fn submit_brute(&mut self, key: LightingKey, out_key: OutputKey, target: &RenderTarget) {
@@ -544,8 +575,6 @@ impl Renderer {
         first_key: LightingKey,
         later_key: LightingKey,
         bin_key: BinningKey,
-        out_key: OutputKey,
-        target: &RenderTarget,
     ) {
         let t = self.targets.as_ref().expect("sized");
         let geometry = self.geometry.as_ref().expect("loaded");
@@ -619,19 +648,7 @@ impl Renderer {
                 slot + 4,
                 4,
             );
-            if b + 1 == batches {
-                self.output_pass.record(
-                    &mut encoder,
-                    out_key,
-                    out,
-                    target.view,
-                    timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output)),
-                );
-                if let Some(t) = timer.as_deref_mut() {
-                    t.resolve(&mut encoder);
-                }
-                self.last_hdr = out;
-            }
+            self.last_hdr = out;
             self.queue.submit([encoder.finish()]);
         }
     }
@@ -654,7 +671,7 @@ impl Renderer {
     /// The culling records and binning constants of the last tiled frame's
     /// single batch (what the CPU mirror needs to repeat the binning).
     pub fn last_binning_inputs(&self) -> Option<(TileGrid, GpuBinParams, &[GpuCullLight])> {
-        let info = self.last_info?;
+        let info = self.last_info.filter(|i| i.batches == 1)?;
         let grid = info.grid?;
         let proj = self.data.frame.proj;
         let params = GpuBinParams {

@@ -176,14 +176,9 @@ fn stress_without_cutoff_equals_brute_force() {
     assert!(run_render(&t).contains("tiled lighting"));
     assert!(run_render(&b).contains("brute lighting"));
     let (a, b) = (exr(&tiled), exr(&brute));
-    let mut worst = 0.0f64;
-    for (p, q) in a.pixels().zip(b.pixels()) {
-        for c in 0..3 {
-            worst = worst.max((p[c] - q[c]).abs() as f64 / (q[c].abs() as f64).max(1e-6));
-        }
-    }
-    println!("stress 2048 at {size}, ε = 0: tiled vs brute force, max relative difference {worst:.2e}");
-    assert!(worst <= 1e-5);
+    let differing = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    println!("stress 2048 at {size}, ε = 0: tiled vs brute force, {differing} pixels differ");
+    assert_eq!(differing, 0, "the tiled image must be the brute-force image, bit for bit");
 }
 
 /// The dumps of a tiled stress frame and of a 100,000-light sphere frame hold
@@ -218,24 +213,26 @@ fn tiled_dumps_hold_the_exact_sets() {
         assert_eq!(img.width(), 320);
         assert!(img.height() > 180, "the heatmap has its colour bar below the image");
     }
-    // A dump that lost a light fails the check.
-    let lights = dir.join("stress/tile_lights.bin");
-    let mut bytes = std::fs::read(&lights).unwrap();
-    let offsets = std::fs::read(dir.join("stress/tile_offsets.bin")).unwrap();
-    let n = offsets.len() / 4;
-    // Drop the first entry of the list, shifting every offset after it.
-    bytes.drain(0..4);
-    let shifted: Vec<u8> = offsets
-        .chunks(4)
-        .enumerate()
-        .flat_map(|(i, c)| {
-            let v = u32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-            (if i == 0 || v == 0 { v } else { v - 1 }).to_le_bytes()
-        })
-        .collect();
-    assert_eq!(shifted.len() / 4, n);
-    std::fs::write(&lights, bytes).unwrap();
-    std::fs::write(dir.join("stress/tile_offsets.bin"), shifted).unwrap();
+    // A dump that lost a list fails the check: empty the longest one (its tile surely has exact entries).
+    let read = |name: &str| -> Vec<u32> {
+        std::fs::read(dir.join("stress").join(name))
+            .unwrap()
+            .chunks(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect()
+    };
+    let (offsets, lights) = (read("tile_offsets.bin"), read("tile_lights.bin"));
+    let t = (0..offsets.len() - 1).max_by_key(|t| offsets[t + 1] - offsets[*t]).unwrap();
+    let (a, b) = (offsets[t] as usize, offsets[t + 1] as usize);
+    let kept: Vec<u32> = lights[..a].iter().chain(&lights[b..]).copied().collect();
+    let shifted: Vec<u32> =
+        offsets.iter().enumerate().map(|(i, &o)| if i > t { o - (b - a) as u32 } else { o }).collect();
+    let write = |name: &str, v: &[u32]| {
+        std::fs::write(dir.join("stress").join(name), v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>())
+            .unwrap()
+    };
+    write("tile_lights.bin", &kept);
+    write("tile_offsets.bin", &shifted);
     let broken = tilelight::binning::check_dump(&dir.join("stress")).unwrap();
-    assert!(!broken.missing.is_empty(), "the check must notice a dropped light");
+    assert!(broken.missing.iter().any(|(tile, _)| *tile == t), "the check must notice tile {t}'s missing lights");
 }

@@ -195,17 +195,20 @@ fn perspective_extent(ca: f32, cw: f32, r: f32, near: f32) -> vec2<f32> {
     var lo = BIG_RADIUS;
     var hi = -BIG_RADIUS;
     let t = sqrt(d2 - r * r);
+    let dn = near - cw;
+    // Without a chord the whole disc is in front: both tangent points count even where
+    // rounding (pw cancels when |ca| ≫ near) puts one just behind the near plane.
+    let no_chord = dn * dn >= r * r;
     for (var s = -1.0; s <= 1.0; s += 2.0) {
         // Tangent point of the line from the eye: (t/d²)·(t·ca − s·r·cw, t·cw + s·r·ca).
         let pa = t * (t * ca - s * r * cw) / d2;
         let pw = t * (t * cw + s * r * ca) / d2;
-        if (pw >= near) {
+        if (pw > 0.0 && (pw >= near || no_chord)) {
             lo = min(lo, pa / pw);
             hi = max(hi, pa / pw);
         }
     }
-    let dn = near - cw;
-    if (dn * dn < r * r) {
+    if (!no_chord) {
         // Where the circle crosses the near plane.
         let h = sqrt(r * r - dn * dn);
         lo = min(lo, (ca - h) / near);

@@ -176,7 +176,10 @@ pub fn check_dump(dir: &Path) -> Result<DumpCheck> {
             Value::Null => f64::INFINITY,
             r => num(r, &json_path, "radius")?,
         };
-        let att = l["attenuation"].as_array().ok_or_else(|| dump_err(&json_path, "light `attenuation` missing"))?;
+        let att = l["attenuation"]
+            .as_array()
+            .filter(|a| a.len() == 3)
+            .ok_or_else(|| dump_err(&json_path, format!("light {k}: `attenuation` is not [c0, c1, c2]")))?;
         let c = [num(&att[0], &json_path, "c0")?, num(&att[1], &json_path, "c1")?, num(&att[2], &json_path, "c2")?];
         let spot = if kind == "spot" {
             let ambient = vec3(&l["ambient"], &json_path, "ambient")?.max_element();
@@ -202,8 +205,15 @@ pub fn check_dump(dir: &Path) -> Result<DumpCheck> {
     let exact = exact_tile_sets(&grid, &positions, &lights);
     let offsets = read_u32s(&dir.join("tile_offsets.bin"))?;
     let entries = read_u32s(&dir.join("tile_lights.bin"))?;
-    if offsets.len() != grid.n_tiles() + 1 || *offsets.last().unwrap_or(&0) as usize != entries.len() {
-        return Err(dump_err(dir, "tile_offsets.bin does not fit the grid or tile_lights.bin"));
+    if offsets.len() != grid.n_tiles() + 1
+        || offsets[0] != 0
+        || offsets.windows(2).any(|w| w[0] > w[1])
+        || *offsets.last().unwrap_or(&0) as usize != entries.len()
+    {
+        return Err(dump_err(
+            dir,
+            "tile_offsets.bin is not an ascending prefix of tile_lights.bin with one offset per tile plus the total",
+        ));
     }
     let lists = TileLists { grid, offsets, entries, covered: vec![0; grid.n_tiles()] };
     let mut check = DumpCheck {

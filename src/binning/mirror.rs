@@ -86,16 +86,17 @@ fn perspective_extent(ca: f32, cw: f32, r: f32, near: f32) -> [f32; 2] {
     }
     let (mut lo, mut hi) = (BIG_RADIUS, -BIG_RADIUS);
     let t = (d2 - r * r).sqrt();
+    let dn = near - cw;
+    let no_chord = dn * dn >= r * r;
     for s in [-1.0f32, 1.0] {
         let pa = t * (t * ca - s * r * cw) / d2;
         let pw = t * (t * cw + s * r * ca) / d2;
-        if pw >= near {
+        if pw > 0.0 && (pw >= near || no_chord) {
             lo = lo.min(pa / pw);
             hi = hi.max(pa / pw);
         }
     }
-    let dn = near - cw;
-    if dn * dn < r * r {
+    if !no_chord {
         let h = (r * r - dn * dn).sqrt();
         lo = lo.min((ca - h) / near);
         hi = hi.max((ca + h) / near);

@@ -86,8 +86,17 @@ fn gpu_radius(r: f64, c: DVec3) -> f32 {
 pub fn cull_light(light: &ViewLight, radii: LightRadii) -> GpuCullLight {
     let spot = light.kind == ViewLightKind::Spot;
     let axis = -light.to_light;
-    let (cos_outer, sin_outer) =
-        if spot { (light.cos_outer, (1.0 - light.cos_outer * light.cos_outer).max(0.0).sqrt()) } else { (0.0, 0.0) };
+    // The cone is widened before rounding by more than the shading's f32 error in
+    // cos θ (a few ulp: 8·2⁻²⁴ in cos, so 8·2⁻²⁴/sin φ in angle, and about
+    // √(16·2⁻²⁴) ≈ 1e-3 near φ = 0), so binning never cuts a pixel the shader lights.
+    let (cos_outer, sin_outer) = if spot {
+        let phi = light.cos_outer.clamp(-1.0, 1.0).acos();
+        let margin = (8.0 * 2f64.powi(-24) / phi.sin().max(1e-12)).clamp(1e-5, 1e-3);
+        let widened = (phi + margin).min(std::f64::consts::FRAC_PI_2);
+        (widened.cos(), widened.sin())
+    } else {
+        (0.0, 0.0)
+    };
     GpuCullLight {
         center: light.position.as_vec3().to_array(),
         radius: gpu_radius(radii.radius, light.position),

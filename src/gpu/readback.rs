@@ -1,5 +1,5 @@
-//! Copies a texture back to the CPU (blocking): for tests, dumps and PNGs,
-//! never for the frame loop.
+//! Copies textures and buffers back to the CPU (blocking): for tests, dumps
+//! and PNGs; the frame loop only maps the few bytes of binning totals.
 
 use crate::error::{Error, Result};
 

@@ -38,6 +38,10 @@ pub struct TileNeeds {
     pub n_chunks: u32,
     pub coarse_capacity: u32,
     pub fine_capacity: u32,
+    /// The most entries a list may hold (the binding limit or `max_list_bytes`):
+    /// a buffer that grew past it by doubling is not used beyond it.
+    pub coarse_limit: u32,
+    pub fine_limit: u32,
     pub batches: u32,
 }
 
@@ -98,8 +102,9 @@ impl TileBuffers {
         changed |= self.coarse_lists.reserve(device, coarse_bytes);
         changed |= self.fine_lists.reserve(device, fine_bytes);
         // What the buffers hold after growth (doubling may give more room than asked).
-        self.coarse_capacity = (self.coarse_lists.size() / 4 - g.n_coarse() as u64 - 1).min(u32::MAX as u64) as u32;
-        self.fine_capacity = (self.fine_lists.size() / 4 - g.n_tiles() as u64 - 1).min(u32::MAX as u64) as u32;
+        self.coarse_capacity =
+            (self.coarse_lists.size() / 4 - g.n_coarse() as u64 - 1).min(needs.coarse_limit as u64) as u32;
+        self.fine_capacity = (self.fine_lists.size() / 4 - g.n_tiles() as u64 - 1).min(needs.fine_limit as u64) as u32;
         if needs.batches > self.max_batches {
             self.max_batches = needs.batches.next_power_of_two();
             self.totals = totals_buffer(device, self.max_batches);
