@@ -36,7 +36,9 @@ use crate::gpu::timer::{PassKind, Timer};
 use crate::gpu::types::*;
 use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::{GBufferPass, GBufferTargets};
-use crate::passes::lighting::{LightingPass, LightingResources, HDR_FORMAT};
+use crate::passes::lighting::{
+    LightingPass, LightingResources, HDR_FORMAT, MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS,
+};
 use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
@@ -155,10 +157,10 @@ pub struct Renderer {
 ///
 /// `cpu` runs from the call's start (validation included) to the submit of
 /// the frame's last command buffer, less the time spent blocked on the GPU
-/// before it (a frame redone after a list overflow waits for the failed
-/// attempt's totals). `wait` is the blocking readback of the list totals that
-/// a tiled frame does after its last submit to detect an overflow: GPU time
-/// as seen from the CPU, not CPU work.
+/// before it. `wait` is that blocked time: a tiled frame reads back its list
+/// totals (a few bytes) before it submits the output pass, to redo a frame
+/// whose lists overflowed rather than show it, so it waits for its binning
+/// and lighting there — GPU time as seen from the CPU, not CPU work.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameTiming {
     pub cpu: Duration,
@@ -258,16 +260,8 @@ impl Renderer {
     }
 
     fn check_target(&self, target: &RenderTarget) -> Result<()> {
-        let max = self.device.limits().max_texture_dimension_2d;
-        if target.width == 0 || target.height == 0 {
-            return Err(Error::Target(format!("size {}×{} has a zero side", target.width, target.height)));
-        }
-        if target.width > max || target.height > max {
-            return Err(Error::Target(format!(
-                "size {}×{} exceeds the device's max_texture_dimension_2d {max}",
-                target.width, target.height
-            )));
-        }
+        let limits = self.device.limits();
+        crate::gpu::target::check_target_size(&limits, target.width, target.height, &[self.settings.tile_size])?;
         let tex = target.view.texture();
         if (tex.width(), tex.height()) != (target.width, target.height) {
             return Err(Error::Target(format!(
@@ -367,6 +361,8 @@ impl Renderer {
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
         self.frame_start = Instant::now();
         self.waited = Duration::ZERO;
+        // A failed frame leaves nothing to read back as if it were the last one.
+        self.last_info = None;
         self.settings.validate()?;
         // Mesh contents were validated by load_scene; the sizes are checked below.
         scene.validate_frame()?;
@@ -497,6 +493,14 @@ impl Renderer {
         self.light_window = window;
         self.instance_meshes.clear();
         self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
+        let n_dir = self.data.dir_lights.len() as u32;
+        if n_dir > MAX_DIRECTIONAL_LIGHTS || (!tiled && n_local > MAX_LIGHTS_PER_PASS) {
+            return Err(Error::Unsupported(format!(
+                "{n_dir} directional and {n_local} point/spot lights: a lighting pass shades at most \
+                 {MAX_DIRECTIONAL_LIGHTS} directional lights, and a brute-force frame at most {MAX_LIGHTS_PER_PASS} \
+                 point/spot lights (llvmpipe stops a shader's loops after 65,535 iterations; tiled frames batch)"
+            )));
+        }
         let mut info = FrameInfo {
             key: first_key,
             directional_lights: self.data.frame.n_dir,
@@ -521,15 +525,24 @@ impl Renderer {
         info.grid = Some(grid);
         let max_coarse = self.max_list_entries(grid.n_coarse());
         let max_fine = self.max_list_entries(grid.n_tiles());
+        if max_coarse < 1024 || max_fine < 1024 {
+            return Err(Error::Settings(format!(
+                "`max_list_bytes`: a list buffer must hold the {} tile offsets of a {w}×{h} frame and 1024 entries",
+                grid.n_tiles() + 1
+            )));
+        }
         for attempt in 0..MAX_ATTEMPTS {
-            let min_batches = window.map_or(1, |w| n_local.div_ceil(w));
-            let mut batches = self.plan.batches.max(min_batches).min(n_local.max(1));
-            let mut per_batch = n_local.div_ceil(batches);
+            // No batch may hold more lights than one lighting pass can loop over, nor
+            // (past the storage-binding limit) more than one window of the light buffers.
+            let min_batches = n_local.div_ceil(MAX_LIGHTS_PER_PASS).max(window.map_or(1, |w| n_local.div_ceil(w)));
+            let wanted = self.plan.batches.max(min_batches);
+            let mut per_batch = n_local.div_ceil(wanted.clamp(1, n_local.max(1)));
             if let Some(w) = window {
                 // Window offsets must stay aligned: whole steps of lights per batch.
                 per_batch = per_batch.next_multiple_of(self.light_step()).min(w);
-                batches = n_local.div_ceil(per_batch);
             }
+            // No empty last batch: the batch count follows from the batch size.
+            let batches = n_local.div_ceil(per_batch.max(1)).max(1);
             if batches > 1 {
                 self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, later_key)? as u64;
             }
@@ -539,6 +552,8 @@ impl Renderer {
                 n_chunks: per_batch.div_ceil(32),
                 coarse_capacity: self.plan.coarse_capacity,
                 fine_capacity: self.plan.fine_capacity,
+                coarse_limit: max_coarse as u32,
+                fine_limit: max_fine as u32,
                 batches,
             };
             self.stale |= self.tiles.ensure(&self.device, &needs);
@@ -546,14 +561,11 @@ impl Renderer {
                 self.make_bind_groups();
             }
             self.queue.write_buffer(&self.tiles.cull.buffer, 0, bytemuck::cast_slice(&self.data.cull_lights));
-            self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key, out_key, target);
-            self.mark_submitted();
-            // Read back what each batch's lists needed.
+            self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key);
+            // Read back what each batch's lists needed (saturated at u32::MAX: "more than that").
             let blocked = Instant::now();
             let bytes = map_read(&self.device, &self.tiles.totals)?;
-            let wait = blocked.elapsed();
-            self.waited += wait;
-            self.last_timing.wait = wait;
+            self.waited += blocked.elapsed();
             let totals: &[u32] = bytemuck::cast_slice(&bytes);
             let (mut coarse_need, mut fine_need) = (0u64, 0u64);
             info.list_entries = 0;
@@ -570,6 +582,9 @@ impl Renderer {
             let coarse_ok = coarse_need <= self.tiles.coarse_capacity as u64;
             let fine_ok = fine_need <= self.tiles.fine_capacity as u64;
             if coarse_ok && fine_ok {
+                // Only a frame whose lists were whole reaches the host's view.
+                self.submit_output(out_key, target);
+                self.mark_submitted();
                 return Ok(info);
             }
             self.stats.list_overflows += 1;
@@ -579,13 +594,31 @@ impl Renderer {
                 // Lists grow about linearly with the lights per batch; 10 % spare for uneven batches.
                 self.plan.batches = ((batches as f64 * ratio * 1.1).ceil() as u32).max(batches + 1);
             }
-            let grow = |need: u64, max: u64, cap: u32| (need + need / 4 + 1024).min(max).max(cap as u64) as u32;
+            let grow = |need: u64, max: u64, cap: u32| (need + need / 4 + 1024).max(cap as u64).min(max) as u32;
             self.plan.coarse_capacity = grow(coarse_need, max_coarse, self.plan.coarse_capacity);
             if coarse_ok {
                 self.plan.fine_capacity = grow(fine_need, max_fine, self.plan.fine_capacity);
             }
         }
         Err(Error::Unsupported(format!("the light lists still overflowed after {MAX_ATTEMPTS} attempts")))
+    }
+
+    /// The output pass (and the frame's timestamps) into the host's view, from the image the frame ended in.
+    fn submit_output(&mut self, out_key: OutputKey, target: &RenderTarget) {
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight output") });
+        let mut timer = self.timer.as_mut();
+        self.output_pass.record(
+            &mut encoder,
+            out_key,
+            self.last_hdr,
+            target.view,
+            timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output)),
+        );
+        if let Some(t) = timer {
+            t.resolve(&mut encoder);
+        }
+        self.queue.submit([encoder.finish()]);
     }
 
     fn submit_brute(&mut self, key: LightingKey, out_key: OutputKey, target: &RenderTarget) {
@@ -636,8 +669,6 @@ impl Renderer {
         first_key: LightingKey,
         later_key: LightingKey,
         bin_key: BinningKey,
-        out_key: OutputKey,
-        target: &RenderTarget,
     ) {
         let t = self.targets.as_ref().expect("sized");
         let geometry = self.geometry.as_ref().expect("loaded");
@@ -715,19 +746,7 @@ impl Renderer {
                 slot + 4,
                 4,
             );
-            if b + 1 == batches {
-                self.output_pass.record(
-                    &mut encoder,
-                    out_key,
-                    out,
-                    target.view,
-                    timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output)),
-                );
-                if let Some(t) = timer.as_deref_mut() {
-                    t.resolve(&mut encoder);
-                }
-                self.last_hdr = out;
-            }
+            self.last_hdr = out;
             self.queue.submit([encoder.finish()]);
         }
     }
@@ -750,7 +769,7 @@ impl Renderer {
     /// The culling records and binning constants of the last tiled frame's
     /// single batch (what the CPU mirror needs to repeat the binning).
     pub fn last_binning_inputs(&self) -> Option<(TileGrid, GpuBinParams, &[GpuCullLight])> {
-        let info = self.last_info?;
+        let info = self.last_info.filter(|i| i.batches == 1)?;
         let grid = info.grid?;
         let proj = self.data.frame.proj;
         let params = GpuBinParams {
