@@ -149,22 +149,43 @@ pub struct Renderer {
     light_window: Option<u32>,
     /// CPU timing of the frame in progress and of the last one.
     frame_start: Instant,
+    frame_start_cpu: Option<Duration>,
     waited: Duration,
     last_timing: FrameTiming,
 }
 
-/// Where the CPU time of the last [`Renderer::render`] went.
+/// Where the time of the last [`Renderer::render`] went, up to the submit of
+/// its last command buffer.
 ///
-/// `cpu` runs from the call's start (validation included) to the submit of
-/// the frame's last command buffer, less the time spent blocked on the GPU
-/// before it. `wait` is that blocked time: a tiled frame reads back its list
-/// totals (a few bytes) before it submits the output pass, to redo a frame
-/// whose lists overflowed rather than show it, so it waits for its binning
-/// and lighting there — GPU time as seen from the CPU, not CPU work.
+/// `cpu` is the CPU time the calling thread consumed from the call's start
+/// (validation included) to that submit: the thread's own clock on Unix
+/// (`CLOCK_THREAD_CPUTIME_ID`), so time the thread sleeps — in the blocking
+/// readback, or inside a `queue.submit` the driver holds back until earlier
+/// work is done — is not in it; elsewhere, the wall time less `wait`.
+/// `wait` is the blocking readback of the list totals: a tiled frame reads
+/// them back (a few bytes) before it submits the output pass, to redo a frame
+/// whose lists overflowed rather than show it. `to_submit` is the wall time
+/// from the call's start to the last submit, all of it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameTiming {
     pub cpu: Duration,
     pub wait: Duration,
+    pub to_submit: Duration,
+}
+
+/// The calling thread's CPU clock, where the platform has one.
+fn thread_cpu_time() -> Option<Duration> {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: clock_gettime writes one timespec through a valid pointer.
+        let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0;
+        ok.then(|| Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
 }
 
 /// First capacities: a frame that needs more overflows once and is redone.
@@ -219,6 +240,7 @@ impl Renderer {
             last_info: None,
             light_window: None,
             frame_start: Instant::now(),
+            frame_start_cpu: None,
             waited: Duration::ZERO,
             last_timing: FrameTiming::default(),
             // The G-buffer, tile bounds (2) and scan (5) pipelines are made up front.
@@ -360,6 +382,7 @@ impl Renderer {
     /// validated first; nothing is submitted if it fails.
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
         self.frame_start = Instant::now();
+        self.frame_start_cpu = thread_cpu_time();
         self.waited = Duration::ZERO;
         // A failed frame leaves nothing to read back as if it were the last one.
         self.last_info = None;
@@ -413,15 +436,19 @@ impl Renderer {
         (1..=align).find(|&k| fits(k)).unwrap_or(align)
     }
 
-    /// CPU time of the last frame up to its last submit, and the wait after it (see [`FrameTiming`]).
+    /// CPU time of the last frame up to its last submit, and the waits (see [`FrameTiming`]).
     pub fn last_timing(&self) -> FrameTiming {
         self.last_timing
     }
 
-    /// Marks the frame's last submit: what came before it, less the waits, is CPU time.
+    /// Marks the frame's last submit (see [`FrameTiming`]).
     fn mark_submitted(&mut self) {
-        self.last_timing =
-            FrameTiming { cpu: self.frame_start.elapsed().saturating_sub(self.waited), wait: Duration::ZERO };
+        let to_submit = self.frame_start.elapsed();
+        let cpu = match (self.frame_start_cpu, thread_cpu_time()) {
+            (Some(a), Some(b)) => b.saturating_sub(a),
+            _ => to_submit.saturating_sub(self.waited),
+        };
+        self.last_timing = FrameTiming { cpu, wait: self.waited, to_submit };
     }
 
     /// The largest list (in entries, after its header) a storage binding can hold.

@@ -3,8 +3,8 @@
 //! density, and lights still against lights moving every frame, on the
 //! `stress` or `sphere` scene; reports per case the median over K frames
 //! (after warm-up) of each pass's GPU time (timestamp queries), of the CPU
-//! time of the frame (from `Renderer::render`'s start to its last submit,
-//! less any blocking wait before it: [`crate::FrameTiming`]) and of the wall
+//! time of the frame (the calling thread's CPU clock from `Renderer::render`'s
+//! start to its last submit: [`crate::FrameTiming`]) and of the wall
 //! time of the whole frame (from the scene change to finished GPU work).
 //! After the timed frames it reads the last frame's lists back for the list
 //! statistics: entries per tile, entries visited per lit pixel, and the
@@ -129,8 +129,10 @@ pub fn estimate_frame_s(case: &Case, px: f64) -> f64 {
 /// Brute force's cost per light·pixel before a run has measured its own.
 const BRUTE_NS_PER_PAIR: f64 = 28.0;
 
-/// A case whose frames are this slow (estimated, seconds) runs one timed
-/// frame and no warm-up: pipeline compilation is lost in it.
+/// A case whose frames are this slow (estimated, seconds) runs fewer frames:
+/// brute force one timed frame and no warm-up (it compiles one pipeline and is
+/// never redone, which a frame of many seconds hides); tiled one warm-up frame
+/// (its first frame grows the lists and is redone) and three timed ones.
 const SLOW_FRAME_S: f64 = 5.0;
 
 fn brute_skip(case: &Case, opts: &BenchOptions, ns_per_pair: f64) -> Option<String> {
@@ -150,18 +152,18 @@ pub fn estimate_run_s(opts: &BenchOptions) -> f64 {
         .filter(|c| brute_skip(c, opts, BRUTE_NS_PER_PAIR).is_none())
         .map(|c| {
             let f = estimate_frame_s(c, px);
-            let (frames, warmup) = frames_for(opts, f);
+            let (frames, warmup) = frames_for(opts, c, f);
             (frames + warmup) as f64 * f + c.lights as f64 * 2e-6
         })
         .sum()
 }
 
 /// Timed and warm-up frames of a case whose frame takes about `frame_s`.
-fn frames_for(opts: &BenchOptions, frame_s: f64) -> (usize, usize) {
-    if frame_s > SLOW_FRAME_S {
-        (1, 0)
-    } else {
-        (opts.frames, opts.warmup)
+fn frames_for(opts: &BenchOptions, case: &Case, frame_s: f64) -> (usize, usize) {
+    match case.lighting {
+        _ if frame_s <= SLOW_FRAME_S => (opts.frames, opts.warmup),
+        LightingMode::BruteForce => (1, 0),
+        LightingMode::Tiled => (opts.frames.min(3), opts.warmup.min(1)),
     }
 }
 
@@ -232,15 +234,15 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             LightingMode::BruteForce => px * case.lights as f64 * ns_per_pair * 1e-9,
             LightingMode::Tiled => estimate_frame_s(case, px),
         };
-        let (frames, warmup) = frames_for(opts, est);
+        let (frames, warmup) = frames_for(opts, case, est);
         row.frames = frames;
         if frames + warmup < opts.frames + opts.warmup {
             bar.inc((opts.frames + opts.warmup - frames - warmup) as u64);
         }
         renderer.settings.lighting = case.lighting;
         renderer.settings.tile_size = case.tile;
-        let (mut passes, mut cpu, mut wall, mut wait) =
-            (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
+        let (mut passes, mut cpu, mut wall, mut wait, mut submit) =
+            (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut info = None;
         for k in 0..warmup + frames {
             let t0 = Instant::now();
@@ -257,6 +259,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             let timing = renderer.last_timing();
             cpu.push(timing.cpu.as_secs_f64() * 1e3);
             wait.push(timing.wait.as_secs_f64() * 1e3);
+            submit.push(timing.to_submit.as_secs_f64() * 1e3);
             wall.push(w.as_secs_f64() * 1e3);
             for (v, ms) in passes.iter_mut().zip([
                 times.gbuffer_ms,
@@ -276,6 +279,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
         row.cpu_ms = report::median(&mut cpu);
         row.wall_ms = report::median(&mut wall);
         row.wait_ms = report::median(&mut wait);
+        row.submit_ms = report::median(&mut submit);
         row.list_entries = info.list_entries;
         row.batches = info.batches;
         if info.lighting == LightingMode::BruteForce {

@@ -29,8 +29,10 @@ pub struct Row {
     pub cpu_ms: f64,
     /// From the scene change to finished GPU work (median).
     pub wall_ms: f64,
-    /// The overflow readback's wait after the last submit (median).
+    /// The blocking readback of the list totals before the output submit (median).
     pub wait_ms: f64,
+    /// Wall time from `render`'s start to its last submit, waits and held-back submits included (median).
+    pub submit_ms: f64,
     pub list_entries: u64,
     pub batches: u32,
     /// Lights per tile over tiles with geometry (the last frame's lists).
@@ -78,6 +80,7 @@ impl Row {
             "cpu_ms": self.cpu_ms,
             "wall_ms": self.wall_ms,
             "wait_ms": self.wait_ms,
+            "submit_ms": self.submit_ms,
             "passes": passes,
             "list_entries": self.list_entries,
             "batches": self.batches,
@@ -111,7 +114,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s =
-        String::from("scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,wall_ms,wait_ms");
+        String::from("scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,wall_ms,wait_ms,submit_ms");
     for p in PASSES {
         let _ = write!(s, ",{p}_ms");
     }
@@ -122,7 +125,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
@@ -135,7 +138,8 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.gpu_ms(),
             r.cpu_ms,
             r.wall_ms,
-            r.wait_ms
+            r.wait_ms,
+            r.submit_ms
         );
         for ms in r.passes {
             let _ = write!(s, ",{ms:.4}");
