@@ -113,8 +113,9 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
-    let mut s =
-        String::from("scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,wall_ms,wait_ms,submit_ms");
+    let mut s = String::from(
+        "scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,wall_ms,wait_ms,submit_ms",
+    );
     for p in PASSES {
         let _ = write!(s, ",{p}_ms");
     }
