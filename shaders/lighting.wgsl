@@ -7,10 +7,16 @@
 // Defines: HAS_DIRECTIONAL, HAS_LOCAL, HAS_SPOT, PHONG (see src/shader.rs);
 // TILED — loop over tile_lists (bin_fine.wgsl's [offsets | entries]) instead
 // of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
-// (the previous batch's image, ambient and directional lights already in it).
+// (the previous batch's image, ambient and directional lights already in it);
+// TEXTURED — the pixel's colour c (position.w, packed sRGB) scales K_a, K_d and
+// the tinted part of K_s; EMISSIVE — the first batch adds the emission the
+// G-buffer's emissive pass wrote, after its lights.
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
+#if TEXTURED
+#include "shared/srgb.wgsl"
+#endif
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> materials: array<Material>;
@@ -21,6 +27,21 @@
 @group(0) @binding(6) var hdr_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(8) var hdr_prev: texture_2d<f32>;
+#if EMISSIVE
+@group(0) @binding(9) var gb_emissive: texture_2d<f32>;
+#endif
+
+#if TEXTURED
+// The material at a pixel of colour c: K_a·c, K_d·c, K_s + tint·(c − 1).
+fn colored(m: Material, packed: u32) -> Material {
+    let c = srgb_to_linear(unpack4x8unorm(packed).rgb);
+    var out = m;
+    out.ka = m.ka * c;
+    out.kd = m.kd * c;
+    out.ks = m.ks + m.ks_tint * (c - 1.0);
+    return out;
+}
+#endif
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -33,9 +54,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         textureStore(hdr_out, px, vec4<f32>(frame.background, 1.0));
         return;
     }
+#if TEXTURED
+    let pos = textureLoad(gb_position, px, 0);
+    let p = bitcast<vec3<f32>>(pos.xyz);
+    let mat = colored(materials[nm.w], pos.w);
+#else
     let p = bitcast<vec3<f32>>(textureLoad(gb_position, px, 0).xyz);
-    let n = bitcast<vec3<f32>>(nm.xyz);
     let mat = materials[nm.w];
+#endif
+    let n = bitcast<vec3<f32>>(nm.xyz);
     let v = view_vector(p, frame.ortho != 0u);
 
 #if ACCUMULATE
@@ -62,6 +89,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var i = 0u; i < frame.n_local; i++) {
         color += shade_local(local_lights[i], p, n, v, mat);
     }
+#endif
+#endif
+#if EMISSIVE
+#if !ACCUMULATE
+    color += textureLoad(gb_emissive, px, 0).xyz;
 #endif
 #endif
     textureStore(hdr_out, px, vec4<f32>(color, 1.0));

@@ -44,6 +44,7 @@ pub fn plane() -> Mesh {
         positions: vec![[-0.5, 0.0, -0.5], [-0.5, 0.0, 0.5], [0.5, 0.0, 0.5], [0.5, 0.0, -0.5]],
         normals: Some(vec![[0.0, 1.0, 0.0]; 4]),
         indices: vec![0, 1, 2, 0, 2, 3],
+        ..Default::default()
     }
 }
 
@@ -183,6 +184,7 @@ pub fn lab() -> Scene {
         materials,
         instances,
         lights,
+        images: Vec::new(),
         ambient: rgb(0.02, 0.02, 0.025),
         background: rgb(0.02, 0.02, 0.03),
         camera: Camera {
@@ -278,6 +280,7 @@ pub fn stress(p: StressParams) -> Scene {
         materials,
         instances,
         lights,
+        images: Vec::new(),
         ambient: rgb(0.02, 0.02, 0.02),
         background: rgb(0.01, 0.01, 0.015),
         camera: Camera {
@@ -356,6 +359,7 @@ pub fn sphere_lights(p: SphereParams) -> Scene {
         materials,
         instances,
         lights,
+        images: Vec::new(),
         ambient: rgb(0.02, 0.02, 0.02),
         background: rgb(0.0, 0.0, 0.0),
         camera: Camera {

@@ -54,6 +54,9 @@ pub enum Error {
     /// A glTF file could not be read or converted; names the file and the object in it.
     #[error("{file}: {message}")]
     Gltf { file: String, message: String },
+    /// An image cannot be uploaded (larger than the device allows); names the image.
+    #[error("texture: {0}")]
+    Texture(String),
     /// `render` was called before `load_scene`, or with other meshes than were loaded.
     #[error("scene geometry is not loaded: {0}")]
     GeometryNotLoaded(String),

@@ -115,7 +115,12 @@ pub fn dump_json(
         .iter()
         .enumerate()
         .map(|(i, m)| {
-            json!({"index": i, "name": m.name, "ka": v3(m.ka()), "kd": v3(m.diffuse), "ks": v3(m.specular), "shininess": m.shininess})
+            let tex = |t: &Option<crate::scene::TextureRef>| {
+                t.map_or(Value::Null, |t| json!({"image": t.image, "texcoord": t.texcoord}))
+            };
+            json!({"index": i, "name": m.name, "ka": v3(m.ka()), "kd": v3(m.diffuse), "ks": v3(m.specular),
+                   "shininess": m.shininess, "ks_tint": v3(m.specular_tint), "emissive": v3(m.emissive),
+                   "base_color_texture": tex(&m.base_color_texture), "emissive_texture": tex(&m.emissive_texture)})
         })
         .collect();
     let mut light_values: Vec<Value> =
@@ -129,7 +134,7 @@ pub fn dump_json(
     }
     let mut out = json!({
         "format": "tilelight-dump",
-        "version": 1,
+        "version": 2,
         "width": width,
         "height": height,
         "frame": "view space: right-handed, camera at the origin looking down -Z, +Y up; scene units",
@@ -188,6 +193,7 @@ pub fn write_dump(
     let mut normal = Vec::with_capacity(n * 4);
     let (mut ka, mut kd, mut ks, mut shin) =
         (Vec::with_capacity(n * 3), Vec::with_capacity(n * 3), Vec::with_capacity(n * 3), Vec::with_capacity(n * 3));
+    let mut emissive = Vec::with_capacity(n * 3);
     for i in 0..n {
         match gbuffer.material(i) {
             Some(m) => {
@@ -195,16 +201,18 @@ pub fn write_dump(
                 position.extend_from_slice(&[p[0], p[1], p[2], 1.0]);
                 let nn = gbuffer.normal(i);
                 normal.extend_from_slice(&[nn[0], nn[1], nn[2], m as f32]);
-                let mat = &scene.materials[m];
-                ka.extend(mat.ka().as_vec3().to_array());
-                kd.extend(mat.diffuse.as_vec3().to_array());
-                ks.extend(mat.specular.as_vec3().to_array());
+                // The texture and vertex colour already applied: the K's the pixel was lit with.
+                let mat = crate::reference::SurfaceMaterial::at_pixel(&scene.materials[m], gbuffer.color(i));
+                ka.extend(mat.ka.as_vec3().to_array());
+                kd.extend(mat.kd.as_vec3().to_array());
+                ks.extend(mat.ks.as_vec3().to_array());
                 shin.extend([mat.shininess as f32; 3]);
+                emissive.extend(gbuffer.emission(i).as_vec3().to_array());
             }
             None => {
                 position.extend_from_slice(&[0.0; 4]);
                 normal.extend_from_slice(&[0.0, 0.0, 0.0, -1.0]);
-                for v in [&mut ka, &mut kd, &mut ks, &mut shin] {
+                for v in [&mut ka, &mut kd, &mut ks, &mut shin, &mut emissive] {
                     v.extend_from_slice(&[0.0; 3]);
                 }
             }
@@ -222,6 +230,7 @@ pub fn write_dump(
     write_exr_rgb(&file("kd.exr"), w, h, kd)?;
     write_exr_rgb(&file("ks.exr"), w, h, ks)?;
     write_exr_rgb(&file("shininess.exr"), w, h, shin)?;
+    write_exr_rgb(&file("emissive.exr"), w, h, emissive)?;
     if let Some(t) = tiled {
         // The lists index the frame's point/spot lights; scene.json lists directional lights first.
         let n_dir = lights.directional.len() as u32;

@@ -8,7 +8,7 @@ use crate::binning::{cull_light, influence_radius, LightRadii, LightingMode, Til
 use crate::gpu::types::*;
 use crate::scene::{Attenuation, LightKind, Scene};
 use crate::settings::RenderSettings;
-use crate::shader::LightingKey;
+use crate::shader::{GBufferKey, LightingKey};
 
 /// A light in view space, in f64: what the GPU gets (before rounding) and what
 /// the CPU reference shades with.
@@ -139,16 +139,46 @@ impl ViewLight {
     }
 }
 
+/// A texture's UV transform as the two rows the shader dots with (u, v, 1).
+fn uv_rows(t: Option<&crate::scene::TextureRef>) -> ([f32; 4], [f32; 4]) {
+    let m = t.map_or(DMat3::IDENTITY, |t| t.transform.matrix());
+    let row = |r: usize| [m.x_axis[r] as f32, m.y_axis[r] as f32, m.z_axis[r] as f32, 0.0];
+    (row(0), row(1))
+}
+
+fn surface(m: &crate::scene::Material) -> GpuSurface {
+    let (base_uv0, base_uv1) = uv_rows(m.base_color_texture.as_ref());
+    let (emissive_uv0, emissive_uv1) = uv_rows(m.emissive_texture.as_ref());
+    GpuSurface {
+        base_uv0,
+        base_uv1,
+        emissive_uv0,
+        emissive_uv1,
+        emissive: f3(m.emissive),
+        alpha: m.alpha as f32,
+        alpha_cutoff: match m.alpha_mode {
+            crate::scene::AlphaMode::Mask { cutoff } => cutoff as f32,
+            _ => -1.0,
+        },
+        base_set: m.base_color_texture.map_or(0, |t| t.texcoord),
+        emissive_set: m.emissive_texture.map_or(0, |t| t.texcoord),
+        _pad0: 0,
+    }
+}
+
 /// Everything a frame uploads, ready for `queue.write_buffer`. The renderer
 /// keeps one and refills it every frame, so its vectors are allocated once.
 #[derive(Default)]
 pub struct FrameData {
     pub frame: GpuFrame,
     pub materials: Vec<GpuMaterial>,
+    /// What the G-buffer's texture path reads of each material (uploaded on textured frames).
+    pub surfaces: Vec<GpuSurface>,
     pub instances: Vec<GpuInstance>,
     pub dir_lights: Vec<GpuLight>,
     pub local_lights: Vec<GpuLight>,
     pub key: Option<LightingKey>,
+    pub gbuffer_key: GBufferKey,
     pub view_lights: ViewLights,
     /// Influence radii and culling records of `local_lights` (tiled frames only).
     pub radii: Vec<LightRadii>,
@@ -177,7 +207,18 @@ impl FrameData {
             _pad0: 0.0,
             ks: f3(m.specular),
             _pad1: 0.0,
+            ks_tint: f3(m.specular_tint),
+            _pad2: 0.0,
         }));
+        let used = |f: &dyn Fn(&crate::scene::Instance) -> bool| scene.instances.iter().any(f);
+        let textured =
+            used(&|i| scene.materials[i.material].needs_texture_path() || scene.meshes[i.mesh].colors.is_some());
+        let emissive = used(&|i| scene.materials[i.material].emits());
+        self.gbuffer_key = GBufferKey { textured: textured || emissive, emissive };
+        self.surfaces.clear();
+        if textured {
+            self.surfaces.extend(scene.materials.iter().map(surface));
+        }
         self.instances.clear();
         self.instances.extend(scene.instances.iter().map(|inst| {
             let mv = view * inst.transform;
@@ -211,6 +252,8 @@ impl FrameData {
             specular: settings.specular,
             tiled,
             accumulate: false,
+            textured: self.gbuffer_key.textured,
+            emissive: self.gbuffer_key.emissive,
         });
         let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
         self.frame = GpuFrame {

@@ -1,9 +1,12 @@
 //! Mesh upload: every mesh into one vertex and one index buffer, with
-//! missing or zero-length normals repaired from the faces around each vertex.
+//! missing or zero-length normals repaired from the faces around each vertex,
+//! and a second vertex buffer with texture coordinates and vertex colours
+//! that only the G-buffer pass's texture path reads (an untextured frame binds
+//! the first buffer alone, as before textures existed).
 
 use wgpu::util::DeviceExt;
 
-use crate::gpu::types::GpuVertex;
+use crate::gpu::types::{GpuVertex, GpuVertexExtra};
 use crate::scene::Mesh;
 
 /// Where one mesh sits in the shared buffers.
@@ -17,6 +20,9 @@ pub struct MeshRange {
 
 pub struct Geometry {
     pub vertices: wgpu::Buffer,
+    /// Texture coordinate sets 0 and 1 ((0, 0) where a mesh lacks one) and
+    /// vertex colour (white where none), in the order of `vertices`.
+    pub extras: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub ranges: Vec<MeshRange>,
 }
@@ -59,6 +65,7 @@ impl Geometry {
     /// Uploads meshes that passed validation.
     pub fn upload(device: &wgpu::Device, meshes: &[Mesh]) -> Self {
         let mut vertices: Vec<GpuVertex> = Vec::new();
+        let mut extras: Vec<GpuVertexExtra> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut ranges = Vec::with_capacity(meshes.len());
         for mesh in meshes {
@@ -70,11 +77,18 @@ impl Geometry {
                 vertex_count: mesh.positions.len() as u32,
             });
             vertices.extend(mesh.positions.iter().zip(&normals).map(|(p, n)| GpuVertex { position: *p, normal: *n }));
+            let uv = |set: usize, i: usize| mesh.texcoords.get(set).map_or([0.0; 2], |t| t[i]);
+            extras.extend((0..mesh.positions.len()).map(|i| GpuVertexExtra {
+                uv0: uv(0, i),
+                uv1: uv(1, i),
+                color: mesh.colors.as_ref().map_or([1.0; 4], |c| c[i]),
+            }));
             indices.extend_from_slice(&mesh.indices);
         }
         // Buffers may not be empty.
         if vertices.is_empty() {
             vertices.push(GpuVertex::default());
+            extras.push(GpuVertexExtra::default());
         }
         if indices.is_empty() {
             indices.push(0);
@@ -84,12 +98,17 @@ impl Geometry {
             contents: bytemuck::cast_slice(&vertices),
             usage: wgpu::BufferUsages::VERTEX,
         });
+        let extras = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh texture coordinates and colours"),
+            contents: bytemuck::cast_slice(&extras),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
         let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("mesh indices"),
             contents: bytemuck::cast_slice(&indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        Geometry { vertices, indices, ranges }
+        Geometry { vertices, extras, indices, ranges }
     }
 
     /// Whether `meshes` is what was uploaded (same count and sizes).

@@ -13,6 +13,11 @@
 //!    [`Instance`]. Strips and fans become lists; points and lines are skipped.
 //! 5. Materials, lights and cameras are mapped as the README's glTF section
 //!    documents (`metallic_roughness_to_blinn_phong`, [`PHOTOMETRIC_SCALE`]).
+//!    Base colour and emissive textures: their images are decoded (PNG, JPEG)
+//!    once each, on first use; samplers, texture coordinate sets 0 and 1 and
+//!    KHR_texture_transform are kept. An image that is missing, undecodable or
+//!    larger than [`LoadOptions::max_texture_size`] is a warning, and the
+//!    material keeps its factor.
 //! 6. The result passes [`Scene::validate`], or loading fails naming the object.
 //!
 //! Whatever is skipped or substituted is reported in [`Loaded::warnings`]; a
@@ -32,7 +37,8 @@ use crate::error::{Error, Result};
 use crate::scene::*;
 
 /// The extensions a file may require and still be loaded.
-pub const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual"];
+pub const SUPPORTED_EXTENSIONS: &[&str] =
+    &["KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emissive_strength"];
 
 /// glTF light intensity (candela for point and spot lights, lux for
 /// directional ones) → the model's unitless D_l = S_l, per unit of `color`.
@@ -64,11 +70,18 @@ pub struct LoadOptions {
     /// Width / height of the target, for automatic framing (a file's own
     /// cameras always get the target's aspect ratio at render time).
     pub aspect: f64,
+    /// Largest image side kept (the device's `max_texture_dimension_2d`); a
+    /// larger image is a warning and its material keeps the factor.
+    pub max_texture_size: u32,
 }
+
+/// WebGPU's default `max_texture_dimension_2d` (desktop GPUs and lavapipe
+/// allow more; a device below it makes `Renderer::load_scene` name the image).
+pub const DEFAULT_MAX_TEXTURE_SIZE: u32 = 8192;
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { camera: None, aspect: 16.0 / 9.0 }
+        LoadOptions { camera: None, aspect: 16.0 / 9.0, max_texture_size: DEFAULT_MAX_TEXTURE_SIZE }
     }
 }
 
@@ -509,21 +522,65 @@ fn load_primitive(
         ));
     }
     let indices = triangulate(mode, &seq).unwrap_or_default();
-    // Texture coordinates, tangents, joints and weights need no warning of their
-    // own: the textures and skins they serve are reported where they are skipped.
-    let mut skipped: Vec<String> = Vec::new();
-    for (sem, _) in prim.attributes() {
-        if let gl::Semantic::Colors(i) = sem {
-            skipped.push(format!("vertex colours COLOR_{i}"));
+    let mut texcoords = Vec::new();
+    for set in 0..2 {
+        let Some(acc) = prim.get(&gl::Semantic::TexCoords(set)) else { break };
+        let what = format!("TEXCOORD_{set}");
+        let (v, n) = read_accessor(&acc, buffers, &what).map_err(|m| format!("{label}: {m}"))?;
+        if n != 2 || v.len() != positions.len() * 2 {
+            return Err(format!(
+                "{label}: {} ({what}) must be VEC2 with one element per vertex, got {n} components × {}",
+                named("accessor", acc.index(), acc.name()),
+                v.len() / n.max(1)
+            ));
         }
+        let uv: Vec<[f32; 2]> = v.chunks_exact(2).map(|c| [c[0] as f32, c[1] as f32]).collect();
+        if let Some(i) = uv.iter().position(|t| !t.iter().all(|c| c.is_finite())) {
+            return Err(format!("{label}: {what} of vertex {i} is not finite"));
+        }
+        texcoords.push(uv);
     }
+    let colors = match prim.get(&gl::Semantic::Colors(0)) {
+        None => None,
+        Some(acc) => {
+            let (v, n) = read_accessor(&acc, buffers, "COLOR_0").map_err(|m| format!("{label}: {m}"))?;
+            if !(n == 3 || n == 4) || v.len() != positions.len() * n {
+                return Err(format!(
+                    "{label}: {} (COLOR_0) must be VEC3 or VEC4 with one element per vertex",
+                    named("accessor", acc.index(), acc.name())
+                ));
+            }
+            let mut clamped = 0;
+            let c: Vec<[f32; 4]> = v
+                .chunks_exact(n)
+                .map(|c| {
+                    let mut rgba = [c[0], c[1], c[2], if n == 4 { c[3] } else { 1.0 }];
+                    for x in &mut rgba {
+                        // NaN too: `clamp` keeps it, so test the range instead.
+                        if !(0.0..=1.0).contains(x) {
+                            clamped += 1;
+                            *x = if *x > 1.0 { 1.0 } else { 0.0 };
+                        }
+                    }
+                    rgba.map(|x| x as f32)
+                })
+                .collect();
+            if clamped > 0 {
+                warnings.push(format!("{label}: {clamped} COLOR_0 components outside [0, 1] clamped"));
+            }
+            Some(c)
+        }
+    };
+    // Tangents, joints and weights need no warning of their own: the normal
+    // maps and skins they serve are reported where they are skipped.
+    let mut skipped: Vec<String> = Vec::new();
     if prim.morph_targets().len() > 0 {
         skipped.push(format!("{} morph targets (the base shape is drawn)", prim.morph_targets().len()));
     }
     if !skipped.is_empty() {
         warnings.push(format!("{label}: skipped {} (until the next issue)", skipped.join(", ")));
     }
-    Ok(Some(Mesh { name: label, positions: pos32, normals, indices }))
+    Ok(Some(Mesh { name: label, positions: pos32, normals, indices, texcoords, colors }))
 }
 
 /// The documented mapping of glTF's metallic-roughness to Blinn-Phong:
@@ -569,20 +626,162 @@ fn extras_rgb(v: &Value, label: &str, key: &str) -> R<DVec3> {
     }
 }
 
-fn map_material(m: &gl::Material, index: usize, warnings: &mut Vec<String>) -> R<Material> {
+/// Decodes each image a used texture names, once; remembers failures.
+struct ImageLoader<'a> {
+    buffers: &'a [Vec<u8>],
+    base: Option<&'a Path>,
+    max_size: u32,
+    images: Vec<Image>,
+    /// glTF image index → index in `images`, or why it cannot be used.
+    done: std::collections::HashMap<usize, std::result::Result<usize, String>>,
+}
+
+impl ImageLoader<'_> {
+    fn image(&mut self, img: &gl::image::Image) -> std::result::Result<usize, String> {
+        if let Some(r) = self.done.get(&img.index()) {
+            return r.clone();
+        }
+        let r = self.decode(img);
+        self.done.insert(img.index(), r.clone());
+        r
+    }
+
+    fn decode(&mut self, img: &gl::image::Image) -> std::result::Result<usize, String> {
+        let label = named("image", img.index(), img.name());
+        let bytes: std::borrow::Cow<[u8]> = match img.source() {
+            gl::image::Source::View { view, .. } => {
+                view_bytes(&view, self.buffers).map_err(|m| format!("{label}: {m}"))?.into()
+            }
+            gl::image::Source::Uri { uri, .. } => read_uri(uri, self.base).map_err(|m| format!("{label}: {m}"))?.into(),
+        };
+        let format = image::guess_format(&bytes).map_err(|e| format!("{label}: not a PNG or JPEG image ({e})"))?;
+        if !matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg) {
+            return Err(format!("{label}: {format:?} images are not read (only PNG and JPEG)"));
+        }
+        let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format);
+        // Refuse a huge image before allocating it.
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(self.max_size);
+        limits.max_image_height = Some(self.max_size);
+        reader.limits(limits);
+        let decoded = reader.decode().map_err(|e| match e {
+            image::ImageError::Limits(_) => {
+                format!("{label}: larger than the device's largest texture ({0}×{0})", self.max_size)
+            }
+            e => format!("{label}: cannot decode it as {format:?}: {e}"),
+        })?;
+        let rgba = decoded.to_rgba8();
+        let (w, h) = rgba.dimensions();
+        self.images.push(Image::new(img.name().unwrap_or(""), w, h, rgba.into_raw()));
+        Ok(self.images.len() - 1)
+    }
+
+    /// A material's texture, or `None` with a warning when it cannot be used.
+    fn texture(
+        &mut self,
+        texture: gl::Texture,
+        tex_coord: u32,
+        transform: Option<gl::texture::TextureTransform>,
+        what: &str,
+        label: &str,
+        warnings: &mut Vec<String>,
+    ) -> Option<TextureRef> {
+        let image = match self.image(&texture.source()) {
+            Ok(i) => i,
+            Err(why) => {
+                warnings.push(format!("{label}: {what} skipped: {why}; its factor is used"));
+                return None;
+            }
+        };
+        let s = texture.sampler();
+        let wrap = |w: gl::texture::WrappingMode| match w {
+            gl::texture::WrappingMode::Repeat => Wrap::Repeat,
+            gl::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+            gl::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        };
+        use gl::texture::{MagFilter as Mag, MinFilter as Min};
+        let (min, mipmap) = match s.min_filter() {
+            None | Some(Min::LinearMipmapLinear) => (Filter::Linear, Some(Filter::Linear)),
+            Some(Min::Nearest) => (Filter::Nearest, None),
+            Some(Min::Linear) => (Filter::Linear, None),
+            Some(Min::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+            Some(Min::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+            Some(Min::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        };
+        let sampler = Sampler {
+            wrap_u: wrap(s.wrap_s()),
+            wrap_v: wrap(s.wrap_t()),
+            mag: if s.mag_filter() == Some(Mag::Nearest) { Filter::Nearest } else { Filter::Linear },
+            min,
+            mipmap,
+        };
+        let mut t = TextureRef { image, sampler, texcoord: tex_coord, transform: UvTransform::default() };
+        if let Some(x) = transform {
+            t.transform = UvTransform {
+                offset: glam::DVec2::from_array(x.offset().map(|c| c as f64)),
+                rotation: x.rotation() as f64,
+                scale: glam::DVec2::from_array(x.scale().map(|c| c as f64)),
+            };
+            if let Some(set) = x.tex_coord() {
+                t.texcoord = set;
+            }
+        }
+        if t.texcoord > 1 {
+            warnings.push(format!(
+                "{label}: {what} skipped: it samples TEXCOORD_{} (only sets 0 and 1 are read); its factor is used",
+                t.texcoord
+            ));
+            return None;
+        }
+        Some(t)
+    }
+}
+
+fn map_material(m: &gl::Material, index: usize, warnings: &mut Vec<String>, images: &mut ImageLoader) -> R<Material> {
     let label = named("material", index, m.name());
     let pbr = m.pbr_metallic_roughness();
     let [r, g, b, a] = pbr.base_color_factor().map(|c| c as f64);
     let base = DVec3::new(r, g, b).max(DVec3::ZERO);
-    let (kd, ks, n) =
-        metallic_roughness_to_blinn_phong(base, pbr.metallic_factor() as f64, pbr.roughness_factor() as f64);
+    let metallic = (pbr.metallic_factor() as f64).clamp(0.0, 1.0);
+    let (kd, ks, n) = metallic_roughness_to_blinn_phong(base, metallic, pbr.roughness_factor() as f64);
     let mut mat = Material::new(m.name().unwrap_or(""), kd, ks, n);
+    // A metal's highlight takes the base colour: the texture tints that part of K_s.
+    mat.specular_tint = (base * metallic).min(ks);
+    mat.alpha = a.clamp(0.0, 1.0);
+    mat.base_color_texture = pbr.base_color_texture().and_then(|info| {
+        images.texture(
+            info.texture(),
+            info.tex_coord(),
+            info.texture_transform(),
+            "base colour texture",
+            &label,
+            warnings,
+        )
+    });
+    let strength = m.emissive_strength().unwrap_or(1.0) as f64;
+    mat.emissive = DVec3::from_array(m.emissive_factor().map(|c| c as f64)).max(DVec3::ZERO) * strength;
+    if mat.emits() {
+        mat.emissive_texture = m.emissive_texture().and_then(|info| {
+            images.texture(
+                info.texture(),
+                info.tex_coord(),
+                info.texture_transform(),
+                "emissive texture",
+                &label,
+                warnings,
+            )
+        });
+    }
     if let Some(x) = extras_object(m.extras(), &label)? {
         for (key, v) in &x {
             match key.as_str() {
                 "ka" => mat.ambient = Some(extras_rgb(v, &label, key)?),
                 "kd" => mat.diffuse = extras_rgb(v, &label, key)?,
-                "ks" => mat.specular = extras_rgb(v, &label, key)?,
+                "ks" => {
+                    mat.specular = extras_rgb(v, &label, key)?;
+                    // The author's K_s is what the highlight is, texture or not.
+                    mat.specular_tint = DVec3::ZERO;
+                }
                 "shininess" => {
                     mat.shininess = v.as_f64().ok_or_else(|| format!("{label}: extras.shininess must be a number"))?
                 }
@@ -591,9 +790,6 @@ fn map_material(m: &gl::Material, index: usize, warnings: &mut Vec<String>) -> R
         }
     }
     let mut skipped = Vec::new();
-    if pbr.base_color_texture().is_some() {
-        skipped.push("base colour texture");
-    }
     if pbr.metallic_roughness_texture().is_some() {
         skipped.push("metallic-roughness texture");
     }
@@ -603,17 +799,18 @@ fn map_material(m: &gl::Material, index: usize, warnings: &mut Vec<String>) -> R
     if m.occlusion_texture().is_some() {
         skipped.push("occlusion texture");
     }
-    if m.emissive_texture().is_some() {
-        skipped.push("emissive texture");
-    }
-    if m.emissive_factor().iter().any(|&e| e > 0.0) {
-        skipped.push("emission (the model has no emissive term)");
-    }
-    if a < 1.0 || m.alpha_mode() != gl::material::AlphaMode::Opaque {
-        skipped.push("transparency (drawn opaque)");
-    }
     if !skipped.is_empty() {
-        warnings.push(format!("{label}: skipped {}; its base colour factor is used", skipped.join(", ")));
+        warnings.push(format!("{label}: skipped {}", skipped.join(", ")));
+    }
+    match m.alpha_mode() {
+        gl::material::AlphaMode::Opaque => {}
+        gl::material::AlphaMode::Mask => {
+            mat.alpha_mode = AlphaMode::Mask { cutoff: m.alpha_cutoff().unwrap_or(0.5) as f64 }
+        }
+        gl::material::AlphaMode::Blend => {
+            mat.alpha_mode = AlphaMode::Blend;
+            warnings.push(format!("{label}: alphaMode BLEND drawn opaque (the pipeline is deferred)"));
+        }
     }
     Ok(mat)
 }
@@ -853,9 +1050,16 @@ fn load_bytes(bytes: &[u8], base: Option<&Path>, options: &LoadOptions) -> R<Loa
     }
 
     // Materials: the file's, then glTF's default one if a primitive needs it.
+    let mut images = ImageLoader {
+        buffers: &buffers,
+        base,
+        max_size: options.max_texture_size,
+        images: Vec::new(),
+        done: Default::default(),
+    };
     let mut materials = Vec::new();
     for (i, m) in doc.materials().enumerate() {
-        let mat = map_material(&m, i, &mut warnings)?;
+        let mat = map_material(&m, i, &mut warnings, &mut images)?;
         contents.materials.push(format!(
             "{}: K_d {:.3?}, K_s {:.3?}, n {:.1}",
             named("material", i, m.name()),
@@ -879,13 +1083,35 @@ fn load_bytes(bytes: &[u8], base: Option<&Path>, options: &LoadOptions) -> R<Loa
                 per_prim.push(None);
                 continue;
             };
-            let material = match prim.material().index() {
+            let mut material = match prim.material().index() {
                 Some(i) => i,
                 None => *default_material_index.get_or_insert_with(|| {
                     materials.push(default_material());
                     materials.len() - 1
                 }),
             };
+            // A texture whose coordinates the primitive lacks: a copy of the material without it.
+            let lacks = |t: &Option<TextureRef>| t.is_some_and(|t| t.texcoord as usize >= m.texcoords.len());
+            let mat = &materials[material];
+            if lacks(&mat.base_color_texture) || lacks(&mat.emissive_texture) {
+                let mut copy = mat.clone();
+                let plabel = format!("{} primitive {}", named("mesh", mesh.index(), mesh.name()), prim.index());
+                for (what, t) in [
+                    ("base colour texture", &mut copy.base_color_texture),
+                    ("emissive texture", &mut copy.emissive_texture),
+                ] {
+                    if lacks(t) {
+                        warnings.push(format!(
+                            "{plabel}: has no TEXCOORD_{} for {}'s {what}: drawn with its factor",
+                            t.map_or(0, |t| t.texcoord),
+                            named("material", material, Some(&mat.name))
+                        ));
+                        *t = None;
+                    }
+                }
+                materials.push(copy);
+                material = materials.len() - 1;
+            }
             meshes.push(m);
             per_prim.push(Some((meshes.len() - 1, material)));
         }
@@ -898,9 +1124,7 @@ fn load_bytes(bytes: &[u8], base: Option<&Path>, options: &LoadOptions) -> R<Loa
     for t in doc.textures() {
         contents.textures.push(format!("{} (image {})", named("texture", t.index(), t.name()), t.source().index()));
     }
-    if doc.textures().len() > 0 {
-        warnings.push(format!("{} textures skipped (until the next issue)", doc.textures().len()));
-    }
+    let images = images.images;
 
     // The scene graph.
     let scene_count = doc.scenes().len();
@@ -1058,6 +1282,7 @@ fn load_bytes(bytes: &[u8], base: Option<&Path>, options: &LoadOptions) -> R<Loa
         materials,
         instances,
         lights,
+        images,
         ambient: DVec3::splat(DEFAULT_AMBIENT),
         background: DVec3::new(0.02, 0.02, 0.03),
         camera,

@@ -28,6 +28,7 @@ pub mod renderer;
 pub mod scene;
 pub mod settings;
 pub mod shader;
+pub mod texture;
 pub mod tonemap;
 
 pub use binning::{LightingMode, TileGrid, TileLists};

@@ -372,7 +372,7 @@ mod gltf_cli {
         width: u32,
         height: u32,
     ) -> Result<Scene> {
-        let options = LoadOptions { camera, aspect: width as f64 / height.max(1) as f64 };
+        let options = LoadOptions { camera, aspect: width as f64 / height.max(1) as f64, ..Default::default() };
         let loaded = load_gltf(path, &options).context("cannot load the glTF file")?;
         print_log(&loaded);
         let mut scene = loaded.scene;

@@ -25,7 +25,7 @@ pub struct GpuProbeCase {
     pub material: GpuMaterial,
 }
 
-const _: () = assert!(std::mem::size_of::<GpuProbeCase>() == 176);
+const _: () = assert!(std::mem::size_of::<GpuProbeCase>() == 192);
 
 /// One light at one surface point, in view space.
 #[derive(Clone, Debug)]
@@ -82,6 +82,8 @@ impl ProbeCase {
                 _pad0: 0.0,
                 ks: f3(self.material.ks),
                 _pad1: 0.0,
+                ks_tint: [0.0; 3],
+                _pad2: 0.0,
             },
         }
     }

@@ -16,6 +16,26 @@ pub struct SurfaceMaterial {
     pub shininess: f64,
 }
 
+impl SurfaceMaterial {
+    /// The material at a pixel of colour c (texture × vertex colour, linear):
+    /// K_a·c, K_d·c, K_s + tint·(c − 1), as shaders/lighting.wgsl's `colored`.
+    pub fn at_pixel(m: &crate::scene::Material, c: DVec3) -> Self {
+        SurfaceMaterial {
+            ka: m.ka() * c,
+            kd: m.diffuse * c,
+            ks: m.specular + m.specular_tint * (c - DVec3::ONE),
+            shininess: m.shininess,
+        }
+    }
+}
+
+/// Adds a pixel's emission after its lights (as the lighting pass does): one
+/// more f32 rounding of the sum, and the 2⁻¹⁶ relative allowance on the emission.
+pub fn add_emission(shaded: &mut Shaded, emission: DVec3) {
+    shaded.color += emission;
+    shaded.bound += emission.max_element() * REL_TOL;
+}
+
 /// A shaded pixel: the colour and the error bound the GPU must meet there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shaded {
@@ -267,12 +287,12 @@ pub fn shade_gbuffer(
     for i in 0..n {
         match gbuffer.material(i) {
             Some(mi) => {
-                let m = &scene.materials[mi];
-                let mat = SurfaceMaterial { ka: m.ka(), kd: m.diffuse, ks: m.specular, shininess: m.shininess };
+                let mat = SurfaceMaterial::at_pixel(&scene.materials[mi], gbuffer.color(i));
                 let p = glam::Vec3::from(gbuffer.position(i)).as_dvec3();
                 let nn = glam::Vec3::from(gbuffer.normal(i)).as_dvec3();
                 let mut shaded = shade(scene.ambient, lights, p, nn, ortho, &mat, model);
                 shaded.bound += cutoff_allowance(&exact, p, &mat, cutoff);
+                add_emission(&mut shaded, gbuffer.emission(i));
                 pixels.push(Some(shaded));
             }
             None => pixels.push(None),

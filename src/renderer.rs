@@ -41,7 +41,8 @@ use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
-use crate::shader::{BinningKey, LightingKey, OutputKey};
+use crate::shader::{BinningKey, GBufferKey, LightingKey, OutputKey};
+use crate::texture::Textures;
 
 /// The host's view and what it is.
 pub struct RenderTarget<'a> {
@@ -123,17 +124,23 @@ pub struct Renderer {
     output_pass: OutputPass,
     frame_buf: wgpu::Buffer,
     materials: GrowBuffer,
+    surfaces: GrowBuffer,
     instances: GrowBuffer,
     dir_lights: GrowBuffer,
     local_lights: GrowBuffer,
     tiles: TileBuffers,
     plan: TilePlan,
     geometry: Option<Geometry>,
+    textures: Option<Textures>,
     targets: Option<SizedTargets>,
     /// Bind groups need remaking (a buffer was replaced or the size changed).
     stale: bool,
     timer: Option<Timer>,
     instance_meshes: Vec<usize>,
+    /// Each instance's material bind group in the G-buffer pass (textured frames).
+    instance_groups: Vec<usize>,
+    /// What the last frame's G-buffer pass was specialized for.
+    gbuffer_key: GBufferKey,
     /// This frame's upload, refilled every frame (allocations kept).
     data: FrameData,
     /// The HDR image the last frame ended in, and whether its lists can be read back.
@@ -170,6 +177,7 @@ impl Renderer {
         });
         let r = Renderer {
             materials: GrowBuffer::new(device, "materials", storage, 256),
+            surfaces: GrowBuffer::new(device, "material surfaces", storage, 256),
             instances: GrowBuffer::new(device, "instances", storage, 256),
             dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
             local_lights: GrowBuffer::new(device, "point and spot lights", storage, 256),
@@ -186,9 +194,12 @@ impl Renderer {
             output_pass,
             frame_buf,
             geometry: None,
+            textures: None,
             targets: None,
             stale: true,
             instance_meshes: Vec::new(),
+            instance_groups: Vec::new(),
+            gbuffer_key: GBufferKey::default(),
             data: FrameData::default(),
             last_hdr: 0,
             last_info: None,
@@ -218,12 +229,25 @@ impl Renderer {
         self.timer.is_some()
     }
 
-    /// Validates the scene and uploads its meshes. Call again when meshes change;
-    /// materials, instances, lights and camera are read anew every frame.
+    /// Validates the scene and uploads its meshes and images (with their mip
+    /// chains). Call again when meshes or images change; materials (their
+    /// textures included), instances, lights and camera are read anew every
+    /// frame. An image larger than the device's `max_texture_dimension_2d` is
+    /// an [`Error::Texture`] naming it, and nothing is loaded.
     pub fn load_scene(&mut self, scene: &Scene) -> Result<()> {
         scene.validate()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let textures = Textures::upload(&self.device, &self.queue, &scene.images);
+        let textures = match textures {
+            Ok(t) => t,
+            Err(e) => {
+                let _ = pollster::block_on(scope.pop());
+                return Err(e);
+            }
+        };
         self.geometry = Some(Geometry::upload(&self.device, &scene.meshes));
+        self.textures = Some(textures);
+        self.gbuffer_pass.clear_material_groups();
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu { context: "load_scene", message: e.to_string() });
         }
@@ -301,7 +325,8 @@ impl Renderer {
     fn make_bind_groups(&mut self) {
         let t = self.targets.as_ref().expect("targets exist");
         let hdr = [&t.hdr_views[0], &t.hdr_views[1]];
-        let mut n = self.gbuffer_pass.bind(&self.device, &self.frame_buf, &self.instances.buffer);
+        let mut n =
+            self.gbuffer_pass.bind(&self.device, &self.frame_buf, &self.instances.buffer, &self.surfaces.buffer);
         n += self.lighting_pass.bind(
             &self.device,
             &LightingResources {
@@ -312,6 +337,7 @@ impl Renderer {
                 tile_lists: &self.tiles.fine_lists.buffer,
                 position: &t.gbuffer.position_view,
                 normal: &t.gbuffer.normal_view,
+                emissive: &t.gbuffer.emissive_view,
                 hdr,
             },
         );
@@ -347,6 +373,11 @@ impl Renderer {
                 ))
             }
             _ => {}
+        }
+        if !self.textures.as_ref().is_some_and(|t| t.matches(&scene.images)) {
+            return Err(Error::GeometryNotLoaded(
+                "the scene's images differ from those loaded: call load_scene again".into(),
+            ));
         }
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -391,9 +422,10 @@ impl Renderer {
         }
         let base = data.key();
         let tiled = base.tiled;
+        let gbuffer_key = data.gbuffer_key;
         let key = |accumulate: bool| {
             if self.settings.general_pipeline {
-                LightingKey::general(self.settings.specular, tiled, accumulate)
+                LightingKey::general(self.settings.specular, tiled, accumulate, gbuffer_key)
             } else {
                 LightingKey { accumulate, ..base }
             }
@@ -401,6 +433,7 @@ impl Renderer {
         let (first_key, later_key) = (key(false), key(true));
         let bin_key = BinningKey { has_spot: self.settings.general_pipeline || base.has_spot };
         let out_key = OutputKey { format: target.format };
+        self.stats.pipelines_created += self.gbuffer_pass.prepare(&self.device, gbuffer_key)?;
         self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, first_key)? as u64;
         self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
         if tiled {
@@ -410,12 +443,27 @@ impl Renderer {
         self.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&data.frame));
         let mut grown = false;
         grown |= self.materials.write(&self.device, &self.queue, bytemuck::cast_slice(&data.materials));
+        grown |= self.surfaces.write(&self.device, &self.queue, bytemuck::cast_slice(&data.surfaces));
         grown |= self.instances.write(&self.device, &self.queue, bytemuck::cast_slice(&data.instances));
         grown |= self.dir_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.dir_lights));
         grown |= self.local_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.local_lights));
         self.stale |= grown;
+        if gbuffer_key.emissive {
+            self.stale |= self.targets.as_mut().expect("sized").gbuffer.ensure_emissive(&self.device);
+        }
+        self.gbuffer_key = gbuffer_key;
         self.instance_meshes.clear();
         self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
+        self.instance_groups.clear();
+        if gbuffer_key.textured {
+            let textures = self.textures.as_mut().expect("loaded");
+            for inst in &scene.instances {
+                let (group, made) =
+                    self.gbuffer_pass.material_group(&self.device, textures, &scene.materials[inst.material]);
+                self.instance_groups.push(group);
+                self.stats.bind_groups_created += made;
+            }
+        }
         let n_local = self.data.local_lights.len() as u32;
         let mut info = FrameInfo {
             key: first_key,
@@ -507,9 +555,11 @@ impl Renderer {
         }
         self.gbuffer_pass.record(
             &mut encoder,
+            self.gbuffer_key,
             &t.gbuffer,
             geometry,
             &self.instance_meshes,
+            &self.instance_groups,
             timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer)),
         );
         self.lighting_pass.record(
@@ -581,9 +631,11 @@ impl Renderer {
             if b == 0 {
                 self.gbuffer_pass.record(
                     &mut encoder,
+                    self.gbuffer_key,
                     &t.gbuffer,
                     geometry,
                     &self.instance_meshes,
+                    &self.instance_groups,
                     timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer)),
                 );
                 self.bounds_pass.record(
@@ -727,11 +779,17 @@ impl Renderer {
         let t = self.sized()?;
         let pos = read_texture(&self.device, &self.queue, &t.gbuffer.position, 16)?;
         let nm = read_texture(&self.device, &self.queue, &t.gbuffer.normal, 16)?;
+        let emissive = if self.gbuffer_key.emissive {
+            Some(bytemuck::pod_collect_to_vec(&read_texture(&self.device, &self.queue, &t.gbuffer.emissive, 16)?))
+        } else {
+            None
+        };
         Ok(GBufferImage {
             width: t.width,
             height: t.height,
             position: bytemuck::pod_collect_to_vec(&pos),
             normal_material: bytemuck::pod_collect_to_vec(&nm),
+            emissive,
         })
     }
 }
@@ -749,10 +807,15 @@ pub struct HdrImage {
 pub struct GBufferImage {
     pub width: u32,
     pub height: u32,
-    /// View-space position xyz as f32 bits, w = 1 where covered.
+    /// View-space position xyz as f32 bits; w ≠ 0 exactly where covered: the
+    /// pixel's colour, sRGB-encoded RGB8 with alpha byte 0xFF (0xFFFFFFFF, white,
+    /// in an untextured frame).
     pub position: Vec<[u32; 4]>,
     /// Normal xyz as f32 bits, w = material index or [`BACKGROUND`].
     pub normal_material: Vec<[u32; 4]>,
+    /// Emitted linear radiance per pixel (RGB, A = 1), from the emission pass;
+    /// `None` where the frame had no emitting material (all zero).
+    pub emissive: Option<Vec<[f32; 4]>>,
 }
 
 impl GBufferImage {
@@ -769,5 +832,20 @@ impl GBufferImage {
     pub fn position(&self, i: usize) -> [f32; 3] {
         let p = self.position[i];
         [f32::from_bits(p[0]), f32::from_bits(p[1]), f32::from_bits(p[2])]
+    }
+
+    /// The pixel's colour c (linear RGB, decoded from its sRGB bytes exactly as
+    /// the lighting pass decodes them, but in f64; white in an untextured frame).
+    pub fn color(&self, i: usize) -> glam::DVec3 {
+        let w = self.position[i][3];
+        let byte = |k: u32| crate::texture::srgb8_to_linear((w >> (8 * k)) as u8);
+        glam::DVec3::new(byte(0), byte(1), byte(2))
+    }
+
+    /// The pixel's emitted radiance (zero without an emission pass).
+    pub fn emission(&self, i: usize) -> glam::DVec3 {
+        self.emissive
+            .as_ref()
+            .map_or(glam::DVec3::ZERO, |e| glam::DVec3::new(e[i][0] as f64, e[i][1] as f64, e[i][2] as f64))
     }
 }

@@ -7,7 +7,9 @@
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN too.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use glam::{DMat4, DVec3};
+use std::sync::Arc;
+
+use glam::{DMat3, DMat4, DVec2, DVec3};
 
 use crate::error::SceneError;
 
@@ -27,9 +29,124 @@ pub struct Mesh {
     pub normals: Option<Vec<[f32; 3]>>,
     /// Triangle list.
     pub indices: Vec<u32>,
+    /// Texture coordinate sets (glTF's TEXCOORD_0, TEXCOORD_1): one entry per
+    /// vertex each, (0, 0) at the image's top-left corner as in glTF. Only the
+    /// first two sets can be sampled.
+    pub texcoords: Vec<Vec<[f32; 2]>>,
+    /// Linear RGBA vertex colours in [0, 1] (glTF's COLOR_0): they multiply the
+    /// base colour (RGB: K_d, K_a and the tinted part of K_s; A: the alpha MASK tests).
+    pub colors: Option<Vec<[f32; 4]>>,
 }
 
-/// A Blinn-Phong material: K_a, K_d, K_s per RGB channel and the shininess n.
+/// A decoded image: 8-bit RGBA rows from the top-left, colour channels
+/// sRGB-encoded (as glTF stores base colour and emissive textures), alpha linear.
+/// Shared (`Arc`) so that cloning a scene does not copy its pixels.
+#[derive(Clone, Debug)]
+pub struct Image {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Arc<Vec<u8>>,
+}
+
+impl Image {
+    pub fn new(name: &str, width: u32, height: u32, rgba8: Vec<u8>) -> Self {
+        Image { name: name.to_string(), width, height, rgba8: Arc::new(rgba8) }
+    }
+}
+
+/// How texture coordinates outside [0, 1] fold back (glTF's wrapS/wrapT).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    ClampToEdge,
+    MirroredRepeat,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Filter {
+    Nearest,
+    #[default]
+    Linear,
+}
+
+/// A texture's sampler (glTF's `samplers`); the default is glTF's usual
+/// choice where a file names none: repeat, bilinear, trilinear between mips.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Sampler {
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+    pub mag: Filter,
+    pub min: Filter,
+    /// Filtering between mip levels; `None` samples the full-size image only
+    /// (glTF's minFilter NEAREST or LINEAR).
+    pub mipmap: Option<Filter>,
+}
+
+/// KHR_texture_transform: uv' = T(offset) · R(rotation) · S(scale) · uv.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    pub offset: DVec2,
+    /// Radians, counter-clockwise in UV space as the extension defines it.
+    pub rotation: f64,
+    pub scale: DVec2,
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        UvTransform { offset: DVec2::ZERO, rotation: 0.0, scale: DVec2::ONE }
+    }
+}
+
+impl UvTransform {
+    /// The 3×3 matrix of the extension (column-major; uv' = M · (u, v, 1)).
+    pub fn matrix(&self) -> DMat3 {
+        let (s, c) = self.rotation.sin_cos();
+        let t = DMat3::from_cols(DVec3::X, DVec3::Y, DVec3::new(self.offset.x, self.offset.y, 1.0));
+        let r = DMat3::from_cols(DVec3::new(c, -s, 0.0), DVec3::new(s, c, 0.0), DVec3::Z);
+        let sc = DMat3::from_diagonal(DVec3::new(self.scale.x, self.scale.y, 1.0));
+        t * r * sc
+    }
+}
+
+/// A material's use of an image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index in [`Scene::images`].
+    pub image: usize,
+    pub sampler: Sampler,
+    /// Which of the mesh's [`Mesh::texcoords`] sets (0 or 1).
+    pub texcoord: u32,
+    pub transform: UvTransform,
+}
+
+impl TextureRef {
+    pub fn new(image: usize) -> Self {
+        TextureRef { image, sampler: Sampler::default(), texcoord: 0, transform: UvTransform::default() }
+    }
+}
+
+/// glTF's alphaMode. The pipeline is deferred: nothing is blended.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored.
+    #[default]
+    Opaque,
+    /// Pixels whose alpha (base alpha × texture alpha × vertex alpha) is below
+    /// `cutoff` are not drawn (what lies behind them shows).
+    Mask { cutoff: f64 },
+    /// Drawn as [`AlphaMode::Opaque`] (the glTF loader warns).
+    Blend,
+}
+
+/// A Blinn-Phong material: K_a, K_d, K_s per RGB channel and the shininess n,
+/// plus what textures and vertex colours add to it.
+///
+/// A pixel's colour c (base colour texture × vertex colour, RGB, 1 without
+/// either) scales K_a and K_d, and K_s by its tinted part:
+/// K_s(c) = K_s + specular_tint ⊙ (c − 1). Emission E = emissive ⊙ texture is
+/// added after lighting.
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
@@ -38,11 +155,44 @@ pub struct Material {
     pub diffuse: Rgb,
     pub specular: Rgb,
     pub shininess: f64,
+    /// The part of K_s that the pixel's colour scales, 0 ≤ tint ≤ K_s (glTF:
+    /// a metal's highlight takes its base colour, base·metallic).
+    pub specular_tint: Rgb,
+    pub base_color_texture: Option<TextureRef>,
+    /// Base colour alpha (glTF's baseColorFactor[3]); only [`AlphaMode::Mask`] reads it.
+    pub alpha: f64,
+    pub alpha_mode: AlphaMode,
+    /// Linear emitted radiance, added to the lit colour (×emissive texture if any).
+    pub emissive: Rgb,
+    pub emissive_texture: Option<TextureRef>,
 }
 
 impl Material {
     pub fn new(name: &str, diffuse: Rgb, specular: Rgb, shininess: f64) -> Self {
-        Material { name: name.to_string(), ambient: None, diffuse, specular, shininess }
+        Material {
+            name: name.to_string(),
+            ambient: None,
+            diffuse,
+            specular,
+            shininess,
+            specular_tint: DVec3::ZERO,
+            base_color_texture: None,
+            alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
+            emissive: DVec3::ZERO,
+            emissive_texture: None,
+        }
+    }
+
+    /// Whether the material emits (an emissive texture with a zero factor does not).
+    pub fn emits(&self) -> bool {
+        self.emissive.max_element() > 0.0
+    }
+
+    /// Whether drawing it needs the texture path of the G-buffer pass (its
+    /// colour varies per pixel, it can be cut by alpha, or it emits).
+    pub fn needs_texture_path(&self) -> bool {
+        self.base_color_texture.is_some() || matches!(self.alpha_mode, AlphaMode::Mask { .. }) || self.emits()
     }
 
     /// K_a as used by the lighting model (K_d where none is given).
@@ -252,6 +402,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub instances: Vec<Instance>,
     pub lights: Vec<Light>,
+    /// Images that materials' textures sample; uploaded by `Renderer::load_scene`.
+    pub images: Vec<Image>,
     /// Scene ambient I_a.
     pub ambient: Rgb,
     /// Linear HDR colour of pixels no geometry covers.
@@ -377,14 +529,98 @@ impl Light {
 }
 
 impl Material {
-    pub fn validate(&self, index: usize) -> Result<(), SceneError> {
+    /// Checks every field; `images` is the scene's image count (texture indices must be below it).
+    pub fn validate(&self, index: usize, images: usize) -> Result<(), SceneError> {
         let object = label("material", index, &self.name);
         if let Some(ka) = self.ambient {
             check_rgb(&object, "ambient", ka)?;
         }
         check_rgb(&object, "diffuse", self.diffuse)?;
         check_rgb(&object, "specular", self.specular)?;
-        check_scalar(&object, "shininess", self.shininess)
+        check_scalar(&object, "shininess", self.shininess)?;
+        check_rgb(&object, "specular_tint", self.specular_tint)?;
+        if (self.specular_tint - self.specular).max_element() > 0.0 {
+            return Err(SceneError::invalid(
+                &object,
+                "specular_tint",
+                format!("{:?} exceeds the specular K_s {:?} in some channel", self.specular_tint, self.specular),
+            ));
+        }
+        check_rgb(&object, "emissive", self.emissive)?;
+        if !(self.alpha.is_finite() && (0.0..=1.0).contains(&self.alpha)) {
+            return Err(SceneError::invalid(&object, "alpha", format!("must be in [0, 1], got {}", self.alpha)));
+        }
+        if let AlphaMode::Mask { cutoff } = self.alpha_mode {
+            if !(cutoff.is_finite() && cutoff >= 0.0) {
+                return Err(SceneError::invalid(&object, "alpha_mode", format!("cutoff must be ≥ 0, got {cutoff}")));
+            }
+        }
+        for (field, t) in
+            [("base_color_texture", &self.base_color_texture), ("emissive_texture", &self.emissive_texture)]
+        {
+            if let Some(t) = t {
+                t.validate(&object, field, images)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl TextureRef {
+    fn validate(&self, object: &str, field: &'static str, images: usize) -> Result<(), SceneError> {
+        if self.image >= images {
+            return Err(SceneError::invalid(
+                object,
+                field,
+                format!("image {} does not exist ({images} images)", self.image),
+            ));
+        }
+        if self.texcoord > 1 {
+            return Err(SceneError::invalid(
+                object,
+                field,
+                format!("texture coordinate set {} (only sets 0 and 1 can be sampled)", self.texcoord),
+            ));
+        }
+        let t = &self.transform;
+        if !(t.offset.is_finite() && t.scale.is_finite() && t.rotation.is_finite()) {
+            return Err(SceneError::invalid(object, field, format!("transform must be finite, got {t:?}")));
+        }
+        if t.offset.abs().max_element() > F32_MAX || t.scale.abs().max_element() > F32_MAX {
+            return Err(SceneError::invalid(object, field, format!("transform {t:?} does not fit in f32")));
+        }
+        Ok(())
+    }
+}
+
+impl Image {
+    pub fn validate(&self, index: usize, max_dimension: Option<u32>) -> Result<(), SceneError> {
+        let object = label("image", index, &self.name);
+        if self.width == 0 || self.height == 0 {
+            return Err(SceneError::invalid(
+                &object,
+                "width",
+                format!("{}×{} has a zero side", self.width, self.height),
+            ));
+        }
+        let want = self.width as u64 * self.height as u64 * 4;
+        if self.rgba8.len() as u64 != want {
+            return Err(SceneError::invalid(
+                &object,
+                "rgba8",
+                format!("{} bytes for {}×{} RGBA8 ({want} bytes)", self.rgba8.len(), self.width, self.height),
+            ));
+        }
+        if let Some(max) = max_dimension {
+            if self.width > max || self.height > max {
+                return Err(SceneError::invalid(
+                    &object,
+                    "width",
+                    format!("{}×{} exceeds the device's max_texture_dimension_2d {max}", self.width, self.height),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -418,6 +654,34 @@ impl Mesh {
             }
             if let Some(i) = normals.iter().position(|n| !n.iter().all(|c| c.is_finite())) {
                 return Err(SceneError::invalid(&object, "normals", format!("normal {i} is not finite")));
+            }
+        }
+        for (set, uv) in self.texcoords.iter().enumerate() {
+            if uv.len() != self.positions.len() {
+                return Err(SceneError::invalid(
+                    &object,
+                    "texcoords",
+                    format!("set {set}: {} coordinates for {} vertices", uv.len(), self.positions.len()),
+                ));
+            }
+            if let Some(i) = uv.iter().position(|t| !t.iter().all(|c| c.is_finite())) {
+                return Err(SceneError::invalid(&object, "texcoords", format!("set {set}: vertex {i} is not finite")));
+            }
+        }
+        if let Some(colors) = &self.colors {
+            if colors.len() != self.positions.len() {
+                return Err(SceneError::invalid(
+                    &object,
+                    "colors",
+                    format!("{} colours for {} vertices", colors.len(), self.positions.len()),
+                ));
+            }
+            if let Some(i) = colors.iter().position(|c| !c.iter().all(|x| (0.0..=1.0).contains(x))) {
+                return Err(SceneError::invalid(
+                    &object,
+                    "colors",
+                    format!("colour {i} {:?} is not in [0, 1]", colors[i]),
+                ));
             }
         }
         Ok(())
@@ -476,6 +740,9 @@ impl Scene {
         for (i, m) in self.meshes.iter().enumerate() {
             m.validate(i)?;
         }
+        for (i, img) in self.images.iter().enumerate() {
+            img.validate(i, None)?;
+        }
         self.validate_frame()
     }
 
@@ -486,7 +753,7 @@ impl Scene {
         check_rgb("scene", "background", self.background)?;
         self.camera.validate()?;
         for (i, m) in self.materials.iter().enumerate() {
-            m.validate(i)?;
+            m.validate(i, self.images.len())?;
         }
         for (i, l) in self.lights.iter().enumerate() {
             l.validate(i)?;
@@ -506,6 +773,21 @@ impl Scene {
                     "material",
                     format!("material {} does not exist ({} materials)", inst.material, self.materials.len()),
                 ));
+            }
+            let material = &self.materials[inst.material];
+            for t in [&material.base_color_texture, &material.emissive_texture].into_iter().flatten() {
+                let set = t.texcoord as usize;
+                if self.meshes[inst.mesh].texcoords.len() <= set {
+                    return Err(SceneError::invalid(
+                        &object,
+                        "material",
+                        format!(
+                            "{} samples texture coordinate set {set}, which mesh {} lacks",
+                            label("material", inst.material, &material.name),
+                            inst.mesh
+                        ),
+                    ));
+                }
             }
             if !inst.transform.is_finite() {
                 return Err(SceneError::invalid(&object, "transform", "must be finite".into()));

@@ -21,6 +21,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shared/types.wgsl", include_str!("../shaders/shared/types.wgsl")),
     ("shared/lighting.wgsl", include_str!("../shaders/shared/lighting.wgsl")),
     ("shared/cull.wgsl", include_str!("../shaders/shared/cull.wgsl")),
+    ("shared/srgb.wgsl", include_str!("../shaders/shared/srgb.wgsl")),
     ("tile_bounds.wgsl", include_str!("../shaders/tile_bounds.wgsl")),
     ("scan.wgsl", include_str!("../shaders/scan.wgsl")),
     ("bin_coarse.wgsl", include_str!("../shaders/bin_coarse.wgsl")),
@@ -33,8 +34,11 @@ pub const SOURCES: &[(&str, &str)] = &[
 
 /// The entry files (the others are only included) and the defines each reads.
 pub const ENTRY_FILES: &[(&str, &[&str])] = &[
-    ("gbuffer.wgsl", &[]),
-    ("lighting.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "TILED", "ACCUMULATE"]),
+    ("gbuffer.wgsl", &["TEXTURED", "EMISSIVE"]),
+    (
+        "lighting.wgsl",
+        &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "TILED", "ACCUMULATE", "TEXTURED", "EMISSIVE"],
+    ),
     ("tile_bounds.wgsl", &[]),
     ("scan.wgsl", &["POPCOUNT"]),
     ("bin_coarse.wgsl", &["HAS_SPOT"]),
@@ -127,6 +131,10 @@ pub struct LightingKey {
     pub tiled: bool,
     /// A later batch of lights: add to the previous batch's image.
     pub accumulate: bool,
+    /// The G-buffer carries a per-pixel colour that scales the material.
+    pub textured: bool,
+    /// Add the G-buffer's emission (first batch only).
+    pub emissive: bool,
 }
 
 impl LightingKey {
@@ -150,13 +158,54 @@ impl LightingKey {
         if self.accumulate {
             d.push("ACCUMULATE");
         }
+        if self.textured {
+            d.push("TEXTURED");
+        }
+        if self.emissive {
+            d.push("EMISSIVE");
+        }
         d
     }
 
-    /// The key that handles every scene (all light kinds compiled in), for the
-    /// given lighting mode and batch.
-    pub fn general(specular: SpecularModel, tiled: bool, accumulate: bool) -> Self {
-        LightingKey { has_directional: true, has_local: true, has_spot: true, specular, tiled, accumulate }
+    /// The key that handles every light kind (all compiled in), for the given
+    /// lighting mode and batch. The surface switches (`textured`, `emissive`)
+    /// stay the scene's: they change what the G-buffer holds, not which lights run.
+    pub fn general(specular: SpecularModel, tiled: bool, accumulate: bool, surface: GBufferKey) -> Self {
+        LightingKey {
+            has_directional: true,
+            has_local: true,
+            has_spot: true,
+            specular,
+            tiled,
+            accumulate,
+            textured: surface.textured,
+            emissive: surface.emissive,
+        }
+    }
+}
+
+/// What the G-buffer pass is specialized for. Without `textured` it is the
+/// pass of before textures existed: one vertex stream, no bind group 1, every
+/// covered pixel white; untextured scenes render bit-identically to then.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct GBufferKey {
+    /// Some drawn material has a base colour texture, alpha MASK or emission,
+    /// or some drawn mesh has vertex colours.
+    pub textured: bool,
+    /// Some drawn material emits: the emissive pass runs (implies `textured`).
+    pub emissive: bool,
+}
+
+impl GBufferKey {
+    pub fn defines(&self) -> Vec<&'static str> {
+        let mut d = Vec::new();
+        if self.textured {
+            d.push("TEXTURED");
+        }
+        if self.emissive {
+            d.push("EMISSIVE");
+        }
+        d
     }
 }
 

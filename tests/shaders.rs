@@ -32,7 +32,7 @@ fn every_variant_validates() {
         }
     }
     println!("{count} shader variants validated");
-    assert!(count >= 1 + 64 + 2 + 4 + 1 + 2 + 2 + 2);
+    assert!(count >= 4 + 256 + 2 + 4 + 1 + 2 + 2 + 2);
 }
 
 #[test]
@@ -98,7 +98,23 @@ fn rust_layouts() -> Vec<Layout> {
             GpuFrame,
             [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, tile_size, tiles_x, tiles_y]
         ),
-        layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1]),
+        layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1, ks_tint, _pad2]),
+        layout!(
+            "Surface",
+            GpuSurface,
+            [
+                base_uv0,
+                base_uv1,
+                emissive_uv0,
+                emissive_uv1,
+                emissive,
+                alpha,
+                alpha_cutoff,
+                base_set,
+                emissive_set,
+                _pad0
+            ]
+        ),
         layout!(
             "Light",
             GpuLight,

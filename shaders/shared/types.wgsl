@@ -32,6 +32,28 @@ struct Material {
     _pad0: f32,
     ks: vec3<f32>,
     _pad1: f32,
+    // The part of K_s that the pixel's colour scales: K_s(c) = K_s + ks_tint·(c − 1) (TEXTURED only).
+    ks_tint: vec3<f32>,
+    _pad2: f32,
+}
+
+// What the G-buffer pass's texture path needs of a material. UV transforms
+// are the rows of a 2×3 matrix: uv' = (dot(row0.xyz, (u, v, 1)), dot(row1.xyz, (u, v, 1))).
+struct Surface {
+    base_uv0: vec4<f32>,
+    base_uv1: vec4<f32>,
+    emissive_uv0: vec4<f32>,
+    emissive_uv1: vec4<f32>,
+    // Emitted linear radiance (× the emissive texture).
+    emissive: vec3<f32>,
+    // Base colour alpha factor.
+    alpha: f32,
+    // alphaMode MASK: alpha below this is cut; −1 otherwise (nothing is).
+    alpha_cutoff: f32,
+    // Texture coordinate set (0 or 1) of each texture.
+    base_set: u32,
+    emissive_set: u32,
+    _pad0: u32,
 }
 
 // One light in view space. Directional lights live in their own array.

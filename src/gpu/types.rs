@@ -36,6 +36,29 @@ pub struct GpuMaterial {
     pub _pad0: f32,
     pub ks: [f32; 3],
     pub _pad1: f32,
+    /// The part of K_s the pixel's colour scales (textured frames only).
+    pub ks_tint: [f32; 3],
+    pub _pad2: f32,
+}
+
+/// What the G-buffer pass's texture path needs of a material (shaders/shared/types.wgsl).
+/// Each texture's UV transform is two rows of a 2×3 matrix: uv' = (row0·(u, v, 1), row1·(u, v, 1)).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSurface {
+    pub base_uv0: [f32; 4],
+    pub base_uv1: [f32; 4],
+    pub emissive_uv0: [f32; 4],
+    pub emissive_uv1: [f32; 4],
+    pub emissive: [f32; 3],
+    /// Base colour alpha factor.
+    pub alpha: f32,
+    /// Alpha below this is cut (MASK); −1 for OPAQUE and BLEND (nothing is).
+    pub alpha_cutoff: f32,
+    /// Texture coordinate set (0 or 1) of the base colour and emissive textures.
+    pub base_set: u32,
+    pub emissive_set: u32,
+    pub _pad0: u32,
 }
 
 #[repr(C)]
@@ -142,8 +165,19 @@ pub struct GpuVertex {
     pub normal: [f32; 3],
 }
 
+/// The second vertex stream of the texture path: texture coordinate sets 0, 1 and the vertex colour.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuVertexExtra {
+    pub uv0: [f32; 2],
+    pub uv1: [f32; 2],
+    pub color: [f32; 4],
+}
+
 const _: () = assert!(std::mem::size_of::<GpuFrame>() == 128);
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 64);
+const _: () = assert!(std::mem::size_of::<GpuSurface>() == 96);
+const _: () = assert!(std::mem::size_of::<GpuVertexExtra>() == 32);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 96);
 const _: () = assert!(std::mem::size_of::<GpuInstance>() == 128);
 const _: () = assert!(std::mem::size_of::<GpuVertex>() == 24);

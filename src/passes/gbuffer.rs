@@ -1,21 +1,47 @@
 //! G-buffer pass (raster): see shaders/gbuffer.wgsl for what each target holds.
+//!
+//! Untextured frames draw with the pipeline of before textures existed (one
+//! vertex stream, one bind group). The texture path ([`GBufferKey::textured`])
+//! adds a second vertex stream (texture coordinates, vertex colour), the
+//! materials' surface records and, per draw, the material's bind group 1 (its
+//! base colour and emissive textures and samplers; a white 1×1 texture stands in
+//! for a missing one). One bind group per material rather than a texture array
+//! or atlas: any number of textures of any sizes, each with its own sampler,
+//! within WebGPU's downlevel limits (2 sampled textures and 2 samplers per draw).
+//!
+//! With [`GBufferKey::emissive`] a second raster pass follows: the same vertex
+//! shader with depth test EQUAL against the first pass's depth writes each
+//! pixel's emission into its own rgba32float target. Why not a third target
+//! of the first pass: positions and normals fill the 32 bytes per sample the
+//! downlevel limits allow, and emission needs UVs that the G-buffer does not keep.
+
+use std::collections::HashMap;
 
 use super::{shader_module, storage_entry, uniform_entry};
 use crate::error::Result;
 use crate::geometry::Geometry;
-use crate::gpu::types::{GpuVertex, BACKGROUND};
+use crate::gpu::types::{GpuVertex, GpuVertexExtra, BACKGROUND};
+use crate::scene::{Material, Sampler, TextureRef};
+use crate::shader::GBufferKey;
+use crate::texture::Textures;
 
 pub const POSITION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub const EMISSIVE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 /// The G-buffer textures of one size.
 pub struct GBufferTargets {
+    pub width: u32,
+    pub height: u32,
     pub position: wgpu::Texture,
     pub position_view: wgpu::TextureView,
     pub normal: wgpu::Texture,
     pub normal_view: wgpu::TextureView,
     pub depth_view: wgpu::TextureView,
+    /// Emitted radiance per pixel: full size once a frame has emission, 1×1 (and never written) before.
+    pub emissive: wgpu::Texture,
+    pub emissive_view: wgpu::TextureView,
 }
 
 fn target(
@@ -38,6 +64,12 @@ fn target(
     })
 }
 
+fn emissive_target(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
+    use wgpu::TextureUsages as U;
+    let usage = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC;
+    target(device, "gbuffer emission", EMISSIVE_FORMAT, w, h, usage)
+}
+
 impl GBufferTargets {
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
         use wgpu::TextureUsages as U;
@@ -45,98 +77,257 @@ impl GBufferTargets {
         let position = target(device, "gbuffer position", POSITION_FORMAT, width, height, usage);
         let normal = target(device, "gbuffer normal+material", NORMAL_FORMAT, width, height, usage);
         let depth = target(device, "gbuffer depth", DEPTH_FORMAT, width, height, U::RENDER_ATTACHMENT);
+        let emissive = emissive_target(device, 1, 1);
         GBufferTargets {
+            width,
+            height,
             position_view: position.create_view(&Default::default()),
             normal_view: normal.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
+            emissive_view: emissive.create_view(&Default::default()),
             position,
             normal,
+            emissive,
         }
     }
+
+    /// Whether the emission target has the render size.
+    pub fn has_emissive(&self) -> bool {
+        (self.emissive.width(), self.emissive.height()) == (self.width, self.height)
+    }
+
+    /// Gives the emission target the render size; returns true when it was remade.
+    pub fn ensure_emissive(&mut self, device: &wgpu::Device) -> bool {
+        if self.has_emissive() {
+            return false;
+        }
+        self.emissive = emissive_target(device, self.width, self.height);
+        self.emissive_view = self.emissive.create_view(&Default::default());
+        true
+    }
+}
+
+/// Which images and samplers a material's bind group holds.
+type MaterialGroupKey = (Option<(usize, Sampler)>, Option<(usize, Sampler)>);
+
+struct Pipelines {
+    main: wgpu::RenderPipeline,
+    emissive: Option<wgpu::RenderPipeline>,
 }
 
 pub struct GBufferPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
-    pipeline: wgpu::RenderPipeline,
+    material_layout: wgpu::BindGroupLayout,
+    plain_layout: wgpu::PipelineLayout,
+    textured_layout: wgpu::PipelineLayout,
+    pipelines: HashMap<GBufferKey, Pipelines>,
     bind_group: Option<wgpu::BindGroup>,
+    material_groups: Vec<wgpu::BindGroup>,
+    material_group_index: HashMap<MaterialGroupKey, usize>,
 }
 
 impl GBufferPass {
     pub fn new(device: &wgpu::Device) -> Result<Self> {
         let vis = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let frag = wgpu::ShaderStages::FRAGMENT;
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("gbuffer bind group layout"),
-            entries: &[uniform_entry(0, vis), storage_entry(1, wgpu::ShaderStages::VERTEX)],
+            entries: &[uniform_entry(0, vis), storage_entry(1, wgpu::ShaderStages::VERTEX), storage_entry(2, frag)],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("gbuffer pipeline layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
+        let float = wgpu::TextureSampleType::Float { filterable: true };
+        let sampler = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: frag,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        };
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("gbuffer material textures layout"),
+            entries: &[
+                super::texture_entry(0, frag, float),
+                sampler(1),
+                super::texture_entry(2, frag, float),
+                sampler(3),
+            ],
+        });
+        let plain_layout = super::pipeline_layout(device, "gbuffer pipeline layout", &bind_group_layout);
+        let textured_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("gbuffer textured pipeline layout"),
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&material_layout)],
             immediate_size: 0,
         });
-        let module = shader_module(device, "gbuffer.wgsl", &[])?;
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("gbuffer pipeline"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<GpuVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                // Two-sided: back faces are drawn and get flipped normals.
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
+        let mut pass = GBufferPass {
+            bind_group_layout,
+            material_layout,
+            plain_layout,
+            textured_layout,
+            pipelines: HashMap::new(),
+            bind_group: None,
+            material_groups: Vec::new(),
+            material_group_index: HashMap::new(),
+        };
+        pass.prepare(device, GBufferKey::default())?;
+        Ok(pass)
+    }
+
+    /// Compiles the pipelines of `key` unless cached; returns how many it made.
+    pub fn prepare(&mut self, device: &wgpu::Device, key: GBufferKey) -> Result<u64> {
+        if self.pipelines.contains_key(&key) {
+            return Ok(0);
+        }
+        let module = shader_module(device, "gbuffer.wgsl", &key.defines())?;
+        let plain_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let extra_attributes = wgpu::vertex_attr_array![2 => Float32x2, 3 => Float32x2, 4 => Float32x4];
+        let plain = Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<GpuVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &plain_attributes,
+        });
+        let extra = Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<GpuVertexExtra>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &extra_attributes,
+        });
+        let buffers = if key.textured { vec![plain, extra] } else { vec![plain] };
+        let layout = if key.textured { &self.textured_layout } else { &self.plain_layout };
+        let make =
+            |label: &str, entry: &str, targets: &[Option<wgpu::ColorTargetState>], depth: wgpu::DepthStencilState| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &buffers,
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        topology: wgpu::PrimitiveTopology::TriangleList,
+                        front_face: wgpu::FrontFace::Ccw,
+                        // Two-sided: back faces are drawn and get flipped normals.
+                        cull_mode: None,
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(depth),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+        let main = make(
+            &format!("gbuffer pipeline {key:?}"),
+            "fs_main",
+            &[Some(POSITION_FORMAT.into()), Some(NORMAL_FORMAT.into())],
+            wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
                 // Reversed Z: nearer is greater.
                 depth_compare: Some(wgpu::CompareFunction::Greater),
                 stencil: Default::default(),
                 bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(POSITION_FORMAT.into()), Some(NORMAL_FORMAT.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
+            },
+        );
+        let emissive = (key.textured && key.emissive).then(|| {
+            make(
+                &format!("gbuffer emission pipeline {key:?}"),
+                "fs_emissive",
+                &[Some(EMISSIVE_FORMAT.into())],
+                wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(false),
+                    // Only the surface the first pass kept at each pixel.
+                    depth_compare: Some(wgpu::CompareFunction::Equal),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                },
+            )
         });
-        Ok(GBufferPass { bind_group_layout, pipeline, bind_group: None })
+        let made = 1 + emissive.is_some() as u64;
+        self.pipelines.insert(key, Pipelines { main, emissive });
+        Ok(made)
     }
 
     /// Remakes the bind group; returns how many it made.
-    pub fn bind(&mut self, device: &wgpu::Device, frame: &wgpu::Buffer, instances: &wgpu::Buffer) -> u64 {
+    pub fn bind(
+        &mut self,
+        device: &wgpu::Device,
+        frame: &wgpu::Buffer,
+        instances: &wgpu::Buffer,
+        surfaces: &wgpu::Buffer,
+    ) -> u64 {
         self.bind_group = Some(super::bind_group(
             device,
             "gbuffer bind group",
             &self.bind_group_layout,
-            &[(0, frame.as_entire_binding()), (1, instances.as_entire_binding())],
+            &[(0, frame.as_entire_binding()), (1, instances.as_entire_binding()), (2, surfaces.as_entire_binding())],
         ));
         1
     }
 
-    /// Clears the G-buffer and draws every instance.
+    /// Forgets the materials' bind groups (the textures they hold were replaced).
+    pub fn clear_material_groups(&mut self) {
+        self.material_groups.clear();
+        self.material_group_index.clear();
+    }
+
+    /// The index of `material`'s bind group 1, made on first use of its
+    /// images and samplers; the second value is how many were made (0 or 1).
+    pub fn material_group(
+        &mut self,
+        device: &wgpu::Device,
+        textures: &mut Textures,
+        material: &Material,
+    ) -> (usize, u64) {
+        let part = |t: &Option<TextureRef>| t.map(|t| (t.image, t.sampler));
+        let key = (part(&material.base_color_texture), part(&material.emissive_texture));
+        if let Some(&i) = self.material_group_index.get(&key) {
+            return (i, 0);
+        }
+        let sampler = |textures: &mut Textures, s: Option<(usize, Sampler)>| {
+            textures.sampler(device, s.map_or(Sampler::default(), |(_, s)| s)).clone()
+        };
+        let (base_sampler, emissive_sampler) = (sampler(textures, key.0), sampler(textures, key.1));
+        let view = |s: Option<(usize, Sampler)>| s.map_or(&textures.white, |(i, _)| &textures.views[i]);
+        let group = super::bind_group(
+            device,
+            "gbuffer material textures",
+            &self.material_layout,
+            &[
+                (0, wgpu::BindingResource::TextureView(view(key.0))),
+                (1, wgpu::BindingResource::Sampler(&base_sampler)),
+                (2, wgpu::BindingResource::TextureView(view(key.1))),
+                (3, wgpu::BindingResource::Sampler(&emissive_sampler)),
+            ],
+        );
+        self.material_groups.push(group);
+        let i = self.material_groups.len() - 1;
+        self.material_group_index.insert(key, i);
+        (i, 1)
+    }
+
+    /// Clears the G-buffer and draws every instance; with emission, the second
+    /// pass follows. `instance_groups[i]` is instance i's material bind group
+    /// (textured keys only). `prepare(key)` and `bind` must have run.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
+        key: GBufferKey,
         targets: &GBufferTargets,
         geometry: &Geometry,
         instance_meshes: &[usize],
+        instance_groups: &[usize],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let bg = BACKGROUND as f64;
+        let pipelines = &self.pipelines[&key];
+        let emissive = pipelines.emissive.as_ref().filter(|_| !instance_meshes.is_empty());
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("gbuffer pass"),
             color_attachments: &[
@@ -161,24 +352,74 @@ impl GBufferPass {
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0.0),
+                    // The emission pass tests against it.
+                    store: if emissive.is_some() { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard },
+                }),
                 stencil_ops: None,
             }),
             timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        if instance_meshes.is_empty() {
-            return;
+        if !instance_meshes.is_empty() {
+            self.draw(&mut pass, &pipelines.main, key, geometry, instance_meshes, instance_groups);
         }
-        pass.set_pipeline(&self.pipeline);
+        drop(pass);
+        if key.emissive {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("gbuffer emission pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &targets.emissive_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: if emissive.is_some() { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(0.0) },
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some(p) = emissive {
+                self.draw(&mut pass, p, key, geometry, instance_meshes, instance_groups);
+            }
+        }
+    }
+
+    fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        pipeline: &wgpu::RenderPipeline,
+        key: GBufferKey,
+        geometry: &Geometry,
+        instance_meshes: &[usize],
+        instance_groups: &[usize],
+    ) {
+        pass.set_pipeline(pipeline);
         pass.set_bind_group(0, self.bind_group.as_ref().expect("GBufferPass::bind ran"), &[]);
         pass.set_vertex_buffer(0, geometry.vertices.slice(..));
+        if key.textured {
+            pass.set_vertex_buffer(1, geometry.extras.slice(..));
+        }
         pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
         for (i, &mesh) in instance_meshes.iter().enumerate() {
             let r = &geometry.ranges[mesh];
             if r.index_count == 0 {
                 continue;
+            }
+            if key.textured {
+                pass.set_bind_group(1, &self.material_groups[instance_groups[i]], &[]);
             }
             let i = i as u32;
             pass.draw_indexed(r.first_index..r.first_index + r.index_count, r.base_vertex, i..i + 1);

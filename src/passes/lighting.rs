@@ -19,6 +19,8 @@ pub struct LightingResources<'a> {
     pub tile_lists: &'a wgpu::Buffer,
     pub position: &'a wgpu::TextureView,
     pub normal: &'a wgpu::TextureView,
+    /// The G-buffer's emission (read by EMISSIVE variants only).
+    pub emissive: &'a wgpu::TextureView,
     pub hdr: [&'a wgpu::TextureView; 2],
 }
 
@@ -55,6 +57,7 @@ impl LightingPass {
                 // The fourth storage buffer of the stage: WebGPU's downlevel limits allow four.
                 storage_entry(7, c),
                 texture_entry(8, c, wgpu::TextureSampleType::Float { filterable: false }),
+                texture_entry(9, c, wgpu::TextureSampleType::Float { filterable: false }),
             ],
         });
         let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
@@ -91,6 +94,7 @@ impl LightingPass {
                         (6, wgpu::BindingResource::TextureView(r.hdr[k])),
                         (7, r.tile_lists.as_entire_binding()),
                         (8, wgpu::BindingResource::TextureView(r.hdr[1 - k])),
+                        (9, wgpu::BindingResource::TextureView(r.emissive)),
                     ],
                 )
             })
