@@ -8,6 +8,8 @@
 // TILED — loop over tile_lists (bin_fine.wgsl's [offsets | entries]) instead
 // of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
 // (the previous batch's image, ambient and directional lights already in it);
+// NO_SPECULAR, NO_LIGHT_AMBIENT — see shared/lighting.wgsl. A tiled variant has the
+// tile side as the pipeline constant TILE_SIZE.
 // TEXTURED — the pixel's colour c (position.w, packed sRGB) scales K_a, K_d and
 // the tinted part of K_s; EMISSIVE — the first batch adds the emission the
 // G-buffer's emissive pass wrote, after its lights.
@@ -41,6 +43,10 @@ fn colored(m: Material, packed: u32) -> Material {
     out.ks = m.ks + m.ks_tint * (c - 1.0);
     return out;
 }
+#endif
+
+#if TILED
+override TILE_SIZE: u32 = 16u;
 #endif
 
 @compute @workgroup_size(8, 8, 1)
@@ -77,7 +83,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #endif
 #if HAS_LOCAL
 #if TILED
-    let tile = gid.xy / frame.tile_size;
+    let tile = gid.xy / TILE_SIZE;
     let t = tile.y * frame.tiles_x + tile.x;
     let header = frame.tiles_x * frame.tiles_y + 1u;
     // A list cut short by an overflow is never shown: the renderer redoes that frame.

@@ -424,10 +424,11 @@ impl Renderer {
         let tiled = base.tiled;
         let gbuffer_key = data.gbuffer_key;
         let key = |accumulate: bool| {
+            let k = LightingKey { accumulate, ..base };
             if self.settings.general_pipeline {
-                LightingKey::general(self.settings.specular, tiled, accumulate, gbuffer_key)
+                LightingKey { specular: self.settings.specular, ..k.general() }
             } else {
-                LightingKey { accumulate, ..base }
+                k
             }
         };
         let (first_key, later_key) = (key(false), key(true));

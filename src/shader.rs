@@ -37,7 +37,18 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("gbuffer.wgsl", &["TEXTURED", "EMISSIVE"]),
     (
         "lighting.wgsl",
-        &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "TILED", "ACCUMULATE", "TEXTURED", "EMISSIVE"],
+        &[
+            "HAS_DIRECTIONAL",
+            "HAS_LOCAL",
+            "HAS_SPOT",
+            "PHONG",
+            "TILED",
+            "ACCUMULATE",
+            "NO_SPECULAR",
+            "NO_LIGHT_AMBIENT",
+            "TEXTURED",
+            "EMISSIVE",
+        ],
     ),
     ("tile_bounds.wgsl", &[]),
     ("scan.wgsl", &["POPCOUNT"]),
@@ -131,6 +142,14 @@ pub struct LightingKey {
     pub tiled: bool,
     /// A later batch of lights: add to the previous batch's image.
     pub accumulate: bool,
+    /// Some material has K_s > 0 and some light S > 0: without, the specular
+    /// term (pow, half vector, gate) is compiled out.
+    pub has_specular: bool,
+    /// Some light has ambient A > 0: without, the per-light ambient term is compiled out.
+    pub has_light_ambient: bool,
+    /// Tile side of a tiled variant (a pipeline constant: the pixel → tile
+    /// division becomes a shift); 0 for brute force.
+    pub tile_size: u32,
     /// The G-buffer carries a per-pixel colour that scales the material.
     pub textured: bool,
     /// Add the G-buffer's emission (first batch only).
@@ -158,6 +177,12 @@ impl LightingKey {
         if self.accumulate {
             d.push("ACCUMULATE");
         }
+        if !self.has_specular {
+            d.push("NO_SPECULAR");
+        }
+        if !self.has_light_ambient {
+            d.push("NO_LIGHT_AMBIENT");
+        }
         if self.textured {
             d.push("TEXTURED");
         }
@@ -167,19 +192,28 @@ impl LightingKey {
         d
     }
 
-    /// The key that handles every light kind (all compiled in), for the given
-    /// lighting mode and batch. The surface switches (`textured`, `emissive`)
-    /// stay the scene's: they change what the G-buffer holds, not which lights run.
-    pub fn general(specular: SpecularModel, tiled: bool, accumulate: bool, surface: GBufferKey) -> Self {
+    /// Pipeline-overridable constants of the variant.
+    pub fn constants(&self) -> Vec<(&'static str, f64)> {
+        if self.tiled {
+            vec![("TILE_SIZE", self.tile_size as f64)]
+        } else {
+            vec![]
+        }
+    }
+
+    /// The same lighting mode (specular model, tiled, batch, tile size) with
+    /// every light-derived feature compiled in: the variant that handles every
+    /// scene, which the specialized ones are checked against. The surface
+    /// switches (`textured`, `emissive`) stay the scene's: they follow what the
+    /// G-buffer holds, not which lights run.
+    pub fn general(self) -> Self {
         LightingKey {
             has_directional: true,
             has_local: true,
             has_spot: true,
-            specular,
-            tiled,
-            accumulate,
-            textured: surface.textured,
-            emissive: surface.emissive,
+            has_specular: true,
+            has_light_ambient: true,
+            ..self
         }
     }
 }
