@@ -56,11 +56,21 @@ struct VsOut {
     @location(2) @interpolate(flat) material: u32,
     @location(3) @interpolate(flat) mirrored: u32,
 #if TEXTURED
-    @location(4) uv0: vec2<f32>,
-    @location(5) uv1: vec2<f32>,
+    // Each texture's coordinates, its set through its transform: an affine map
+    // of an interpolated attribute is the interpolation of the mapped one.
+    @location(4) base_uv: vec2<f32>,
+    @location(5) emissive_uv: vec2<f32>,
     @location(6) color: vec4<f32>,
 #endif
 }
+
+#if TEXTURED
+// A texture's coordinates: the chosen set through its KHR_texture_transform rows.
+fn texture_uv(v: VsIn, uv_set: u32, row0: vec4<f32>, row1: vec4<f32>) -> vec2<f32> {
+    let uv = vec3<f32>(select(v.uv0, v.uv1, uv_set == 1u), 1.0);
+    return vec2<f32>(dot(row0.xyz, uv), dot(row1.xyz, uv));
+}
+#endif
 
 @vertex
 fn vs_main(v: VsIn, @builtin(instance_index) instance_index: u32) -> VsOut {
@@ -73,24 +83,22 @@ fn vs_main(v: VsIn, @builtin(instance_index) instance_index: u32) -> VsOut {
     out.material = inst.material;
     out.mirrored = inst.mirrored;
 #if TEXTURED
-    out.uv0 = v.uv0;
-    out.uv1 = v.uv1;
+    // Read here, not in the fragment shader: helper invocations (the pixels
+    // beside a triangle's edge that derivatives need) may not load from
+    // storage buffers — llvmpipe returns zeros there, which made every edge
+    // sample a coarse mip level.
+    let s = surfaces[inst.material];
+    out.base_uv = texture_uv(v, s.base_set, s.base_uv0, s.base_uv1);
+    out.emissive_uv = texture_uv(v, s.emissive_set, s.emissive_uv0, s.emissive_uv1);
     out.color = v.color;
 #endif
     return out;
 }
 
 #if TEXTURED
-// A texture's coordinates: the chosen set through its KHR_texture_transform rows.
-fn texture_uv(in: VsOut, uv_set: u32, row0: vec4<f32>, row1: vec4<f32>) -> vec2<f32> {
-    let uv = vec3<f32>(select(in.uv0, in.uv1, uv_set == 1u), 1.0);
-    return vec2<f32>(dot(row0.xyz, uv), dot(row1.xyz, uv));
-}
-
 // Base colour texture × vertex colour, linear RGBA (the factor is in the material's K's).
 fn base_color(in: VsOut) -> vec4<f32> {
-    let s = surfaces[in.material];
-    return textureSample(base_texture, base_sampler, texture_uv(in, s.base_set, s.base_uv0, s.base_uv1)) * in.color;
+    return textureSample(base_texture, base_sampler, in.base_uv) * in.color;
 }
 
 // alphaMode MASK: whether the pixel is cut (never for OPAQUE and BLEND: their cutoff is −1).
@@ -151,7 +159,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front_facing: bool) -> GBufferOut {
 fn fs_emissive(in: VsOut) -> @location(0) vec4<f32> {
     let base = base_color(in);
     let s = surfaces[in.material];
-    let e = textureSample(emissive_texture, emissive_sampler, texture_uv(in, s.emissive_set, s.emissive_uv0, s.emissive_uv1));
+    let e = textureSample(emissive_texture, emissive_sampler, in.emissive_uv);
     if (masked(in, base)) {
         discard;
     }

@@ -132,7 +132,7 @@ impl GBufferPass {
         let frag = wgpu::ShaderStages::FRAGMENT;
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("gbuffer bind group layout"),
-            entries: &[uniform_entry(0, vis), storage_entry(1, wgpu::ShaderStages::VERTEX), storage_entry(2, frag)],
+            entries: &[uniform_entry(0, vis), storage_entry(1, wgpu::ShaderStages::VERTEX), storage_entry(2, vis)],
         });
         let float = wgpu::TextureSampleType::Float { filterable: true };
         let sampler = |binding| wgpu::BindGroupLayoutEntry {
