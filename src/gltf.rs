@@ -1122,7 +1122,13 @@ fn load_bytes(bytes: &[u8], base: Option<&Path>, options: &LoadOptions) -> R<Loa
         notes.push("primitives without a material get glTF's default (white, metallic 1, roughness 1)".into());
     }
     for t in doc.textures() {
-        contents.textures.push(format!("{} (image {})", named("texture", t.index(), t.name()), t.source().index()));
+        let img = t.source().index();
+        let state = match images.done.get(&img) {
+            Some(Ok(i)) => format!("{}×{}", images.images[*i].width, images.images[*i].height),
+            Some(Err(_)) => "unusable, see the warnings".into(),
+            None => "not used by a base colour or emissive texture".into(),
+        };
+        contents.textures.push(format!("{} (image {img}: {state})", named("texture", t.index(), t.name())));
     }
     let images = images.images;
 

@@ -8,7 +8,7 @@ use std::process::Command;
 use glam::DVec3;
 use serde_json::Value;
 use tilelight::frame::{ViewLight, ViewLightKind, ViewLights};
-use tilelight::reference::{shade, SurfaceMaterial};
+use tilelight::reference::{add_emission, shade, SurfaceMaterial};
 use tilelight::scene::Attenuation;
 use tilelight::SpecularModel;
 
@@ -75,8 +75,19 @@ fn render_writes_png_hdr_and_a_dump_that_recomputes_the_image() {
     assert_eq!(radiance.dimensions(), (640, 360));
 
     // Recompute the lighting from the dump alone and compare with the HDR EXR.
+    let (covered, lights) = recompute_from_dump(&dump, &radiance, 7);
+    assert_eq!(lights, (1, 7));
+    assert!(covered > 1500);
+}
+
+/// Shades every `step`-th pixel from the dump's EXRs and scene.json alone (the
+/// emission added after the lights) and checks it against the HDR EXR within
+/// the stated bound; returns the pixels checked and the (directional, point/spot) light counts.
+fn recompute_from_dump(dump: &Path, radiance: &image::Rgba32FImage, step: usize) -> (usize, (usize, usize)) {
+    let (w, h) = radiance.dimensions();
     let json: Value = serde_json::from_str(&std::fs::read_to_string(dump.join("scene.json")).unwrap()).unwrap();
     assert_eq!(json["format"], "tilelight-dump");
+    assert_eq!(json["version"], 2);
     assert_eq!(json["settings"]["specular"], "blinn-phong");
     let mut lights = ViewLights::default();
     for l in json["lights"].as_array().unwrap() {
@@ -87,15 +98,15 @@ fn render_writes_png_hdr_and_a_dump_that_recomputes_the_image() {
             lights.local.push(vl);
         }
     }
-    assert_eq!((lights.directional.len(), lights.local.len()), (1, 7));
     let ambient = v3(&json["ambient"]);
-    let (pos, nrm, ka, kd, ks, shin) = (
+    let (pos, nrm, ka, kd, ks, shin, emissive) = (
         exr(&dump.join("position.exr")),
         exr(&dump.join("normal.exr")),
         exr(&dump.join("ka.exr")),
         exr(&dump.join("kd.exr")),
         exr(&dump.join("ks.exr")),
         exr(&dump.join("shininess.exr")),
+        exr(&dump.join("emissive.exr")),
     );
     let rgb = |img: &image::Rgba32FImage, x, y| {
         let p = img.get_pixel(x, y);
@@ -103,8 +114,8 @@ fn render_writes_png_hdr_and_a_dump_that_recomputes_the_image() {
     };
     let mut covered = 0;
     let mut worst: f64 = 0.0;
-    for y in (0..360).step_by(7) {
-        for x in (0..640).step_by(7) {
+    for y in (0..h).step_by(step) {
+        for x in (0..w).step_by(step) {
             if pos.get_pixel(x, y)[3] == 0.0 {
                 assert_eq!(nrm.get_pixel(x, y)[3], -1.0, "background pixels have material -1");
                 continue;
@@ -116,18 +127,57 @@ fn render_writes_png_hdr_and_a_dump_that_recomputes_the_image() {
                 ks: rgb(&ks, x, y),
                 shininess: shin.get_pixel(x, y)[0] as f64,
             };
-            let s = shade(ambient, &lights, rgb(&pos, x, y), rgb(&nrm, x, y), false, &m, SpecularModel::BlinnPhong);
-            let err = (s.color - rgb(&radiance, x, y)).abs().max_element();
+            let mut s = shade(ambient, &lights, rgb(&pos, x, y), rgb(&nrm, x, y), false, &m, SpecularModel::BlinnPhong);
+            add_emission(&mut s, rgb(&emissive, x, y));
+            let err = (s.color - rgb(radiance, x, y)).abs().max_element();
             worst = worst.max(err / s.bound);
             assert!(
                 err <= s.bound,
-                "pixel ({x}, {y}): dump recomputes {:?}, EXR has {:?}",
+                "{}: pixel ({x}, {y}): dump recomputes {:?}, EXR has {:?}",
+                dump.display(),
                 s.color,
-                rgb(&radiance, x, y)
+                rgb(radiance, x, y)
             );
         }
     }
-    println!("{covered} sampled pixels recomputed from the dump, max error/bound {worst:.3}");
+    println!("{}: {covered} sampled pixels recomputed from the dump, max error/bound {worst:.3}", dump.display());
+    (covered, (lights.directional.len(), lights.local.len()))
+}
+
+#[test]
+fn textured_emissive_dump_recomputes_the_image() {
+    // BoxTextured (a textured metal: K_d, K_a and the tinted K_s per pixel) made emissive by its own logo.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_textured");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let samples = std::env::var_os("TILELIGHT_GLTF_SAMPLES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"));
+    let mut j: Value =
+        serde_json::from_str(&std::fs::read_to_string(samples.join("BoxTextured.gltf")).unwrap()).unwrap();
+    j["materials"][0]["emissiveFactor"] = serde_json::json!([0.2, 0.1, 0.05]);
+    j["materials"][0]["emissiveTexture"] = serde_json::json!({"index": 0});
+    let file = dir.join("glowing.gltf");
+    std::fs::write(&file, serde_json::to_vec(&j).unwrap()).unwrap();
+    let (hdr, dump) = (dir.join("g.exr"), dir.join("d"));
+    let out = tilelight()
+        .arg("render")
+        .arg(&file)
+        .args(["--width", "160", "--height", "90", "--lighting", "brute", "--add-lights", "6", "--out"])
+        .arg(dir.join("g.png"))
+        .arg("--hdr")
+        .arg(&hdr)
+        .arg("--dump")
+        .arg(&dump)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success());
+    assert!(stdout.contains("textured: true, emissive: true"), "{stdout}");
+    let emission = exr(&dump.join("emissive.exr"));
+    assert!(emission.pixels().filter(|p| p[0] > 0.05).count() > 500, "the emission is in the dump");
+    let (covered, _) = recompute_from_dump(&dump, &exr(&hdr), 1);
     assert!(covered > 1500);
 }
 

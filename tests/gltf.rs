@@ -815,13 +815,51 @@ fn every_sample_renders_finite_and_reports_what_it_skips() {
             "MeshPrimitiveModes.gltf" => Some("mode Points skipped"),
             "SimpleSkin.gltf" => Some("rest pose"),
             "BoxAnimated.gltf" => Some("animations skipped"),
-            "BoxTextured.gltf" | "Duck.gltf" => Some("base colour texture"),
-            "BoxVertexColors.gltf" => Some("vertex colours"),
             _ => None,
         };
         if let Some(wn) = expect_warning {
             assert!(loaded.warnings.iter().any(|x| x.contains(wn)), "{name}: no warning about {wn:?}");
         }
+        // Nothing is skipped but animations, skins (the rest pose) and point and line primitives.
+        for wn in &loaded.warnings {
+            let allowed = ["animations skipped", "rest pose", "mode Points", "mode Line"];
+            assert!(allowed.iter().any(|a| wn.contains(a)), "{name}: unexpected warning {wn:?}");
+        }
+        let textured = !loaded.scene.images.is_empty();
+        assert_eq!(textured, name == "Duck.gltf" || name == "BoxTextured.gltf", "{name}: images");
+        if name == "BoxVertexColors.gltf" {
+            assert!(loaded.scene.meshes.iter().any(|m| m.colors.is_some()), "{name}: vertex colours");
+        }
+    }
+}
+
+/// Linear HDR colours of the covered pixels of a sample rendered at 160×90.
+fn covered_colours(file: &str) -> Vec<DVec3> {
+    let loaded = load(sample(file), &LoadOptions::default()).unwrap();
+    let r = common::render(&loaded.scene, RenderSettings::default(), 160, 90);
+    common::assert_matches(file, &r, 400);
+    (0..r.hdr.pixels.len())
+        .filter(|&i| r.gbuffer.material(i).is_some())
+        .map(|i| DVec3::from_array(std::array::from_fn(|c| r.hdr.pixels[i][c] as f64)))
+        .collect()
+}
+
+#[test]
+fn duck_is_yellow_and_box_textured_shows_its_logo() {
+    // The Duck's texture is yellow: most covered pixels have red and green well above blue.
+    let duck = covered_colours("Duck.gltf");
+    let yellow = duck.iter().filter(|c| c.x > 2.0 * c.z && c.y > 2.0 * c.z && c.y > 0.4 * c.x).count();
+    println!("Duck.gltf: {yellow} of {} covered pixels yellow", duck.len());
+    assert!(yellow * 10 > duck.len() * 8, "Duck.gltf: only {yellow} of {} pixels yellow", duck.len());
+    // BoxTextured's Cesium logo: blue, green and white regions on every visible face
+    // (without the texture its white metal would have no blue or green pixel).
+    let boxed = covered_colours("BoxTextured.gltf");
+    let blue = boxed.iter().filter(|c| c.z > 1.3 * c.x && c.z > 1.1 * c.y).count();
+    let green = boxed.iter().filter(|c| c.y > 1.3 * c.x && c.y > 1.3 * c.z).count();
+    let white = boxed.iter().filter(|c| c.min_element() > 0.7 * c.max_element()).count();
+    println!("BoxTextured.gltf: {blue} blue, {green} green, {white} white of {} covered pixels", boxed.len());
+    for (what, n) in [("blue", blue), ("green", green), ("white", white)] {
+        assert!(n * 10 > boxed.len(), "BoxTextured.gltf: only {n} {what} pixels of {}", boxed.len());
     }
 }
 
@@ -896,9 +934,15 @@ fn cli_renders_files_lists_them_and_refuses_bad_ones() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     println!("{stdout}");
     assert!(out.status.success());
-    for want in
-        ["meshes: 1", "materials (as Blinn-Phong): 1", "textures: 1", "lights: 0", "cameras: 1", "base colour texture"]
-    {
+    for want in [
+        "meshes: 1",
+        "materials (as Blinn-Phong): 1",
+        "textures: 1",
+        "texture 0 (image 0: 512×512",
+        "lights: 0",
+        "cameras: 1",
+        "skipped or substituted: nothing",
+    ] {
         assert!(stdout.contains(want), "info lacks {want:?}");
     }
 
