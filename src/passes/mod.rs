@@ -3,7 +3,9 @@
 //! compiled on first use and cached by key.
 //!
 //! A frame is, in order:
-//! 1. [`gbuffer`] (raster): view-space position, normal, material index per pixel;
+//! 1. [`gbuffer`] (raster): view-space position, normal, material index and
+//!    (textured frames) colour per pixel; with emission, a second raster pass
+//!    writes each pixel's emitted radiance;
 //! 2. [`tile_bounds`] (compute): the view-space box of each tile's covered pixels;
 //! 3. [`binning`] (compute, with [`scan`]): each point/spot light into the
 //!    tiles it can reach — ascending lists, no cap (see `crate::binning`);
