@@ -18,7 +18,7 @@
 // EMISSIVE (with TEXTURED) — fs_emissive, the second raster pass: the same
 // vertex shader (clip position @invariant) and depth test EQUAL against this
 // pass's depth write the emitted radiance of the visible surface into its own
-// rgba32float target (the 32 bytes per sample of target 0 and 1 are full).
+// rgba32uint target as f32 bits (the 32 bytes per sample of targets 0 and 1 are full).
 
 #include "shared/types.wgsl"
 #if TEXTURED
@@ -156,14 +156,14 @@ fn fs_main(in: VsOut, @builtin(front_facing) front_facing: bool) -> GBufferOut {
 #if EMISSIVE
 // The emission of the surface fs_main kept at this pixel: emissive factor × emissive texture.
 @fragment
-fn fs_emissive(in: VsOut) -> @location(0) vec4<f32> {
+fn fs_emissive(in: VsOut) -> @location(0) vec4<u32> {
     let base = base_color(in);
     let s = surfaces[in.material];
     let e = textureSample(emissive_texture, emissive_sampler, in.emissive_uv);
     if (masked(in, base)) {
         discard;
     }
-    return vec4<f32>(s.emissive * e.rgb, 1.0);
+    return vec4<u32>(bitcast<vec3<u32>>(s.emissive * e.rgb), 1u);
 }
 #endif
 #endif

@@ -11,7 +11,7 @@
 //!
 //! With [`GBufferKey::emissive`] a second raster pass follows: the same vertex
 //! shader with depth test EQUAL against the first pass's depth writes each
-//! pixel's emission into its own rgba32float target. Why not a third target
+//! pixel's emission into its own target (rgba32uint holding f32 bits). Why not a third target
 //! of the first pass: positions and normals fill the 32 bytes per sample the
 //! downlevel limits allow, and emission needs UVs that the G-buffer does not keep.
 
@@ -28,7 +28,9 @@ use crate::texture::Textures;
 pub const POSITION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-pub const EMISSIVE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+/// Emission as f32 bits: integer targets are renderable on every backend (GL's
+/// downlevel limits refuse rgba32float attachments).
+pub const EMISSIVE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 
 /// The G-buffer textures of one size.
 pub struct GBufferTargets {

@@ -1,13 +1,21 @@
 //! Lighting pass (compute): brute force or tiled, see shaders/lighting.wgsl.
 
-use std::collections::HashMap;
-
-use super::{shader_module, storage_entry, texture_entry, uniform_entry};
+use super::{shader_module, storage_entry, texture_entry, uniform_entry, PipelineCache};
 use crate::error::Result;
 use crate::shader::LightingKey;
 
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const WORKGROUP: u32 = 8;
+
+/// Point/spot lights one lighting pass may shade at a pixel. llvmpipe
+/// (lavapipe, Mesa 22.3) ends an invocation's loops after 65,535 iterations in
+/// all and drops what is left, without an error; the shader shades eight
+/// lights per iteration, so 60,000 iterations for these and 4,096 for
+/// [`MAX_DIRECTIONAL_LIGHTS`] stay inside that. A tiled frame with more lights
+/// runs in batches of at most this many; a brute-force frame is refused.
+pub const MAX_LIGHTS_PER_PASS: u32 = 8 * 60_000;
+/// Directional lights a frame may hold (every pass shades all of them).
+pub const MAX_DIRECTIONAL_LIGHTS: u32 = 8 * 4096;
 
 /// What the pass reads and writes; `hdr_out` and `hdr_prev` are the two HDR
 /// images a frame of several light batches alternates between.
@@ -27,7 +35,7 @@ pub struct LightingResources<'a> {
 pub struct LightingPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: HashMap<LightingKey, wgpu::ComputePipeline>,
+    pipelines: PipelineCache<LightingKey, wgpu::ComputePipeline>,
     /// bind_groups[k] writes HDR image k and reads the other.
     bind_groups: Vec<wgpu::BindGroup>,
 }
@@ -57,30 +65,28 @@ impl LightingPass {
                 // The fourth storage buffer of the stage: WebGPU's downlevel limits allow four.
                 storage_entry(7, c),
                 texture_entry(8, c, wgpu::TextureSampleType::Float { filterable: false }),
-                texture_entry(9, c, wgpu::TextureSampleType::Float { filterable: false }),
+                texture_entry(9, c, wgpu::TextureSampleType::Uint),
             ],
         });
         let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
-        LightingPass { bind_group_layout, layout, pipelines: HashMap::new(), bind_groups: Vec::new() }
+        LightingPass { bind_group_layout, layout, pipelines: PipelineCache::default(), bind_groups: Vec::new() }
     }
 
     /// Compiles the pipeline for `key` unless cached; returns whether it compiled one.
     pub fn prepare(&mut self, device: &wgpu::Device, key: LightingKey) -> Result<bool> {
-        if self.pipelines.contains_key(&key) {
-            return Ok(false);
-        }
-        let module = shader_module(device, "lighting.wgsl", &key.defines())?;
-        let constants = key.constants();
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(&format!("lighting pipeline {key:?}")),
-            layout: Some(&self.layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-            cache: None,
-        });
-        self.pipelines.insert(key, pipeline);
-        Ok(true)
+        let layout = &self.layout;
+        self.pipelines.prepare(device, "lighting pipeline", key, || {
+            let module = shader_module(device, "lighting.wgsl", &key.defines())?;
+            let constants = key.constants();
+            Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&format!("lighting pipeline {key:?}")),
+                layout: Some(layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+                cache: None,
+            }))
+        })
     }
 
     /// Remakes both bind groups; returns how many it made.
@@ -121,7 +127,7 @@ impl LightingPass {
     ) {
         let mut pass =
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
-        pass.set_pipeline(&self.pipelines[&key]);
+        pass.set_pipeline(self.pipelines.get(&key));
         pass.set_bind_group(0, &self.bind_groups[out], &[]);
         pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
     }
