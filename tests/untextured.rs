@@ -46,6 +46,8 @@ fn cases() -> Vec<(&'static str, Scene, RenderSettings)> {
 
 /// FNV-1a of each case's 160×90 HDR image, rendered by commit 1950f5b (before
 /// textures) on llvmpipe (LLVM 15.0.6, 256 bits), Vulkan, 2026-12-14.
+/// A later change that alters untextured frames on purpose (the lighting
+/// model, binning) must recompute these at its own commit and say so.
 const BEFORE: &[(&str, u64)] = &[
     ("lab tiled", 0x7a505e41c701ff96),
     ("lab brute phong", 0xc1b619bf8b2d2a91),
