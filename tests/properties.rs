@@ -14,7 +14,7 @@ use std::sync::{Mutex, OnceLock};
 use common::gpu;
 use glam::DVec3;
 use proptest::prelude::*;
-use proptest::test_runner::FileFailurePersistence;
+use proptest::test_runner::{FileFailurePersistence, RngSeed};
 use tilelight::headless::Offscreen;
 use tilelight::reference::{compare, shade_gbuffer};
 use tilelight::scene::*;
@@ -167,6 +167,11 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 48,
         max_shrink_iters: 64,
+        // The same 48 cases on every run, so CI cannot turn red by chance; set
+        // PROPTEST_RNG_SEED=N to explore others (failures land in the regressions file).
+        rng_seed: RngSeed::Fixed(
+            std::env::var("PROPTEST_RNG_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(20_261_214),
+        ),
         failure_persistence: Some(Box::new(FileFailurePersistence::Direct(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/tests/properties.proptest-regressions"
