@@ -10,12 +10,18 @@
 // (the previous batch's image, ambient and directional lights already in it);
 // NO_SPECULAR, NO_LIGHT_AMBIENT — see shared/lighting.wgsl. A tiled variant has the
 // tile side as the pipeline constant TILE_SIZE.
+// TEXTURED — the pixel's colour c (position.w, packed sRGB) scales K_a, K_d and
+// the tinted part of K_s; EMISSIVE — the first batch adds the emission the
+// G-buffer's emissive pass wrote, after its lights.
 // Lights past the storage-binding limit are bound a window at a time (a
 // dynamic offset): list entries stay scene-order indices, less batch.light_base.
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
 #include "shared/cull.wgsl"
+#if TEXTURED
+#include "shared/srgb.wgsl"
+#endif
 
 // llvmpipe (lavapipe, Mesa 22.3) ends a shader invocation's loops after 65,535
 // iterations in total, silently dropping every light after that; so each
@@ -33,7 +39,22 @@
 @group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(8) var hdr_prev: texture_2d<f32>;
 // This batch's binning constants: light_base is the first light of the bound window of local_lights.
-@group(0) @binding(9) var<uniform> batch: BinParams;
+@group(0) @binding(10) var<uniform> batch: BinParams;
+#if EMISSIVE
+@group(0) @binding(9) var gb_emissive: texture_2d<u32>;
+#endif
+
+#if TEXTURED
+// The material at a pixel of colour c: K_a·c, K_d·c, K_s + tint·(c − 1).
+fn colored(m: Material, packed: u32) -> Material {
+    let c = srgb_to_linear(unpack4x8unorm(packed).rgb);
+    var out = m;
+    out.ka = m.ka * c;
+    out.kd = m.kd * c;
+    out.ks = m.ks + m.ks_tint * (c - 1.0);
+    return out;
+}
+#endif
 
 #if TILED
 override TILE_SIZE: u32 = 16u;
@@ -50,9 +71,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         textureStore(hdr_out, px, vec4<f32>(frame.background, 1.0));
         return;
     }
+#if TEXTURED
+    let pos = textureLoad(gb_position, px, 0);
+    let p = bitcast<vec3<f32>>(pos.xyz);
+    let mat = colored(materials[nm.w], pos.w);
+#else
     let p = bitcast<vec3<f32>>(textureLoad(gb_position, px, 0).xyz);
-    let n = bitcast<vec3<f32>>(nm.xyz);
     let mat = materials[nm.w];
+#endif
+    let n = bitcast<vec3<f32>>(nm.xyz);
     let v = view_vector(p, frame.ortho != 0u);
 
 #if ACCUMULATE
@@ -114,6 +141,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (; i < frame.n_local; i++) {
         color += shade_local(local_lights[i], p, n, v, mat);
     }
+#endif
+#endif
+#if EMISSIVE
+#if !ACCUMULATE
+    color += bitcast<vec3<f32>>(textureLoad(gb_emissive, px, 0).xyz);
 #endif
 #endif
     textureStore(hdr_out, px, vec4<f32>(color, 1.0));

@@ -21,6 +21,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shared/types.wgsl", include_str!("../shaders/shared/types.wgsl")),
     ("shared/lighting.wgsl", include_str!("../shaders/shared/lighting.wgsl")),
     ("shared/cull.wgsl", include_str!("../shaders/shared/cull.wgsl")),
+    ("shared/srgb.wgsl", include_str!("../shaders/shared/srgb.wgsl")),
     ("tile_bounds.wgsl", include_str!("../shaders/tile_bounds.wgsl")),
     ("scan.wgsl", include_str!("../shaders/scan.wgsl")),
     ("bin_coarse.wgsl", include_str!("../shaders/bin_coarse.wgsl")),
@@ -33,7 +34,7 @@ pub const SOURCES: &[(&str, &str)] = &[
 
 /// The entry files (the others are only included) and the defines each reads.
 pub const ENTRY_FILES: &[(&str, &[&str])] = &[
-    ("gbuffer.wgsl", &[]),
+    ("gbuffer.wgsl", &["TEXTURED", "EMISSIVE"]),
     (
         "lighting.wgsl",
         &[
@@ -45,6 +46,8 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
             "ACCUMULATE",
             "NO_SPECULAR",
             "NO_LIGHT_AMBIENT",
+            "TEXTURED",
+            "EMISSIVE",
         ],
     ),
     ("tile_bounds.wgsl", &[]),
@@ -147,6 +150,10 @@ pub struct LightingKey {
     /// Tile side of a tiled variant (a pipeline constant: the pixel → tile
     /// division becomes a shift); 0 for brute force.
     pub tile_size: u32,
+    /// The G-buffer carries a per-pixel colour that scales the material.
+    pub textured: bool,
+    /// Add the G-buffer's emission (first batch only).
+    pub emissive: bool,
 }
 
 impl LightingKey {
@@ -176,6 +183,12 @@ impl LightingKey {
         if !self.has_light_ambient {
             d.push("NO_LIGHT_AMBIENT");
         }
+        if self.textured {
+            d.push("TEXTURED");
+        }
+        if self.emissive {
+            d.push("EMISSIVE");
+        }
         d
     }
 
@@ -189,8 +202,10 @@ impl LightingKey {
     }
 
     /// The same lighting mode (specular model, tiled, batch, tile size) with
-    /// every scene-derived feature compiled in: the variant that handles every
-    /// scene, which the specialized ones are checked against.
+    /// every light-derived feature compiled in: the variant that handles every
+    /// scene, which the specialized ones are checked against. The surface
+    /// switches (`textured`, `emissive`) stay the scene's: they follow what the
+    /// G-buffer holds, not which lights run.
     pub fn general(self) -> Self {
         LightingKey {
             has_directional: true,
@@ -200,6 +215,31 @@ impl LightingKey {
             has_light_ambient: true,
             ..self
         }
+    }
+}
+
+/// What the G-buffer pass is specialized for. Without `textured` it is the
+/// pass of before textures existed: one vertex stream, no bind group 1, every
+/// covered pixel white; untextured scenes render bit-identically to then.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct GBufferKey {
+    /// Some drawn material has a base colour texture, alpha MASK or emission,
+    /// or some drawn mesh has vertex colours.
+    pub textured: bool,
+    /// Some drawn material emits: the emissive pass runs (implies `textured`).
+    pub emissive: bool,
+}
+
+impl GBufferKey {
+    pub fn defines(&self) -> Vec<&'static str> {
+        let mut d = Vec::new();
+        if self.textured {
+            d.push("TEXTURED");
+        }
+        if self.emissive {
+            d.push("EMISSIVE");
+        }
+        d
     }
 }
 

@@ -7,7 +7,8 @@ use crate::error::{Error, Result};
 use crate::gpu::types::GpuTileBounds;
 
 /// Bytes per pixel of the largest per-pixel images the renderer holds: the
-/// two G-buffer targets (rgba32uint) and the two HDR images (rgba32float).
+/// two G-buffer targets (rgba32uint), the emission target and the two HDR
+/// images (rgba32float).
 pub const IMAGE_BYTES_PER_PIXEL: u64 = 16;
 
 /// Checks that a `width`×`height` frame fits the device, for every tile size

@@ -31,6 +31,8 @@ pub struct LightingResources<'a> {
     pub tile_lists: &'a wgpu::Buffer,
     pub position: &'a wgpu::TextureView,
     pub normal: &'a wgpu::TextureView,
+    /// The G-buffer's emission (read by EMISSIVE variants only).
+    pub emissive: &'a wgpu::TextureView,
     pub hdr: [&'a wgpu::TextureView; 2],
 }
 
@@ -67,7 +69,8 @@ impl LightingPass {
                 // The fourth storage buffer of the stage: WebGPU's downlevel limits allow four.
                 storage_entry(7, c),
                 texture_entry(8, c, wgpu::TextureSampleType::Float { filterable: false }),
-                uniform_entry(9, c),
+                texture_entry(9, c, wgpu::TextureSampleType::Uint),
+                uniform_entry(10, c),
             ],
         });
         let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
@@ -109,7 +112,8 @@ impl LightingPass {
                         (6, wgpu::BindingResource::TextureView(r.hdr[k])),
                         (7, r.tile_lists.as_entire_binding()),
                         (8, wgpu::BindingResource::TextureView(r.hdr[1 - k])),
-                        (9, r.batch.as_entire_binding()),
+                        (9, wgpu::BindingResource::TextureView(r.emissive)),
+                        (10, r.batch.as_entire_binding()),
                     ],
                 )
             })
