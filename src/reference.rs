@@ -174,15 +174,23 @@ pub fn light_bound(
     let spec = (light.specular * m.ks).max_element();
     let mut rel = REL_TOL + m.shininess * SHININESS_TOL;
     let mut branch = 0.0;
+    // How far the GPU's L can lie from this one: the light's position is rounded
+    // to f32 (2⁻²⁴·|light|) and light − P is formed in f32, which turns L by up
+    // to that over d. Near a light that is most of the uncertainty of N·L.
+    let l_eps = if light.kind == ViewLightKind::Directional || d == 0.0 {
+        BRANCH_EPS
+    } else {
+        BRANCH_EPS + (p.length() + light.position.length()) * 2f64.powi(-21) / d
+    };
     if light.kind == ViewLightKind::Spot {
         let width = light.cos_inner - light.cos_outer;
         if width > 0.0 {
             rel += 2f64.powi(-22) / width;
-        } else if (l.dot(light.to_light) - light.cos_outer).abs() < BRANCH_EPS {
+        } else if (l.dot(light.to_light) - light.cos_outer).abs() < l_eps {
             branch += dif + spec;
         }
     }
-    if n.dot(l).abs() < BRANCH_EPS {
+    if n.dot(l).abs() < l_eps {
         branch += spec;
     }
     if (l + v).length_squared() < BRANCH_EPS {
