@@ -106,6 +106,11 @@ struct BenchArgs {
     /// Run the cases BENCHMARKS.md's targets need instead of the lists (1280×720; long).
     #[arg(long)]
     full: bool,
+    /// Instead of the sweep: each scene kind (only directional, only point, only spot, a mix,
+    /// no specular, no light ambient) with its specialized and with the general pipelines, on
+    /// the stress scene with the first --lights count.
+    #[arg(long)]
+    specialization: bool,
     /// Write the rows as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -418,8 +423,40 @@ fn render(
     Ok(())
 }
 
+fn bench_specialization(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
+    use tilelight::bench::specialization;
+    let lights = *a.lights.first().context("--lights needs a value")?;
+    let ctx = GpuContext::new(request)?;
+    eprintln!(
+        "specialization: 6 scenes × 2 pipelines at {}×{}, {lights} lights, 2 + {} frames each",
+        a.width, a.height, a.frames
+    );
+    let t0 = Instant::now();
+    let rows = specialization::run(&ctx, a.width, a.height, lights, a.frames, a.seed)?;
+    println!(
+        "adapter: {}; {}×{}; stress scene with {lights} point/spot lights; tiled, 16 px; median of {} frames; \
+         each cell specialized / general",
+        ctx.adapter_name(),
+        a.width,
+        a.height,
+        a.frames
+    );
+    print!("{}", specialization::table(&rows));
+    println!("took {:.0} s", t0.elapsed().as_secs_f64());
+    if let Some(path) = &a.json {
+        let json = specialization::to_json(&ctx.adapter_name(), a.width, a.height, lights, &rows);
+        std::fs::write(path, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
 fn bench(request: &AdapterRequest, a: BenchArgs) -> Result<()> {
     use tilelight::bench::{self, BenchScene, Density};
+    if a.specialization {
+        return bench_specialization(request, &a);
+    }
     let lighting: Vec<LightingMode> = a
         .lighting
         .iter()

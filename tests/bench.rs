@@ -2,6 +2,8 @@
 //! run of the command end to end (its JSON, CSV, plots and skipped cases).
 //! Timings are never asserted: they belong to BENCHMARKS.md.
 
+mod common;
+
 use std::process::Command;
 
 use serde_json::Value;
@@ -157,4 +159,25 @@ fn bench_command_writes_table_json_csv_and_plots() {
         let img = image::open(dir.join("plots").join(name)).unwrap();
         assert_eq!((img.width(), img.height()), (960, 600));
     }
+}
+
+/// `bench --specialization`: each scene kind derives the key it is meant to
+/// exercise, and the general pipeline's key has everything in.
+#[test]
+fn specialization_scenes_derive_their_keys() {
+    let ctx = common::gpu();
+    let rows = tilelight::bench::specialization::run(ctx, 32, 18, 16, 1, 1).unwrap();
+    let key = |name: &str| rows.iter().find(|r| r.scene.starts_with(name)).unwrap().key;
+    assert!(!key("only directional").has_local && key("only directional").has_directional);
+    assert!(key("only point").has_local && !key("only point").has_spot && !key("only point").has_directional);
+    assert!(key("only spot").has_spot);
+    let mix = key("mix (");
+    assert!(mix.has_directional && mix.has_spot && mix.has_specular && mix.has_light_ambient);
+    assert!(!key("mix, no specular").has_specular);
+    assert!(!key("mix, no light ambient").has_light_ambient);
+    for r in &rows {
+        assert!(r.specialized.iter().chain(&r.general).all(|ms| ms.is_finite() && *ms >= 0.0), "{}", r.scene);
+    }
+    let table = tilelight::bench::specialization::table(&rows);
+    assert_eq!(table.lines().count(), 2 + rows.len());
 }

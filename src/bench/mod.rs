@@ -17,6 +17,7 @@
 pub mod plots;
 pub mod report;
 pub mod scenes;
+pub mod specialization;
 
 use std::time::{Duration, Instant};
 
