@@ -9,10 +9,19 @@
 // of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
 // (the previous batch's image, ambient and directional lights already in it);
 // NO_SPECULAR, NO_LIGHT_AMBIENT — see shared/lighting.wgsl. A tiled variant has the
-// tile side as the pipeline constant TILE_SIZE.
+// tile side as the pipeline constant TILE_SIZE. The approximation switches
+// (settings.rs): INFINITE_VIEWER — V = +Z at every pixel; F16 — each light's
+// term through shared/lighting_f16.wgsl; GOURAUD — gouraud.wgsl already lit the
+// frame per vertex and left the colour bits in the normal target: only copy them.
+#if F16
+enable f16;
+#endif
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
+#if F16
+#include "shared/lighting_f16.wgsl"
+#endif
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> materials: array<Material>;
@@ -28,6 +37,22 @@
 override TILE_SIZE: u32 = 16u;
 #endif
 
+fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+#if F16
+    return shade_directional_h(light, n, v, mat);
+#else
+    return shade_directional(light, n, v, mat);
+#endif
+}
+
+fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+#if F16
+    return shade_local_h(light, p, n, v, mat);
+#else
+    return shade_local(light, p, n, v, mat);
+#endif
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= frame.size.x || gid.y >= frame.size.y) {
@@ -39,10 +64,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         textureStore(hdr_out, px, vec4<f32>(frame.background, 1.0));
         return;
     }
+#if GOURAUD
+    textureStore(hdr_out, px, vec4<f32>(bitcast<vec3<f32>>(nm.xyz), 1.0));
+#else
     let p = bitcast<vec3<f32>>(textureLoad(gb_position, px, 0).xyz);
     let n = bitcast<vec3<f32>>(nm.xyz);
     let mat = materials[nm.w];
+#if INFINITE_VIEWER
+    let v = vec3<f32>(0.0, 0.0, 1.0);
+#else
     let v = view_vector(p, frame.ortho != 0u);
+#endif
 
 #if ACCUMULATE
     var color = textureLoad(hdr_prev, px, 0).xyz;
@@ -50,7 +82,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var color = frame.ambient * mat.ka;
 #if HAS_DIRECTIONAL
     for (var i = 0u; i < frame.n_dir; i++) {
-        color += shade_directional(dir_lights[i], n, v, mat);
+        color += directional_term(dir_lights[i], n, v, mat);
     }
 #endif
 #endif
@@ -62,13 +94,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // A list cut short by an overflow is never shown: the renderer redoes that frame.
     let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
     for (var k = header + tile_lists[t]; k < end; k++) {
-        color += shade_local(local_lights[tile_lists[k]], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k]], p, n, v, mat);
     }
 #else
     for (var i = 0u; i < frame.n_local; i++) {
-        color += shade_local(local_lights[i], p, n, v, mat);
+        color += local_term(local_lights[i], p, n, v, mat);
     }
 #endif
 #endif
     textureStore(hdr_out, px, vec4<f32>(color, 1.0));
+#endif
 }

@@ -97,6 +97,42 @@ pub fn sphere(segments: u32, rings: u32) -> Mesh {
     m
 }
 
+/// A unit square in the XZ plane facing +Y, centred at the origin, in k × k cells.
+pub fn plane_grid(k: u32) -> Mesh {
+    let k = k.max(1);
+    let mut m = Mesh { name: "plane".into(), ..Default::default() };
+    for j in 0..=k {
+        for i in 0..=k {
+            m.positions.push([i as f32 / k as f32 - 0.5, 0.0, j as f32 / k as f32 - 0.5]);
+        }
+    }
+    for j in 0..k {
+        for i in 0..k {
+            let a = j * (k + 1) + i;
+            let b = a + k + 1;
+            m.indices.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+        }
+    }
+    m.normals = Some(vec![[0.0, 1.0, 0.0]; m.positions.len()]);
+    m
+}
+
+/// Replaces every built-in sphere mesh of `scene` with one of `segments` ×
+/// `segments`/2 cells, and every built-in plane with `segments`/2 × `segments`/2
+/// cells: the subdivision knob of Gouraud shading (highlights and light pools
+/// between vertices are lost, and Mach bands follow the edges, less as the mesh
+/// gets finer). Per-pixel shading of a flat plane does not change with it.
+pub fn set_sphere_segments(scene: &mut Scene, segments: u32) {
+    let segments = segments.max(3);
+    for m in scene.meshes.iter_mut() {
+        if m.name == "sphere" {
+            *m = sphere(segments, (segments / 2).max(2));
+        } else if m.name == "plane" {
+            *m = plane_grid((segments / 2).max(1));
+        }
+    }
+}
+
 fn place(translation: DVec3, scale: DVec3) -> DMat4 {
     DMat4::from_scale_rotation_translation(scale, DQuat::IDENTITY, translation)
 }

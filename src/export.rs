@@ -147,10 +147,7 @@ pub fn dump_json(
         "settings": {
             "exposure_ev": settings.exposure_ev,
             "tonemap": settings.tonemap.name(),
-            "specular": match settings.specular {
-                crate::shader::SpecularModel::BlinnPhong => "blinn-phong",
-                crate::shader::SpecularModel::Phong => "phong",
-            },
+            "specular": settings.specular.name(),
         },
         "materials": materials,
         "lights": light_values,

@@ -172,7 +172,7 @@ impl FrameData {
         self.materials.clear();
         self.materials.extend(scene.materials.iter().map(|m| GpuMaterial {
             ka: f3(m.ka()),
-            shininess: m.shininess as f32,
+            shininess: (m.shininess * settings.specular.exponent_scale()) as f32,
             kd: f3(m.diffuse),
             _pad0: 0.0,
             ks: f3(m.specular),
@@ -196,7 +196,8 @@ impl FrameData {
         self.dir_lights.extend(self.view_lights.directional.iter().map(ViewLight::to_gpu));
         self.local_lights.clear();
         self.local_lights.extend(self.view_lights.local.iter().map(ViewLight::to_gpu));
-        let tiled = settings.lighting == LightingMode::Tiled && !self.local_lights.is_empty();
+        let gouraud = settings.shading == crate::settings::Shading::Gouraud;
+        let tiled = settings.lighting == LightingMode::Tiled && !self.local_lights.is_empty() && !gouraud;
         self.radii.clear();
         self.cull_lights.clear();
         if tiled {
@@ -213,12 +214,15 @@ impl FrameData {
             has_local: !self.local_lights.is_empty(),
             has_spot: self.view_lights.has_spot(),
             // One pipeline for both models where neither is compiled in.
-            specular: if has_specular { settings.specular } else { crate::shader::SpecularModel::BlinnPhong },
+            specular: if has_specular { settings.specular.shader_model() } else { crate::shader::SpecularModel::BlinnPhong },
             tiled,
             accumulate: false,
             has_specular,
             has_light_ambient,
             tile_size: if tiled { settings.tile_size } else { 0 },
+            infinite_viewer: settings.viewer == crate::settings::Viewer::Infinite,
+            f16: settings.arithmetic == crate::settings::Arithmetic::F16,
+            gouraud,
         });
         let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
         self.frame = GpuFrame {

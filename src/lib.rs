@@ -11,6 +11,7 @@
 //! headless through [`gpu::context::GpuContext`] and [`headless::Offscreen`].
 //! Scenes come from [`builtin`] or from glTF 2.0 files ([`gltf::load`]).
 
+pub mod accuracy;
 pub mod binning;
 pub mod builtin;
 pub mod error;

@@ -1,4 +1,4 @@
-//! `tilelight` command line: `info` and `render`.
+//! `tilelight` command line: `info`, `render` and `accuracy`.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -12,6 +12,7 @@ use tilelight::builtin::{self, SphereParams, StressParams};
 use tilelight::export::TiledDump;
 use tilelight::gpu::context::{describe, list_adapters};
 use tilelight::headless::Offscreen;
+use tilelight::settings::{Arithmetic, Shading, Viewer};
 use tilelight::{export, AdapterRequest, GpuContext, RenderSettings, Renderer, SpecularModel, Tonemap};
 
 #[derive(Parser)]
@@ -51,7 +52,28 @@ enum TonemapArg {
 #[derive(Clone, Copy, ValueEnum)]
 enum SpecularArg {
     BlinnPhong,
+    /// Blinn-Phong with the exponent × 4: Phong's highlight size.
+    #[value(name = "blinn-phong-4n")]
+    BlinnPhong4n,
     Phong,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ViewerArg {
+    Local,
+    Infinite,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ShadingArg {
+    PerPixel,
+    Gouraud,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ArithmeticArg {
+    F32,
+    F16,
 }
 
 #[derive(Subcommand)]
@@ -94,6 +116,18 @@ enum Command {
         tonemap: TonemapArg,
         #[arg(long, value_enum, default_value = "blinn-phong")]
         specular: SpecularArg,
+        /// V from the eye (exact) or the camera's −forward everywhere.
+        #[arg(long, value_enum, default_value = "local")]
+        viewer: ViewerArg,
+        /// Per-pixel (deferred) or per-vertex (Gouraud) lighting.
+        #[arg(long, value_enum, default_value = "per-pixel")]
+        shading: ShadingArg,
+        /// f32, or f16 light terms (needs SHADER_F16).
+        #[arg(long, value_enum, default_value = "f32")]
+        arithmetic: ArithmeticArg,
+        /// Subdivision of the built-in spheres (segments; rings = segments/2).
+        #[arg(long)]
+        sphere_segments: Option<u32>,
         /// Tiled light lists, or every light at every pixel (the ground truth).
         #[arg(long, value_enum, default_value = "tiled")]
         lighting: LightingArg,
@@ -119,6 +153,40 @@ enum Command {
         #[arg(long)]
         dump: Option<PathBuf>,
     },
+    /// Every approximation switch against the f64 exact model and its own
+    /// model: errors beside GPU time per pass (markdown on stdout, JSON, a
+    /// frontier plot and FLIP difference images under --out).
+    Accuracy {
+        /// A .gltf or .glb file instead of a built-in scene.
+        file: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "lab", conflicts_with = "file")]
+        scene: SceneName,
+        #[arg(long)]
+        camera: Option<usize>,
+        #[arg(long, default_value_t = 0)]
+        add_lights: usize,
+        #[arg(long)]
+        lights: Option<usize>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
+        radius: f64,
+        #[arg(long, default_value_t = 0)]
+        frame: u64,
+        #[arg(long, default_value_t = 160)]
+        width: u32,
+        #[arg(long, default_value_t = 90)]
+        height: u32,
+        /// Timed frames per switch (after one untimed); the median is reported.
+        #[arg(long, default_value_t = 5)]
+        frames: usize,
+        /// Sphere subdivisions of the Gouraud rows (comma list).
+        #[arg(long, value_delimiter = ',', default_values_t = [12u32, 48, 192])]
+        gouraud_segments: Vec<u32>,
+        /// Directory for accuracy.json, accuracy.md, frontier.png and diff/*.png.
+        #[arg(long, default_value = "accuracy")]
+        out: PathBuf,
+    },
 }
 
 fn main() -> Result<()> {
@@ -127,6 +195,24 @@ fn main() -> Result<()> {
     match cli.command {
         Command::Info { file: None } => info(&request),
         Command::Info { file: Some(file) } => gltf_cli::info(&file),
+        Command::Accuracy {
+            file,
+            scene,
+            camera,
+            add_lights,
+            lights,
+            seed,
+            radius,
+            frame,
+            width,
+            height,
+            frames,
+            gouraud_segments,
+            out,
+        } => {
+            let what = SceneChoice { file, scene, camera, add_lights, lights, seed, radius, frame, width, height };
+            accuracy(&request, &what, frames, gouraud_segments, &out)
+        }
         Command::Render {
             file,
             scene,
@@ -148,12 +234,13 @@ fn main() -> Result<()> {
             out,
             hdr,
             dump,
+            viewer,
+            shading,
+            arithmetic,
+            sphere_segments,
         } => {
             if !exposure.is_finite() {
                 bail!("--exposure must be finite, got {exposure}");
-            }
-            if !(radius.is_finite() && radius > 0.0) {
-                bail!("--radius must be finite and > 0, got {radius}");
             }
             let settings = RenderSettings {
                 exposure_ev: exposure,
@@ -164,7 +251,20 @@ fn main() -> Result<()> {
                 },
                 specular: match specular {
                     SpecularArg::BlinnPhong => SpecularModel::BlinnPhong,
+                    SpecularArg::BlinnPhong4n => SpecularModel::BlinnPhongMatched,
                     SpecularArg::Phong => SpecularModel::Phong,
+                },
+                viewer: match viewer {
+                    ViewerArg::Local => Viewer::Local,
+                    ViewerArg::Infinite => Viewer::Infinite,
+                },
+                shading: match shading {
+                    ShadingArg::PerPixel => Shading::PerPixel,
+                    ShadingArg::Gouraud => Shading::Gouraud,
+                },
+                arithmetic: match arithmetic {
+                    ArithmeticArg::F32 => Arithmetic::F32,
+                    ArithmeticArg::F16 => Arithmetic::F16,
                 },
                 lighting: match lighting {
                     LightingArg::Tiled => LightingMode::Tiled,
@@ -175,23 +275,113 @@ fn main() -> Result<()> {
                 ..Default::default()
             };
             settings.validate().context("bad render options")?;
-            let scene = match (&file, scene) {
-                (Some(path), _) => gltf_cli::load(path, camera, add_lights, seed, width, height)?,
-                (None, SceneName::Lab) => builtin::lab(),
-                (None, SceneName::Stress) => {
-                    builtin::stress(StressParams { lights: lights.unwrap_or(1024), seed, radius, ..Default::default() })
-                }
-                (None, SceneName::Sphere) => {
-                    builtin::sphere_lights(SphereParams { lights: lights.unwrap_or(100_000), seed, frame })
-                }
-            };
-            if file.is_none() && (camera.is_some() || add_lights > 0) {
-                bail!("--camera and --add-lights apply to a glTF file (tilelight render FILE.gltf …)");
+            let what = SceneChoice { file, scene, camera, add_lights, lights, seed, radius, frame, width, height };
+            let mut scene = what.load()?;
+            if let Some(s) = sphere_segments {
+                builtin::set_sphere_segments(&mut scene, s);
             }
             let files = Outputs { png: &out, hdr: hdr.as_deref(), dump: dump.as_deref(), heatmap: heatmap.as_deref() };
             render(&request, &scene, settings, width, height, &files)
         }
     }
+}
+
+/// The scene options `render` and `accuracy` share.
+struct SceneChoice {
+    file: Option<PathBuf>,
+    scene: SceneName,
+    camera: Option<usize>,
+    add_lights: usize,
+    lights: Option<usize>,
+    seed: u64,
+    radius: f64,
+    frame: u64,
+    width: u32,
+    height: u32,
+}
+
+impl SceneChoice {
+    fn load(&self) -> Result<tilelight::Scene> {
+        if !(self.radius.is_finite() && self.radius > 0.0) {
+            bail!("--radius must be finite and > 0, got {}", self.radius);
+        }
+        if self.file.is_none() && (self.camera.is_some() || self.add_lights > 0) {
+            bail!("--camera and --add-lights apply to a glTF file (tilelight render FILE.gltf …)");
+        }
+        let (lights, seed, radius, frame) = (self.lights, self.seed, self.radius, self.frame);
+        Ok(match (&self.file, self.scene) {
+            (Some(path), _) => gltf_cli::load(path, self.camera, self.add_lights, seed, self.width, self.height)?,
+            (None, SceneName::Lab) => builtin::lab(),
+            (None, SceneName::Stress) => {
+                builtin::stress(StressParams { lights: lights.unwrap_or(1024), seed, radius, ..Default::default() })
+            }
+            (None, SceneName::Sphere) => {
+                builtin::sphere_lights(SphereParams { lights: lights.unwrap_or(100_000), seed, frame })
+            }
+        })
+    }
+
+    fn name(&self) -> String {
+        match &self.file {
+            Some(p) => p.file_stem().map_or("gltf".into(), |s| s.to_string_lossy().into_owned()),
+            None => match self.scene {
+                SceneName::Lab => "lab".into(),
+                SceneName::Stress => "stress".into(),
+                SceneName::Sphere => "sphere".into(),
+            },
+        }
+    }
+}
+
+/// `tilelight accuracy`: the table on stdout, the files under `out`.
+fn accuracy(request: &AdapterRequest, what: &SceneChoice, frames: usize, segments: Vec<u32>, out: &std::path::Path) -> Result<()> {
+    use tilelight::accuracy::{plot, run};
+    if what.width == 0 || what.height == 0 {
+        bail!("--width and --height must be > 0");
+    }
+    let scene = what.load()?;
+    scene.validate().context("the scene is invalid")?;
+    let ctx = GpuContext::new(request)?;
+    let t0 = Instant::now();
+    let name = what.name();
+    let opts = run::Options {
+        width: what.width,
+        height: what.height,
+        frames: frames.max(1),
+        gouraud_segments: segments.clone(),
+        diff_dir: Some(out.join("diff")),
+        label: name.clone(),
+    };
+    let rows = run::run(&ctx, &scene, &run::switches(&segments), &opts)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let table = run::markdown(&rows);
+    let lights = scene.lights.iter().filter(|l| l.on).count();
+    let header = format!(
+        "scene {name}, {}×{}, {lights} lights; adapter {}; median of {} frames per switch; {:.1} s",
+        what.width,
+        what.height,
+        ctx.adapter_name(),
+        opts.frames,
+        wall
+    );
+    println!("{header}\n");
+    print!("{table}");
+    run::write(&out.join("accuracy.md"), &format!("{header}\n\n{table}"))?;
+    let meta = serde_json::json!({"scene": name, "width": what.width, "height": what.height, "lights": lights,
+        "adapter": ctx.adapter_name(), "frames": opts.frames, "wall_s": wall});
+    run::write(&out.join("accuracy.json"), &serde_json::to_string_pretty(&run::json(&rows, meta))?)?;
+    let plot_path = out.join("frontier.png");
+    match plot::frontier(&plot_path, &format!("accuracy vs time: {name} {}×{}", what.width, what.height), &rows) {
+        Ok(()) => println!("\nwrote {}", plot_path.display()),
+        Err(e) => eprintln!("warning: no plot: {e}"),
+    }
+    println!("wrote {}, {} and the FLIP maps in {}", out.join("accuracy.md").display(), out.join("accuracy.json").display(), out.join("diff").display());
+    let over: Vec<&str> =
+        rows.iter().filter(|r| r.unavailable.is_none() && !(r.own.max_bound_ratio <= 1.0)).map(|r| r.switch.name.as_str()).collect();
+    if !over.is_empty() {
+        bail!("outside their own model's stated bound: {}", over.join(", "));
+    }
+    Ok(())
 }
 
 fn info(request: &AdapterRequest) -> Result<()> {

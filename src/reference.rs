@@ -5,6 +5,7 @@
 use glam::DVec3;
 
 use crate::frame::{ViewLight, ViewLightKind, ViewLights};
+use crate::settings::{Arithmetic, Viewer};
 use crate::shader::SpecularModel;
 
 /// The material terms a pixel is shaded with.
@@ -25,13 +26,44 @@ pub struct Shaded {
     pub bound: f64,
 }
 
-/// Relative rounding allowance of the f32 chain per term.
-pub const REL_TOL: f64 = 1.0 / 65536.0; // 2⁻¹⁶
-/// Extra relative allowance per unit of shininess (pow's error grows with n).
-pub const SHININESS_TOL: f64 = 1.0 / 1048576.0; // 2⁻²⁰
-/// Below this, a quantity that decides a branch (N·L vs 0, cos θ vs cos φ_outer,
-/// d vs 0, |L + V| vs 0) is within f32 rounding of the branch point.
-pub const BRANCH_EPS: f64 = 1.0 / 1048576.0; // 2⁻²⁰
+/// The model a reference shades with: the approximation switches that change
+/// the formulas (specular term, viewer) and the arithmetic whose rounding the
+/// bound allows for. Gouraud shading and the cutoff are applied around it
+/// ([`crate::accuracy::gouraud`], [`cutoff_allowance`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Model {
+    pub specular: SpecularModel,
+    pub viewer: Viewer,
+    pub arithmetic: Arithmetic,
+}
+
+impl Model {
+    /// The exact model every switch is measured against: Phong reflection,
+    /// local viewer, f32 arithmetic (per pixel, full precision, no cutoff are the
+    /// frame's business).
+    pub const EXACT: Model = Model { specular: SpecularModel::Phong, viewer: Viewer::Local, arithmetic: Arithmetic::F32 };
+
+    /// The model of `specular` with a local viewer in f32 (what the engine computed before the switches).
+    pub fn of(specular: SpecularModel) -> Model {
+        Model { specular, ..Model::EXACT }
+    }
+
+    pub fn from_settings(s: &crate::settings::RenderSettings) -> Model {
+        Model { specular: s.specular, viewer: s.viewer, arithmetic: s.arithmetic }
+    }
+}
+
+/// f32's unit roundoff.
+pub const U32: f64 = 1.0 / 16777216.0; // 2⁻²⁴
+/// f16's unit roundoff.
+pub const U16: f64 = 1.0 / 2048.0; // 2⁻¹¹
+/// Roundings allowed on the product chain of one term (colour × factors, about
+/// six roundings deep), in units of the roundoff of the arithmetic that computes it.
+pub const CHAIN_ROUNDINGS: f64 = 8.0;
+/// Roundings allowed on a unit direction or a dot product of two (normalize,
+/// subtraction, dot): the absolute error of N·L, cos θ and the specular base is
+/// this many roundoffs, plus what the light's distance adds (see [`light_bound`]).
+pub const DIRECTION_ROUNDINGS: f64 = 4.0;
 
 pub fn view_vector(p: DVec3, ortho: bool) -> DVec3 {
     let len2 = p.dot(p);
@@ -80,25 +112,32 @@ pub fn spec_power(x: f64, n: f64) -> f64 {
     x.powf(n)
 }
 
-pub fn specular_factor(n: DVec3, l: DVec3, v: DVec3, n_dot_l: f64, shininess: f64, model: SpecularModel) -> f64 {
-    if n_dot_l <= 0.0 {
-        return 0.0;
-    }
-    match model {
+/// The specular base: R·V (Phong) or N·H (Blinn-Phong), clamped at 0, and
+/// |L + V| (1 for Phong), which scales H's rounding error.
+fn specular_base(n: DVec3, l: DVec3, v: DVec3, n_dot_l: f64, model: SpecularModel) -> (f64, f64) {
+    match model.shader_model() {
         SpecularModel::Phong => {
             let r = 2.0 * n_dot_l * n - l;
-            spec_power(r.dot(v).max(0.0), shininess)
+            (r.dot(v).max(0.0), 1.0)
         }
-        SpecularModel::BlinnPhong => {
+        _ => {
             let lv = l + v;
             let len2 = lv.dot(lv);
             let mut h = n;
             if len2 > 1e-12 {
                 h = lv / len2.sqrt();
             }
-            spec_power(n.dot(h).max(0.0), shininess)
+            (n.dot(h).max(0.0), len2.sqrt())
         }
     }
+}
+
+pub fn specular_factor(n: DVec3, l: DVec3, v: DVec3, n_dot_l: f64, shininess: f64, model: SpecularModel) -> f64 {
+    if n_dot_l <= 0.0 {
+        return 0.0;
+    }
+    let (x, _) = specular_base(n, l, v, n_dot_l, model);
+    spec_power(x, shininess * model.exponent_scale())
 }
 
 struct LightTerms {
@@ -124,19 +163,33 @@ fn light_terms(
     }
 }
 
-/// The error bound of one light's contribution, per channel:
+/// The error bound of one light's contribution, per channel, after every
+/// factor (N·L, the specular power, the cone, the range window) rather than
+/// before them: each factor's nominal value in f64 and the absolute error its
+/// inputs' rounding can give it.
 ///
-/// f · (a + d + s) · (2⁻¹⁶ + n·2⁻²⁰ + [spot] 2⁻²²/(cos φ_inner − cos φ_outer)) + branch
+/// - u: the roundoff of the arithmetic the factors are computed in (2⁻²⁴, or
+///   2⁻¹¹ for f16); u₃₂ = 2⁻²⁴ for what always stays f32.
+/// - δ: the absolute error of a unit direction or a dot of two,
+///   4u + 2u₃₂·|light|/d for a point or spot light (the light position was
+///   rounded to f32, which moves L by up to u₃₂·|light|/d; P is the GPU's own),
+///   4u for a directional light.
+/// - N·L is off by at most δ, the specular base x by δ_x = 3δ (Phong) or
+///   2δ/|L + V| + δ (Blinn-Phong; H's error grows as L + V shrinks), so pow
+///   is off by at most (x + δ_x)ⁿ − (x − δ_x)ⁿ, which is tight both at
+///   shininess 0 (no error) and at 10⁶ (only where x is within δ_x·ln 2/n of
+///   1, i.e. on the highlight's peak); the cone factor by (δ + 2u)/(cos φ_inner −
+///   cos φ_outer); the range window by 8t⁴√w·(δ + 2u) + 4u·w; the attenuation
+///   by 2δ + 4u₃₂ relative.
+/// - Every product chain rounds 8 times at its arithmetic's roundoff.
 ///
-/// with f the distance attenuation, a, d, s the largest channel of A⊙K_a,
-/// D⊙K_d, S⊙K_s (before N·L, spec, cone and range factors, which all lie in
-/// [0, 1] and are computed with small absolute error), n the shininess. The
-/// first part covers rounding in the f32 chain (tens of operations at 2⁻²⁴,
-/// with margin) and pow(x, n) = exp2(n·log2 x), whose error grows with n. The
-/// cone term covers cos θ's rounding divided by the cone's soft width.
+/// Measured on llvmpipe (Vulkan), 2026-12-14: the largest GPU error is 0.28 of
+/// this bound on the lab at 320×180 (the bound before it, which scaled the
+/// colours before their factors, was 15× the error there).
+///
 /// `branch` adds the whole term that a branch decides where the deciding
-/// quantity is within 2⁻²⁰ of its branch point (f32 may take the other side):
-/// the specular gate N·L ≤ 0, a hard cone edge, d = 0 and L + V = 0.
+/// quantity is within its error of the branch point (the rounded value may
+/// take the other side): the specular gate N·L ≤ 0, a hard cone edge, d ≈ 0.
 #[allow(clippy::too_many_arguments)]
 pub fn light_bound(
     light: &ViewLight,
@@ -146,45 +199,95 @@ pub fn light_bound(
     n: DVec3,
     v: DVec3,
     m: &SurfaceMaterial,
-    fall: f64,
+    model: &Model,
 ) -> f64 {
+    let u = match model.arithmetic {
+        Arithmetic::F32 => U32,
+        Arithmetic::F16 => U16,
+    };
     let a = (light.ambient * m.ka).max_element();
     let dif = (light.diffuse * m.kd).max_element();
     let spec = (light.specular * m.ks).max_element();
-    let mut rel = REL_TOL + m.shininess * SHININESS_TOL;
-    let mut branch = 0.0;
-    if light.kind == ViewLightKind::Spot {
-        let width = light.cos_inner - light.cos_outer;
-        if width > 0.0 {
-            rel += 2f64.powi(-22) / width;
-        } else if (l.dot(light.to_light) - light.cos_outer).abs() < BRANCH_EPS {
-            branch += dif + spec;
+    let local = light.kind != ViewLightKind::Directional;
+    let reach = p.length() + light.position.length();
+    let chain = CHAIN_ROUNDINGS;
+    let mut delta = DIRECTION_ROUNDINGS * u;
+    if local {
+        if d <= reach * 64.0 * U32 {
+            // d ≈ 0: L may be N or anything; the whole direct part.
+            let fall = attenuation(light.attenuation.c0, light.attenuation.c1, light.attenuation.c2, d);
+            return fall * ((a + dif + spec) * chain * u + dif + spec);
+        }
+        delta += 2.0 * U32 * light.position.length() / d;
+    }
+    let n_dot_l = n.dot(l);
+    let ndl = n_dot_l.max(0.0);
+    let shininess = m.shininess * model.specular.exponent_scale();
+    let mut spec_val = 0.0;
+    let mut spec_err = 0.0;
+    if n_dot_l > -delta {
+        let (x, lv) = specular_base(n, l, v, n_dot_l.max(0.0), model.specular);
+        let dx = match model.specular.shader_model() {
+            SpecularModel::Phong => 3.0 * delta,
+            _ => 2.0 * delta / lv.max(1e-300) + delta,
+        };
+        let hi = spec_power((x + dx).min(1.0), shininess);
+        let lo = spec_power((x - dx).max(0.0), shininess);
+        if n_dot_l > 0.0 {
+            spec_val = spec_power(x, shininess);
+        }
+        spec_err = spec * (hi - lo + hi * chain * u);
+        if n_dot_l.abs() <= delta {
+            // The gate may go either way.
+            spec_err += spec * hi;
         }
     }
-    if n.dot(l).abs() < BRANCH_EPS {
-        branch += spec;
+    let direct = dif * ndl + spec * spec_val;
+    let mut direct_err = dif * (delta + ndl * chain * u) + spec_err;
+    let mut s = 1.0;
+    if light.kind == ViewLightKind::Spot {
+        let cos_theta = l.dot(light.to_light);
+        s = spot_factor(cos_theta, light.cos_inner, light.cos_outer);
+        let width = light.cos_inner - light.cos_outer;
+        let ds = delta + 2.0 * u;
+        let s_err = if width > 0.0 {
+            (ds / width).min(1.0)
+        } else if (cos_theta - light.cos_outer).abs() <= ds {
+            1.0
+        } else {
+            0.0
+        };
+        direct_err = s * direct_err + (direct + direct_err) * s_err;
     }
-    if (l + v).length_squared() < BRANCH_EPS {
-        branch += spec;
+    if !local {
+        return a * chain * u + direct_err + (a + direct) * chain * U32;
     }
-    if light.kind != ViewLightKind::Directional && d < (p.length() + light.position.length()) * BRANCH_EPS {
-        branch += dif + spec;
-    }
-    fall * ((a + dif + spec) * rel + branch)
+    let c = light.attenuation;
+    let f = attenuation(c.c0, c.c1, c.c2, d);
+    let ir = inv_range(light.range);
+    let w = range_window(ir, d);
+    let t = (d * ir).min(2.0);
+    let t4 = t.powi(4);
+    let w_err = if t < 1.0 { 8.0 * t4 * w.sqrt() * (delta + 2.0 * u) + 4.0 * u * w } else { 0.0 };
+    let f_err = f * (2.0 * delta + 4.0 * U32);
+    let nominal = a + s * direct;
+    f * w * (a * chain * u + direct_err) + nominal * (f * w_err + f_err * w) + f * w * nominal * chain * U32
 }
 
-/// One light's contribution at view-space point p, and its error bound.
-pub fn shade_light(
+/// One light's contribution at view-space point p, and its error bound
+/// ([`light_bound`]), for the model of `model` (V given).
+pub fn shade_light_with(
     light: &ViewLight,
     p: DVec3,
     n: DVec3,
     v: DVec3,
     m: &SurfaceMaterial,
-    model: SpecularModel,
+    model: &Model,
 ) -> (DVec3, f64) {
+    let sm = model.specular;
     if light.kind == ViewLightKind::Directional {
-        let t = light_terms(light, light.to_light, n, v, m, model);
-        let bound = light_bound(light, p, 0.0, light.to_light, n, v, m, 1.0);
+        let t = light_terms(light, light.to_light, n, v, m, sm);
+        let bound = light_bound(light, p, 0.0, light.to_light, n, v, m, model);
         return (t.ambient + t.diffuse + t.specular, bound);
     }
     let to_light = light.position - p;
@@ -193,7 +296,7 @@ pub fn shade_light(
     if d > 0.0 {
         l = to_light / d;
     }
-    let t = light_terms(light, l, n, v, m, model);
+    let t = light_terms(light, l, n, v, m, sm);
     let mut direct = t.diffuse + t.specular;
     if light.kind == ViewLightKind::Spot {
         direct *= spot_factor(l.dot(light.to_light), light.cos_inner, light.cos_outer);
@@ -201,11 +304,45 @@ pub fn shade_light(
     let a = light.attenuation;
     let att = attenuation(a.c0, a.c1, a.c2, d);
     let fall = att * range_window(inv_range(light.range), d);
-    ((t.ambient + direct) * fall, light_bound(light, p, d, l, n, v, m, att))
+    ((t.ambient + direct) * fall, light_bound(light, p, d, l, n, v, m, model))
+}
+
+/// [`shade_light_with`] for `model` with a local viewer in f32.
+pub fn shade_light(
+    light: &ViewLight,
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    model: SpecularModel,
+) -> (DVec3, f64) {
+    shade_light_with(light, p, n, v, m, &Model::of(model))
 }
 
 /// The whole pixel: I_a⊙K_a, then every directional light, then every point
-/// and spot light, in the GPU's order.
+/// and spot light, in the GPU's order. The bound adds each light's
+/// [`light_bound`] and the rounding of each f32 addition (u₃₂ times the sum so far).
+pub fn shade_with(
+    ambient: DVec3,
+    lights: &ViewLights,
+    p: DVec3,
+    n: DVec3,
+    ortho: bool,
+    m: &SurfaceMaterial,
+    model: &Model,
+) -> Shaded {
+    let v = view_vector(p, ortho || model.viewer == Viewer::Infinite);
+    let mut color = ambient * m.ka;
+    let mut bound = (ambient * m.ka).max_element() * 2.0 * U32 + 2f64.powi(-40);
+    for light in lights.directional.iter().chain(lights.local.iter()) {
+        let (c, b) = shade_light_with(light, p, n, v, m, model);
+        color += c;
+        bound += b + (color.abs().max_element() + bound) * U32;
+    }
+    Shaded { color, bound }
+}
+
+/// [`shade_with`] for `model` with a local viewer in f32.
 pub fn shade(
     ambient: DVec3,
     lights: &ViewLights,
@@ -215,15 +352,7 @@ pub fn shade(
     m: &SurfaceMaterial,
     model: SpecularModel,
 ) -> Shaded {
-    let v = view_vector(p, ortho);
-    let mut color = ambient * m.ka;
-    let mut bound = (ambient * m.ka).max_element() * REL_TOL + 2f64.powi(-30);
-    for light in lights.directional.iter().chain(lights.local.iter()) {
-        let (c, b) = shade_light(light, p, n, v, m, model);
-        color += c;
-        bound += b;
-    }
-    Shaded { color, bound }
+    shade_with(ambient, lights, p, n, ortho, m, &Model::of(model))
 }
 
 /// The reference image of a frame: the CPU shades the G-buffer the GPU wrote
@@ -256,6 +385,17 @@ pub fn shade_gbuffer(
     gbuffer: &crate::renderer::GBufferImage,
     cutoff: f64,
 ) -> ReferenceImage {
+    shade_gbuffer_with(scene, lights, &Model::of(model), gbuffer, cutoff)
+}
+
+/// [`shade_gbuffer`] for any [`Model`].
+pub fn shade_gbuffer_with(
+    scene: &crate::scene::Scene,
+    lights: &ViewLights,
+    model: &Model,
+    gbuffer: &crate::renderer::GBufferImage,
+    cutoff: f64,
+) -> ReferenceImage {
     let exact: Vec<crate::binning::ExactLight> = if cutoff > 0.0 {
         lights.local.iter().map(|l| crate::binning::ExactLight::from_view(l, cutoff)).collect()
     } else {
@@ -271,7 +411,7 @@ pub fn shade_gbuffer(
                 let mat = SurfaceMaterial { ka: m.ka(), kd: m.diffuse, ks: m.specular, shininess: m.shininess };
                 let p = glam::Vec3::from(gbuffer.position(i)).as_dvec3();
                 let nn = glam::Vec3::from(gbuffer.normal(i)).as_dvec3();
-                let mut shaded = shade(scene.ambient, lights, p, nn, ortho, &mat, model);
+                let mut shaded = shade_with(scene.ambient, lights, p, nn, ortho, &mat, model);
                 shaded.bound += cutoff_allowance(&exact, p, &mat, cutoff);
                 pixels.push(Some(shaded));
             }

@@ -36,6 +36,7 @@ use crate::gpu::timer::{PassKind, Timer};
 use crate::gpu::types::*;
 use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::{GBufferPass, GBufferTargets};
+use crate::passes::gouraud::{GouraudPass, GouraudResources};
 use crate::passes::lighting::{LightingPass, LightingResources, HDR_FORMAT};
 use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
@@ -117,6 +118,7 @@ pub struct Renderer {
     queue: wgpu::Queue,
     pub settings: RenderSettings,
     gbuffer_pass: GBufferPass,
+    gouraud_pass: GouraudPass,
     bounds_pass: TileBoundsPass,
     binning_pass: BinningPass,
     lighting_pass: LightingPass,
@@ -157,6 +159,7 @@ impl Renderer {
         settings.validate()?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let gbuffer_pass = GBufferPass::new(device)?;
+        let gouraud_pass = GouraudPass::new(device);
         let bounds_pass = TileBoundsPass::new(device)?;
         let binning_pass = BinningPass::new(device)?;
         let lighting_pass = LightingPass::new(device);
@@ -180,6 +183,7 @@ impl Renderer {
             queue: queue.clone(),
             settings,
             gbuffer_pass,
+            gouraud_pass,
             bounds_pass,
             binning_pass,
             lighting_pass,
@@ -211,6 +215,11 @@ impl Renderer {
 
     pub fn stats(&self) -> RendererStats {
         self.stats
+    }
+
+    /// Whether [`Arithmetic::F16`](crate::settings::Arithmetic::F16) can run (the device has SHADER_F16).
+    pub fn supports_f16(&self) -> bool {
+        self.device.features().contains(wgpu::Features::SHADER_F16)
     }
 
     /// Whether GPU pass times are measured (the device has TIMESTAMP_QUERY).
@@ -302,6 +311,16 @@ impl Renderer {
         let t = self.targets.as_ref().expect("targets exist");
         let hdr = [&t.hdr_views[0], &t.hdr_views[1]];
         let mut n = self.gbuffer_pass.bind(&self.device, &self.frame_buf, &self.instances.buffer);
+        n += self.gouraud_pass.bind(
+            &self.device,
+            &GouraudResources {
+                frame: &self.frame_buf,
+                instances: &self.instances.buffer,
+                materials: &self.materials.buffer,
+                dir_lights: &self.dir_lights.buffer,
+                local_lights: &self.local_lights.buffer,
+            },
+        );
         n += self.lighting_pass.bind(
             &self.device,
             &LightingResources {
@@ -336,6 +355,11 @@ impl Renderer {
     /// validated first; nothing is submitted if it fails.
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
         self.settings.validate()?;
+        if self.settings.arithmetic == crate::settings::Arithmetic::F16 && !self.supports_f16() {
+            return Err(Error::Unsupported(
+                "`arithmetic`: F16 needs the device feature SHADER_F16, which this device was not created with".into(),
+            ));
+        }
         // Mesh contents were validated by load_scene; the sizes are checked below.
         scene.validate_frame()?;
         self.check_target(target)?;
@@ -394,7 +418,7 @@ impl Renderer {
         let key = |accumulate: bool| {
             let k = LightingKey { accumulate, ..base };
             if self.settings.general_pipeline {
-                LightingKey { specular: self.settings.specular, ..k.general() }
+                LightingKey { specular: self.settings.specular.shader_model(), ..k.general() }
             } else {
                 k
             }
@@ -404,6 +428,9 @@ impl Renderer {
         let out_key = OutputKey { format: target.format };
         self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, first_key)? as u64;
         self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
+        if base.gouraud {
+            self.stats.pipelines_created += self.gouraud_pass.prepare(&self.device, first_key)? as u64;
+        }
         if tiled {
             self.stats.pipelines_created += self.binning_pass.prepare(&self.device, bin_key)?;
         }
@@ -506,13 +533,13 @@ impl Renderer {
         if let Some(t) = timer.as_deref_mut() {
             t.begin_frame();
         }
-        self.gbuffer_pass.record(
-            &mut encoder,
-            &t.gbuffer,
-            geometry,
-            &self.instance_meshes,
-            timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer)),
-        );
+        // A Gouraud frame lights per vertex in place of the G-buffer pass (timed as it).
+        let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer));
+        if key.gouraud {
+            self.gouraud_pass.record(&mut encoder, key, &t.gbuffer, geometry, &self.instance_meshes, writes);
+        } else {
+            self.gbuffer_pass.record(&mut encoder, &t.gbuffer, geometry, &self.instance_meshes, writes);
+        }
         self.lighting_pass.record(
             &mut encoder,
             key,

@@ -26,6 +26,55 @@ pub struct RenderSettings {
     /// Lower the largest list buffer below the device's storage-binding limit
     /// (bytes), e.g. to make a test split the lights into batches.
     pub max_list_bytes: Option<u64>,
+    /// Where V points from: the eye (exact) or infinitely far along the view.
+    pub viewer: Viewer,
+    /// Per-pixel (deferred) or per-vertex (Gouraud, forward) lighting.
+    pub shading: Shading,
+    /// The arithmetic of each light's term in the lighting loop.
+    pub arithmetic: Arithmetic,
+}
+
+/// The view vector V. The seed lists the viewer at infinity among the
+/// approximations made "to reduce computation": V is then one constant
+/// instead of a normalize per pixel, and highlights on flat surfaces no longer
+/// move with the eye (they stretch and shift towards the image's edges).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Viewer {
+    /// V = normalize(eye − P) (exact; an orthographic camera always has V = +Z).
+    #[default]
+    Local,
+    /// V = the camera's −forward (+Z in view space) at every point.
+    Infinite,
+}
+
+/// Where the model is evaluated. Gouraud lights each vertex (every light,
+/// brute force, in a forward raster pass) and interpolates the colour: its
+/// cost scales with vertices × lights instead of pixels × listed lights, and
+/// it loses highlights that fall between vertices and shows Mach bands along
+/// the triangle edges (the seed's discussion), so its error depends on the
+/// mesh's subdivision.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Shading {
+    /// The deferred path: G-buffer, binning, lighting per pixel (exact model).
+    #[default]
+    PerPixel,
+    /// Lighting per vertex, colour interpolated (perspective-correct) by the rasterizer.
+    Gouraud,
+}
+
+/// The arithmetic of the lighting loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Arithmetic {
+    /// f32 throughout.
+    #[default]
+    F32,
+    /// f16 for each light's geometry and factors (L, d, N·L, H or R, the
+    /// specular base, attenuation, range window, cone), where the adapter has
+    /// `SHADER_F16`; the light vector's subtraction, the colours, pow's
+    /// exponent (f16 stops at 65504) and the accumulation stay f32, so no
+    /// sum and no intensity can overflow f16. A device without SHADER_F16
+    /// refuses it with [`Error::Unsupported`].
+    F16,
 }
 
 impl Default for RenderSettings {
@@ -39,6 +88,9 @@ impl Default for RenderSettings {
             tile_size: 16,
             cutoff: DEFAULT_CUTOFF,
             max_list_bytes: None,
+            viewer: Viewer::Local,
+            shading: Shading::PerPixel,
+            arithmetic: Arithmetic::F32,
         }
     }
 }

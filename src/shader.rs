@@ -29,6 +29,8 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("lighting.wgsl", include_str!("../shaders/lighting.wgsl")),
     ("output.wgsl", include_str!("../shaders/output.wgsl")),
     ("probe.wgsl", include_str!("../shaders/probe.wgsl")),
+    ("shared/lighting_f16.wgsl", include_str!("../shaders/shared/lighting_f16.wgsl")),
+    ("gouraud.wgsl", include_str!("../shaders/gouraud.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -45,6 +47,9 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
             "ACCUMULATE",
             "NO_SPECULAR",
             "NO_LIGHT_AMBIENT",
+            "INFINITE_VIEWER",
+            "F16",
+            "GOURAUD",
         ],
     ),
     ("tile_bounds.wgsl", &[]),
@@ -53,6 +58,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("bin_fine.wgsl", &["HAS_SPOT"]),
     ("output.wgsl", &["ENCODE_SRGB"]),
     ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
+    ("gouraud.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER"]),
 ];
 
 fn source(path: &str) -> Option<&'static str> {
@@ -121,8 +127,45 @@ pub enum SpecularModel {
     /// max(N·H, 0)^n, H = normalize(L + V) (the default).
     #[default]
     BlinnPhong,
+    /// max(N·H, 0)^(4n): Blinn-Phong with the exponent scaled by
+    /// [`BLINN_MATCH_FACTOR`] so its highlight has Phong's size (see there).
+    BlinnPhongMatched,
     /// max(R·V, 0)^n, R = reflect(−L, N).
     Phong,
+}
+
+/// The exponent factor that gives Blinn-Phong Phong's highlight. Where L, N
+/// and V are coplanar the angle between R and V is twice the angle α between
+/// N and H, so Phong's cos(2α)^n ≈ exp(−2nα²) and Blinn-Phong's cos(α)^m ≈
+/// exp(−mα²/2): the two Gaussians agree for m = 4n. Off that plane the two
+/// lobes differ in shape (Blinn-Phong's stays round in H, Phong's stretches at
+/// grazing angles), which no factor removes; the accuracy report measures what is left.
+pub const BLINN_MATCH_FACTOR: f64 = 4.0;
+
+impl SpecularModel {
+    /// The term the shader evaluates: the matched model is Blinn-Phong with a larger exponent.
+    pub fn shader_model(self) -> SpecularModel {
+        match self {
+            SpecularModel::Phong => SpecularModel::Phong,
+            _ => SpecularModel::BlinnPhong,
+        }
+    }
+
+    /// What the material's shininess is multiplied by before upload.
+    pub fn exponent_scale(self) -> f64 {
+        match self {
+            SpecularModel::BlinnPhongMatched => BLINN_MATCH_FACTOR,
+            _ => 1.0,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SpecularModel::BlinnPhong => "blinn-phong",
+            SpecularModel::BlinnPhongMatched => "blinn-phong-4n",
+            SpecularModel::Phong => "phong",
+        }
+    }
 }
 
 /// What the lighting pass is specialized for: the light kinds present and the
@@ -147,6 +190,13 @@ pub struct LightingKey {
     /// Tile side of a tiled variant (a pipeline constant: the pixel → tile
     /// division becomes a shift); 0 for brute force.
     pub tile_size: u32,
+    /// V = +Z (the camera's −forward) at every pixel instead of normalize(eye − P).
+    pub infinite_viewer: bool,
+    /// Evaluate each light's geometry and factors in f16 (SHADER_F16), colours and sums in f32.
+    pub f16: bool,
+    /// The frame was lit per vertex by the Gouraud pass: the lighting pass
+    /// only copies the interpolated colour into the HDR image.
+    pub gouraud: bool,
 }
 
 impl LightingKey {
@@ -161,7 +211,7 @@ impl LightingKey {
         if self.has_spot {
             d.push("HAS_SPOT");
         }
-        if self.specular == SpecularModel::Phong {
+        if self.specular.shader_model() == SpecularModel::Phong {
             d.push("PHONG");
         }
         if self.tiled {
@@ -175,6 +225,15 @@ impl LightingKey {
         }
         if !self.has_light_ambient {
             d.push("NO_LIGHT_AMBIENT");
+        }
+        if self.infinite_viewer {
+            d.push("INFINITE_VIEWER");
+        }
+        if self.f16 {
+            d.push("F16");
+        }
+        if self.gouraud {
+            d.push("GOURAUD");
         }
         d
     }

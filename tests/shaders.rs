@@ -10,8 +10,9 @@ use tilelight::shader::{compose, ENTRY_FILES, SOURCES};
 
 fn parse_and_validate(label: &str, src: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(src)));
-    let mut validator =
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
+    // F16 variants need what SHADER_F16 devices have.
+    let caps = naga::valid::Capabilities::default() | naga::valid::Capabilities::SHADER_FLOAT16;
+    let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps);
     if let Err(e) = validator.validate(&module) {
         panic!("{label}: {}", e.emit_to_string(src));
     }
@@ -32,7 +33,7 @@ fn every_variant_validates() {
         }
     }
     println!("{count} shader variants validated");
-    assert!(count >= 1 + 64 + 2 + 4 + 1 + 2 + 2 + 2);
+    assert!(count >= 1 + 2048 + 2 + 4 + 1 + 2 + 2 + 2 + 128);
 }
 
 #[test]

@@ -136,52 +136,64 @@ impl GBufferPass {
         instance_meshes: &[usize],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let bg = BACKGROUND as f64;
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("gbuffer pass"),
-            color_attachments: &[
-                Some(wgpu::RenderPassColorAttachment {
-                    view: &targets.position_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                }),
-                Some(wgpu::RenderPassColorAttachment {
-                    view: &targets.normal_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: bg }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                }),
-            ],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin_gbuffer_pass(encoder, "gbuffer pass", targets, timestamp_writes);
         if instance_meshes.is_empty() {
             return;
         }
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, self.bind_group.as_ref().expect("GBufferPass::bind ran"), &[]);
-        pass.set_vertex_buffer(0, geometry.vertices.slice(..));
-        pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for (i, &mesh) in instance_meshes.iter().enumerate() {
-            let r = &geometry.ranges[mesh];
-            if r.index_count == 0 {
-                continue;
-            }
-            let i = i as u32;
-            pass.draw_indexed(r.first_index..r.first_index + r.index_count, r.base_vertex, i..i + 1);
+        draw_instances(&mut pass, geometry, instance_meshes);
+    }
+}
+
+/// A render pass into the G-buffer targets, cleared (the Gouraud pass writes the same targets).
+pub(crate) fn begin_gbuffer_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    targets: &GBufferTargets,
+    timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) -> wgpu::RenderPass<'e> {
+    let bg = BACKGROUND as f64;
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[
+            Some(wgpu::RenderPassColorAttachment {
+                view: &targets.position_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+            }),
+            Some(wgpu::RenderPassColorAttachment {
+                view: &targets.normal_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: bg }),
+                    store: wgpu::StoreOp::Store,
+                },
+            }),
+        ],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: &targets.depth_view,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+/// Draws every instance's mesh (vertex and index buffers of `geometry`).
+pub(crate) fn draw_instances(pass: &mut wgpu::RenderPass<'_>, geometry: &Geometry, instance_meshes: &[usize]) {
+    pass.set_vertex_buffer(0, geometry.vertices.slice(..));
+    pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
+    for (i, &mesh) in instance_meshes.iter().enumerate() {
+        let r = &geometry.ranges[mesh];
+        if r.index_count == 0 {
+            continue;
         }
+        let i = i as u32;
+        pass.draw_indexed(r.first_index..r.first_index + r.index_count, r.base_vertex, i..i + 1);
     }
 }

@@ -16,6 +16,7 @@
 
 pub mod binning;
 pub mod gbuffer;
+pub mod gouraud;
 pub mod lighting;
 pub mod output;
 pub mod scan;

@@ -1,0 +1,184 @@
+//! The f64 reference of Gouraud shading: the same vertices the GPU lit, lit
+//! in f64, and interpolated with each pixel's own barycentrics.
+//!
+//! The Gouraud pass leaves, per pixel, the interpolated view-space position P
+//! and the instance index (shaders/gouraud.wgsl). The rasterizer interpolates
+//! P and the colour with the same perspective-correct barycentrics, and P is
+//! linear in them, so solving P = Σ bᵢ·Vᵢ in the triangle's plane recovers
+//! them. Which triangle: the one of the instance's mesh whose plane holds P and
+//! whose barycentrics are all ≥ 0 (the last hit is tried first, so a full
+//! search over the mesh runs once per new triangle). Vertices are transformed
+//! in f32 with the f32 matrices the GPU got, then lit in f64 on both sides,
+//! and a back face (seen from the eye, swapped for mirrored instances) takes
+//! the flipped normal's colour, as the shader does.
+
+use glam::{DMat3, DVec3, Mat3, Mat4, Vec3, Vec4};
+
+use crate::frame::ViewLights;
+use crate::reference::{shade_with, view_vector, Model, ReferenceImage, Shaded, SurfaceMaterial, U32};
+use crate::renderer::GBufferImage;
+use crate::scene::Scene;
+use crate::settings::Viewer;
+
+/// The rasterizer's attribute interpolation, relative to the largest vertex
+/// colour. Vulkan leaves interpolation precision to the implementation;
+/// llvmpipe evaluates each attribute's plane equation from the framebuffer's
+/// origin (a0 + x·da/dx + y·da/dy, then the perspective divide) and was
+/// measured 3.1e-5 relative off the exactly interpolated colour on the lab
+/// (2026-12-14, Vulkan), so this allows 2⁻¹⁴ = 6.1e-5.
+pub const INTERPOLATION_TOL: f64 = 1.0 / 16384.0;
+
+struct Lit {
+    front: Shaded,
+    back: Shaded,
+}
+
+struct InstanceCache {
+    positions: Vec<Option<DVec3>>,
+    lit: Vec<Option<Lit>>,
+    last_triangle: usize,
+}
+
+/// The reference image of a Gouraud frame (`gbuffer` as the Gouraud pass wrote it).
+pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer: &GBufferImage) -> ReferenceImage {
+    let view = scene.camera.view_matrix();
+    let (w_px, h_px) = (gbuffer.width as f64, gbuffer.height as f64);
+    let proj = scene.camera.projection_matrix(w_px / h_px);
+    let to_px = |q: DVec3| {
+        let c = proj * q.extend(1.0);
+        glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w_px, (1.0 - c.y / c.w) * 0.5 * h_px)
+    };
+    let ortho = scene.camera.is_orthographic();
+    let geometry_normals: Vec<Vec<[f32; 3]>> = scene.meshes.iter().map(crate::geometry::repaired_normals).collect();
+    let mats: Vec<(Mat4, Mat3, bool)> = scene
+        .instances
+        .iter()
+        .map(|inst| {
+            let mv = view * inst.transform;
+            let m3 = DMat3::from_mat4(mv);
+            (mv.as_mat4(), m3.inverse().transpose().as_mat3(), m3.determinant() < 0.0)
+        })
+        .collect();
+    let mut caches: Vec<InstanceCache> = scene
+        .instances
+        .iter()
+        .map(|inst| {
+            let n = scene.meshes[inst.mesh].positions.len();
+            InstanceCache {
+                positions: vec![None; n],
+                lit: std::iter::repeat_with(|| None).take(n).collect(),
+                last_triangle: 0,
+            }
+        })
+        .collect();
+    let n_px = (gbuffer.width * gbuffer.height) as usize;
+    let mut pixels = Vec::with_capacity(n_px);
+    for i in 0..n_px {
+        let Some(mi) = gbuffer.material(i) else {
+            pixels.push(None);
+            continue;
+        };
+        let ii = gbuffer.position[i][3] as usize;
+        let p = Vec3::from(gbuffer.position(i)).as_dvec3();
+        let inst = &scene.instances[ii];
+        let mesh = &scene.meshes[inst.mesh];
+        let (mv, _, mirrored) = mats[ii];
+        let cache = &mut caches[ii];
+        let tris = mesh.indices.len() / 3;
+        let tri = |t: usize| [mesh.indices[3 * t], mesh.indices[3 * t + 1], mesh.indices[3 * t + 2]];
+        let positions = &mut cache.positions;
+        let mut vpos = |k: u32| -> DVec3 {
+            let k = k as usize;
+            *positions[k].get_or_insert_with(|| {
+                let q = mv * Vec4::from((Vec3::from(mesh.positions[k]), 1.0));
+                q.truncate().as_dvec3()
+            })
+        };
+        let mut best = (f64::MAX, 0usize, [0.0; 3]);
+        let first = cache.last_triangle.min(tris.saturating_sub(1));
+        for t in std::iter::once(first).chain(0..tris) {
+            if t != first && best.0 <= 1e-6 {
+                break;
+            }
+            let [a, b, c] = tri(t).map(&mut vpos);
+            if let Some((score, bary)) = fit(p, a, b, c) {
+                if score < best.0 {
+                    best = (score, t, bary);
+                }
+            }
+        }
+        let (_, t, bary) = best;
+        let idx = tri(t);
+        let [a, b, c] = idx.map(&mut vpos);
+        cache.last_triangle = t;
+        let face = (b - a).cross(c - a);
+        let front = if ortho { face.z > 0.0 } else { face.dot(-a) > 0.0 };
+        let back = front == mirrored;
+        let m = &scene.materials[mi];
+        let mat = SurfaceMaterial { ka: m.ka(), kd: m.diffuse, ks: m.specular, shininess: m.shininess };
+        let normal_matrix = mats[ii].1;
+        let normals = &geometry_normals[inst.mesh];
+        let mut color = DVec3::ZERO;
+        let mut bound = 0.0;
+        let mut lo = DVec3::splat(f64::MAX);
+        let mut hi = DVec3::splat(f64::MIN);
+        for (k, &vi) in idx.iter().enumerate() {
+            let vp = [a, b, c][k];
+            let lit = cache.lit[vi as usize].get_or_insert_with(|| {
+                let v = view_vector(vp, ortho || model.viewer == Viewer::Infinite);
+                let nn = (normal_matrix * Vec3::from(normals[vi as usize])).as_dvec3();
+                let n = if nn.length_squared() > 1e-20 { nn.normalize() } else { v };
+                Lit {
+                    front: shade_with(scene.ambient, lights, vp, n, ortho, &mat, model),
+                    back: shade_with(scene.ambient, lights, vp, -n, ortho, &mat, model),
+                }
+            });
+            let s = if back { lit.back } else { lit.front };
+            let w = bary[k].max(0.0);
+            color += s.color * bary[k];
+            bound += w * s.bound;
+            lo = lo.min(s.color);
+            hi = hi.max(s.color);
+        }
+        // Interpolation rounding: the rasterizer evaluates each attribute's
+        // plane equation at the pixel in f32, so colour and P are off by u
+        // times the gradient × the pixel coordinates (spread/height in pixels ×
+        // (W + H)); P's error moves the recovered barycentrics by |ΔP|/height.
+        let spread = (hi - lo).max_element();
+        let h_view = min_height(a, b, c);
+        let [pa, pb, pc] = [a, b, c].map(|q| to_px(q).extend(0.0));
+        let h_screen = min_height(pa, pb, pc);
+        bound += INTERPOLATION_TOL * hi.abs().max_element().max(lo.abs().max_element())
+            + spread * 16.0 * U32 * p.length().max(a.length()) / h_view.max(1e-300)
+            + spread * 16.0 * U32 * (w_px + h_px) / h_screen.max(1e-300);
+        pixels.push(Some(Shaded { color, bound }));
+    }
+    ReferenceImage { width: gbuffer.width, height: gbuffer.height, pixels }
+}
+
+/// How well P fits triangle abc: (distance from its plane relative to its
+/// size + how far outside it is, barycentrics). None for a degenerate triangle.
+fn fit(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<(f64, [f64; 3])> {
+    let e0 = b - a;
+    let e1 = c - a;
+    let n = e0.cross(e1);
+    let n2 = n.length_squared();
+    if n2 == 0.0 {
+        return None;
+    }
+    let q = p - a;
+    // Barycentrics of P's projection on the plane.
+    let b1 = q.cross(e1).dot(n) / n2;
+    let b2 = e0.cross(q).dot(n) / n2;
+    let b0 = 1.0 - b1 - b2;
+    let size = e0.length().max(e1.length());
+    let dist = q.dot(n).abs() / n2.sqrt() / size;
+    let outside = (-b0).max(-b1).max(-b2).max(0.0);
+    Some((dist + outside, [b0, b1, b2]))
+}
+
+fn min_height(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let area2 = (b - a).cross(c - a).length();
+    let longest = (b - a).length().max((c - b).length()).max((a - c).length());
+    area2 / longest.max(1e-300)
+}

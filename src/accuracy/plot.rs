@@ -1,0 +1,120 @@
+//! The accuracy-cost frontier as a PNG (plotters, bitmap backend): each
+//! switch's RMSE against the exact model over its median GPU frame time, log
+//! scale, with the non-dominated rows joined (nothing else is both faster and
+//! more accurate).
+//!
+//! Text is drawn with ab_glyph from a TrueType file found at run time, so no
+//! system font library is linked; without one the plot is not written (the
+//! error says where fonts were looked for).
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+
+use super::run::Row;
+
+const FONT_DIRS: [&str; 3] = ["/usr/share/fonts", "/usr/local/share/fonts", "/Library/Fonts"];
+const PREFERRED: [&str; 3] = ["DejaVuSans.ttf", "LiberationSans-Regular.ttf", "Arial.ttf"];
+
+fn find_font() -> Option<PathBuf> {
+    let mut found = Vec::new();
+    let mut stack: Vec<PathBuf> = FONT_DIRS.iter().map(PathBuf::from).collect();
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("ttf")) {
+                found.push(p);
+            }
+        }
+    }
+    found.sort();
+    PREFERRED
+        .iter()
+        .find_map(|name| found.iter().find(|p| p.file_name().is_some_and(|f| f == *name)).cloned())
+        .or_else(|| found.into_iter().next())
+}
+
+fn ensure_font() -> Result<()> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        let path = find_font().ok_or_else(|| {
+            format!("no TrueType font under {FONT_DIRS:?} to label the plot (e.g. apt-get install fonts-dejavu-core)")
+        })?;
+        let bytes: &'static [u8] = Box::leak(std::fs::read(&path).map_err(|e| e.to_string())?.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| format!("{} is not a usable font", path.display()))
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
+
+/// RMSE below this is drawn at it (the exact row's f32 rounding is ~1e-7).
+const FLOOR: f64 = 1e-9;
+
+pub fn frontier(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
+    ensure_font()?;
+    let pts: Vec<(f64, f64, &str)> = rows
+        .iter()
+        .filter_map(|r| Some((r.times?.total_ms(), r.exact.rmse.max(FLOOR), r.switch.name.as_str())))
+        .filter(|(t, _, _)| *t > 0.0)
+        .collect();
+    if pts.is_empty() {
+        return Err(anyhow!("no timed rows to plot (the adapter has no timestamps?)"));
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y, _) in &pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let (x0, x1) = (x0 * 0.8, x1 * 1.25);
+    let (y0, y1) = (y0 / 3.0, y1 * 3.0);
+    const W: u32 = 1000;
+    const H: u32 = 640;
+    let mut buf = vec![0u8; (W * H * 3) as usize];
+    {
+    let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("GPU time per frame, ms (median, sum of passes)")
+        .y_desc("RMSE against the exact f64 model (linear HDR)")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    // The frontier: sorted by time, keep each row more accurate than every faster one.
+    let mut sorted = pts.clone();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut front = Vec::new();
+    let mut best = f64::MAX;
+    for &(x, y, _) in &sorted {
+        if y < best {
+            front.push((x, y));
+            best = y;
+        }
+    }
+    chart.draw_series(LineSeries::new(front, RGBColor(214, 39, 40).stroke_width(2)))?.label("frontier").legend(
+        |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(214, 39, 40).stroke_width(2)),
+    );
+    for &(x, y, name) in &pts {
+        chart.draw_series(std::iter::once(Circle::new((x, y), 4, RGBColor(31, 119, 180).filled())))?;
+        chart.draw_series(std::iter::once(Text::new(name.to_string(), (x, y), ("sans-serif", 13))))?;
+    }
+    chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+    root.present()?;
+    }
+    let img = image::RgbImage::from_raw(W, H, buf).ok_or_else(|| anyhow!("plot buffer size"))?;
+    img.save(path).map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    Ok(())
+}
