@@ -214,7 +214,11 @@ impl FrameData {
             has_local: !self.local_lights.is_empty(),
             has_spot: self.view_lights.has_spot(),
             // One pipeline for both models where neither is compiled in.
-            specular: if has_specular { settings.specular.shader_model() } else { crate::shader::SpecularModel::BlinnPhong },
+            specular: if has_specular {
+                settings.specular.shader_model()
+            } else {
+                crate::shader::SpecularModel::BlinnPhong
+            },
             tiled,
             accumulate: false,
             has_specular,

@@ -334,7 +334,13 @@ impl SceneChoice {
 }
 
 /// `tilelight accuracy`: the table on stdout, the files under `out`.
-fn accuracy(request: &AdapterRequest, what: &SceneChoice, frames: usize, segments: Vec<u32>, out: &std::path::Path) -> Result<()> {
+fn accuracy(
+    request: &AdapterRequest,
+    what: &SceneChoice,
+    frames: usize,
+    segments: Vec<u32>,
+    out: &std::path::Path,
+) -> Result<()> {
     use tilelight::accuracy::{plot, run};
     if what.width == 0 || what.height == 0 {
         bail!("--width and --height must be > 0");
@@ -375,9 +381,17 @@ fn accuracy(request: &AdapterRequest, what: &SceneChoice, frames: usize, segment
         Ok(()) => println!("\nwrote {}", plot_path.display()),
         Err(e) => eprintln!("warning: no plot: {e}"),
     }
-    println!("wrote {}, {} and the FLIP maps in {}", out.join("accuracy.md").display(), out.join("accuracy.json").display(), out.join("diff").display());
-    let over: Vec<&str> =
-        rows.iter().filter(|r| r.unavailable.is_none() && !(r.own.max_bound_ratio <= 1.0)).map(|r| r.switch.name.as_str()).collect();
+    println!(
+        "wrote {}, {} and the FLIP maps in {}",
+        out.join("accuracy.md").display(),
+        out.join("accuracy.json").display(),
+        out.join("diff").display()
+    );
+    let over: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.unavailable.is_none() && (r.own.max_bound_ratio > 1.0 || r.own.max_bound_ratio.is_nan()))
+        .map(|r| r.switch.name.as_str())
+        .collect();
     if !over.is_empty() {
         bail!("outside their own model's stated bound: {}", over.join(", "));
     }

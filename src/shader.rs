@@ -58,7 +58,10 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("bin_fine.wgsl", &["HAS_SPOT"]),
     ("output.wgsl", &["ENCODE_SRGB"]),
     ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
-    ("gouraud.wgsl", &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER"]),
+    (
+        "gouraud.wgsl",
+        &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER"],
+    ),
 ];
 
 fn source(path: &str) -> Option<&'static str> {

@@ -239,3 +239,38 @@ fn tiled_dumps_hold_the_exact_sets() {
     let broken = tilelight::binning::check_dump(&dir.join("stress")).unwrap();
     assert!(!broken.missing.is_empty(), "the check must notice a dropped light");
 }
+
+/// `tilelight accuracy` prints a row for every switch, stays within each
+/// switch's own bound (else it fails), and writes the JSON, the table, the
+/// plot and the FLIP maps; `render` takes every switch as a flag.
+#[test]
+fn accuracy_prints_every_switch_and_writes_its_files() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_accuracy");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = tilelight()
+        .args(["accuracy", "--scene", "lab", "--width", "64", "--height", "36", "--frames", "1"])
+        .args(["--gouraud-segments", "12", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    let names = tilelight::accuracy::run::switches(&[12]);
+    for sw in &names {
+        assert!(stdout.contains(&format!("| {} |", sw.name)), "no row for {} in\n{stdout}", sw.name);
+    }
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("accuracy.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), names.len());
+    for f in ["accuracy.md", "frontier.png", "diff/lab_exact_flip.png", "diff/lab_gouraud-12_flip.png"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let png = dir.join("switches.png");
+    let out = tilelight()
+        .args(["render", "--scene", "lab", "--width", "32", "--height", "18", "--specular", "blinn-phong-4n"])
+        .args(["--viewer", "infinite", "--shading", "gouraud", "--sphere-segments", "16", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(png.is_file());
+}

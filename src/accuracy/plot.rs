@@ -79,40 +79,49 @@ pub fn frontier(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
     const H: u32 = 640;
     let mut buf = vec![0u8; (W * H * 3) as usize];
     {
-    let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("GPU time per frame, ms (median, sum of passes)")
-        .y_desc("RMSE against the exact f64 model (linear HDR)")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    // The frontier: sorted by time, keep each row more accurate than every faster one.
-    let mut sorted = pts.clone();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut front = Vec::new();
-    let mut best = f64::MAX;
-    for &(x, y, _) in &sorted {
-        if y < best {
-            front.push((x, y));
-            best = y;
+        let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("GPU time per frame, ms (median, sum of passes)")
+            .y_desc("RMSE against the exact f64 model (linear HDR)")
+            .label_style(("sans-serif", 14))
+            .x_labels(8)
+            .y_labels(8)
+            .x_label_formatter(&|v| format!("{v:.3}").trim_end_matches('0').trim_end_matches('.').to_string())
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()?;
+        // The frontier: sorted by time, keep each row more accurate than every faster one.
+        let mut sorted = pts.clone();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut front = Vec::new();
+        let mut best = f64::MAX;
+        for &(x, y, _) in &sorted {
+            if y < best {
+                front.push((x, y));
+                best = y;
+            }
         }
-    }
-    chart.draw_series(LineSeries::new(front, RGBColor(214, 39, 40).stroke_width(2)))?.label("frontier").legend(
-        |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(214, 39, 40).stroke_width(2)),
-    );
-    for &(x, y, name) in &pts {
-        chart.draw_series(std::iter::once(Circle::new((x, y), 4, RGBColor(31, 119, 180).filled())))?;
-        chart.draw_series(std::iter::once(Text::new(name.to_string(), (x, y), ("sans-serif", 13))))?;
-    }
-    chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
-    root.present()?;
+        chart
+            .draw_series(LineSeries::new(front, RGBColor(214, 39, 40).stroke_width(2)))?
+            .label("frontier")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(214, 39, 40).stroke_width(2)));
+        for &(x, y, name) in &pts {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((x, y))
+                    + Circle::new((0, 0), 4, RGBColor(31, 119, 180).filled())
+                    + Text::new(name.to_string(), (6, -14), ("sans-serif", 13)),
+            ))?;
+        }
+        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+        root.present()?;
     }
     let img = image::RgbImage::from_raw(W, H, buf).ok_or_else(|| anyhow!("plot buffer size"))?;
     img.save(path).map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;

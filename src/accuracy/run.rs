@@ -272,8 +272,7 @@ pub fn run(ctx: &GpuContext, scene: &Scene, list: &[Switch], opts: &Options) -> 
         if !exact_refs.iter().any(|(s, _, _)| *s == sw.sphere_segments) {
             r.settings = exact_settings();
             let f = render_frames(&mut r, &scene_v, opts, 0)?;
-            let reference =
-                shade_gbuffer_with(&scene_v, r.last_view_lights(), &Model::EXACT, &f.gbuffer, 0.0);
+            let reference = shade_gbuffer_with(&scene_v, r.last_view_lights(), &Model::EXACT, &f.gbuffer, 0.0);
             let img = srgb8(&reference, &f.png, &r.settings);
             exact_refs.push((sw.sphere_segments, reference, img));
         }
@@ -301,7 +300,15 @@ pub fn run(ctx: &GpuContext, scene: &Scene, list: &[Switch], opts: &Options) -> 
         let own = compare(&own_ref, &f.hdr, scene_v.background);
         if std::env::var("TL_DEBUG").is_ok() {
             let w = own.worst_pixel;
-            eprintln!("{}: worst px {} ({}, {}) ref {:?} gpu {:?}", sw.name, w, w as u32 % opts.width, w as u32 / opts.width, own_ref.pixels[w], f.hdr.pixels[w]);
+            eprintln!(
+                "{}: worst px {} ({}, {}) ref {:?} gpu {:?}",
+                sw.name,
+                w,
+                w as u32 % opts.width,
+                w as u32 / opts.width,
+                own_ref.pixels[w],
+                f.hdr.pixels[w]
+            );
         }
         let mut exact = metrics(exact_ref, &f.hdr, &sw.settings);
         let (flip_mean, map) = flip(exact_img, &f.png);

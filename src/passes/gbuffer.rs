@@ -161,7 +161,10 @@ pub(crate) fn begin_gbuffer_pass<'e>(
                 view: &targets.position_view,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
             }),
             Some(wgpu::RenderPassColorAttachment {
                 view: &targets.normal_view,
