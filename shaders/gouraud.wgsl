@@ -37,16 +37,41 @@ struct VsOut {
     @location(5) @interpolate(flat) instance: u32,
 }
 
-// Everything lighting.wgsl adds at a pixel, at a vertex.
+// Everything lighting.wgsl adds at a pixel, at a vertex. Eight lights per
+// iteration, as in lighting.wgsl: llvmpipe ends an invocation's loops after
+// 65,535 iterations in total (this runs twice per vertex; the renderer refuses
+// a Gouraud frame whose lights would need more).
 fn light_vertex(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
     var color = frame.ambient * mat.ka;
 #if HAS_DIRECTIONAL
-    for (var i = 0u; i < frame.n_dir; i++) {
-        color += shade_directional(dir_lights[i], n, v, mat);
+    var j = 0u;
+    for (; j + 8u <= frame.n_dir; j += 8u) {
+        color += shade_directional(dir_lights[j], n, v, mat);
+        color += shade_directional(dir_lights[j + 1u], n, v, mat);
+        color += shade_directional(dir_lights[j + 2u], n, v, mat);
+        color += shade_directional(dir_lights[j + 3u], n, v, mat);
+        color += shade_directional(dir_lights[j + 4u], n, v, mat);
+        color += shade_directional(dir_lights[j + 5u], n, v, mat);
+        color += shade_directional(dir_lights[j + 6u], n, v, mat);
+        color += shade_directional(dir_lights[j + 7u], n, v, mat);
+    }
+    for (; j < frame.n_dir; j++) {
+        color += shade_directional(dir_lights[j], n, v, mat);
     }
 #endif
 #if HAS_LOCAL
-    for (var i = 0u; i < frame.n_local; i++) {
+    var i = 0u;
+    for (; i + 8u <= frame.n_local; i += 8u) {
+        color += shade_local(local_lights[i], p, n, v, mat);
+        color += shade_local(local_lights[i + 1u], p, n, v, mat);
+        color += shade_local(local_lights[i + 2u], p, n, v, mat);
+        color += shade_local(local_lights[i + 3u], p, n, v, mat);
+        color += shade_local(local_lights[i + 4u], p, n, v, mat);
+        color += shade_local(local_lights[i + 5u], p, n, v, mat);
+        color += shade_local(local_lights[i + 6u], p, n, v, mat);
+        color += shade_local(local_lights[i + 7u], p, n, v, mat);
+    }
+    for (; i < frame.n_local; i++) {
         color += shade_local(local_lights[i], p, n, v, mat);
     }
 #endif
