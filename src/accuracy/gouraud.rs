@@ -37,6 +37,11 @@ struct InstanceCache {
     positions: Vec<Option<DVec3>>,
     lit: Vec<Option<Lit>>,
     last_triangle: usize,
+    /// Candidate triangles per pixel (CSR over the pixels, from each
+    /// triangle's screen bounding box), built on the instance's first pixel.
+    buckets: Option<(Vec<u32>, Vec<u32>)>,
+    /// Triangles with a vertex at or behind the eye plane: tested everywhere.
+    unbounded: Vec<u32>,
 }
 
 /// The reference image of a Gouraud frame (`gbuffer` as the Gouraud pass wrote it).
@@ -68,6 +73,8 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
                 positions: vec![None; n],
                 lit: std::iter::repeat_with(|| None).take(n).collect(),
                 last_triangle: 0,
+                buckets: None,
+                unbounded: Vec::new(),
             }
         })
         .collect();
@@ -94,12 +101,43 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
                 q.truncate().as_dvec3()
             })
         };
+        if cache.buckets.is_none() {
+            let (w, h) = (gbuffer.width as usize, gbuffer.height as usize);
+            let mut pairs: Vec<(u32, u32)> = Vec::new();
+            for t in 0..tris {
+                let vs = tri(t).map(&mut vpos);
+                if vs.iter().any(|q| !ortho && q.z > -1e-9) {
+                    cache.unbounded.push(t as u32);
+                    continue;
+                }
+                let px = vs.map(to_px);
+                let lo = px[0].min(px[1]).min(px[2]);
+                let hi = px[0].max(px[1]).max(px[2]);
+                let x0 = (lo.x - 1.0).floor().max(0.0) as usize;
+                let y0 = (lo.y - 1.0).floor().max(0.0) as usize;
+                let x1 = ((hi.x + 1.0).ceil().max(0.0) as usize).min(w);
+                let y1 = ((hi.y + 1.0).ceil().max(0.0) as usize).min(h);
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        pairs.push(((y * w + x) as u32, t as u32));
+                    }
+                }
+            }
+            pairs.sort_unstable();
+            let mut offsets = vec![0u32; w * h + 1];
+            for &(p, _) in &pairs {
+                offsets[p as usize + 1] += 1;
+            }
+            for k in 0..w * h {
+                offsets[k + 1] += offsets[k];
+            }
+            cache.buckets = Some((offsets, pairs.into_iter().map(|(_, t)| t).collect()));
+        }
+        let (offsets, entries) = cache.buckets.as_ref().expect("built");
+        let candidates = entries[offsets[i] as usize..offsets[i + 1] as usize].iter().chain(&cache.unbounded);
         let mut best = (f64::MAX, 0usize, [0.0; 3]);
         let first = cache.last_triangle.min(tris.saturating_sub(1));
-        for t in std::iter::once(first).chain(0..tris) {
-            if t != first && best.0 <= 1e-6 {
-                break;
-            }
+        for t in std::iter::once(first).chain(candidates.map(|&t| t as usize)) {
             let [a, b, c] = tri(t).map(&mut vpos);
             if let Some((score, bary)) = fit(p, a, b, c) {
                 if score < best.0 {
