@@ -13,6 +13,11 @@
 // (settings.rs): INFINITE_VIEWER — V = +Z at every pixel; F16 — each light's
 // term through shared/lighting_f16.wgsl; GOURAUD — gouraud.wgsl already lit the
 // frame per vertex and left the colour bits in the normal target: only copy them.
+// TEXTURED — the pixel's colour c (position.w, packed sRGB) scales K_a, K_d and
+// the tinted part of K_s; EMISSIVE — the first batch adds the emission the
+// G-buffer's emissive pass wrote, after its lights.
+// Lights past the storage-binding limit are bound a window at a time (a
+// dynamic offset): list entries stay scene-order indices, less batch.light_base.
 #if F16
 enable f16;
 #endif
@@ -21,6 +26,10 @@ enable f16;
 #include "shared/lighting.wgsl"
 #if F16
 #include "shared/lighting_f16.wgsl"
+#endif
+#include "shared/cull.wgsl"
+#if TEXTURED
+#include "shared/srgb.wgsl"
 #endif
 
 // llvmpipe (lavapipe, Mesa 22.3) ends a shader invocation's loops after 65,535
@@ -38,6 +47,23 @@ enable f16;
 @group(0) @binding(6) var hdr_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(8) var hdr_prev: texture_2d<f32>;
+// This batch's binning constants: light_base is the first light of the bound window of local_lights.
+@group(0) @binding(10) var<uniform> batch: BinParams;
+#if EMISSIVE
+@group(0) @binding(9) var gb_emissive: texture_2d<u32>;
+#endif
+
+#if TEXTURED
+// The material at a pixel of colour c: K_a·c, K_d·c, K_s + tint·(c − 1).
+fn colored(m: Material, packed: u32) -> Material {
+    let c = srgb_to_linear(unpack4x8unorm(packed).rgb);
+    var out = m;
+    out.ka = m.ka * c;
+    out.kd = m.kd * c;
+    out.ks = m.ks + m.ks_tint * (c - 1.0);
+    return out;
+}
+#endif
 
 #if TILED
 override TILE_SIZE: u32 = 16u;
@@ -73,9 +99,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #if GOURAUD
     textureStore(hdr_out, px, vec4<f32>(bitcast<vec3<f32>>(nm.xyz), 1.0));
 #else
+#if TEXTURED
+    let pos = textureLoad(gb_position, px, 0);
+    let p = bitcast<vec3<f32>>(pos.xyz);
+    let mat = colored(materials[nm.w], pos.w);
+#else
     let p = bitcast<vec3<f32>>(textureLoad(gb_position, px, 0).xyz);
-    let n = bitcast<vec3<f32>>(nm.xyz);
     let mat = materials[nm.w];
+#endif
+    let n = bitcast<vec3<f32>>(nm.xyz);
 #if INFINITE_VIEWER
     let v = vec3<f32>(0.0, 0.0, 1.0);
 #else
@@ -110,19 +142,21 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let header = frame.tiles_x * frame.tiles_y + 1u;
     // A list cut short by an overflow is never shown: the renderer redoes that frame.
     let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
+    // Indices into the bound window of local_lights (tile_lists holds scene-order indices).
+    let base = batch.light_base;
     var k = header + tile_lists[t];
     for (; k + 8u <= end; k += 8u) {
-        color += local_term(local_lights[tile_lists[k]], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 1u]], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 2u]], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 3u]], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 4u]], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 5u]], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 6u]], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 7u]], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 1u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 2u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 3u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 4u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 5u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 6u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 7u] - base], p, n, v, mat);
     }
     for (; k < end; k++) {
-        color += local_term(local_lights[tile_lists[k]], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
     }
 #else
     var i = 0u;
@@ -139,6 +173,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (; i < frame.n_local; i++) {
         color += local_term(local_lights[i], p, n, v, mat);
     }
+#endif
+#endif
+#if EMISSIVE
+#if !ACCUMULATE
+    color += bitcast<vec3<f32>>(textureLoad(gb_emissive, px, 0).xyz);
 #endif
 #endif
     textureStore(hdr_out, px, vec4<f32>(color, 1.0));

@@ -12,6 +12,8 @@
 //! Scenes come from [`builtin`] or from glTF 2.0 files ([`gltf::load`]).
 
 pub mod accuracy;
+#[cfg(feature = "cli")]
+pub mod bench;
 pub mod binning;
 pub mod builtin;
 pub mod error;
@@ -30,13 +32,14 @@ pub mod renderer;
 pub mod scene;
 pub mod settings;
 pub mod shader;
+pub mod texture;
 pub mod tonemap;
 
 pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
 pub use gpu::target::check_target_size;
-pub use renderer::{FrameInfo, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
+pub use renderer::{FrameInfo, FrameTiming, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
 pub use scene::{Attenuation, Camera, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
 pub use settings::RenderSettings;
 pub use shader::{LightingKey, SpecularModel};

@@ -17,6 +17,26 @@ pub struct SurfaceMaterial {
     pub shininess: f64,
 }
 
+impl SurfaceMaterial {
+    /// The material at a pixel of colour c (texture × vertex colour, linear):
+    /// K_a·c, K_d·c, K_s + tint·(c − 1), as shaders/lighting.wgsl's `colored`.
+    pub fn at_pixel(m: &crate::scene::Material, c: DVec3) -> Self {
+        SurfaceMaterial {
+            ka: m.ka() * c,
+            kd: m.diffuse * c,
+            ks: m.specular + m.specular_tint * (c - DVec3::ONE),
+            shininess: m.shininess,
+        }
+    }
+}
+
+/// Adds a pixel's emission after its lights (as the lighting pass does): one
+/// more f32 rounding of the sum (and of the emission's own upload).
+pub fn add_emission(shaded: &mut Shaded, emission: DVec3) {
+    shaded.color += emission;
+    shaded.bound += (shaded.color.abs().max_element() + emission.max_element()) * U32;
+}
+
 /// A shaded pixel: the colour and the error bound the GPU must meet there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shaded {
@@ -54,6 +74,9 @@ impl Model {
     }
 }
 
+/// The smallest window around a branch point (N·L = 0, a hard cone's edge)
+/// inside which f32 may take the other side.
+pub const BRANCH_EPS: f64 = 1.0 / 1048576.0; // 2⁻²⁰
 /// f32's unit roundoff.
 pub const U32: f64 = 1.0 / 16777216.0; // 2⁻²⁴
 /// f16's unit roundoff.
@@ -222,12 +245,16 @@ pub fn light_bound(
         }
         delta += 2.0 * U32 * light.position.length() / d;
     }
+    // Where a branch decides (the specular gate, a hard cone edge), the window
+    // is wider near a light: light − P formed in f32 turns L by up to
+    // 2⁻²¹·(|P| + |light|)/d (the property tests' light in the floor plane needs it).
+    let window = if local { delta.max(BRANCH_EPS + reach * 2f64.powi(-21) / d) } else { delta.max(BRANCH_EPS) };
     let n_dot_l = n.dot(l);
     let ndl = n_dot_l.max(0.0);
     let shininess = m.shininess * model.specular.exponent_scale();
     let mut spec_val = 0.0;
     let mut spec_err = 0.0;
-    if n_dot_l > -delta {
+    if n_dot_l > -window {
         let (x, lv) = specular_base(n, l, v, n_dot_l.max(0.0), model.specular);
         let dx = match model.specular.shader_model() {
             SpecularModel::Phong => 3.0 * delta,
@@ -239,7 +266,7 @@ pub fn light_bound(
             spec_val = spec_power(x, shininess);
         }
         spec_err = spec * (hi - lo + hi * chain * u);
-        if n_dot_l.abs() <= delta {
+        if n_dot_l.abs() <= window {
             // The gate may go either way.
             spec_err += spec * hi;
         }
@@ -254,7 +281,7 @@ pub fn light_bound(
         let ds = delta + 2.0 * u;
         let s_err = if width > 0.0 {
             (ds / width).min(1.0)
-        } else if (cos_theta - light.cos_outer).abs() <= ds {
+        } else if (cos_theta - light.cos_outer).abs() <= ds.max(window) {
             1.0
         } else {
             0.0
@@ -409,12 +436,12 @@ pub fn shade_gbuffer_with(
     for i in 0..n {
         match gbuffer.material(i) {
             Some(mi) => {
-                let m = &scene.materials[mi];
-                let mat = SurfaceMaterial { ka: m.ka(), kd: m.diffuse, ks: m.specular, shininess: m.shininess };
+                let mat = SurfaceMaterial::at_pixel(&scene.materials[mi], gbuffer.color(i));
                 let p = glam::Vec3::from(gbuffer.position(i)).as_dvec3();
                 let nn = glam::Vec3::from(gbuffer.normal(i)).as_dvec3();
                 let mut shaded = shade_with(scene.ambient, lights, p, nn, ortho, &mat, model);
                 shaded.bound += cutoff_allowance(&exact, p, &mat, cutoff);
+                add_emission(&mut shaded, gbuffer.emission(i));
                 pixels.push(Some(shaded));
             }
             None => pixels.push(None),

@@ -44,7 +44,10 @@ use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
-use crate::shader::{BinningKey, LightingKey, OutputKey};
+use crate::shader::{BinningKey, GBufferKey, LightingKey, OutputKey};
+use crate::texture::Textures;
+use std::mem::size_of;
+use std::time::{Duration, Instant};
 
 /// The host's view and what it is.
 pub struct RenderTarget<'a> {
@@ -127,23 +130,71 @@ pub struct Renderer {
     output_pass: OutputPass,
     frame_buf: wgpu::Buffer,
     materials: GrowBuffer,
+    surfaces: GrowBuffer,
     instances: GrowBuffer,
     dir_lights: GrowBuffer,
     local_lights: GrowBuffer,
     tiles: TileBuffers,
     plan: TilePlan,
     geometry: Option<Geometry>,
+    textures: Option<Textures>,
     targets: Option<SizedTargets>,
     /// Bind groups need remaking (a buffer was replaced or the size changed).
     stale: bool,
     timer: Option<Timer>,
     instance_meshes: Vec<usize>,
+    /// Each instance's material bind group in the G-buffer pass (textured frames).
+    instance_groups: Vec<usize>,
+    /// What the last frame's G-buffer pass was specialized for.
+    gbuffer_key: GBufferKey,
     /// This frame's upload, refilled every frame (allocations kept).
     data: FrameData,
     /// The HDR image the last frame ended in, and whether its lists can be read back.
     last_hdr: usize,
     last_info: Option<FrameInfo>,
     stats: RendererStats,
+    /// Lights per window of the light buffers when they pass the binding
+    /// limit (each batch binds its window by a dynamic offset); None: bound whole.
+    light_window: Option<u32>,
+    /// CPU timing of the frame in progress and of the last one.
+    frame_start: Instant,
+    frame_start_cpu: Option<Duration>,
+    waited: Duration,
+    last_timing: FrameTiming,
+}
+
+/// Where the time of the last [`Renderer::render`] went, up to the submit of
+/// its last command buffer.
+///
+/// `cpu` is the CPU time the calling thread consumed from the call's start
+/// (validation included) to that submit: the thread's own clock on Unix
+/// (`CLOCK_THREAD_CPUTIME_ID`), so time the thread sleeps — in the blocking
+/// readback, or inside a `queue.submit` the driver holds back until earlier
+/// work is done — is not in it; elsewhere, the wall time less `wait`.
+/// `wait` is the blocking readback of the list totals: a tiled frame reads
+/// them back (a few bytes) before it submits the output pass, to redo a frame
+/// whose lists overflowed rather than show it. `to_submit` is the wall time
+/// from the call's start to the last submit, all of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTiming {
+    pub cpu: Duration,
+    pub wait: Duration,
+    pub to_submit: Duration,
+}
+
+/// The calling thread's CPU clock, where the platform has one.
+fn thread_cpu_time() -> Option<Duration> {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: clock_gettime writes one timespec through a valid pointer.
+        let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0;
+        ok.then(|| Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
 }
 
 /// First capacities: a frame that needs more overflows once and is redone.
@@ -175,6 +226,7 @@ impl Renderer {
         });
         let r = Renderer {
             materials: GrowBuffer::new(device, "materials", storage, 256),
+            surfaces: GrowBuffer::new(device, "material surfaces", storage, 256),
             instances: GrowBuffer::new(device, "instances", storage, 256),
             dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
             local_lights: GrowBuffer::new(device, "point and spot lights", storage, 256),
@@ -192,12 +244,20 @@ impl Renderer {
             output_pass,
             frame_buf,
             geometry: None,
+            textures: None,
             targets: None,
             stale: true,
             instance_meshes: Vec::new(),
+            instance_groups: Vec::new(),
+            gbuffer_key: GBufferKey::default(),
             data: FrameData::default(),
             last_hdr: 0,
             last_info: None,
+            light_window: None,
+            frame_start: Instant::now(),
+            frame_start_cpu: None,
+            waited: Duration::ZERO,
+            last_timing: FrameTiming::default(),
             // The G-buffer, tile bounds (2) and scan (5) pipelines are made up front.
             stats: RendererStats { pipelines_created: 8, ..Default::default() },
         };
@@ -229,12 +289,25 @@ impl Renderer {
         self.timer.is_some()
     }
 
-    /// Validates the scene and uploads its meshes. Call again when meshes change;
-    /// materials, instances, lights and camera are read anew every frame.
+    /// Validates the scene and uploads its meshes and images (with their mip
+    /// chains). Call again when meshes or images change; materials (their
+    /// textures included), instances, lights and camera are read anew every
+    /// frame. An image larger than the device's `max_texture_dimension_2d` is
+    /// an [`Error::Texture`] naming it, and nothing is loaded.
     pub fn load_scene(&mut self, scene: &Scene) -> Result<()> {
         scene.validate()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let textures = Textures::upload(&self.device, &self.queue, &scene.images);
+        let textures = match textures {
+            Ok(t) => t,
+            Err(e) => {
+                let _ = pollster::block_on(scope.pop());
+                return Err(e);
+            }
+        };
         self.geometry = Some(Geometry::upload(&self.device, &scene.meshes));
+        self.textures = Some(textures);
+        self.gbuffer_pass.clear_material_groups();
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu { context: "load_scene", message: e.to_string() });
         }
@@ -304,7 +377,8 @@ impl Renderer {
     fn make_bind_groups(&mut self) {
         let t = self.targets.as_ref().expect("targets exist");
         let hdr = [&t.hdr_views[0], &t.hdr_views[1]];
-        let mut n = self.gbuffer_pass.bind(&self.device, &self.frame_buf, &self.instances.buffer);
+        let mut n =
+            self.gbuffer_pass.bind(&self.device, &self.frame_buf, &self.instances.buffer, &self.surfaces.buffer);
         n += self.gouraud_pass.bind(
             &self.device,
             &GouraudResources {
@@ -322,9 +396,12 @@ impl Renderer {
                 materials: &self.materials.buffer,
                 dir_lights: &self.dir_lights.buffer,
                 local_lights: &self.local_lights.buffer,
+                local_window: self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuLight>() as u64),
+                batch: &self.tiles.params,
                 tile_lists: &self.tiles.fine_lists.buffer,
                 position: &t.gbuffer.position_view,
                 normal: &t.gbuffer.normal_view,
+                emissive: &t.gbuffer.emissive_view,
                 hdr,
             },
         );
@@ -339,6 +416,7 @@ impl Renderer {
                 coarse_bounds: &self.tiles.coarse_bounds.buffer,
             },
         );
+        self.tiles.cull_window = self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuCullLight>() as u64);
         n += self.binning_pass.bind(&self.device, &self.queue, &self.tiles);
         self.stats.bind_groups_created += n;
         self.stats.list_bytes = self.tiles.bytes() + self.binning_pass.scratch_bytes();
@@ -348,6 +426,9 @@ impl Renderer {
     /// Renders one frame of `scene` into the host's view. The scene is
     /// validated first; nothing is submitted if it fails.
     pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        self.frame_start = Instant::now();
+        self.frame_start_cpu = thread_cpu_time();
+        self.waited = Duration::ZERO;
         // A failed frame leaves nothing to read back as if it were the last one.
         self.last_info = None;
         self.settings.validate()?;
@@ -368,6 +449,11 @@ impl Renderer {
             }
             _ => {}
         }
+        if !self.textures.as_ref().is_some_and(|t| t.matches(&scene.images)) {
+            return Err(Error::GeometryNotLoaded(
+                "the scene's images differ from those loaded: call load_scene again".into(),
+            ));
+        }
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let info = self.encode_frame(scene, target);
@@ -380,6 +466,44 @@ impl Renderer {
         self.stats.frames += 1;
         self.last_info = Some(info);
         Ok(info)
+    }
+
+    /// Lights per window (a multiple of [`Self::light_step`]) when the
+    /// frame's lights pass what one storage binding holds; None otherwise.
+    fn light_window_for(&self, n_local: u32) -> Option<u32> {
+        let mut bytes = self.device.limits().max_storage_buffer_binding_size;
+        if let Some(b) = self.settings.max_light_bytes {
+            bytes = bytes.min(b);
+        }
+        let step = self.light_step() as u64;
+        let max = (bytes / size_of::<GpuLight>() as u64 / step * step).min(u32::MAX as u64) as u32;
+        (n_local > max).then_some(max)
+    }
+
+    /// The fewest lights whose shading and culling records both fill whole
+    /// steps of the storage-offset alignment (16 for 256-byte alignment).
+    fn light_step(&self) -> u32 {
+        let align = self.device.limits().min_storage_buffer_offset_alignment.max(1);
+        let fits = |k: u32| {
+            (k * size_of::<GpuLight>() as u32).is_multiple_of(align)
+                && (k * size_of::<GpuCullLight>() as u32).is_multiple_of(align)
+        };
+        (1..=align).find(|&k| fits(k)).unwrap_or(align)
+    }
+
+    /// CPU time of the last frame up to its last submit, and the waits (see [`FrameTiming`]).
+    pub fn last_timing(&self) -> FrameTiming {
+        self.last_timing
+    }
+
+    /// Marks the frame's last submit (see [`FrameTiming`]).
+    fn mark_submitted(&mut self) {
+        let to_submit = self.frame_start.elapsed();
+        let cpu = match (self.frame_start_cpu, thread_cpu_time()) {
+            (Some(a), Some(b)) => b.saturating_sub(a),
+            _ => to_submit.saturating_sub(self.waited),
+        };
+        self.last_timing = FrameTiming { cpu, wait: self.waited, to_submit };
     }
 
     /// The largest list (in entries, after its header) a storage binding can hold.
@@ -397,8 +521,15 @@ impl Renderer {
         self.data.rebuild(scene, &self.settings, w, h);
         let data = &self.data;
         let max_binding = self.device.limits().max_storage_buffer_binding_size;
+        let light_bytes = std::mem::size_of_val(data.local_lights.as_slice());
+        if !data.key().tiled && light_bytes as u64 > max_binding {
+            return Err(Error::Unsupported(format!(
+                "brute-force lighting binds every light at once: the point and spot lights need {light_bytes} bytes, \
+                 but the device binds at most {max_binding} bytes per storage buffer (tiled lighting binds them in \
+                 windows)"
+            )));
+        }
         for (what, bytes) in [
-            ("point and spot lights", std::mem::size_of_val(data.local_lights.as_slice())),
             ("directional lights", std::mem::size_of_val(data.dir_lights.as_slice())),
             ("instances", std::mem::size_of_val(data.instances.as_slice())),
             ("materials", std::mem::size_of_val(data.materials.as_slice())),
@@ -411,6 +542,7 @@ impl Renderer {
         }
         let base = data.key();
         let tiled = base.tiled;
+        let gbuffer_key = data.gbuffer_key;
         let key = |accumulate: bool| {
             let k = LightingKey { accumulate, ..base };
             if self.settings.general_pipeline {
@@ -422,6 +554,7 @@ impl Renderer {
         let (first_key, later_key) = (key(false), key(true));
         let bin_key = BinningKey { has_spot: self.settings.general_pipeline || base.has_spot };
         let out_key = OutputKey { format: target.format };
+        self.stats.pipelines_created += self.gbuffer_pass.prepare(&self.device, gbuffer_key)?;
         self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, first_key)? as u64;
         self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
         if base.gouraud {
@@ -434,13 +567,34 @@ impl Renderer {
         self.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&data.frame));
         let mut grown = false;
         grown |= self.materials.write(&self.device, &self.queue, bytemuck::cast_slice(&data.materials));
+        grown |= self.surfaces.write(&self.device, &self.queue, bytemuck::cast_slice(&data.surfaces));
         grown |= self.instances.write(&self.device, &self.queue, bytemuck::cast_slice(&data.instances));
         grown |= self.dir_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.dir_lights));
-        grown |= self.local_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.local_lights));
-        self.stale |= grown;
+        let n_local = self.data.local_lights.len() as u32;
+        let window = if tiled { self.light_window_for(n_local) } else { None };
+        if let Some(w) = window {
+            // Room for the last batch's whole window past its offset.
+            grown |= self.local_lights.reserve(&self.device, (n_local + w) as u64 * size_of::<GpuLight>() as u64);
+        }
+        grown |= self.local_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&self.data.local_lights));
+        self.stale |= grown || window != self.light_window;
+        self.light_window = window;
+        if gbuffer_key.emissive {
+            self.stale |= self.targets.as_mut().expect("sized").gbuffer.ensure_emissive(&self.device);
+        }
+        self.gbuffer_key = gbuffer_key;
         self.instance_meshes.clear();
         self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
-        let n_local = self.data.local_lights.len() as u32;
+        self.instance_groups.clear();
+        if gbuffer_key.textured {
+            let textures = self.textures.as_mut().expect("loaded");
+            for inst in &scene.instances {
+                let (group, made) =
+                    self.gbuffer_pass.material_group(&self.device, textures, &scene.materials[inst.material]);
+                self.instance_groups.push(group);
+                self.stats.bind_groups_created += made;
+            }
+        }
         let n_dir = self.data.dir_lights.len() as u32;
         if n_dir > MAX_DIRECTIONAL_LIGHTS || (!tiled && n_local > MAX_LIGHTS_PER_PASS) {
             return Err(Error::Unsupported(format!(
@@ -474,10 +628,11 @@ impl Renderer {
                 self.make_bind_groups();
             }
             self.submit_brute(first_key, out_key, target);
+            self.mark_submitted();
             return Ok(info);
         }
 
-        let grid = TileGrid::new(w, h, self.settings.tile_size);
+        let grid = TileGrid::for_lights(w, h, self.settings.tile_size, n_local);
         info.grid = Some(grid);
         let max_coarse = self.max_list_entries(grid.n_coarse());
         let max_fine = self.max_list_entries(grid.n_tiles());
@@ -488,9 +643,15 @@ impl Renderer {
             )));
         }
         for attempt in 0..MAX_ATTEMPTS {
-            // No batch may hold more lights than one lighting pass can loop over.
-            let wanted = self.plan.batches.max(n_local.div_ceil(MAX_LIGHTS_PER_PASS));
-            let per_batch = n_local.div_ceil(wanted.clamp(1, n_local.max(1)));
+            // No batch may hold more lights than one lighting pass can loop over, nor
+            // (past the storage-binding limit) more than one window of the light buffers.
+            let min_batches = n_local.div_ceil(MAX_LIGHTS_PER_PASS).max(window.map_or(1, |w| n_local.div_ceil(w)));
+            let wanted = self.plan.batches.max(min_batches);
+            let mut per_batch = n_local.div_ceil(wanted.clamp(1, n_local.max(1)));
+            if let Some(w) = window {
+                // Window offsets must stay aligned: whole steps of lights per batch.
+                per_batch = per_batch.next_multiple_of(self.light_step()).min(w);
+            }
             // No empty last batch: the batch count follows from the batch size.
             let batches = n_local.div_ceil(per_batch.max(1)).max(1);
             if batches > 1 {
@@ -498,7 +659,7 @@ impl Renderer {
             }
             let needs = TileNeeds {
                 grid,
-                lights: n_local,
+                lights: n_local + window.unwrap_or(0),
                 n_chunks: per_batch.div_ceil(32),
                 coarse_capacity: self.plan.coarse_capacity,
                 fine_capacity: self.plan.fine_capacity,
@@ -513,7 +674,9 @@ impl Renderer {
             self.queue.write_buffer(&self.tiles.cull.buffer, 0, bytemuck::cast_slice(&self.data.cull_lights));
             self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key);
             // Read back what each batch's lists needed (saturated at u32::MAX: "more than that").
+            let blocked = Instant::now();
             let bytes = map_read(&self.device, &self.tiles.totals)?;
+            self.waited += blocked.elapsed();
             let totals: &[u32] = bytemuck::cast_slice(&bytes);
             let (mut coarse_need, mut fine_need) = (0u64, 0u64);
             info.list_entries = 0;
@@ -532,6 +695,7 @@ impl Renderer {
             if coarse_ok && fine_ok {
                 // Only a frame whose lists were whole reaches the host's view.
                 self.submit_output(out_key, target);
+                self.mark_submitted();
                 return Ok(info);
             }
             self.stats.list_overflows += 1;
@@ -582,11 +746,20 @@ impl Renderer {
         if key.gouraud {
             self.gouraud_pass.record(&mut encoder, key, &t.gbuffer, geometry, &self.instance_meshes, writes);
         } else {
-            self.gbuffer_pass.record(&mut encoder, &t.gbuffer, geometry, &self.instance_meshes, writes);
+            self.gbuffer_pass.record(
+                &mut encoder,
+                self.gbuffer_key,
+                &t.gbuffer,
+                geometry,
+                &self.instance_meshes,
+                &self.instance_groups,
+                writes,
+            );
         }
         self.lighting_pass.record(
             &mut encoder,
             key,
+            0,
             0,
             t.width,
             t.height,
@@ -628,6 +801,7 @@ impl Renderer {
         for b in 0..batches {
             let begin = b * per_batch;
             let count = per_batch.min(n_local - begin.min(n_local));
+            let light_base = if self.light_window.is_some() { begin } else { 0 };
             let params = GpuBinParams {
                 proj_scale: [proj[0][0], proj[1][1]],
                 near,
@@ -642,6 +816,7 @@ impl Renderer {
                 n_chunks: self.tiles.n_chunks,
                 coarse_capacity: self.tiles.coarse_capacity,
                 fine_capacity: self.tiles.fine_capacity,
+                light_base,
                 ..Default::default()
             };
             self.queue.write_buffer(&self.tiles.params, 0, bytemuck::bytes_of(&params));
@@ -651,9 +826,11 @@ impl Renderer {
             if b == 0 {
                 self.gbuffer_pass.record(
                     &mut encoder,
+                    self.gbuffer_key,
                     &t.gbuffer,
                     geometry,
                     &self.instance_meshes,
+                    &self.instance_groups,
                     timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer)),
                 );
                 self.bounds_pass.record(
@@ -667,6 +844,7 @@ impl Renderer {
                 bin_key,
                 &self.tiles,
                 count,
+                light_base * size_of::<GpuCullLight>() as u32,
                 timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Binning)),
             );
             let out = (b % 2) as usize;
@@ -674,6 +852,7 @@ impl Renderer {
                 &mut encoder,
                 if b == 0 { first_key } else { later_key },
                 out,
+                light_base * size_of::<GpuLight>() as u32,
                 t.width,
                 t.height,
                 timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting)),
@@ -785,11 +964,19 @@ impl Renderer {
         let t = self.sized()?;
         let pos = read_texture(&self.device, &self.queue, &t.gbuffer.position, 16)?;
         let nm = read_texture(&self.device, &self.queue, &t.gbuffer.normal, 16)?;
+        let emissive = if self.gbuffer_key.emissive {
+            let bits: Vec<[u32; 4]> =
+                bytemuck::pod_collect_to_vec(&read_texture(&self.device, &self.queue, &t.gbuffer.emissive, 16)?);
+            Some(bits.iter().map(|p| p.map(f32::from_bits)).collect())
+        } else {
+            None
+        };
         Ok(GBufferImage {
             width: t.width,
             height: t.height,
             position: bytemuck::pod_collect_to_vec(&pos),
             normal_material: bytemuck::pod_collect_to_vec(&nm),
+            emissive,
         })
     }
 }
@@ -807,10 +994,15 @@ pub struct HdrImage {
 pub struct GBufferImage {
     pub width: u32,
     pub height: u32,
-    /// View-space position xyz as f32 bits, w = 1 where covered.
+    /// View-space position xyz as f32 bits; w ≠ 0 exactly where covered: the
+    /// pixel's colour, sRGB-encoded RGB8 with alpha byte 0xFF (0xFFFFFFFF, white,
+    /// in an untextured frame).
     pub position: Vec<[u32; 4]>,
     /// Normal xyz as f32 bits, w = material index or [`BACKGROUND`].
     pub normal_material: Vec<[u32; 4]>,
+    /// Emitted linear radiance per pixel (RGB, A = 1), from the emission pass;
+    /// `None` where the frame had no emitting material (all zero).
+    pub emissive: Option<Vec<[f32; 4]>>,
 }
 
 impl GBufferImage {
@@ -827,5 +1019,20 @@ impl GBufferImage {
     pub fn position(&self, i: usize) -> [f32; 3] {
         let p = self.position[i];
         [f32::from_bits(p[0]), f32::from_bits(p[1]), f32::from_bits(p[2])]
+    }
+
+    /// The pixel's colour c (linear RGB, decoded from its sRGB bytes exactly as
+    /// the lighting pass decodes them, but in f64; white in an untextured frame).
+    pub fn color(&self, i: usize) -> glam::DVec3 {
+        let w = self.position[i][3];
+        let byte = |k: u32| crate::texture::srgb8_to_linear((w >> (8 * k)) as u8);
+        glam::DVec3::new(byte(0), byte(1), byte(2))
+    }
+
+    /// The pixel's emitted radiance (zero without an emission pass).
+    pub fn emission(&self, i: usize) -> glam::DVec3 {
+        self.emissive
+            .as_ref()
+            .map_or(glam::DVec3::ZERO, |e| glam::DVec3::new(e[i][0] as f64, e[i][1] as f64, e[i][2] as f64))
     }
 }

@@ -35,6 +35,9 @@ pub struct RenderSettings {
     pub shading: Shading,
     /// The arithmetic of each light's term in the lighting loop.
     pub arithmetic: Arithmetic,
+    /// Lower the storage-binding limit the light buffers are bound within
+    /// (bytes), e.g. to make a test bind the lights a window at a time.
+    pub max_light_bytes: Option<u64>,
 }
 
 /// The view vector V. The seed lists the viewer at infinity among the
@@ -94,6 +97,7 @@ impl Default for RenderSettings {
             viewer: Viewer::Local,
             shading: Shading::PerPixel,
             arithmetic: Arithmetic::F32,
+            max_light_bytes: None,
         }
     }
 }
@@ -114,6 +118,9 @@ impl RenderSettings {
         }
         if self.max_list_bytes.is_some_and(|b| b < 4096) {
             return bad("max_list_bytes", "must be at least 4096".into());
+        }
+        if self.max_light_bytes.is_some_and(|b| b < 4096) {
+            return bad("max_light_bytes", "must be at least 4096".into());
         }
         Ok(())
     }

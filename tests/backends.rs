@@ -59,7 +59,18 @@ fn vulkan_and_gl_draw_the_same_picture() {
     let vk = open("vulkan");
     let gl = open("gl");
     let stress = builtin::stress(builtin::StressParams { lights: 300, seed: 7, ..Default::default() });
-    for (name, scene, w, h) in [("lab", builtin::lab(), 160, 90), ("stress 300", stress, 160, 90)] {
+    // The texture path and the emission pass: BoxTextured glowing with its own logo.
+    let samples = std::env::var_os("TILELIGHT_GLTF_SAMPLES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"));
+    let mut textured = tilelight::gltf::load(samples.join("BoxTextured.gltf"), &Default::default()).unwrap().scene;
+    textured.materials[0].emissive = glam::DVec3::new(0.2, 0.1, 0.05);
+    textured.materials[0].emissive_texture = textured.materials[0].base_color_texture;
+    for (name, scene, w, h) in [
+        ("lab", builtin::lab(), 160, 90),
+        ("stress 300", stress, 160, 90),
+        ("BoxTextured, emissive", textured, 160, 90),
+    ] {
         let (a, ga) = render(&vk, &scene, w, h, name);
         let (b, gb) = render(&gl, &scene, w, h, name);
         let (mut worst, mut compared, mut coverage) = (0.0f64, 0, 0);

@@ -224,7 +224,7 @@ fn lights_on_tile_corners_leave_no_gaps() {
 #[test]
 fn lists_are_tight_on_stress_and_sphere_scenes() {
     let stress = builtin::stress(StressParams { lights: 1500, seed: 3, ..Default::default() });
-    let sphere = builtin::sphere_lights(SphereParams { lights: 20_000, seed: 1, frame: 400 });
+    let sphere = builtin::sphere_lights(SphereParams { lights: 20_000, seed: 1, frame: 400, ..Default::default() });
     for (name, scene, w, h) in [("stress", &stress, 320, 180), ("sphere", &sphere, 320, 180)] {
         for tile in [8, 16] {
             let r = check(
@@ -482,4 +482,42 @@ fn an_odd_list_limit_is_honoured() {
         .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6)))
         .fold(0.0f64, f64::max);
     assert!(worst <= 1e-5, "batched frame differs from brute force by {worst:.2e}");
+}
+
+/// Lights past the storage-binding limit are bound a window at a time, each
+/// batch at its own dynamic offset: lowered to 4 KiB (at most 42 lights of
+/// 96 bytes a window), 2,000 lights go in at least 48 batches and the image
+/// still matches brute force.
+#[test]
+fn lights_past_the_binding_limit_go_in_windows() {
+    let scene = builtin::stress(StressParams { lights: 2000, seed: 3, ..Default::default() });
+    let settings = RenderSettings { cutoff: 0.0, tile_size: 16, max_light_bytes: Some(4096), ..Default::default() };
+    let reference = render(&scene, brute(RenderSettings { max_light_bytes: None, ..settings }), 160, 90);
+    let windowed = render(&scene, settings, 160, 90);
+    assert!(windowed.info.batches >= 48, "{} batches for 2,000 lights in windows of ≤ 42", windowed.info.batches);
+    let mut worst = 0.0f64;
+    for (a, b) in windowed.hdr.pixels.iter().zip(&reference.hdr.pixels) {
+        for c in 0..3 {
+            worst = worst.max((a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6));
+        }
+    }
+    println!("light windows: {} batches, max relative difference to brute force {worst:.2e}", windowed.info.batches);
+    assert!(worst <= 1e-5, "windowed lights differ from brute force by {worst:.2e}");
+}
+
+/// Coarse tiles shrink while the masks fit their budget: the fine pass walks
+/// shorter lists. Never finer than twice the fine side, never coarser than `new`'s.
+#[test]
+fn coarse_tiles_follow_the_light_count() {
+    use tilelight::binning::TileGrid;
+    let coarse = |tile, lights| TileGrid::for_lights(1280, 720, tile, lights).coarse_size;
+    assert_eq!(coarse(16, 65_536), 32, "65,536 lights: 920 coarse tiles × 2,048 words fit 4 Mi words");
+    assert_eq!(coarse(8, 65_536), 32);
+    assert_eq!(coarse(32, 100), 64, "at least twice the fine side");
+    assert_eq!(coarse(16, 1_000_000), TileGrid::new(1280, 720, 16).coarse_size, "a million lights: 64 coarse tiles");
+    for lights in [1, 1000, 100_000, 10_000_000] {
+        let g = TileGrid::for_lights(1280, 720, 16, lights);
+        let words = g.n_coarse() as u64 * lights.div_ceil(32) as u64;
+        assert!(g.n_coarse() <= 64 || words <= tilelight::binning::MASK_WORDS_BUDGET, "{lights}: {words} words");
+    }
 }

@@ -443,6 +443,7 @@ fn degenerate_triangles_and_zero_area_meshes() {
         positions: vec![[0.5, 0.5, 0.5]; 6],
         normals: None,
         indices: vec![0, 1, 2, 3, 4, 5],
+        ..Default::default()
     });
     let mesh = scene.meshes.len() - 1;
     scene.instances.push(Instance { mesh, material: 1, transform: DMat4::from_translation(DVec3::new(0.0, 1.0, 3.0)) });

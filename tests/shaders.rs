@@ -33,7 +33,7 @@ fn every_variant_validates() {
         }
     }
     println!("{count} shader variants validated");
-    assert!(count >= 1 + 2048 + 2 + 4 + 1 + 2 + 2 + 2 + 128);
+    assert!(count >= 4 + 8192 + 2 + 4 + 1 + 2 + 2 + 2 + 128);
 }
 
 #[test]
@@ -99,7 +99,23 @@ fn rust_layouts() -> Vec<Layout> {
             GpuFrame,
             [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, tile_size, tiles_x, tiles_y]
         ),
-        layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1]),
+        layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1, ks_tint, _pad2]),
+        layout!(
+            "Surface",
+            GpuSurface,
+            [
+                base_uv0,
+                base_uv1,
+                emissive_uv0,
+                emissive_uv1,
+                emissive,
+                alpha,
+                alpha_cutoff,
+                base_set,
+                emissive_set,
+                _pad0
+            ]
+        ),
         layout!(
             "Light",
             GpuLight,
@@ -127,7 +143,7 @@ fn rust_layouts() -> Vec<Layout> {
                 n_chunks,
                 coarse_capacity,
                 fine_capacity,
-                _pad0,
+                light_base,
                 _pad1,
                 _pad2
             ]

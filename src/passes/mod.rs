@@ -3,7 +3,9 @@
 //! compiled on first use and cached by key.
 //!
 //! A frame is, in order:
-//! 1. [`gbuffer`] (raster): view-space position, normal, material index per pixel;
+//! 1. [`gbuffer`] (raster): view-space position, normal, material index and
+//!    (textured frames) colour per pixel; with emission, a second raster pass
+//!    writes each pixel's emitted radiance;
 //! 2. [`tile_bounds`] (compute): the view-space box of each tile's covered pixels;
 //! 3. [`binning`] (compute, with [`scan`]): each point/spot light into the
 //!    tiles it can reach — ascending lists, no cap (see `crate::binning`);
@@ -34,6 +36,32 @@ pub(crate) fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgp
             min_binding_size: None,
         },
         count: None,
+    }
+}
+
+/// A read-only storage buffer bound a window at a time: each dispatch names the window's offset.
+pub(crate) fn storage_window_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: true,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// `size` bytes from the start of `buffer` (a window moved by dynamic offsets), or all of it.
+pub(crate) fn window(buffer: &wgpu::Buffer, size: Option<u64>) -> wgpu::BindingResource<'_> {
+    match size {
+        None => buffer.as_entire_binding(),
+        Some(s) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer,
+            offset: 0,
+            size: std::num::NonZeroU64::new(s.min(buffer.size())),
+        }),
     }
 }
 
