@@ -9,15 +9,24 @@
 // of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
 // (the previous batch's image, ambient and directional lights already in it);
 // NO_SPECULAR, NO_LIGHT_AMBIENT — see shared/lighting.wgsl. A tiled variant has the
-// tile side as the pipeline constant TILE_SIZE.
+// tile side as the pipeline constant TILE_SIZE. The approximation switches
+// (settings.rs): INFINITE_VIEWER — V = +Z at every pixel; F16 — each light's
+// term through shared/lighting_f16.wgsl; GOURAUD — gouraud.wgsl already lit the
+// frame per vertex and left the colour bits in the normal target: only copy them.
 // TEXTURED — the pixel's colour c (position.w, packed sRGB) scales K_a, K_d and
 // the tinted part of K_s; EMISSIVE — the first batch adds the emission the
 // G-buffer's emissive pass wrote, after its lights.
 // Lights past the storage-binding limit are bound a window at a time (a
 // dynamic offset): list entries stay scene-order indices, less batch.light_base.
+#if F16
+enable f16;
+#endif
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
+#if F16
+#include "shared/lighting_f16.wgsl"
+#endif
 #include "shared/cull.wgsl"
 #if TEXTURED
 #include "shared/srgb.wgsl"
@@ -60,6 +69,22 @@ fn colored(m: Material, packed: u32) -> Material {
 override TILE_SIZE: u32 = 16u;
 #endif
 
+fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+#if F16
+    return shade_directional_h(light, n, v, mat);
+#else
+    return shade_directional(light, n, v, mat);
+#endif
+}
+
+fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+#if F16
+    return shade_local_h(light, p, n, v, mat);
+#else
+    return shade_local(light, p, n, v, mat);
+#endif
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= frame.size.x || gid.y >= frame.size.y) {
@@ -71,6 +96,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         textureStore(hdr_out, px, vec4<f32>(frame.background, 1.0));
         return;
     }
+#if GOURAUD
+    textureStore(hdr_out, px, vec4<f32>(bitcast<vec3<f32>>(nm.xyz), 1.0));
+#else
 #if TEXTURED
     let pos = textureLoad(gb_position, px, 0);
     let p = bitcast<vec3<f32>>(pos.xyz);
@@ -80,7 +108,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let mat = materials[nm.w];
 #endif
     let n = bitcast<vec3<f32>>(nm.xyz);
+#if INFINITE_VIEWER
+    let v = vec3<f32>(0.0, 0.0, 1.0);
+#else
     let v = view_vector(p, frame.ortho != 0u);
+#endif
 
 #if ACCUMULATE
     var color = textureLoad(hdr_prev, px, 0).xyz;
@@ -89,17 +121,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #if HAS_DIRECTIONAL
     var j = 0u;
     for (; j + 8u <= frame.n_dir; j += 8u) {
-        color += shade_directional(dir_lights[j], n, v, mat);
-        color += shade_directional(dir_lights[j + 1u], n, v, mat);
-        color += shade_directional(dir_lights[j + 2u], n, v, mat);
-        color += shade_directional(dir_lights[j + 3u], n, v, mat);
-        color += shade_directional(dir_lights[j + 4u], n, v, mat);
-        color += shade_directional(dir_lights[j + 5u], n, v, mat);
-        color += shade_directional(dir_lights[j + 6u], n, v, mat);
-        color += shade_directional(dir_lights[j + 7u], n, v, mat);
+        color += directional_term(dir_lights[j], n, v, mat);
+        color += directional_term(dir_lights[j + 1u], n, v, mat);
+        color += directional_term(dir_lights[j + 2u], n, v, mat);
+        color += directional_term(dir_lights[j + 3u], n, v, mat);
+        color += directional_term(dir_lights[j + 4u], n, v, mat);
+        color += directional_term(dir_lights[j + 5u], n, v, mat);
+        color += directional_term(dir_lights[j + 6u], n, v, mat);
+        color += directional_term(dir_lights[j + 7u], n, v, mat);
     }
     for (; j < frame.n_dir; j++) {
-        color += shade_directional(dir_lights[j], n, v, mat);
+        color += directional_term(dir_lights[j], n, v, mat);
     }
 #endif
 #endif
@@ -114,32 +146,32 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let base = batch.light_base;
     var k = header + tile_lists[t];
     for (; k + 8u <= end; k += 8u) {
-        color += shade_local(local_lights[tile_lists[k] - base], p, n, v, mat);
-        color += shade_local(local_lights[tile_lists[k + 1u] - base], p, n, v, mat);
-        color += shade_local(local_lights[tile_lists[k + 2u] - base], p, n, v, mat);
-        color += shade_local(local_lights[tile_lists[k + 3u] - base], p, n, v, mat);
-        color += shade_local(local_lights[tile_lists[k + 4u] - base], p, n, v, mat);
-        color += shade_local(local_lights[tile_lists[k + 5u] - base], p, n, v, mat);
-        color += shade_local(local_lights[tile_lists[k + 6u] - base], p, n, v, mat);
-        color += shade_local(local_lights[tile_lists[k + 7u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 1u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 2u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 3u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 4u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 5u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 6u] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k + 7u] - base], p, n, v, mat);
     }
     for (; k < end; k++) {
-        color += shade_local(local_lights[tile_lists[k] - base], p, n, v, mat);
+        color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
     }
 #else
     var i = 0u;
     for (; i + 8u <= frame.n_local; i += 8u) {
-        color += shade_local(local_lights[i], p, n, v, mat);
-        color += shade_local(local_lights[i + 1u], p, n, v, mat);
-        color += shade_local(local_lights[i + 2u], p, n, v, mat);
-        color += shade_local(local_lights[i + 3u], p, n, v, mat);
-        color += shade_local(local_lights[i + 4u], p, n, v, mat);
-        color += shade_local(local_lights[i + 5u], p, n, v, mat);
-        color += shade_local(local_lights[i + 6u], p, n, v, mat);
-        color += shade_local(local_lights[i + 7u], p, n, v, mat);
+        color += local_term(local_lights[i], p, n, v, mat);
+        color += local_term(local_lights[i + 1u], p, n, v, mat);
+        color += local_term(local_lights[i + 2u], p, n, v, mat);
+        color += local_term(local_lights[i + 3u], p, n, v, mat);
+        color += local_term(local_lights[i + 4u], p, n, v, mat);
+        color += local_term(local_lights[i + 5u], p, n, v, mat);
+        color += local_term(local_lights[i + 6u], p, n, v, mat);
+        color += local_term(local_lights[i + 7u], p, n, v, mat);
     }
     for (; i < frame.n_local; i++) {
-        color += shade_local(local_lights[i], p, n, v, mat);
+        color += local_term(local_lights[i], p, n, v, mat);
     }
 #endif
 #endif
@@ -149,4 +181,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #endif
 #endif
     textureStore(hdr_out, px, vec4<f32>(color, 1.0));
+#endif
 }

@@ -278,7 +278,7 @@ pub fn shade_world(scene: &Scene, hit: &Hit, model: SpecularModel) -> DVec3 {
             return 0.0;
         }
         let x = match model {
-            SpecularModel::BlinnPhong => {
+            SpecularModel::BlinnPhong | SpecularModel::BlinnPhongMatched => {
                 let lv = l + v;
                 let h = if lv.length_squared() > 1e-12 { lv.normalize() } else { n };
                 n.dot(h).max(0.0)
@@ -288,6 +288,8 @@ pub fn shade_world(scene: &Scene, hit: &Hit, model: SpecularModel) -> DVec3 {
                 r.dot(v).max(0.0)
             }
         };
+        // The matched Blinn-Phong raises to 4n (DESIGN.md: "about 4n gives a Phong-sized highlight").
+        let shin = if model == SpecularModel::BlinnPhongMatched { 4.0 * shin } else { shin };
         if shin == 0.0 {
             1.0
         } else {
