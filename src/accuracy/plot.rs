@@ -7,51 +7,13 @@
 //! system font library is linked; without one the plot is not written (the
 //! error says where fonts were looked for).
 
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::path::Path;
 
 use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 
 use super::run::Row;
-
-const FONT_DIRS: [&str; 3] = ["/usr/share/fonts", "/usr/local/share/fonts", "/Library/Fonts"];
-const PREFERRED: [&str; 3] = ["DejaVuSans.ttf", "LiberationSans-Regular.ttf", "Arial.ttf"];
-
-fn find_font() -> Option<PathBuf> {
-    let mut found = Vec::new();
-    let mut stack: Vec<PathBuf> = FONT_DIRS.iter().map(PathBuf::from).collect();
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("ttf")) {
-                found.push(p);
-            }
-        }
-    }
-    found.sort();
-    PREFERRED
-        .iter()
-        .find_map(|name| found.iter().find(|p| p.file_name().is_some_and(|f| f == *name)).cloned())
-        .or_else(|| found.into_iter().next())
-}
-
-fn ensure_font() -> Result<()> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let path = find_font().ok_or_else(|| {
-            format!("no TrueType font under {FONT_DIRS:?} to label the plot (e.g. apt-get install fonts-dejavu-core)")
-        })?;
-        let bytes: &'static [u8] = Box::leak(std::fs::read(&path).map_err(|e| e.to_string())?.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| format!("{} is not a usable font", path.display()))
-    })
-    .clone()
-    .map_err(|e| anyhow!(e))
-}
+use crate::bench::plots::ensure_font;
 
 /// RMSE below this is drawn at it (the exact row's f32 rounding is ~1e-7).
 const FLOOR: f64 = 1e-9;
