@@ -18,9 +18,14 @@
 // EMISSIVE (with TEXTURED) — fs_emissive, the second raster pass: the same
 // vertex shader (clip position @invariant) and depth test EQUAL against this
 // pass's depth write the emitted radiance of the visible surface into its own
-// rgba32uint target as f32 bits (the 32 bytes per sample of targets 0 and 1 are full).
+// rgba32uint target as f32 bits (the 32 bytes per sample of targets 0 and 1 are full);
+// COMPACT — targets 0 and 1 are rg32uint and hold view-space depth, colour,
+// an octahedral normal and the material (shared/gbuffer_compact.wgsl).
 
 #include "shared/types.wgsl"
+#if COMPACT
+#include "shared/gbuffer_compact.wgsl"
+#endif
 #if TEXTURED
 #include "shared/srgb.wgsl"
 #endif
@@ -144,11 +149,18 @@ fn fs_main(in: VsOut, @builtin(front_facing) front_facing: bool) -> GBufferOut {
     }
     var out: GBufferOut;
 #if TEXTURED
-    out.position = vec4<u32>(bitcast<vec3<u32>>(in.view_pos), pack4x8unorm(vec4<f32>(linear_to_srgb(base.rgb), 1.0)));
+    let color = pack4x8unorm(vec4<f32>(linear_to_srgb(base.rgb), 1.0));
 #else
-    out.position = vec4<u32>(bitcast<vec3<u32>>(in.view_pos), 0xffffffffu);
+    let color = 0xffffffffu;
 #endif
+#if COMPACT
+    // rg32uint targets keep x and y.
+    out.position = vec4<u32>(bitcast<u32>(in.view_pos.z), color, 0u, 0u);
+    out.normal_material = vec4<u32>(oct_encode(n), in.material, 0u, 0u);
+#else
+    out.position = vec4<u32>(bitcast<vec3<u32>>(in.view_pos), color);
     out.normal_material = vec4<u32>(bitcast<vec3<u32>>(n), in.material);
+#endif
     return out;
 }
 

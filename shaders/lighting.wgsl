@@ -15,7 +15,8 @@
 // frame per vertex and left the colour bits in the normal target: only copy them.
 // TEXTURED — the pixel's colour c (position.w, packed sRGB) scales K_a, K_d and
 // the tinted part of K_s; EMISSIVE — the first batch adds the emission the
-// G-buffer's emissive pass wrote, after its lights.
+// G-buffer's emissive pass wrote, after its lights; COMPACT — the G-buffer is
+// depth + octahedral normal (shared/gbuffer_compact.wgsl): P and N are decoded.
 // Lights past the storage-binding limit are bound a window at a time (a
 // dynamic offset): list entries stay scene-order indices, less batch.light_base.
 #if F16
@@ -30,6 +31,9 @@ enable f16;
 #include "shared/cull.wgsl"
 #if TEXTURED
 #include "shared/srgb.wgsl"
+#endif
+#if COMPACT
+#include "shared/gbuffer_compact.wgsl"
 #endif
 
 // llvmpipe (lavapipe, Mesa 22.3) ends a shader invocation's loops after 65,535
@@ -92,22 +96,34 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let px = vec2<i32>(gid.xy);
     let nm = textureLoad(gb_normal, px, 0);
-    if (nm.w == BACKGROUND) {
+#if COMPACT
+    let material = nm.y;
+#else
+    let material = nm.w;
+#endif
+    if (material == BACKGROUND) {
         textureStore(hdr_out, px, vec4<f32>(frame.background, 1.0));
         return;
     }
 #if GOURAUD
     textureStore(hdr_out, px, vec4<f32>(bitcast<vec3<f32>>(nm.xyz), 1.0));
 #else
-#if TEXTURED
     let pos = textureLoad(gb_position, px, 0);
-    let p = bitcast<vec3<f32>>(pos.xyz);
-    let mat = colored(materials[nm.w], pos.w);
+#if COMPACT
+    let scale = vec2<f32>(frame.proj[0][0], frame.proj[1][1]);
+    let p = compact_position(gid.xy, frame.size, scale, frame.ortho != 0u, bitcast<f32>(pos.x));
+    let n = oct_decode(nm.x);
+    let packed = pos.y;
 #else
-    let p = bitcast<vec3<f32>>(textureLoad(gb_position, px, 0).xyz);
-    let mat = materials[nm.w];
-#endif
+    let p = bitcast<vec3<f32>>(pos.xyz);
     let n = bitcast<vec3<f32>>(nm.xyz);
+    let packed = pos.w;
+#endif
+#if TEXTURED
+    let mat = colored(materials[material], packed);
+#else
+    let mat = materials[material];
+#endif
 #if INFINITE_VIEWER
     let v = vec3<f32>(0.0, 0.0, 1.0);
 #else

@@ -9,9 +9,14 @@
 // Min and max are exact in f32, so the boxes hold every covered position.
 // A fine tile also gets a slab along the normal of its centre pixel (the
 // coarse tiles get none: their axis is zero).
+// COMPACT: the G-buffer is depth + octahedral normal; positions are decoded
+// exactly as the lighting pass decodes them (shared/gbuffer_compact.wgsl).
 
 #include "shared/types.wgsl"
 #include "shared/cull.wgsl"
+#if COMPACT
+#include "shared/gbuffer_compact.wgsl"
+#endif
 
 @group(0) @binding(0) var<uniform> params: BinParams;
 @group(0) @binding(1) var gb_position: texture_2d<u32>;
@@ -20,6 +25,17 @@
 @group(0) @binding(4) var gb_normal: texture_2d<u32>;
 
 const BIG: f32 = 3.0e38;
+
+// The view-space position at px with w = 1, or w = 0 where nothing was drawn.
+fn surface_point(px: vec2<u32>) -> vec4<f32> {
+    let g = textureLoad(gb_position, vec2<i32>(px), 0);
+#if COMPACT
+    let p = compact_position(px, params.size, params.proj_scale, params.ortho != 0u, bitcast<f32>(g.x));
+    return vec4<f32>(p, select(0.0, 1.0, g.y != 0u));
+#else
+    return vec4<f32>(bitcast<vec3<f32>>(g.xyz), select(0.0, 1.0, g.w != 0u));
+#endif
+}
 
 var<workgroup> wg_lo: array<vec3<f32>, 64>;
 var<workgroup> wg_hi: array<vec3<f32>, 64>;
@@ -80,9 +96,15 @@ fn from_pixels(
     let centre = vec2<i32>(min(origin + vec2<u32>(params.tile_size / 2u), params.size - 1u));
     let nm = textureLoad(gb_normal, centre, 0);
     var axis = vec3<f32>(0.0);
+#if COMPACT
+    if (nm.y != BACKGROUND) {
+        axis = oct_decode(nm.x);
+    }
+#else
     if (nm.w != BACKGROUND) {
         axis = bitcast<vec3<f32>>(nm.xyz);
     }
+#endif
     var lo = vec3<f32>(BIG);
     var hi = vec3<f32>(-BIG);
     var slab = vec2<f32>(BIG, -BIG);
@@ -91,9 +113,9 @@ fn from_pixels(
         for (var x = lid3.x; x < params.tile_size; x += 8u) {
             let px = origin + vec2<u32>(x, y);
             if (px.x < params.size.x && px.y < params.size.y) {
-                let p = textureLoad(gb_position, vec2<i32>(px), 0);
-                if (p.w != 0u) {
-                    let v = bitcast<vec3<f32>>(p.xyz);
+                let p = surface_point(px);
+                if (p.w != 0.0) {
+                    let v = p.xyz;
                     lo = min(lo, v);
                     hi = max(hi, v);
                     let d = dot(v, axis);
@@ -119,9 +141,9 @@ fn from_pixels(
         for (var x = lid3.x; x < params.tile_size; x += 8u) {
             let px = origin + vec2<u32>(x, y);
             if (px.x < params.size.x && px.y < params.size.y) {
-                let p = textureLoad(gb_position, vec2<i32>(px), 0);
-                if (p.w != 0u) {
-                    mask |= 1u << u32(depth_slice(bitcast<f32>(p.z), z0, z1));
+                let p = surface_point(px);
+                if (p.w != 0.0) {
+                    mask |= 1u << u32(depth_slice(p.z, z0, z1));
                 }
             }
         }

@@ -214,7 +214,8 @@ impl FrameData {
         let textured =
             used(&|i| scene.materials[i.material].needs_texture_path() || scene.meshes[i.mesh].colors.is_some());
         let emissive = used(&|i| scene.materials[i.material].emits());
-        self.gbuffer_key = GBufferKey { textured: textured || emissive, emissive };
+        let compact = settings.gbuffer == crate::settings::GBufferPrecision::Compact;
+        self.gbuffer_key = GBufferKey { textured: textured || emissive, emissive, compact };
         self.surfaces.clear();
         if textured {
             self.surfaces.extend(scene.materials.iter().map(surface));
@@ -271,6 +272,7 @@ impl FrameData {
             // Gouraud lights with the materials alone: no per-pixel colour or emission.
             textured: self.gbuffer_key.textured && !gouraud,
             emissive: self.gbuffer_key.emissive && !gouraud,
+            compact,
         });
         let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
         self.frame = GpuFrame {

@@ -12,7 +12,7 @@ use tilelight::builtin::{self, SphereParams, StressParams};
 use tilelight::export::TiledDump;
 use tilelight::gpu::context::{describe, list_adapters};
 use tilelight::headless::Offscreen;
-use tilelight::settings::{Arithmetic, Shading, Viewer};
+use tilelight::settings::{Arithmetic, GBufferPrecision, Shading, Viewer};
 use tilelight::{export, AdapterRequest, GpuContext, RenderSettings, Renderer, SpecularModel, Tonemap};
 
 #[derive(Parser)]
@@ -74,6 +74,12 @@ enum ShadingArg {
 enum ArithmeticArg {
     F32,
     F16,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum GBufferArg {
+    Full,
+    Compact,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -195,6 +201,9 @@ enum Command {
         /// f32, or f16 light terms (needs SHADER_F16).
         #[arg(long, value_enum, default_value = "f32")]
         arithmetic: ArithmeticArg,
+        /// G-buffer layout: f32 position + normal (32 B/px), or depth + octahedral normal (16 B/px).
+        #[arg(long, value_enum, default_value = "full")]
+        gbuffer: GBufferArg,
         /// Subdivision of the built-in spheres (segments; rings = segments/2).
         #[arg(long)]
         sphere_segments: Option<u32>,
@@ -308,6 +317,7 @@ fn main() -> Result<()> {
             viewer,
             shading,
             arithmetic,
+            gbuffer,
             sphere_segments,
         } => {
             if !exposure.is_finite() {
@@ -336,6 +346,10 @@ fn main() -> Result<()> {
                 arithmetic: match arithmetic {
                     ArithmeticArg::F32 => Arithmetic::F32,
                     ArithmeticArg::F16 => Arithmetic::F16,
+                },
+                gbuffer: match gbuffer {
+                    GBufferArg::Full => GBufferPrecision::Full,
+                    GBufferArg::Compact => GBufferPrecision::Compact,
                 },
                 lighting: match lighting {
                     LightingArg::Tiled => LightingMode::Tiled,

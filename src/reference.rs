@@ -50,11 +50,28 @@ pub struct Shaded {
 /// the formulas (specular term, viewer) and the arithmetic whose rounding the
 /// bound allows for. Gouraud shading and the cutoff are applied around it
 /// ([`crate::accuracy::gouraud`], [`cutoff_allowance`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     pub specular: SpecularModel,
     pub viewer: Viewer,
     pub arithmetic: Arithmetic,
+    /// How far the GPU's decode of the pixel's P and N may be from the values
+    /// shaded here (the compact G-buffer's; zero for the full one, whose f32
+    /// values the GPU reads as they are). Set per pixel by [`shade_gbuffer_with`].
+    pub decode: DecodeError,
+}
+
+/// Error of the G-buffer values the lighting pass decodes, against the stored ones decoded exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DecodeError {
+    /// |P_gpu − P| in view units.
+    pub position: f64,
+    /// Angle between N_gpu and N, radians.
+    pub normal: f64,
+}
+
+impl DecodeError {
+    pub const NONE: DecodeError = DecodeError { position: 0.0, normal: 0.0 };
 }
 
 impl Model {
@@ -62,7 +79,12 @@ impl Model {
     /// local viewer, f32 arithmetic (per pixel, full precision, no cutoff are the
     /// frame's business).
     pub const EXACT: Model =
-        Model { specular: SpecularModel::Phong, viewer: Viewer::Local, arithmetic: Arithmetic::F32 };
+        Model {
+            specular: SpecularModel::Phong,
+            viewer: Viewer::Local,
+            arithmetic: Arithmetic::F32,
+            decode: DecodeError::NONE,
+        };
 
     /// The model of `specular` with a local viewer in f32 (what the engine computed before the switches).
     pub fn of(specular: SpecularModel) -> Model {
@@ -70,7 +92,7 @@ impl Model {
     }
 
     pub fn from_settings(s: &crate::settings::RenderSettings) -> Model {
-        Model { specular: s.specular, viewer: s.viewer, arithmetic: s.arithmetic }
+        Model { specular: s.specular, viewer: s.viewer, arithmetic: s.arithmetic, decode: DecodeError::NONE }
     }
 }
 
@@ -198,7 +220,9 @@ fn light_terms(
 /// - δ: the absolute error of a unit direction or a dot of two,
 ///   4u + 2u₃₂·|light|/d for a point or spot light (the light position was
 ///   rounded to f32, which moves L by up to u₃₂·|light|/d; P is the GPU's own),
-///   4u for a directional light.
+///   4u for a directional light; a compact G-buffer's decode adds
+///   e_N + e_P/|P| + e_P/d ([`DecodeError`]: its P and N are rebuilt in f32
+///   from depth and 32 octahedral bits, the reference decodes the same bits in f64).
 /// - N·L is off by at most δ, the specular base x by δ_x = 3δ (Phong) or
 ///   2δ/|L + V| + δ (Blinn-Phong; H's error grows as L + V shrinks), so pow
 ///   is off by at most (x + δ_x)ⁿ − (x − δ_x)ⁿ, which is tight both at
@@ -236,14 +260,16 @@ pub fn light_bound(
     let local = light.kind != ViewLightKind::Directional;
     let reach = p.length() + light.position.length();
     let chain = CHAIN_ROUNDINGS;
-    let mut delta = DIRECTION_ROUNDINGS * u;
+    // A decoded P turns V by up to e_P/|P| (and L by e_P/d, below); a decoded N turns by e_N.
+    let e_p = model.decode.position;
+    let mut delta = DIRECTION_ROUNDINGS * u + model.decode.normal + e_p / p.length().max(1e-300);
     if local {
-        if d <= reach * 64.0 * U32 {
+        if d <= reach * 64.0 * U32 + 4.0 * e_p {
             // d ≈ 0: L may be N or anything; the whole direct part.
             let fall = attenuation(light.attenuation.c0, light.attenuation.c1, light.attenuation.c2, d);
             return fall * ((a + dif + spec) * chain * u + dif + spec);
         }
-        delta += 2.0 * U32 * light.position.length() / d;
+        delta += (2.0 * U32 * light.position.length() + e_p) / d;
     }
     // Where a branch decides (the specular gate, a hard cone edge), the window
     // is wider near a light: light − P formed in f32 turns L by up to
@@ -437,9 +463,11 @@ pub fn shade_gbuffer_with(
         match gbuffer.material(i) {
             Some(mi) => {
                 let mat = SurfaceMaterial::at_pixel(&scene.materials[mi], gbuffer.color(i));
-                let p = glam::Vec3::from(gbuffer.position(i)).as_dvec3();
-                let nn = glam::Vec3::from(gbuffer.normal(i)).as_dvec3();
-                let mut shaded = shade_with(scene.ambient, lights, p, nn, ortho, &mat, model);
+                let p = gbuffer.position_f64(i);
+                let nn = gbuffer.normal_f64(i);
+                let (position, normal) = gbuffer.decode_error(i);
+                let model = Model { decode: DecodeError { position, normal }, ..*model };
+                let mut shaded = shade_with(scene.ambient, lights, p, nn, ortho, &mat, &model);
                 shaded.bound += cutoff_allowance(&exact, p, &mat, cutoff);
                 add_emission(&mut shaded, gbuffer.emission(i));
                 pixels.push(Some(shaded));

@@ -43,7 +43,7 @@ use crate::passes::lighting::{
 use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::{TileBoundsPass, TileBoundsResources};
 use crate::scene::Scene;
-use crate::settings::RenderSettings;
+use crate::settings::{GBufferPrecision, RenderSettings};
 use crate::shader::{BinningKey, GBufferKey, LightingKey, OutputKey};
 use crate::texture::Textures;
 use std::mem::size_of;
@@ -344,8 +344,11 @@ impl Renderer {
         Ok(())
     }
 
+    /// Makes the sized targets for this size and G-buffer layout unless they exist.
     fn ensure_size(&mut self, width: u32, height: u32) {
-        if self.targets.as_ref().is_some_and(|t| t.width == width && t.height == height) {
+        let compact = self.settings.gbuffer == GBufferPrecision::Compact;
+        if self.targets.as_ref().is_some_and(|t| t.width == width && t.height == height && t.gbuffer.compact == compact)
+        {
             return;
         }
         let hdr = |label| {
@@ -366,7 +369,7 @@ impl Renderer {
         self.targets = Some(SizedTargets {
             width,
             height,
-            gbuffer: GBufferTargets::new(&self.device, width, height),
+            gbuffer: GBufferTargets::new(&self.device, width, height, compact),
             hdr_views: [hdr[0].create_view(&Default::default()), hdr[1].create_view(&Default::default())],
             hdr,
         });
@@ -562,6 +565,7 @@ impl Renderer {
         }
         if tiled {
             self.stats.pipelines_created += self.binning_pass.prepare(&self.device, bin_key)?;
+            self.stats.pipelines_created += self.bounds_pass.prepare(&self.device, gbuffer_key.compact)?;
         }
 
         self.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&data.frame));
@@ -836,6 +840,7 @@ impl Renderer {
                 self.bounds_pass.record(
                     &mut encoder,
                     grid,
+                    self.gbuffer_key.compact,
                     timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::TileBounds)),
                 );
             }
@@ -962,8 +967,9 @@ impl Renderer {
     /// The G-buffer of the last frame (blocking readback).
     pub fn read_gbuffer(&self) -> Result<GBufferImage> {
         let t = self.sized()?;
-        let pos = read_texture(&self.device, &self.queue, &t.gbuffer.position, 16)?;
-        let nm = read_texture(&self.device, &self.queue, &t.gbuffer.normal, 16)?;
+        let texel = if t.gbuffer.compact { 8 } else { 16 };
+        let pos = read_texture(&self.device, &self.queue, &t.gbuffer.position, texel)?;
+        let nm = read_texture(&self.device, &self.queue, &t.gbuffer.normal, texel)?;
         let emissive = if self.gbuffer_key.emissive {
             let bits: Vec<[u32; 4]> =
                 bytemuck::pod_collect_to_vec(&read_texture(&self.device, &self.queue, &t.gbuffer.emissive, 16)?);
@@ -971,12 +977,29 @@ impl Renderer {
         } else {
             None
         };
+        if !t.gbuffer.compact {
+            return Ok(GBufferImage {
+                width: t.width,
+                height: t.height,
+                position: bytemuck::pod_collect_to_vec(&pos),
+                normal_material: bytemuck::pod_collect_to_vec(&nm),
+                emissive,
+                compact: None,
+            });
+        }
+        // The compact layout, spread into the full one's slots: see GBufferImage::compact.
+        let spread = |bytes: &[u8]| -> Vec<[u32; 4]> {
+            let xy: Vec<[u32; 2]> = bytemuck::pod_collect_to_vec(bytes);
+            xy.iter().map(|&[x, y]| [x, 0, 0, y]).collect()
+        };
+        let proj = self.data.frame.proj;
         Ok(GBufferImage {
             width: t.width,
             height: t.height,
-            position: bytemuck::pod_collect_to_vec(&pos),
-            normal_material: bytemuck::pod_collect_to_vec(&nm),
+            position: spread(&pos),
+            normal_material: spread(&nm),
             emissive,
+            compact: Some(CompactDecode { proj_scale: [proj[0][0], proj[1][1]], ortho: self.data.frame.ortho != 0 }),
         })
     }
 }
@@ -1003,6 +1026,39 @@ pub struct GBufferImage {
     /// Emitted linear radiance per pixel (RGB, A = 1), from the emission pass;
     /// `None` where the frame had no emitting material (all zero).
     pub emissive: Option<Vec<[f32; 4]>>,
+    /// The frame wrote the compact layout (shaders/shared/gbuffer_compact.wgsl):
+    /// `position[i]` is then [view z bits, 0, 0, colour] and `normal_material[i]`
+    /// [octahedral normal bits, 0, 0, material], and these constants rebuild P.
+    pub compact: Option<CompactDecode>,
+}
+
+/// What rebuilds a compact pixel's position: the projection's x and y scales as the GPU had them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompactDecode {
+    pub proj_scale: [f32; 2],
+    pub ortho: bool,
+}
+
+/// f32 roundings allowed in the GPU's decode of a compact pixel: the
+/// position's six operations (pixel centre to NDC, times depth, over the
+/// scale) and the normal's unpack, fold and normalize, with room to spare.
+const COMPACT_POSITION_ROUNDINGS: f64 = 8.0;
+const COMPACT_NORMAL_ROUNDINGS: f64 = 16.0;
+
+/// 2x16 snorm to f32 pair as unpack2x16snorm does (max(i/32767, −1)).
+fn unpack_snorm16x2(bits: u32) -> [f64; 2] {
+    let c = |h: u32| ((h as u16 as i16) as f64 / 32767.0).max(-1.0);
+    [c(bits & 0xffff), c(bits >> 16)]
+}
+
+/// The octahedral decode of gbuffer_compact.wgsl in f64 (unit length).
+pub fn oct_decode_f64(bits: u32) -> glam::DVec3 {
+    let [ex, ey] = unpack_snorm16x2(bits);
+    let mut n = glam::DVec3::new(ex, ey, 1.0 - ex.abs() - ey.abs());
+    let t = (-n.z).max(0.0);
+    n.x += if n.x >= 0.0 { -t } else { t };
+    n.y += if n.y >= 0.0 { -t } else { t };
+    n.normalize()
 }
 
 impl GBufferImage {
@@ -1011,14 +1067,56 @@ impl GBufferImage {
         (m != BACKGROUND).then_some(m as usize)
     }
 
+    /// The normal as the lighting pass read it: f32 bits, or (compact) the
+    /// octahedral decode rounded to f32 (the GPU's own decode may differ by a few ulps).
     pub fn normal(&self, i: usize) -> [f32; 3] {
+        if self.compact.is_some() {
+            return self.normal_f64(i).as_vec3().to_array();
+        }
         let n = self.normal_material[i];
         [f32::from_bits(n[0]), f32::from_bits(n[1]), f32::from_bits(n[2])]
     }
 
+    /// The position as the lighting pass read it: f32 bits, or (compact) rebuilt
+    /// from depth and rounded to f32 (the GPU's own decode may differ by a few ulps).
     pub fn position(&self, i: usize) -> [f32; 3] {
+        if self.compact.is_some() {
+            return self.position_f64(i).as_vec3().to_array();
+        }
         let p = self.position[i];
         [f32::from_bits(p[0]), f32::from_bits(p[1]), f32::from_bits(p[2])]
+    }
+
+    /// The stored normal, exactly: the f32 values, or the compact bits decoded in f64.
+    pub fn normal_f64(&self, i: usize) -> glam::DVec3 {
+        match self.compact {
+            None => glam::Vec3::from(self.normal(i)).as_dvec3(),
+            Some(_) => oct_decode_f64(self.normal_material[i][0]),
+        }
+    }
+
+    /// The stored position, exactly: the f32 values, or the point at the stored
+    /// depth on pixel i's centre ray, in f64 from the same f32 inputs the GPU has.
+    pub fn position_f64(&self, i: usize) -> glam::DVec3 {
+        let Some(c) = self.compact else { return glam::Vec3::from(self.position(i)).as_dvec3() };
+        let (x, y) = ((i as u32 % self.width) as f64, (i as u32 / self.width) as f64);
+        let ndc_x = (x + 0.5) / self.width as f64 * 2.0 - 1.0;
+        let ndc_y = 1.0 - (y + 0.5) / self.height as f64 * 2.0;
+        let z = f32::from_bits(self.position[i][0]) as f64;
+        let depth = if c.ortho { 1.0 } else { -z };
+        glam::DVec3::new(ndc_x * depth / c.proj_scale[0] as f64, ndc_y * depth / c.proj_scale[1] as f64, z)
+    }
+
+    /// How far the GPU's f32 decode of pixel i may be from [`Self::position_f64`]
+    /// (absolute, view units) and [`Self::normal_f64`] (radians): 0 for the full layout.
+    pub fn decode_error(&self, i: usize) -> (f64, f64) {
+        let Some(c) = self.compact else { return (0.0, 0.0) };
+        let u = f32::EPSILON as f64 / 2.0;
+        let p = self.position_f64(i);
+        let depth = if c.ortho { 1.0 } else { p.z.abs() };
+        let inv_scale = (1.0 / c.proj_scale[0] as f64).max(1.0 / c.proj_scale[1] as f64);
+        let p_err = COMPACT_POSITION_ROUNDINGS * u * (depth * inv_scale + p.x.abs() + p.y.abs());
+        (p_err, COMPACT_NORMAL_ROUNDINGS * u)
     }
 
     /// The pixel's colour c (linear RGB, decoded from its sRGB bytes exactly as

@@ -38,6 +38,8 @@ pub struct RenderSettings {
     /// Lower the storage-binding limit the light buffers are bound within
     /// (bytes), e.g. to make a test bind the lights a window at a time.
     pub max_light_bytes: Option<u64>,
+    /// What the G-buffer stores per pixel: f32 position and normal, or depth and an octahedral normal.
+    pub gbuffer: GBufferPrecision,
 }
 
 /// The view vector V. The seed lists the viewer at infinity among the
@@ -83,6 +85,22 @@ pub enum Arithmetic {
     F16,
 }
 
+/// The G-buffer's layout. Compact halves the bytes each pixel writes and the
+/// lighting and tile-bounds passes read (16 instead of 32), at the price of a
+/// position rebuilt from view-space depth through the pixel's centre (f32
+/// rounding of the inverse projection, a few ulps of |P|) and a normal
+/// quantized to 16 + 16 bits octahedral (about 3·10⁻⁵ rad at worst, ~0.5 of a
+/// quantization step in each axis). Gouraud shading writes colours, not
+/// geometry, into the G-buffer, so it only runs with the full layout.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum GBufferPrecision {
+    /// View-space position and normal as f32 xyz (32 bytes a pixel).
+    #[default]
+    Full,
+    /// View-space z (f32) and an octahedral normal (2 × 16-bit snorm), 16 bytes a pixel.
+    Compact,
+}
+
 impl Default for RenderSettings {
     fn default() -> Self {
         RenderSettings {
@@ -98,6 +116,7 @@ impl Default for RenderSettings {
             shading: Shading::PerPixel,
             arithmetic: Arithmetic::F32,
             max_light_bytes: None,
+            gbuffer: GBufferPrecision::Full,
         }
     }
 }
@@ -121,6 +140,12 @@ impl RenderSettings {
         }
         if self.max_light_bytes.is_some_and(|b| b < 4096) {
             return bad("max_light_bytes", "must be at least 4096".into());
+        }
+        if self.gbuffer == GBufferPrecision::Compact && self.shading == Shading::Gouraud {
+            return bad(
+                "gbuffer",
+                "the compact G-buffer holds geometry for per-pixel lighting; Gouraud shading needs `Full`".into(),
+            );
         }
         Ok(())
     }

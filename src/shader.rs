@@ -32,11 +32,12 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("probe.wgsl", include_str!("../shaders/probe.wgsl")),
     ("shared/lighting_f16.wgsl", include_str!("../shaders/shared/lighting_f16.wgsl")),
     ("gouraud.wgsl", include_str!("../shaders/gouraud.wgsl")),
+    ("shared/gbuffer_compact.wgsl", include_str!("../shaders/shared/gbuffer_compact.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
 pub const ENTRY_FILES: &[(&str, &[&str])] = &[
-    ("gbuffer.wgsl", &["TEXTURED", "EMISSIVE"]),
+    ("gbuffer.wgsl", &["TEXTURED", "EMISSIVE", "COMPACT"]),
     (
         "lighting.wgsl",
         &[
@@ -53,9 +54,10 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
             "GOURAUD",
             "TEXTURED",
             "EMISSIVE",
+            "COMPACT",
         ],
     ),
-    ("tile_bounds.wgsl", &[]),
+    ("tile_bounds.wgsl", &["COMPACT"]),
     ("scan.wgsl", &["POPCOUNT"]),
     ("bin_coarse.wgsl", &["HAS_SPOT"]),
     ("bin_fine.wgsl", &["HAS_SPOT"]),
@@ -207,6 +209,8 @@ pub struct LightingKey {
     pub textured: bool,
     /// Add the G-buffer's emission (first batch only).
     pub emissive: bool,
+    /// The G-buffer is the compact layout (depth + octahedral normal).
+    pub compact: bool,
 }
 
 impl LightingKey {
@@ -251,6 +255,9 @@ impl LightingKey {
         if self.emissive {
             d.push("EMISSIVE");
         }
+        if self.compact {
+            d.push("COMPACT");
+        }
         d
     }
 
@@ -290,6 +297,8 @@ pub struct GBufferKey {
     pub textured: bool,
     /// Some drawn material emits: the emissive pass runs (implies `textured`).
     pub emissive: bool,
+    /// Write the compact layout ([`crate::settings::GBufferPrecision::Compact`]).
+    pub compact: bool,
 }
 
 impl GBufferKey {
@@ -300,6 +309,9 @@ impl GBufferKey {
         }
         if self.emissive {
             d.push("EMISSIVE");
+        }
+        if self.compact {
+            d.push("COMPACT");
         }
         d
     }

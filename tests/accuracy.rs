@@ -11,7 +11,7 @@ use tilelight::accuracy::run::{self, Options};
 use tilelight::builtin;
 use tilelight::headless::Offscreen;
 use tilelight::reference::{compare, Model};
-use tilelight::settings::{Arithmetic, Shading, Viewer};
+use tilelight::settings::{Arithmetic, GBufferPrecision, Shading, Viewer};
 use tilelight::{RenderSettings, Renderer, SpecularModel};
 
 fn options(label: &str) -> Options {
@@ -66,9 +66,9 @@ fn every_switch_within_its_own_models_bound_on_random_materials() {
     check_rows("lab ortho", &scene, &["blinn-phong", "gouraud-12"]);
 }
 
-/// The f16 and Gouraud references can fail: an f16 frame exceeds the f32
-/// model's bound, and a Gouraud frame lit with Phong exceeds a Blinn-Phong
-/// Gouraud reference's.
+/// The f16, Gouraud and compact references can fail: an f16 frame exceeds the
+/// f32 model's bound, a Gouraud frame lit with Phong exceeds a Blinn-Phong
+/// Gouraud reference's, a compact frame exceeds the full G-buffer's.
 #[test]
 fn own_references_detect_a_wrong_model() {
     let ctx = gpu();
@@ -88,6 +88,15 @@ fn own_references_detect_a_wrong_model() {
     assert!(s.max_bound_ratio > 10.0);
     let wrong_viewer = shade_gouraud(&scene, &lights, &Model { viewer: Viewer::Infinite, ..Model::EXACT }, &gb);
     assert!(compare(&wrong_viewer, &hdr, scene.background).max_bound_ratio > 10.0);
+    // A compact frame is not the full G-buffer's model: its quantized normals
+    // exceed the bound of the f32 positions and normals they came from.
+    let (full_hdr, full_gb, lights) = frame(exact);
+    let (hdr, _, _) = frame(RenderSettings { gbuffer: GBufferPrecision::Compact, ..exact });
+    let full_model = tilelight::reference::shade_gbuffer_with(&scene, &lights, &Model::EXACT, &full_gb, 0.0);
+    assert!(compare(&full_model, &full_hdr, scene.background).max_bound_ratio <= 1.0);
+    let s = compare(&full_model, &hdr, scene.background);
+    println!("compact GPU vs the full G-buffer's bound: max error/bound {:.1}", s.max_bound_ratio);
+    assert!(s.max_bound_ratio > 2.0, "the compact frame should not fit the full G-buffer's bound");
     if ctx.device.features().contains(wgpu::Features::SHADER_F16) {
         let (hdr, gb, lights) = frame(RenderSettings { arithmetic: Arithmetic::F16, ..exact });
         let f32_model = tilelight::reference::shade_gbuffer_with(&scene, &lights, &Model::EXACT, &gb, 0.0);
@@ -115,6 +124,7 @@ fn switch_variants_equal_the_general_pipeline() {
         ("infinite viewer", RenderSettings { viewer: Viewer::Infinite, ..Default::default() }),
         ("blinn-phong 4n", RenderSettings { specular: SpecularModel::BlinnPhongMatched, ..Default::default() }),
         ("gouraud", RenderSettings { shading: Shading::Gouraud, ..Default::default() }),
+        ("compact G-buffer", RenderSettings { gbuffer: GBufferPrecision::Compact, ..Default::default() }),
     ];
     if f16 {
         modes.push(("f16", RenderSettings { arithmetic: Arithmetic::F16, ..Default::default() }));

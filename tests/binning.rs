@@ -13,6 +13,7 @@ use tilelight::binning::{cpu_binning, exact_tile_sets, ExactLight, LightingMode,
 use tilelight::builtin::{self, Rng, SphereParams, StressParams};
 use tilelight::headless::Offscreen;
 use tilelight::scene::*;
+use tilelight::settings::GBufferPrecision;
 use tilelight::{FrameInfo, GBufferImage, HdrImage, RenderSettings, Renderer};
 
 struct Frame {
@@ -240,6 +241,23 @@ fn lists_are_tight_on_stress_and_sphere_scenes() {
             println!("{name} tile {tile}: {} entries differ from the CPU mirror", r.mirror_diffs);
         }
     }
+}
+
+/// The compact G-buffer: tile bounds and lighting decode the same positions,
+/// so the lists stay conservative and ε = 0 still gives brute force's bits.
+#[test]
+fn compact_gbuffer_is_binned_conservatively() {
+    let compact = RenderSettings { gbuffer: GBufferPrecision::Compact, ..Default::default() };
+    for (seed, ortho) in [(1, false), (3, true)] {
+        check(&format!("compact, awkward seed {seed} ortho {ortho}"), &awkward_scene(seed, ortho), compact, 160, 96);
+    }
+    let scene = builtin::stress(StressParams { lights: 400, seed: 5, ..Default::default() });
+    let settings = RenderSettings { cutoff: 0.0, ..compact };
+    let tiled = render(&scene, settings, 160, 90);
+    assert!(tiled.gbuffer.compact.is_some());
+    let reference = render(&scene, brute(settings), 160, 90);
+    let differing = tiled.hdr.pixels.iter().zip(&reference.hdr.pixels).filter(|(a, b)| a != b).count();
+    assert_eq!(differing, 0, "compact, ε = 0: tiled differs from brute force at {differing} pixels");
 }
 
 #[test]

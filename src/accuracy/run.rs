@@ -17,7 +17,7 @@ use crate::binning::LightingMode;
 use crate::headless::Offscreen;
 use crate::reference::{compare, shade_gbuffer_with, Model, ReferenceImage};
 use crate::renderer::{HdrImage, PassTimes};
-use crate::settings::{Arithmetic, RenderSettings, Shading, Viewer};
+use crate::settings::{Arithmetic, GBufferPrecision, RenderSettings, Shading, Viewer};
 use crate::shader::SpecularModel;
 use crate::{GpuContext, Renderer, Scene};
 
@@ -74,6 +74,11 @@ pub fn switches(gouraud_segments: &[u32]) -> Vec<Switch> {
             RenderSettings { cutoff: 1.0 / k as f64, ..exact },
         ));
     }
+    v.push(row(
+        "compact-gbuffer",
+        "G-buffer: depth + octahedral normal (16 B/px)",
+        RenderSettings { gbuffer: GBufferPrecision::Compact, ..exact },
+    ));
     v.push(row("f16", "f16 light terms", RenderSettings { arithmetic: Arithmetic::F16, ..exact }));
     v.push(row(
         "default",
@@ -82,12 +87,13 @@ pub fn switches(gouraud_segments: &[u32]) -> Vec<Switch> {
     ));
     v.push(row(
         "fast",
-        "Blinn-Phong 4n, infinite viewer, ε = 1/256, f16",
+        "Blinn-Phong 4n, infinite viewer, ε = 1/256, f16, compact G-buffer",
         RenderSettings {
             specular: SpecularModel::BlinnPhongMatched,
             viewer: Viewer::Infinite,
             cutoff: 1.0 / 256.0,
             arithmetic: Arithmetic::F16,
+            gbuffer: GBufferPrecision::Compact,
             ..exact
         },
     ));

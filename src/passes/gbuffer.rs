@@ -27,6 +27,8 @@ use crate::texture::Textures;
 
 pub const POSITION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+/// Both targets of the compact layout (shaders/shared/gbuffer_compact.wgsl): 8 bytes each.
+pub const COMPACT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Emission as f32 bits: integer targets are renderable on every backend (GL's
 /// downlevel limits refuse rgba32float attachments).
@@ -36,6 +38,8 @@ pub const EMISSIVE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint
 pub struct GBufferTargets {
     pub width: u32,
     pub height: u32,
+    /// The compact layout's formats ([`COMPACT_FORMAT`]) instead of the full ones.
+    pub compact: bool,
     pub position: wgpu::Texture,
     pub position_view: wgpu::TextureView,
     pub normal: wgpu::Texture,
@@ -73,16 +77,18 @@ fn emissive_target(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
 }
 
 impl GBufferTargets {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, compact: bool) -> Self {
         use wgpu::TextureUsages as U;
         let usage = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC;
-        let position = target(device, "gbuffer position", POSITION_FORMAT, width, height, usage);
-        let normal = target(device, "gbuffer normal+material", NORMAL_FORMAT, width, height, usage);
+        let (pf, nf) = if compact { (COMPACT_FORMAT, COMPACT_FORMAT) } else { (POSITION_FORMAT, NORMAL_FORMAT) };
+        let position = target(device, "gbuffer position", pf, width, height, usage);
+        let normal = target(device, "gbuffer normal+material", nf, width, height, usage);
         let depth = target(device, "gbuffer depth", DEPTH_FORMAT, width, height, U::RENDER_ATTACHMENT);
         let emissive = emissive_target(device, 1, 1);
         GBufferTargets {
             width,
             height,
+            compact,
             position_view: position.create_view(&Default::default()),
             normal_view: normal.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
@@ -222,10 +228,11 @@ impl GBufferPass {
                     cache: None,
                 })
             };
+        let formats = if key.compact { [COMPACT_FORMAT; 2] } else { [POSITION_FORMAT, NORMAL_FORMAT] };
         let main = make(
             &format!("gbuffer pipeline {key:?}"),
             "fs_main",
-            &[Some(POSITION_FORMAT.into()), Some(NORMAL_FORMAT.into())],
+            &[Some(formats[0].into()), Some(formats[1].into())],
             wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
@@ -327,7 +334,6 @@ impl GBufferPass {
         instance_groups: &[usize],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let bg = BACKGROUND as f64;
         let pipelines = &self.pipelines[&key];
         let emissive = pipelines.emissive.as_ref().filter(|_| !instance_meshes.is_empty());
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -346,10 +352,7 @@ impl GBufferPass {
                     view: &targets.normal_view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: bg }),
-                        store: wgpu::StoreOp::Store,
-                    },
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(normal_clear(targets)), store: wgpu::StoreOp::Store },
                 }),
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -429,6 +432,16 @@ impl GBufferPass {
     }
 }
 
+/// The normal target's clear value: the material slot (w, or y in the compact layout) says BACKGROUND.
+fn normal_clear(targets: &GBufferTargets) -> wgpu::Color {
+    let bg = BACKGROUND as f64;
+    if targets.compact {
+        wgpu::Color { r: 0.0, g: bg, b: 0.0, a: 0.0 }
+    } else {
+        wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: bg }
+    }
+}
+
 /// A render pass into the G-buffer's position and normal targets, cleared as
 /// the G-buffer pass clears them: the Gouraud pass writes the same targets.
 pub(crate) fn begin_gbuffer_pass<'e>(
@@ -437,7 +450,6 @@ pub(crate) fn begin_gbuffer_pass<'e>(
     targets: &GBufferTargets,
     timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
 ) -> wgpu::RenderPass<'e> {
-    let bg = BACKGROUND as f64;
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
         color_attachments: &[
@@ -454,10 +466,7 @@ pub(crate) fn begin_gbuffer_pass<'e>(
                 view: &targets.normal_view,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: bg }),
-                    store: wgpu::StoreOp::Store,
-                },
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(normal_clear(targets)), store: wgpu::StoreOp::Store },
             }),
         ],
         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {

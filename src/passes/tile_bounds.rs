@@ -1,15 +1,22 @@
-//! Tile bounds pass (compute): see shaders/tile_bounds.wgsl.
+//! Tile bounds pass (compute): see shaders/tile_bounds.wgsl. Its one
+//! variant is the G-buffer layout it reads (`compact`: COMPACT).
 
 use super::{
     compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_rw_entry, texture_entry, uniform_entry,
+    PipelineCache,
 };
 use crate::binning::TileGrid;
 use crate::error::Result;
 
-pub struct TileBoundsPass {
-    pub bind_group_layout: wgpu::BindGroupLayout,
+struct Pipelines {
     from_pixels: wgpu::ComputePipeline,
     merge: wgpu::ComputePipeline,
+}
+
+pub struct TileBoundsPass {
+    pub bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    pipelines: PipelineCache<bool, Pipelines>,
     bind_group: Option<wgpu::BindGroup>,
 }
 
@@ -36,13 +43,23 @@ impl TileBoundsPass {
             ],
         });
         let layout = pipeline_layout(device, "tile bounds pipeline layout", &bind_group_layout);
-        let module = shader_module(device, "tile_bounds.wgsl", &[])?;
-        Ok(TileBoundsPass {
-            from_pixels: compute_pipeline(device, "tile bounds from pixels", &layout, &module, "from_pixels"),
-            merge: compute_pipeline(device, "tile bounds merge", &layout, &module, "merge"),
-            bind_group_layout,
-            bind_group: None,
-        })
+        let mut pass =
+            TileBoundsPass { bind_group_layout, layout, pipelines: PipelineCache::default(), bind_group: None };
+        pass.prepare(device, false)?;
+        Ok(pass)
+    }
+
+    /// Compiles the variant reading the compact (or full) G-buffer unless cached; returns how many it made.
+    pub fn prepare(&mut self, device: &wgpu::Device, compact: bool) -> Result<u64> {
+        let layout = &self.layout;
+        let made = self.pipelines.prepare(device, "TileBoundsPass::prepare", compact, || {
+            let module = shader_module(device, "tile_bounds.wgsl", if compact { &["COMPACT"] } else { &[] })?;
+            Ok(Pipelines {
+                from_pixels: compute_pipeline(device, "tile bounds from pixels", layout, &module, "from_pixels"),
+                merge: compute_pipeline(device, "tile bounds merge", layout, &module, "merge"),
+            })
+        })?;
+        Ok(2 * made as u64)
     }
 
     /// Remakes the bind group; returns how many it made.
@@ -66,15 +83,17 @@ impl TileBoundsPass {
         &self,
         encoder: &mut wgpu::CommandEncoder,
         grid: &TileGrid,
+        compact: bool,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
+        let p = self.pipelines.get(&compact);
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("tile bounds pass"), timestamp_writes });
         pass.set_bind_group(0, self.bind_group.as_ref().expect("TileBoundsPass::bind ran"), &[]);
-        pass.set_pipeline(&self.from_pixels);
+        pass.set_pipeline(&p.from_pixels);
         let (x, y) = grid_1d(grid.n_tiles() as u32);
         pass.dispatch_workgroups(x, y, 1);
-        pass.set_pipeline(&self.merge);
+        pass.set_pipeline(&p.merge);
         let (x, y) = grid_1d(grid.n_coarse() as u32);
         pass.dispatch_workgroups(x, y, 1);
     }
