@@ -78,13 +78,12 @@ impl Model {
     /// The exact model every switch is measured against: Phong reflection,
     /// local viewer, f32 arithmetic (per pixel, full precision, no cutoff are the
     /// frame's business).
-    pub const EXACT: Model =
-        Model {
-            specular: SpecularModel::Phong,
-            viewer: Viewer::Local,
-            arithmetic: Arithmetic::F32,
-            decode: DecodeError::NONE,
-        };
+    pub const EXACT: Model = Model {
+        specular: SpecularModel::Phong,
+        viewer: Viewer::Local,
+        arithmetic: Arithmetic::F32,
+        decode: DecodeError::NONE,
+    };
 
     /// The model of `specular` with a local viewer in f32 (what the engine computed before the switches).
     pub fn of(specular: SpecularModel) -> Model {

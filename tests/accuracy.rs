@@ -66,6 +66,21 @@ fn every_switch_within_its_own_models_bound_on_random_materials() {
     check_rows("lab ortho", &scene, &["blinn-phong", "gouraud-12"]);
 }
 
+/// The stress scene's sub-pixel and grazing triangles: the Gouraud reference
+/// once matched P to the wrong triangle there and broke its bound 200-fold.
+#[test]
+fn gouraud_on_the_stress_scene_within_its_bound() {
+    let scene = builtin::stress(builtin::StressParams { lights: 64, ..Default::default() });
+    let opts = Options { width: 160, height: 90, ..options("stress") };
+    let rows: Vec<_> =
+        run::switches(&opts.gouraud_segments).into_iter().filter(|s| s.name.starts_with("gouraud")).collect();
+    for r in run::run(gpu(), &scene, &rows, &opts).unwrap() {
+        println!("stress {}: own max {:.2e}, error/bound {:.3}", r.switch.name, r.own.max_abs, r.own.max_bound_ratio);
+        assert_eq!(r.own.non_finite, 0);
+        assert!(r.own.max_bound_ratio <= 1.0, "stress {}: {:.3} × its bound", r.switch.name, r.own.max_bound_ratio);
+    }
+}
+
 /// The f16, Gouraud and compact references can fail: an f16 frame exceeds the
 /// f32 model's bound, a Gouraud frame lit with Phong exceeds a Blinn-Phong
 /// Gouraud reference's, a compact frame exceeds the full G-buffer's.

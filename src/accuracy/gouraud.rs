@@ -5,9 +5,14 @@
 //! and the instance index (shaders/gouraud.wgsl). The rasterizer interpolates
 //! P and the colour with the same perspective-correct barycentrics, and P is
 //! linear in them, so solving P = Σ bᵢ·Vᵢ in the triangle's plane recovers
-//! them. Which triangle: the one of the instance's mesh whose plane holds P and
-//! whose barycentrics are all ≥ 0 (the last hit is tried first, so a full
-//! search over the mesh runs once per new triangle). Vertices are transformed
+//! them. Which triangle: the nearest of the instance's mesh that the pixel
+//! centre's ray meets (candidates from each triangle's screen box). Where P
+//! fits it badly — nearly edge-on triangles, whose steep gradients llvmpipe's
+//! plane equations (evaluated from the framebuffer's origin in f32) round
+//! coarsely — the ray's barycentrics stand in, and the bound takes the gap
+//! between the two (stress scene, 64 lights, 48-segment spheres: P lay up to
+//! 4·10⁻³ of a triangle's size off every triangle's plane at 3 pixels of
+//! 160×90, which the old P-only fit matched to the wrong triangle). Vertices are transformed
 //! in f32 with the f32 matrices the GPU got, then lit in f64 on both sides,
 //! and a back face (seen from the eye, swapped for mirrored instances) takes
 //! the flipped normal's colour, as the shader does.
@@ -28,6 +33,17 @@ use crate::settings::Viewer;
 /// (2026-12-14, Vulkan), so this allows 2⁻¹⁴ = 6.1e-5.
 pub const INTERPOLATION_TOL: f64 = 1.0 / 16384.0;
 
+/// How far (pixels) llvmpipe's interpolation of one attribute may be from
+/// another's in the same triangle, as a shift of the pixel: on the stress
+/// scene (64 lights, 24² floor, 160×90, 2026-12-14) the colour's barycentrics
+/// were 0.03 from P's in a 3-pixel floor triangle, i.e. about 0.09 px.
+const ATTRIBUTE_PX: f64 = 1.0 / 8.0;
+
+/// How far (pixels) the rasterizer may move a vertex: llvmpipe snaps them to
+/// 1/256 pixel; twice that for the edge functions' own rounding.
+const SNAP_PX: f64 = 2.0 / 256.0;
+
+#[derive(Clone, Copy)]
 struct Lit {
     front: Shaded,
     back: Shaded,
@@ -54,6 +70,17 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
         glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w_px, (1.0 - c.y / c.w) * 0.5 * h_px)
     };
     let ortho = scene.camera.is_orthographic();
+    // The view-space ray through a pixel's centre: origin, direction.
+    let pixel_ray = |x: u32, y: u32| {
+        let ndc_x = (x as f64 + 0.5) / w_px * 2.0 - 1.0;
+        let ndc_y = 1.0 - (y as f64 + 0.5) / h_px * 2.0;
+        let (sx, sy) = (proj.x_axis.x, proj.y_axis.y);
+        if ortho {
+            (DVec3::new(ndc_x / sx, ndc_y / sy, 0.0), DVec3::NEG_Z)
+        } else {
+            (DVec3::ZERO, DVec3::new(ndc_x / sx, ndc_y / sy, -1.0))
+        }
+    };
     let geometry_normals: Vec<Vec<[f32; 3]>> = scene.meshes.iter().map(crate::geometry::repaired_normals).collect();
     let mats: Vec<(Mat4, Mat3, bool)> = scene
         .instances
@@ -133,36 +160,13 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
             }
             cache.buckets = Some((offsets, pairs.into_iter().map(|(_, t)| t).collect()));
         }
-        let (offsets, entries) = cache.buckets.as_ref().expect("built");
-        let candidates = entries[offsets[i] as usize..offsets[i + 1] as usize].iter().chain(&cache.unbounded);
-        let mut best = (f64::MAX, 0usize, [0.0; 3]);
-        let first = cache.last_triangle.min(tris.saturating_sub(1));
-        for t in std::iter::once(first).chain(candidates.map(|&t| t as usize)) {
-            let [a, b, c] = tri(t).map(&mut vpos);
-            if let Some((score, bary)) = fit(p, a, b, c) {
-                if score < best.0 {
-                    best = (score, t, bary);
-                }
-            }
-        }
-        let (_, t, bary) = best;
-        let idx = tri(t);
-        let [a, b, c] = idx.map(&mut vpos);
-        cache.last_triangle = t;
-        let face = (b - a).cross(c - a);
-        let front = if ortho { face.z > 0.0 } else { face.dot(-a) > 0.0 };
-        let back = front == mirrored;
         let m = &scene.materials[mi];
         let mat = SurfaceMaterial { ka: m.ka(), kd: m.diffuse, ks: m.specular, shininess: m.shininess };
         let normal_matrix = mats[ii].1;
         let normals = &geometry_normals[inst.mesh];
-        let mut color = DVec3::ZERO;
-        let mut bound = 0.0;
-        let mut lo = DVec3::splat(f64::MAX);
-        let mut hi = DVec3::splat(f64::MIN);
-        for (k, &vi) in idx.iter().enumerate() {
-            let vp = [a, b, c][k];
-            let lit = cache.lit[vi as usize].get_or_insert_with(|| {
+        // Vertex vi at view position vp lit on both sides (cached per instance).
+        let lit_vertex = |lit: &mut Vec<Option<Lit>>, vi: u32, vp: DVec3| -> Lit {
+            *lit[vi as usize].get_or_insert_with(|| {
                 let v = view_vector(vp, ortho || model.viewer == Viewer::Infinite);
                 let nn = (normal_matrix * Vec3::from(normals[vi as usize])).as_dvec3();
                 let n = if nn.length_squared() > 1e-20 { nn.normalize() } else { v };
@@ -170,7 +174,89 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
                     front: shade_with(scene.ambient, lights, vp, n, ortho, &mat, model),
                     back: shade_with(scene.ambient, lights, vp, -n, ortho, &mat, model),
                 }
-            });
+            })
+        };
+        let (offsets, entries) = cache.buckets.as_ref().expect("built");
+        let candidates = entries[offsets[i] as usize..offsets[i + 1] as usize].iter().chain(&cache.unbounded);
+        // The triangle: the nearest whose surface the pixel centre's ray meets
+        // (what coverage and the depth test chose), within the rasterizer's
+        // snapping of vertices to 1/256 pixel; failing that, the best fit of P.
+        let (ray_origin, ray_dir) = pixel_ray(i as u32 % gbuffer.width, i as u32 / gbuffer.width);
+        // (depth along the ray, how far outside, triangle); depths within 10⁻⁶ are a tie (one plane).
+        let mut nearest: Option<(f64, f64, usize)> = None;
+        let mut best = (f64::MAX, 0usize, [0.0; 3]);
+        let first = cache.last_triangle.min(tris.saturating_sub(1));
+        for t in std::iter::once(first).chain(candidates.map(|&t| t as usize)) {
+            let [a, b, c] = tri(t).map(&mut vpos);
+            if let Some((depth, bary)) = ray_hit(ray_origin, ray_dir, a, b, c) {
+                let h = min_height(to_px(a).extend(0.0), to_px(b).extend(0.0), to_px(c).extend(0.0));
+                let slack = (SNAP_PX / h.max(1e-300)).min(0.01);
+                let outside = bary.iter().fold(0.0f64, |o, &w| o.max(-w));
+                let better = |(d, o, _): (f64, f64, usize)| {
+                    depth < d * (1.0 - 1e-6) || (depth <= d * (1.0 + 1e-6) && outside < o)
+                };
+                if depth > 0.0 && outside <= slack && nearest.is_none_or(better) {
+                    nearest = Some((depth, outside, t));
+                }
+            }
+            if let Some((score, bary)) = fit(p, a, b, c) {
+                if score < best.0 {
+                    best = (score, t, bary);
+                }
+            }
+        }
+        // P's best fit where the ray agrees (it meets that triangle within the
+        // snapping): at an edge between faces of different normals P tells which
+        // face the rasterizer drew; otherwise the ray's nearest triangle.
+        let mut agrees = |t: usize| {
+            let [a, b, c] = tri(t).map(&mut vpos);
+            let h = min_height(to_px(a).extend(0.0), to_px(b).extend(0.0), to_px(c).extend(0.0));
+            let slack = (SNAP_PX / h.max(1e-300)).min(0.01);
+            ray_hit(ray_origin, ray_dir, a, b, c).is_some_and(|(_, w)| w.iter().all(|&w| w >= -slack))
+        };
+        let pinned = best.0 < f64::MAX && agrees(best.1);
+        let t = if pinned { best.1 } else { nearest.map_or(best.1, |(_, _, t)| t) };
+        // Neither P nor the ray pins a triangle (sub-pixel triangles, whose
+        // coverage and attributes the snapping decides): the colour may be any
+        // the neighbourhood's vertices give, so the bound takes their spread.
+        let unpinned_spread = if pinned || nearest.is_some() {
+            0.0
+        } else {
+            let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+            for &c in entries[offsets[i] as usize..offsets[i + 1] as usize].iter().chain(&cache.unbounded) {
+                let corners = tri(c as usize);
+                let vps = corners.map(&mut vpos);
+                for (k, &vi) in corners.iter().enumerate() {
+                    let s = lit_vertex(&mut cache.lit, vi, vps[k]);
+                    lo = lo.min(s.front.color.min(s.back.color));
+                    hi = hi.max(s.front.color.max(s.back.color));
+                }
+            }
+            (hi - lo).max_element().max(0.0)
+        };
+        let idx = tri(t);
+        let [a, b, c] = idx.map(&mut vpos);
+        // The barycentrics: P's in the triangle's plane (P went through the
+        // rasterizer with the colour, so this cancels the vertex snapping) where
+        // P fits; the pixel centre's otherwise. Their difference is in the bound.
+        let ray_bary = ray_hit(ray_origin, ray_dir, a, b, c).map(|(_, w)| w);
+        let p_bary = fit(p, a, b, c).map(|(_, w)| w);
+        let bary = p_bary.or(ray_bary).unwrap_or([1.0 / 3.0; 3]);
+        let bary_gap = match (p_bary, ray_bary) {
+            (Some(x), Some(y)) => (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max),
+            _ => 1.0,
+        };
+        cache.last_triangle = t;
+        let face = (b - a).cross(c - a);
+        let front = if ortho { face.z > 0.0 } else { face.dot(-a) > 0.0 };
+        let back = front == mirrored;
+        let mut color = DVec3::ZERO;
+        let mut bound = 0.0;
+        let mut lo = DVec3::splat(f64::MAX);
+        let mut hi = DVec3::splat(f64::MIN);
+        for (k, &vi) in idx.iter().enumerate() {
+            let vp = [a, b, c][k];
+            let lit = lit_vertex(&mut cache.lit, vi, vp);
             let s = if back { lit.back } else { lit.front };
             let w = bary[k].max(0.0);
             color += s.color * bary[k];
@@ -187,11 +273,32 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
         let [pa, pb, pc] = [a, b, c].map(|q| to_px(q).extend(0.0));
         let h_screen = min_height(pa, pb, pc);
         bound += INTERPOLATION_TOL * hi.abs().max_element().max(lo.abs().max_element())
+            + spread * bary_gap
+            + unpinned_spread
             + spread * 16.0 * U32 * p.length().max(a.length()) / h_view.max(1e-300)
-            + spread * 16.0 * U32 * (w_px + h_px) / h_screen.max(1e-300);
+            + spread * 16.0 * U32 * (w_px + h_px) / h_screen.max(1e-300)
+            + spread * (ATTRIBUTE_PX / h_screen.max(1e-300)).min(1.0);
         pixels.push(Some(Shaded { color, bound }));
     }
     ReferenceImage { width: gbuffer.width, height: gbuffer.height, pixels }
+}
+
+/// Where the ray o + t·d meets triangle abc's plane: (t, barycentrics of the
+/// hit, which may be negative outside it). None when the ray runs along the plane.
+fn ray_hit(o: DVec3, d: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<(f64, [f64; 3])> {
+    let e0 = b - a;
+    let e1 = c - a;
+    let pv = d.cross(e1);
+    let det = e0.dot(pv);
+    if det.abs() < 1e-300 {
+        return None;
+    }
+    let q = o - a;
+    let u = q.dot(pv) / det;
+    let qv = q.cross(e0);
+    let v = d.dot(qv) / det;
+    let t = e1.dot(qv) / det;
+    Some((t, [1.0 - u - v, u, v]))
 }
 
 /// How well P fits triangle abc: (distance from its plane relative to its

@@ -352,7 +352,10 @@ impl GBufferPass {
                     view: &targets.normal_view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(normal_clear(targets)), store: wgpu::StoreOp::Store },
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(normal_clear(targets)),
+                        store: wgpu::StoreOp::Store,
+                    },
                 }),
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
