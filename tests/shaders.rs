@@ -33,7 +33,7 @@ fn every_variant_validates() {
         }
     }
     println!("{count} shader variants validated");
-    assert!(count >= 4 + 8192 + 2 + 4 + 1 + 2 + 2 + 2 + 128);
+    assert!(count >= 8 + 16384 + 2 + 2 + 2 + 2 + 2 + 4 + 128);
 }
 
 #[test]
