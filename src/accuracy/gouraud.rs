@@ -39,6 +39,12 @@ pub const INTERPOLATION_TOL: f64 = 1.0 / 16384.0;
 /// were 0.03 from P's in a 3-pixel floor triangle, i.e. about 0.09 px.
 const ATTRIBUTE_PX: f64 = 1.0 / 8.0;
 
+/// How well P must fit a triangle (distance from its plane plus how far
+/// outside, relative to its size) to pin it: right fits measured ≤ 2·10⁻⁶,
+/// P off every plane by 4.6·10⁻⁴ and more at sliver triangles (stress scene,
+/// 2026-12-14).
+const FIT_TOL: f64 = 1e-4;
+
 /// How far (pixels) the rasterizer may move a vertex: llvmpipe snaps them to
 /// 1/256 pixel; twice that for the edge functions' own rounding.
 const SNAP_PX: f64 = 2.0 / 256.0;
@@ -214,12 +220,13 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
             let slack = (SNAP_PX / h.max(1e-300)).min(0.01);
             ray_hit(ray_origin, ray_dir, a, b, c).is_some_and(|(_, w)| w.iter().all(|&w| w >= -slack))
         };
-        let pinned = best.0 < f64::MAX && agrees(best.1);
+        let pinned = best.0 < FIT_TOL && agrees(best.1);
         let t = if pinned { best.1 } else { nearest.map_or(best.1, |(_, _, t)| t) };
-        // Neither P nor the ray pins a triangle (sub-pixel triangles, whose
-        // coverage and attributes the snapping decides): the colour may be any
-        // the neighbourhood's vertices give, so the bound takes their spread.
-        let unpinned_spread = if pinned || nearest.is_some() {
+        // P fits no triangle closely or the ray disagrees (sub-pixel and sliver
+        // triangles, whose coverage and attributes the snapping decides): the
+        // colour may be any the neighbourhood's vertices give, so the bound
+        // takes their spread.
+        let unpinned_spread = if pinned {
             0.0
         } else {
             let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
