@@ -26,7 +26,7 @@
 
 use crate::binning::{LightingMode, TileGrid, TileLists};
 use crate::error::{Error, Result};
-use crate::frame::{FrameData, ViewLights};
+use crate::frame::{FrameData, LightOutput, ViewLights};
 use crate::geometry::Geometry;
 use crate::gpu::buffer::GrowBuffer;
 use crate::gpu::readback::{map_read, read_buffer, read_texture};
@@ -34,6 +34,7 @@ use crate::gpu::tiles::{TileBuffers, TileNeeds, TOTALS_PER_BATCH};
 pub use crate::gpu::timer::PassTimes;
 use crate::gpu::timer::{PassKind, Timer};
 use crate::gpu::types::*;
+use crate::gpu::upload::UploadRing;
 use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::{GBufferPass, GBufferTargets};
 use crate::passes::gouraud::{GouraudPass, GouraudResources};
@@ -122,6 +123,17 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     pub settings: RenderSettings,
+    /// Keep the last frame's lights on the CPU in f64 view space, with their
+    /// influence radii and culling records, for [`Self::last_view_lights`],
+    /// [`Self::last_radii`] and [`Self::last_binning_inputs`] (the reference,
+    /// the dump, the binning mirror). On by default. Off, a frame keeps
+    /// nothing per light but what it uploads; on, it writes 256 bytes more a
+    /// light (a 192-byte `ViewLight`, 16 bytes of radii, the 48-byte record),
+    /// 256 MB a frame at a million lights (its cost: BENCHMARKS.md).
+    pub keep_lights: bool,
+    /// Threads the light pass may split a frame's lights over (a thread per
+    /// 16,384 lights at most): the machine's cores (at most 8) by default.
+    pub light_threads: usize,
     gbuffer_pass: GBufferPass,
     gouraud_pass: GouraudPass,
     bounds_pass: TileBoundsPass,
@@ -134,6 +146,9 @@ pub struct Renderer {
     instances: GrowBuffer,
     dir_lights: GrowBuffer,
     local_lights: GrowBuffer,
+    /// Staging for the point and spot lights' shading and culling records (see `gpu::upload`).
+    light_staging: UploadRing,
+    cull_staging: UploadRing,
     tiles: TileBuffers,
     plan: TilePlan,
     geometry: Option<Geometry>,
@@ -160,11 +175,24 @@ pub struct Renderer {
     frame_start: Instant,
     frame_start_cpu: Option<Duration>,
     waited: Duration,
+    /// This frame's waits for the light pass's helper threads, and their CPU time.
+    helper_wait: Duration,
+    helper_cpu: Duration,
+    lights_time: Duration,
     last_timing: FrameTiming,
 }
 
 /// Where the time of the last [`Renderer::render`] went, up to the submit of
 /// its last command buffer.
+///
+/// The light pass splits a frame's lights over the machine's cores: `cpu`
+/// counts the calling thread's own CPU time plus the time it waited for its
+/// helper threads after finishing its share (their work is on the frame's
+/// path: the CPU time from start to submit with the helpers' share counted
+/// as its wall time); `helpers` is the helpers' own CPU time, so
+/// `cpu − (wait for helpers) + helpers` is all the CPU work of the frame.
+/// `lights` is the wall time of the light pass (validation of the lights and
+/// their records written into staging memory), part of `cpu`.
 ///
 /// `cpu` is the CPU time the calling thread consumed from the call's start
 /// (validation included) to that submit: the thread's own clock on Unix
@@ -180,10 +208,12 @@ pub struct FrameTiming {
     pub cpu: Duration,
     pub wait: Duration,
     pub to_submit: Duration,
+    pub helpers: Duration,
+    pub lights: Duration,
 }
 
 /// The calling thread's CPU clock, where the platform has one.
-fn thread_cpu_time() -> Option<Duration> {
+pub(crate) fn thread_cpu_time() -> Option<Duration> {
     #[cfg(unix)]
     {
         let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
@@ -196,6 +226,24 @@ fn thread_cpu_time() -> Option<Duration> {
         None
     }
 }
+
+/// Copies this frame's staged light records of `record` bytes each from
+/// `staging` into `dst`, closing the gaps between the light pass's runs.
+fn record_light_copies(
+    encoder: &mut wgpu::CommandEncoder,
+    data: &FrameData,
+    staging: Option<&wgpu::Buffer>,
+    dst: &wgpu::Buffer,
+    record: u64,
+) {
+    let Some(src) = staging else { return };
+    for (first, dest, count) in data.light_copies() {
+        encoder.copy_buffer_to_buffer(src, first as u64 * record, dst, dest as u64 * record, count as u64 * record);
+    }
+}
+
+const LIGHT_RECORD: u64 = size_of::<GpuLight>() as u64;
+const CULL_RECORD: u64 = size_of::<GpuCullLight>() as u64;
 
 /// First capacities: a frame that needs more overflows once and is redone.
 const INITIAL_COARSE_ENTRIES: u32 = 4096;
@@ -230,12 +278,16 @@ impl Renderer {
             instances: GrowBuffer::new(device, "instances", storage, 256),
             dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
             local_lights: GrowBuffer::new(device, "point and spot lights", storage, 256),
+            light_staging: UploadRing::new("point and spot lights' shading records"),
+            cull_staging: UploadRing::new("point and spot lights' culling records"),
             tiles: TileBuffers::new(device),
             plan: TilePlan { batches: 1, coarse_capacity: INITIAL_COARSE_ENTRIES, fine_capacity: INITIAL_FINE_ENTRIES },
             timer: Timer::new(device, queue),
             device: device.clone(),
             queue: queue.clone(),
             settings,
+            keep_lights: true,
+            light_threads: crate::frame::light_threads(),
             gbuffer_pass,
             gouraud_pass,
             bounds_pass,
@@ -257,6 +309,9 @@ impl Renderer {
             frame_start: Instant::now(),
             frame_start_cpu: None,
             waited: Duration::ZERO,
+            helper_wait: Duration::ZERO,
+            helper_cpu: Duration::ZERO,
+            lights_time: Duration::ZERO,
             last_timing: FrameTiming::default(),
             // The G-buffer, tile bounds (2) and scan (5) pipelines are made up front.
             stats: RendererStats { pipelines_created: 8, ..Default::default() },
@@ -429,6 +484,9 @@ impl Renderer {
         self.frame_start = Instant::now();
         self.frame_start_cpu = thread_cpu_time();
         self.waited = Duration::ZERO;
+        self.helper_wait = Duration::ZERO;
+        self.helper_cpu = Duration::ZERO;
+        self.lights_time = Duration::ZERO;
         // A failed frame leaves nothing to read back as if it were the last one.
         self.last_info = None;
         self.settings.validate()?;
@@ -438,7 +496,12 @@ impl Renderer {
             ));
         }
         // Mesh contents were validated by load_scene; the sizes are checked below.
-        scene.validate_frame()?;
+        // Scene::validate_frame's checks in its order, the lights' in the light pass.
+        scene.validate_globals()?;
+        let lights_start = Instant::now();
+        self.build_lights(scene)?;
+        self.lights_time = lights_start.elapsed();
+        scene.validate_instances()?;
         self.check_target(target)?;
         match &self.geometry {
             None => return Err(Error::GeometryNotLoaded("call Renderer::load_scene first".into())),
@@ -466,6 +529,56 @@ impl Renderer {
         self.stats.frames += 1;
         self.last_info = Some(info);
         Ok(info)
+    }
+
+    /// The light pass (`FrameData::rebuild_lights`) into this frame's staging
+    /// memory, and the rest of [`Scene::validate_frame`] but the instances'
+    /// own checks: the error a scene gets is the one `validate_frame` gives.
+    fn build_lights(&mut self, scene: &Scene) -> Result<()> {
+        let culls = FrameData::culls(&self.settings);
+        let (light_bytes, cull_bytes) = LightOutput::sizes(scene.lights.len(), culls);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let mut scan = {
+            let mut acquire = |ring: &mut UploadRing, bytes: u64| -> Result<Option<wgpu::BufferViewMut>> {
+                if bytes == 0 {
+                    return Ok(None);
+                }
+                let (buffer, waited) = ring.acquire(&self.device, bytes)?;
+                self.waited += waited;
+                let view = buffer
+                    .slice(..bytes)
+                    .get_mapped_range_mut()
+                    .map_err(|e| Error::Gpu { context: "Renderer::render (staging)", message: e.to_string() })?;
+                Ok(Some(view))
+            };
+            let staged = acquire(&mut self.light_staging, light_bytes)
+                .and_then(|l| Ok((l, acquire(&mut self.cull_staging, cull_bytes)?)));
+            let (mut light_view, mut cull_view) = match staged {
+                Ok(views) => views,
+                Err(e) => {
+                    // A bad scene is reported as such before any limit of the device.
+                    scene.validate_frame()?;
+                    return Err(e);
+                }
+            };
+            let mut none: [u8; 0] = [];
+            let shading = match light_view.as_mut() {
+                Some(v) => v.slice(..),
+                None => wgpu::WriteOnly::from_mut(&mut none[..]),
+            };
+            let out = LightOutput { shading, cull: cull_view.as_mut().map(|v| v.slice(..)) };
+            self.data.rebuild_lights(scene, &self.settings, self.keep_lights, self.light_threads, out)
+        };
+        self.light_staging.unmap();
+        self.cull_staging.unmap();
+        let oom = pollster::block_on(oom.pop());
+        if let Some(e) = pollster::block_on(validation.pop()).or(oom) {
+            return Err(Error::Gpu { context: "Renderer::render (staging)", message: e.to_string() });
+        }
+        self.helper_wait += scan.helper_wait;
+        self.helper_cpu += scan.helper_cpu;
+        Ok(FrameData::finish_validation(scene, &mut scan)?)
     }
 
     /// Lights per window (a multiple of [`Self::light_step`]) when the
@@ -497,13 +610,17 @@ impl Renderer {
     }
 
     /// Marks the frame's last submit (see [`FrameTiming`]).
+    /// The staging buffers go back to be mapped for a later frame.
     fn mark_submitted(&mut self) {
+        self.light_staging.recall();
+        self.cull_staging.recall();
         let to_submit = self.frame_start.elapsed();
         let cpu = match (self.frame_start_cpu, thread_cpu_time()) {
-            (Some(a), Some(b)) => b.saturating_sub(a),
+            (Some(a), Some(b)) => b.saturating_sub(a) + self.helper_wait,
             _ => to_submit.saturating_sub(self.waited),
         };
-        self.last_timing = FrameTiming { cpu, wait: self.waited, to_submit };
+        self.last_timing =
+            FrameTiming { cpu, wait: self.waited, to_submit, helpers: self.helper_cpu, lights: self.lights_time };
     }
 
     /// The largest list (in entries, after its header) a storage binding can hold.
@@ -521,8 +638,8 @@ impl Renderer {
         self.data.rebuild(scene, &self.settings, w, h);
         let data = &self.data;
         let max_binding = self.device.limits().max_storage_buffer_binding_size;
-        let light_bytes = std::mem::size_of_val(data.local_lights.as_slice());
-        if !data.key().tiled && light_bytes as u64 > max_binding {
+        let light_bytes = data.n_local as u64 * size_of::<GpuLight>() as u64;
+        if !data.key().tiled && light_bytes > max_binding {
             return Err(Error::Unsupported(format!(
                 "brute-force lighting binds every light at once: the point and spot lights need {light_bytes} bytes, \
                  but the device binds at most {max_binding} bytes per storage buffer (tiled lighting binds them in \
@@ -570,13 +687,14 @@ impl Renderer {
         grown |= self.surfaces.write(&self.device, &self.queue, bytemuck::cast_slice(&data.surfaces));
         grown |= self.instances.write(&self.device, &self.queue, bytemuck::cast_slice(&data.instances));
         grown |= self.dir_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&data.dir_lights));
-        let n_local = self.data.local_lights.len() as u32;
+        let n_local = self.data.n_local;
         let window = if tiled { self.light_window_for(n_local) } else { None };
         if let Some(w) = window {
             // Room for the last batch's whole window past its offset.
             grown |= self.local_lights.reserve(&self.device, (n_local + w) as u64 * size_of::<GpuLight>() as u64);
         }
-        grown |= self.local_lights.write(&self.device, &self.queue, bytemuck::cast_slice(&self.data.local_lights));
+        // The records themselves are copied from staging in the frame's first command buffer.
+        grown |= self.local_lights.reserve(&self.device, light_bytes);
         self.stale |= grown || window != self.light_window;
         self.light_window = window;
         if gbuffer_key.emissive {
@@ -671,7 +789,6 @@ impl Renderer {
             if self.stale {
                 self.make_bind_groups();
             }
-            self.queue.write_buffer(&self.tiles.cull.buffer, 0, bytemuck::cast_slice(&self.data.cull_lights));
             self.submit_tiled(&grid, batches, per_batch, first_key, later_key, bin_key);
             // Read back what each batch's lists needed (saturated at u32::MAX: "more than that").
             let blocked = Instant::now();
@@ -737,6 +854,8 @@ impl Renderer {
         let geometry = self.geometry.as_ref().expect("loaded");
         let mut encoder =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight frame") });
+        let lights = &self.local_lights.buffer;
+        record_light_copies(&mut encoder, &self.data, self.light_staging.current(), lights, LIGHT_RECORD);
         let mut timer = self.timer.as_mut();
         if let Some(t) = timer.as_deref_mut() {
             t.begin_frame();
@@ -791,7 +910,7 @@ impl Renderer {
     ) {
         let t = self.targets.as_ref().expect("sized");
         let geometry = self.geometry.as_ref().expect("loaded");
-        let n_local = self.data.local_lights.len() as u32;
+        let n_local = self.data.n_local;
         let proj = self.data.frame.proj;
         let near = self.data.near;
         let mut timer = self.timer.as_mut();
@@ -824,6 +943,10 @@ impl Renderer {
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight frame batch") });
             if b == 0 {
+                // Every attempt: the culling buffer may have been remade for it.
+                let (data, lights, culls) = (&self.data, &self.local_lights.buffer, &self.tiles.cull.buffer);
+                record_light_copies(&mut encoder, data, self.light_staging.current(), lights, LIGHT_RECORD);
+                record_light_copies(&mut encoder, data, self.cull_staging.current(), culls, CULL_RECORD);
                 self.gbuffer_pass.record(
                     &mut encoder,
                     self.gbuffer_key,
@@ -872,7 +995,8 @@ impl Renderer {
         }
     }
 
-    /// The view-space lights of the last frame, in f64 (what the CPU reference shades with).
+    /// The view-space lights of the last frame, in f64 (what the CPU reference
+    /// shades with); empty unless [`Self::keep_lights`] was on for it.
     pub fn last_view_lights(&self) -> &ViewLights {
         &self.data.view_lights
     }
@@ -882,15 +1006,20 @@ impl Renderer {
         self.last_info
     }
 
-    /// The influence radii (f64) binning used for each point/spot light of the last tiled frame.
+    /// The influence radii (f64) binning used for each point/spot light of the
+    /// last tiled frame; empty unless [`Self::keep_lights`] was on for it.
     pub fn last_radii(&self) -> &[crate::binning::LightRadii] {
         &self.data.radii
     }
 
     /// The culling records and binning constants of the last tiled frame's
-    /// single batch (what the CPU mirror needs to repeat the binning).
+    /// single batch (what the CPU mirror needs to repeat the binning); None
+    /// unless [`Self::keep_lights`] was on for it.
     pub fn last_binning_inputs(&self) -> Option<(TileGrid, GpuBinParams, &[GpuCullLight])> {
         let info = self.last_info.filter(|i| i.batches == 1)?;
+        if self.data.cull_lights.len() != self.data.n_local as usize {
+            return None;
+        }
         let grid = info.grid?;
         let proj = self.data.frame.proj;
         let params = GpuBinParams {

@@ -456,51 +456,105 @@ fn invalid(object: &dyn std::fmt::Display, field: &'static str, reason: String) 
     SceneError { object: object.to_string(), field, reason }
 }
 
+// Each check is one inlined test on the success path (a frame checks a
+// million lights) and a cold function that finds which rule failed and says so.
+
+#[inline]
 fn check_rgb(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> Result<(), SceneError> {
-    if !finite3(v) {
-        return Err(invalid(object, field, format!("must be finite, got {v:?}")));
+    if finite3(v) && nonneg3(v) && v.max_element() <= F32_MAX {
+        Ok(())
+    } else {
+        Err(rgb_error(object, field, v))
     }
-    if !nonneg3(v) {
-        return Err(invalid(object, field, format!("must be ≥ 0 per channel, got {v:?}")));
-    }
-    if v.max_element() > F32_MAX {
-        return Err(invalid(object, field, format!("{v:?} does not fit in f32")));
-    }
-    Ok(())
 }
 
+#[cold]
+fn rgb_error(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> SceneError {
+    if !finite3(v) {
+        invalid(object, field, format!("must be finite, got {v:?}"))
+    } else if !nonneg3(v) {
+        invalid(object, field, format!("must be ≥ 0 per channel, got {v:?}"))
+    } else {
+        invalid(object, field, format!("{v:?} does not fit in f32"))
+    }
+}
+
+#[inline]
 fn check_scalar(object: &dyn std::fmt::Display, field: &'static str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && (0.0..=F32_MAX).contains(&v) {
+        Ok(())
+    } else {
+        Err(scalar_error(object, field, v))
+    }
+}
+
+#[cold]
+fn scalar_error(object: &dyn std::fmt::Display, field: &'static str, v: f64) -> SceneError {
     if !v.is_finite() {
-        return Err(invalid(object, field, format!("must be finite, got {v}")));
+        invalid(object, field, format!("must be finite, got {v}"))
+    } else if v < 0.0 {
+        invalid(object, field, format!("must be ≥ 0, got {v}"))
+    } else {
+        invalid(object, field, format!("{v} does not fit in f32"))
     }
-    if v < 0.0 {
-        return Err(invalid(object, field, format!("must be ≥ 0, got {v}")));
-    }
-    if v > F32_MAX {
-        return Err(invalid(object, field, format!("{v} does not fit in f32")));
-    }
-    Ok(())
 }
 
+#[inline]
 fn check_direction(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> Result<(), SceneError> {
-    if !finite3(v) {
-        return Err(invalid(object, field, format!("must be finite, got {v:?}")));
+    // A normal length² is also non-zero.
+    if finite3(v) && v.length_squared().is_normal() {
+        Ok(())
+    } else {
+        Err(direction_error(object, field, v))
     }
-    if v.length_squared() == 0.0 || !v.length_squared().is_normal() {
-        return Err(invalid(object, field, format!("must be a non-zero vector, got {v:?}")));
-    }
-    Ok(())
 }
 
-fn check_position(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+#[cold]
+fn direction_error(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> SceneError {
     if !finite3(v) {
-        return Err(invalid(object, field, format!("must be finite, got {v:?}")));
+        invalid(object, field, format!("must be finite, got {v:?}"))
+    } else {
+        invalid(object, field, format!("must be a non-zero vector, got {v:?}"))
     }
-    Ok(())
+}
+
+#[inline]
+fn check_position(object: &dyn std::fmt::Display, field: &'static str, v: DVec3) -> Result<(), SceneError> {
+    if finite3(v) {
+        Ok(())
+    } else {
+        Err(invalid(object, field, format!("must be finite, got {v:?}")))
+    }
+}
+
+/// A view-space light position within [`MAX_LIGHT_DISTANCE`] of the camera, or its distance.
+pub(crate) fn light_distance_ok(view_position: DVec3) -> Result<(), f64> {
+    let d = view_position.length();
+    if d <= MAX_LIGHT_DISTANCE {
+        Ok(())
+    } else {
+        Err(d)
+    }
+}
+
+pub(crate) fn light_too_far(index: usize, l: &Light, d: f64) -> SceneError {
+    invalid(
+        &label("light", index, &l.name),
+        "position",
+        format!(
+            "{d:e} from the camera: at most {MAX_LIGHT_DISTANCE:e} (the shaders square view-space distances in f32)"
+        ),
+    )
 }
 
 impl Light {
+    /// What this light can add to one pixel at most, given the largest material coefficients.
+    pub(crate) fn pixel_term(&self, ka: f64, kd: f64, ks: f64) -> f64 {
+        self.ambient.max_element() * ka + self.diffuse.max_element() * kd + self.specular.max_element() * ks
+    }
+
     /// Checks every field of this light; `index` only names it in the error.
+    #[inline]
     pub fn validate(&self, index: usize) -> Result<(), SceneError> {
         let object = label("light", index, &self.name);
         check_rgb(&object, "ambient", self.ambient)?;
@@ -777,16 +831,32 @@ impl Scene {
     /// Everything but the mesh contents (checked once, when meshes are
     /// loaded): what can change from frame to frame.
     pub fn validate_frame(&self) -> Result<(), SceneError> {
+        self.validate_globals()?;
+        for (i, l) in self.lights.iter().enumerate() {
+            l.validate(i)?;
+        }
+        self.validate_light_distances()?;
+        self.validate_instance_ranges()?;
+        self.validate_pixel_sum()?;
+        self.validate_instances()
+    }
+
+    /// The first checks of [`Self::validate_frame`]: ambient, background,
+    /// camera, materials. The renderer runs the pieces of `validate_frame` in
+    /// its order, with the per-light checks fused into the pass that builds
+    /// the light records (`frame::LightPass`), so a frame reads its lights once.
+    pub(crate) fn validate_globals(&self) -> Result<(), SceneError> {
         check_rgb(&"scene", "ambient", self.ambient)?;
         check_rgb(&"scene", "background", self.background)?;
         self.camera.validate()?;
         for (i, m) in self.materials.iter().enumerate() {
             m.validate(i, self.images.len())?;
         }
-        for (i, l) in self.lights.iter().enumerate() {
-            l.validate(i)?;
-        }
-        self.validate_f32_range()?;
+        Ok(())
+    }
+
+    /// The instances' own checks, last in [`Self::validate_frame`].
+    pub(crate) fn validate_instances(&self) -> Result<(), SceneError> {
         for (i, inst) in self.instances.iter().enumerate() {
             let object = label("instance", i, "");
             if inst.mesh >= self.meshes.len() {
@@ -829,28 +899,26 @@ impl Scene {
         Ok(())
     }
 
-    /// Values each field's own check lets through but f32 cannot hold once
-    /// combined: a light too far from the camera (distances are squared in
-    /// f32), an instance whose model-view or normal matrix overflows f32, and
-    /// intensities whose largest possible sum at one pixel overflows f32
-    /// (rejected, not clamped: a clamped sum would be a wrong picture).
-    fn validate_f32_range(&self) -> Result<(), SceneError> {
+    // Values each field's own check lets through but f32 cannot hold once
+    // combined: a light too far from the camera (distances are squared in
+    // f32), an instance whose model-view or normal matrix overflows f32, and
+    // intensities whose largest possible sum at one pixel overflows f32
+    // (rejected, not clamped: a clamped sum would be a wrong picture).
+
+    /// Every point and spot light (on or off) within [`MAX_LIGHT_DISTANCE`] of the camera.
+    pub(crate) fn validate_light_distances(&self) -> Result<(), SceneError> {
         let view = self.camera.view_matrix();
         for (i, l) in self.lights.iter().enumerate() {
             if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &l.kind {
-                let d = view.transform_point3(*position).length();
-                if !(d <= MAX_LIGHT_DISTANCE) {
-                    return Err(invalid(
-                        &label("light", i, &l.name),
-                        "position",
-                        format!(
-                            "{d:e} from the camera: at most {MAX_LIGHT_DISTANCE:e} (the shaders square view-space \
-                             distances in f32)"
-                        ),
-                    ));
-                }
+                light_distance_ok(view.transform_point3(*position)).map_err(|d| light_too_far(i, l, d))?;
             }
         }
+        Ok(())
+    }
+
+    /// Each instance's model-view and normal matrix fit in f32.
+    pub(crate) fn validate_instance_ranges(&self) -> Result<(), SceneError> {
+        let view = self.camera.view_matrix();
         let fits = |m: glam::DMat4| m.to_cols_array().iter().all(|v| v.abs() <= F32_MAX);
         for (i, inst) in self.instances.iter().enumerate() {
             let mv = view * inst.transform;
@@ -863,12 +931,22 @@ impl Scene {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The largest material coefficients (K_a, K_d, K_s) that the pixel-sum check multiplies intensities by.
+    pub(crate) fn max_coefficients(&self) -> [f64; 3] {
         let k = |f: fn(&Material) -> DVec3| self.materials.iter().map(|m| f(m).max_element()).fold(0.0, f64::max);
-        let (ka, kd, ks) = (k(|m| m.ka()), k(|m| m.diffuse), k(|m| m.specular));
+        [k(|m| m.ka()), k(|m| m.diffuse), k(|m| m.specular)]
+    }
+
+    /// The lights' largest possible sum at one pixel fits f32 (a quarter of its range).
+    pub(crate) fn validate_pixel_sum(&self) -> Result<(), SceneError> {
+        let [ka, kd, ks] = self.max_coefficients();
         let mut sum = self.ambient.max_element() * ka;
         let mut largest = (0.0, None);
         for (i, l) in self.lights.iter().enumerate().filter(|(_, l)| l.on) {
-            let term = l.ambient.max_element() * ka + l.diffuse.max_element() * kd + l.specular.max_element() * ks;
+            let term = l.pixel_term(ka, kd, ks);
             sum += term;
             if term > largest.0 {
                 largest = (term, Some(i));

@@ -207,6 +207,57 @@ fn switched_off_light_equals_removed_light() {
     assert_eq!(out[0], out[1]);
 }
 
+/// Enough lights for the light pass to split them over threads, with
+/// directional and switched-off lights in every chunk: the records copied
+/// from staging must land where a compact scene (the off lights removed, the
+/// directional ones last) puts them, with or without the f64 lights kept,
+/// and the first bad light must be named as `Scene::validate_frame` names it.
+#[test]
+fn chunked_light_pass_equals_a_compact_scene() {
+    let ctx = gpu();
+    let mut gaps = builtin::stress(builtin::StressParams { lights: 40_000, radius: 0.6, ..Default::default() });
+    for (i, l) in gaps.lights.iter_mut().enumerate() {
+        l.on = i % 5 != 2;
+    }
+    for at in [7, 19_999, 20_001, 39_000] {
+        let sun = tilelight::Light::directional(
+            "sun",
+            DVec3::new(0.2, -1.0, 0.1),
+            DVec3::splat(0.01),
+            DVec3::splat(0.05),
+            DVec3::ZERO,
+        );
+        gaps.lights.insert(at, sun);
+    }
+    let mut compact = gaps.clone();
+    compact.lights.retain(|l| l.on);
+    let (local, directional): (Vec<_>, Vec<_>) =
+        compact.lights.drain(..).partition(|l| !matches!(l.kind, tilelight::LightKind::Directional { .. }));
+    compact.lights = local.into_iter().chain(directional).collect();
+    let t = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let mut frames = Vec::new();
+    for (scene, threads, keep) in [(&compact, 1, true), (&gaps, 1, true), (&gaps, 2, false), (&gaps, 3, true)] {
+        let mut r = renderer();
+        r.light_threads = threads;
+        r.keep_lights = keep;
+        r.load_scene(scene).unwrap();
+        let info = r.render(scene, &t.target()).unwrap();
+        assert_eq!(info.local_lights, 32_000);
+        assert_eq!(info.directional_lights, 4);
+        assert_eq!(r.last_view_lights().local.len(), if keep { 32_000 } else { 0 });
+        frames.push(r.read_hdr().unwrap().pixels);
+        // A bad light after good frames: the same error as validation alone, and nothing rendered.
+        let mut bad = scene.clone();
+        bad.lights[30_123].diffuse.y = f64::NAN;
+        let e = r.render(&bad, &t.target()).unwrap_err();
+        assert_eq!(e.to_string(), Error::from(bad.validate_frame().unwrap_err()).to_string());
+        assert!(r.last_frame().is_none());
+    }
+    for (k, f) in frames.iter().enumerate().skip(1) {
+        assert!(f == &frames[0], "frame {k} differs from the compact scene's");
+    }
+}
+
 /// A 32×18 texture with exactly the given usage (Offscreen always adds RENDER_ATTACHMENT).
 fn texture(format: wgpu::TextureFormat, usage: wgpu::TextureUsages) -> wgpu::Texture {
     gpu().device.create_texture(&wgpu::TextureDescriptor {

@@ -21,7 +21,7 @@
 mod exact;
 mod grid;
 mod mirror;
-mod radius;
+pub(crate) mod radius;
 
 pub use exact::{check_dump, exact_tile_sets, DumpCheck, ExactLight, ExactSets};
 pub use grid::{TileGrid, MASK_WORDS_BUDGET};

@@ -22,6 +22,7 @@ pub struct LightRadii {
 }
 
 /// The distance at which intensity × f(d) falls to `cutoff`, or −1 if it never exceeds it.
+#[inline]
 fn reach(intensity: f64, c0: f64, c1: f64, c2: f64, cutoff: f64) -> f64 {
     if cutoff <= 0.0 {
         return if intensity > 0.0 { f64::INFINITY } else { -1.0 };
@@ -44,26 +45,37 @@ fn reach(intensity: f64, c0: f64, c1: f64, c2: f64, cutoff: f64) -> f64 {
     }
 }
 
+#[inline]
 fn max3(v: DVec3) -> f64 {
     v.x.max(v.y).max(v.z)
 }
 
 /// The influence radii of a point or spot light at cutoff ε (0 = no cutoff).
+#[inline]
 pub fn influence_radius(light: &ViewLight, cutoff: f64) -> LightRadii {
+    LightRadii { radius: largest_reach(light, cutoff), ambient: ambient_reach(light, cutoff) }
+}
+
+/// [`LightRadii::radius`] alone (a point light's culling record needs no more).
+#[inline]
+pub(crate) fn largest_reach(light: &ViewLight, cutoff: f64) -> f64 {
     let a = &light.attenuation;
     let peak = max3(light.ambient).max(max3(light.diffuse)).max(max3(light.specular));
-    let mut radius = reach(peak, a.c0, a.c1, a.c2, cutoff);
-    let mut ambient = reach(max3(light.ambient), a.c0, a.c1, a.c2, cutoff);
-    if let Some(r) = light.range {
-        radius = radius.min(r);
-        ambient = ambient.min(r);
-    }
-    LightRadii { radius, ambient }
+    let radius = reach(peak, a.c0, a.c1, a.c2, cutoff);
+    light.range.map_or(radius, |r| radius.min(r))
+}
+
+#[inline]
+fn ambient_reach(light: &ViewLight, cutoff: f64) -> f64 {
+    let a = &light.attenuation;
+    let ambient = reach(max3(light.ambient), a.c0, a.c1, a.c2, cutoff);
+    light.range.map_or(ambient, |r| ambient.min(r))
 }
 
 /// The GPU radius for an f64 radius around centre `c`: inflated so that the
 /// f32 distance tests never drop a pixel the f64 test keeps (the centre is
 /// rounded to f32, and the box test rounds a few times more).
+#[inline]
 fn gpu_radius(r: f64, c: DVec3) -> f32 {
     if r < 0.0 {
         return -1.0;
@@ -82,7 +94,8 @@ fn gpu_radius(r: f64, c: DVec3) -> f32 {
     }
 }
 
-/// The culling record the binning passes read.
+/// The culling record the binning passes read (of a point light, `radii.ambient` is not read).
+#[inline]
 pub fn cull_light(light: &ViewLight, radii: LightRadii) -> GpuCullLight {
     let spot = light.kind == ViewLightKind::Spot;
     let axis = -light.to_light;

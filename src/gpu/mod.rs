@@ -7,3 +7,4 @@ pub mod target;
 pub mod tiles;
 pub mod timer;
 pub mod types;
+pub mod upload;

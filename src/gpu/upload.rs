@@ -1,0 +1,143 @@
+//! Staging memory for the light records that lives across frames.
+//!
+//! `queue.write_buffer` (and `write_buffer_with`) stage every call in a new
+//! allocation that is freed once the GPU has copied it: at a million lights
+//! that is 144 MB of fresh pages a frame, and on lavapipe (where staging is
+//! ordinary host memory) the kernel faults and zeroes each page on first
+//! touch. A plain C probe on this machine (2026-12-14) wrote 144 MB in 70–87 ms
+//! into a fresh mapping against 18–21 ms into pages already touched. So the
+//! frame writes its records into one of (at most) two mapped `MAP_WRITE`
+//! buffers that it keeps, copies them into the storage buffers in its first
+//! command buffer, and maps the buffer again after its last submit; the
+//! mapping completes once the GPU has done the copy, normally long before
+//! the next frame.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crate::error::{Error, Result};
+
+const IDLE: u8 = 0;
+const PENDING: u8 = 1;
+const READY: u8 = 2;
+
+/// Buffers a ring holds at most: one being copied by the GPU, one being written.
+const MAX_SLOTS: usize = 2;
+
+struct Slot {
+    buffer: wgpu::Buffer,
+    state: Arc<AtomicU8>,
+}
+
+impl Slot {
+    fn state(&self) -> u8 {
+        self.state.load(Ordering::Acquire)
+    }
+
+    /// Asks for the buffer mapped again (it is unmapped and may still be read by the GPU).
+    fn request_map(&self) {
+        self.state.store(PENDING, Ordering::Release);
+        let state = self.state.clone();
+        self.buffer.map_async(wgpu::MapMode::Write, .., move |r| {
+            state.store(if r.is_ok() { READY } else { IDLE }, Ordering::Release);
+        });
+    }
+}
+
+/// A ring of persistently reused staging buffers (see the module docs).
+pub struct UploadRing {
+    label: &'static str,
+    slots: Vec<Slot>,
+    /// The slot this frame wrote (unmapped, the source of its copies).
+    current: Option<usize>,
+}
+
+impl UploadRing {
+    pub fn new(label: &'static str) -> Self {
+        UploadRing { label, slots: Vec::new(), current: None }
+    }
+
+    /// A mapped buffer of at least `size` bytes for this frame, and how long
+    /// the call blocked waiting for the GPU to release one (zero unless the
+    /// host submits faster than the GPU copies).
+    pub fn acquire(&mut self, device: &wgpu::Device, size: u64) -> Result<(&wgpu::Buffer, Duration)> {
+        let size = size.max(4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+        let max = device.limits().max_buffer_size;
+        if size > max {
+            return Err(Error::Unsupported(format!(
+                "the {} need {size} bytes of staging memory, but the device's max_buffer_size is {max}",
+                self.label
+            )));
+        }
+        // A frame that failed after writing never handed its buffer back.
+        self.current = None;
+        for s in self.slots.iter().filter(|s| s.state() == IDLE) {
+            s.request_map();
+        }
+        let fits = |s: &Slot| s.buffer.size() >= size;
+        let ready = |slots: &[Slot]| slots.iter().position(|s| fits(s) && s.state() == READY);
+        let mut waited = Duration::ZERO;
+        let mut found = ready(&self.slots);
+        if found.is_none() && self.slots.iter().any(|s| fits(s) && s.state() == PENDING) {
+            let _ = device.poll(wgpu::PollType::Poll);
+            found = ready(&self.slots);
+            if found.is_none() && self.slots.len() >= MAX_SLOTS {
+                let t = Instant::now();
+                device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+                waited = t.elapsed();
+                found = ready(&self.slots);
+            }
+        }
+        let index = match found {
+            Some(i) => i,
+            None => {
+                // Room to grow by a quarter, so a slowly growing light count does not remake it every frame.
+                let grown = (size + size / 4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT).min(max);
+                let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(self.label),
+                    size: grown,
+                    usage: wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: true,
+                });
+                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(READY)) };
+                if self.slots.len() < MAX_SLOTS {
+                    self.slots.push(slot);
+                    self.slots.len() - 1
+                } else {
+                    // Replace the smallest (a buffer the GPU still reads stays alive until it is done).
+                    let i = (0..self.slots.len()).min_by_key(|&i| self.slots[i].buffer.size()).expect("slots");
+                    self.slots[i] = slot;
+                    i
+                }
+            }
+        };
+        self.current = Some(index);
+        Ok((&self.slots[index].buffer, waited))
+    }
+
+    /// Ends the frame's writing: unmaps its buffer, which its copies then read.
+    pub fn unmap(&mut self) {
+        if let Some(i) = self.current {
+            self.slots[i].buffer.unmap();
+            self.slots[i].state.store(IDLE, Ordering::Release);
+        }
+    }
+
+    /// The buffer this frame wrote and unmapped (the source of its copies).
+    pub fn current(&self) -> Option<&wgpu::Buffer> {
+        self.current.map(|i| &self.slots[i].buffer)
+    }
+
+    /// After the frame's last submit: maps this frame's buffer again for a later frame.
+    pub fn recall(&mut self) {
+        if let Some(i) = self.current.take() {
+            self.slots[i].request_map();
+        }
+    }
+
+    /// Staging memory held (bytes).
+    pub fn bytes(&self) -> u64 {
+        self.slots.iter().map(|s| s.buffer.size()).sum()
+    }
+}
