@@ -183,6 +183,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
     let started = Instant::now();
     let adapter = ctx.adapter_name();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default())?;
+    // A host's frame keeps nothing per light; the list statistics redo the f64 lights from the scene.
+    renderer.keep_lights = false;
     if !renderer.has_timestamps() {
         bail!("the adapter {adapter} has no TIMESTAMP_QUERY: GPU pass times cannot be measured");
     }
@@ -244,6 +246,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
         renderer.settings.tile_size = case.tile;
         let (mut passes, mut cpu, mut wall, mut wait, mut submit) =
             (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut lights, mut helpers) = (Vec::new(), Vec::new());
         let mut info = None;
         for k in 0..warmup + frames {
             let t0 = Instant::now();
@@ -259,6 +262,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             }
             let timing = renderer.last_timing();
             cpu.push(timing.cpu.as_secs_f64() * 1e3);
+            lights.push(timing.lights.as_secs_f64() * 1e3);
+            helpers.push(timing.helpers.as_secs_f64() * 1e3);
             wait.push(timing.wait.as_secs_f64() * 1e3);
             submit.push(timing.to_submit.as_secs_f64() * 1e3);
             wall.push(w.as_secs_f64() * 1e3);
@@ -278,6 +283,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             *out = report::median(v);
         }
         row.cpu_ms = report::median(&mut cpu);
+        row.lights_ms = report::median(&mut lights);
+        row.helpers_ms = report::median(&mut helpers);
         row.wall_ms = report::median(&mut wall);
         row.wait_ms = report::median(&mut wait);
         row.submit_ms = report::median(&mut submit);
@@ -289,7 +296,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
                 ns_per_pair = row.pass("lighting") * 1e6 / (info.local_lights as f64 * px);
             }
         } else if info.grid.is_some() && info.batches == 1 {
-            list_stats(&renderer, &mut row)?;
+            list_stats(&renderer, &bench_scene.scene, &mut row)?;
         }
         rows.push(row);
     }
@@ -297,8 +304,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
     Ok(BenchRun { adapter, rows, elapsed: started.elapsed() })
 }
 
-/// Entries per tile, entries visited and pairs contributing per lit pixel, from the last frame.
-fn list_stats(renderer: &Renderer, row: &mut Row) -> Result<()> {
+/// Entries per tile, entries visited and pairs contributing per lit pixel, from the last frame (of `scene`).
+fn list_stats(renderer: &Renderer, scene: &crate::Scene, row: &mut Row) -> Result<()> {
     let lists = renderer.read_tile_lists()?;
     let gb = renderer.read_gbuffer()?;
     let (mean, max) = lists.lights_per_tile();
@@ -311,8 +318,8 @@ fn list_stats(renderer: &Renderer, row: &mut Row) -> Result<()> {
     }
     row.visited_per_px = Some(lists.pairs_evaluated() as f64 / lit as f64);
     let cutoff = renderer.settings.cutoff;
-    let exact: Vec<ExactLight> =
-        renderer.last_view_lights().local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
+    let view_lights = crate::frame::ViewLights::new(scene, &scene.camera.view_matrix());
+    let exact: Vec<ExactLight> = view_lights.local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
     let g = lists.grid;
     let mut contributing = 0u64;
     for y in 0..gb.height {

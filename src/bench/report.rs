@@ -25,8 +25,12 @@ pub struct Row {
     pub skipped: Option<String>,
     /// Median GPU time of each pass, in [`PASSES`] order.
     pub passes: [f64; 5],
-    /// CPU time of the frame up to its last submit (median).
+    /// CPU time of the frame up to its last submit (median; [`crate::FrameTiming::cpu`]).
     pub cpu_ms: f64,
+    /// Of it, the light pass's wall time (median; [`crate::FrameTiming::lights`]).
+    pub lights_ms: f64,
+    /// CPU time of the light pass's helper threads, beside `cpu_ms` (median).
+    pub helpers_ms: f64,
     /// From the scene change to finished GPU work (median).
     pub wall_ms: f64,
     /// The blocking readback of the list totals before the output submit (median).
@@ -78,6 +82,8 @@ impl Row {
             "skipped": self.skipped,
             "gpu_ms": self.gpu_ms(),
             "cpu_ms": self.cpu_ms,
+            "lights_ms": self.lights_ms,
+            "helpers_ms": self.helpers_ms,
             "wall_ms": self.wall_ms,
             "wait_ms": self.wait_ms,
             "submit_ms": self.submit_ms,
@@ -114,7 +120,8 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,wall_ms,wait_ms,submit_ms",
+        "scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,lights_ms,helpers_ms,wall_ms,\
+         wait_ms,submit_ms",
     );
     for p in PASSES {
         let _ = write!(s, ",{p}_ms");
@@ -126,7 +133,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
@@ -138,6 +145,8 @@ pub fn to_csv(rows: &[Row]) -> String {
             skipped,
             r.gpu_ms(),
             r.cpu_ms,
+            r.lights_ms,
+            r.helpers_ms,
             r.wall_ms,
             r.wait_ms,
             r.submit_ms
