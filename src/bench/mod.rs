@@ -114,16 +114,65 @@ pub fn full_cases() -> Vec<Case> {
     cases
 }
 
-/// Rough cost of one frame on lavapipe at `px` pixels (seconds), for the
-/// time a run announces. Constants from the first runs on llvmpipe (Vulkan,
-/// 2 cores), 2026-12-14, at 1280×720: a base frame of about 0.2 s per
-/// megapixel, brute force 28 ns per light·pixel, tiled about 10 ns per list
-/// entry visited (some 30 a pixel) and up to 6 µs per light for binning.
-pub fn estimate_frame_s(case: &Case, px: f64) -> f64 {
-    let base = 0.2 * px / 1e6;
+/// The point/spot lights that reach a lit pixel, and the entries a list of
+/// a tile `side` pixels wide holds, estimated at `height` pixels high: a
+/// tile lists every light whose sphere of range R reaches its footprint, so
+/// it holds about `contributing · (1 + t/R)²` entries, t being the tile's
+/// side in scene units where the lights are. Fitted to `--full` and default
+/// runs on llvmpipe (Vulkan, 2 cores), 1280×720, 2026-12-14: contributing per
+/// pixel is 16·N·R²/C on the stress floor (12.1–17.8 measured at fixed
+/// density; 394 at 32,768 lights of range 3) and 8.4·10⁻⁶·N·(R/0.3)² on the
+/// sphere (0.08–8.37 at 10⁴–10⁶); t of a 16-pixel tile fits 0.86 at 1,024
+/// stress lights down to 0.62 at 10⁶, 0.49 on the sphere.
+pub fn estimate_lists(case: &Case, height: u32, side: u32) -> (f64, f64) {
+    let n = case.lights as f64;
+    let r = scenes::light_range(case.scene, case.density, case.lights);
+    let side = side as f64 / 16.0 * 720.0 / height.max(1) as f64;
+    let (contributing, t) = match case.scene {
+        BenchScene::Stress => {
+            let doublings = (n.max(1.0) / 1024.0).log2();
+            (16.0 * n * r * r / scenes::STRESS_DENSITY_C, side * (0.86 - 0.024 * doublings).clamp(0.3, 1.0))
+        }
+        BenchScene::Sphere => (8.4e-6 * n * (r / 0.3).powi(2), side * 0.49),
+    };
+    (contributing, contributing * (1.0 + t / r).powi(2))
+}
+
+/// Share of the pixels the scene's geometry covers (measured at 1280×720).
+fn lit_share(scene: BenchScene) -> f64 {
+    match scene {
+        BenchScene::Stress => 588_922.0 / 921_600.0,
+        BenchScene::Sphere => 1.0,
+    }
+}
+
+/// Rough cost of one frame on lavapipe (seconds), for the time a run
+/// announces and to give slow cases fewer frames. Constants from runs on
+/// llvmpipe (Vulkan, 2 cores), 1280×720, 2026-12-14: a frame with no lights
+/// of 0.29–0.40 s (0.38 s a megapixel); tiled lighting 60 ns per contributing
+/// entry and 28 ns per other entry a lit pixel visits (stress at 1,024–65,536
+/// fixed-density lights and 32,768 of range 3: within 10 % of the lighting
+/// pass but at 1,024 lights, where it is 70 % over); binning 50 ms, 1 µs a
+/// light and 130 ns for each entry of a coarse list that a fine tile tests
+/// (0.45 s measured, 0.46 s estimated at 32,768 stress lights; 15.7–16.3 s
+/// and 16.0 s at a million; within 2× elsewhere); brute force 28 ns per
+/// light·pixel. The whole frame came within 0.77–1.8× of the measured wall
+/// times of those runs, but for stress at 1,024 lights and tile 32 (2.7×)
+/// and the full run's first million-light frame (0.55×, a redone frame).
+pub fn estimate_frame_s(case: &Case, width: u32, height: u32) -> f64 {
+    let px = width as f64 * height as f64;
+    let base = 0.38 * px / 1e6;
     match case.lighting {
         LightingMode::BruteForce => base + case.lights as f64 * px * BRUTE_NS_PER_PAIR * 1e-9,
-        LightingMode::Tiled => base + case.lights as f64 * 6e-6 + px * 30.0 * 10e-9,
+        LightingMode::Tiled => {
+            let (contributing, visited) = estimate_lists(case, height, case.tile);
+            let lit = px * lit_share(case.scene);
+            let lighting = lit * (contributing * 60e-9 + (visited - contributing).max(0.0) * 28e-9);
+            let grid = crate::TileGrid::for_lights(width, height, case.tile, case.lights.min(u32::MAX as usize) as u32);
+            let (_, coarse_list) = estimate_lists(case, height, grid.coarse_size);
+            let binning = 0.05 + case.lights as f64 * 1e-6 + grid.n_tiles() as f64 * coarse_list * 130e-9;
+            base + lighting + binning
+        }
     }
 }
 
@@ -147,13 +196,13 @@ fn brute_skip(case: &Case, opts: &BenchOptions, ns_per_pair: f64) -> Option<Stri
 
 /// Seconds the whole run is expected to take.
 pub fn estimate_run_s(opts: &BenchOptions) -> f64 {
-    let px = opts.width as f64 * opts.height as f64;
     opts.cases
         .iter()
         .filter(|c| brute_skip(c, opts, BRUTE_NS_PER_PAIR).is_none())
         .map(|c| {
-            let f = estimate_frame_s(c, px);
+            let f = estimate_frame_s(c, opts.width, opts.height);
             let (frames, warmup) = frames_for(opts, c, f);
+            // Building the scene.
             (frames + warmup) as f64 * f + c.lights as f64 * 2e-6
         })
         .sum()
@@ -235,7 +284,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
         let bench_scene = &mut current.as_mut().expect("built").3;
         let est = match case.lighting {
             LightingMode::BruteForce => px * case.lights as f64 * ns_per_pair * 1e-9,
-            LightingMode::Tiled => estimate_frame_s(case, px),
+            LightingMode::Tiled => estimate_frame_s(case, opts.width, opts.height),
         };
         let (frames, warmup) = frames_for(opts, case, est);
         row.frames = frames;
