@@ -1,8 +1,9 @@
 // Tile bounds (compute): the view-space box and covered-pixel count of every fine tile, then of every coarse tile.
 //
-// `from_pixels`: one 8×8 workgroup per fine tile; each thread folds the
-// G-buffer positions of its pixels (stride 8 in x and y) into a box, then the
-// workgroup reduces the 64 boxes in shared memory. Uncovered pixels (position
+// `from_pixels`: one thread per fine tile (64 tiles a workgroup) folds the
+// G-buffer positions of its pixels into a box: no shared memory and no
+// barriers, which llvmpipe runs slowly (an 8×8 workgroup per tile reducing in
+// shared memory took 71–95 ms at 1280×720, tile 16). Uncovered pixels (position
 // w = 0) are skipped, so a tile that spans foreground and sky is bounded by
 // its geometry alone.
 // `merge`: one 64-thread workgroup per coarse tile folds its fine tiles' boxes.
@@ -41,7 +42,6 @@ var<workgroup> wg_lo: array<vec3<f32>, 64>;
 var<workgroup> wg_hi: array<vec3<f32>, 64>;
 var<workgroup> wg_covered: array<u32, 64>;
 var<workgroup> wg_slab: array<vec2<f32>, 64>;
-var<workgroup> wg_mask: atomic<u32>;
 
 // Folds the 64 per-thread boxes into slot 0.
 fn reduce(lid: u32) {
@@ -79,20 +79,18 @@ fn write_bounds(covered: u32, lo: vec3<f32>, hi: vec3<f32>, axis: vec3<f32>, sla
     return b;
 }
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(64, 1, 1)
 fn from_pixels(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_id) lid3: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let t = linear_workgroup(wid, nwg);
-    let n_tiles = params.tiles.x * params.tiles.y;
-    // The whole workgroup leaves together, so the barriers below stay uniform.
-    if (t >= n_tiles) {
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
+    if (t >= params.tiles.x * params.tiles.y) {
         return;
     }
     let origin = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
+    let end = min(origin + vec2<u32>(params.tile_size), params.size);
     let centre = vec2<i32>(min(origin + vec2<u32>(params.tile_size / 2u), params.size - 1u));
     let nm = textureLoad(gb_normal, centre, 0);
     var axis = vec3<f32>(0.0);
@@ -109,54 +107,33 @@ fn from_pixels(
     var hi = vec3<f32>(-BIG);
     var slab = vec2<f32>(BIG, -BIG);
     var covered = 0u;
-    for (var y = lid3.y; y < params.tile_size; y += 8u) {
-        for (var x = lid3.x; x < params.tile_size; x += 8u) {
-            let px = origin + vec2<u32>(x, y);
-            if (px.x < params.size.x && px.y < params.size.y) {
-                let p = surface_point(px);
-                if (p.w != 0.0) {
-                    let v = p.xyz;
-                    lo = min(lo, v);
-                    hi = max(hi, v);
-                    let d = dot(v, axis);
-                    slab = vec2<f32>(min(slab.x, d), max(slab.y, d));
-                    covered += 1u;
-                }
+    for (var y = origin.y; y < end.y; y++) {
+        for (var x = origin.x; x < end.x; x++) {
+            let p = surface_point(vec2<u32>(x, y));
+            if (p.w != 0.0) {
+                lo = min(lo, p.xyz);
+                hi = max(hi, p.xyz);
+                let d = dot(p.xyz, axis);
+                slab = vec2<f32>(min(slab.x, d), max(slab.y, d));
+                covered += 1u;
             }
         }
     }
-    wg_lo[lid] = lo;
-    wg_hi[lid] = hi;
-    wg_covered[lid] = covered;
-    wg_slab[lid] = slab;
-    if (lid == 0u) {
-        atomicStore(&wg_mask, 0u);
-    }
-    reduce(lid);
-    // Second look at the pixels: which depth slices between the box's z bounds they occupy.
-    let z0 = wg_lo[0].z;
-    let z1 = wg_hi[0].z;
-    var mask = 0u;
-    for (var y = lid3.y; y < params.tile_size; y += 8u) {
-        for (var x = lid3.x; x < params.tile_size; x += 8u) {
-            let px = origin + vec2<u32>(x, y);
-            if (px.x < params.size.x && px.y < params.size.y) {
-                let p = surface_point(px);
+    var b = write_bounds(covered, lo, hi, axis, slab);
+    if (covered != 0u) {
+        // Second look at the pixels: which depth slices between the box's z bounds they occupy.
+        var mask = 0u;
+        for (var y = origin.y; y < end.y; y++) {
+            for (var x = origin.x; x < end.x; x++) {
+                let p = surface_point(vec2<u32>(x, y));
                 if (p.w != 0.0) {
-                    mask |= 1u << u32(depth_slice(p.z, z0, z1));
+                    mask |= 1u << u32(depth_slice(p.z, lo.z, hi.z));
                 }
             }
         }
+        b.depth_mask = mask;
     }
-    atomicOr(&wg_mask, mask);
-    workgroupBarrier();
-    if (lid == 0u) {
-        var b = write_bounds(wg_covered[0], wg_lo[0], wg_hi[0], axis, wg_slab[0]);
-        if (b.covered != 0u) {
-            b.depth_mask = atomicLoad(&wg_mask);
-        }
-        fine_bounds[t] = b;
-    }
+    fine_bounds[t] = b;
 }
 
 @compute @workgroup_size(64, 1, 1)
