@@ -12,7 +12,10 @@
 //! coarsely — the ray's barycentrics stand in, and the bound takes the gap
 //! between the two (stress scene, 64 lights, 48-segment spheres: P lay up to
 //! 4·10⁻³ of a triangle's size off every triangle's plane at 3 pixels of
-//! 160×90, which the old P-only fit matched to the wrong triangle). Vertices are transformed
+//! 160×90, which the old P-only fit matched to the wrong triangle). On an edge
+//! between faces of different normals (the lab's cubes at 1280×720) P fits
+//! both faces and the fill rule chose one: the bound takes the other's colour
+//! as well. Vertices are transformed
 //! in f32 with the f32 matrices the GPU got, then lit in f64 on both sides,
 //! and a back face (seen from the eye, swapped for mirrored instances) takes
 //! the flipped normal's colour, as the shader does.
@@ -191,6 +194,9 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
         // (depth along the ray, how far outside, triangle); depths within 10⁻⁶ are a tie (one plane).
         let mut nearest: Option<(f64, f64, usize)> = None;
         let mut best = (f64::MAX, 0usize, [0.0; 3]);
+        // Every triangle P fits: on an edge between faces of different normals
+        // (a cube's), the rasterizer's fill rule picked one that P cannot tell.
+        let mut fits: Vec<(usize, [f64; 3])> = Vec::new();
         let first = cache.last_triangle.min(tris.saturating_sub(1));
         for t in std::iter::once(first).chain(candidates.map(|&t| t as usize)) {
             let [a, b, c] = tri(t).map(&mut vpos);
@@ -206,6 +212,9 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
                 }
             }
             if let Some((score, bary)) = fit(p, a, b, c) {
+                if score < FIT_TOL {
+                    fits.push((t, bary));
+                }
                 if score < best.0 {
                     best = (score, t, bary);
                 }
@@ -254,6 +263,26 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
             _ => 1.0,
         };
         cache.last_triangle = t;
+        // The colour triangle `tri` interpolates with `w` (its vertices lit on the side it shows).
+        let mut interpolate = |tri_idx: [u32; 3], w: [f64; 3]| -> DVec3 {
+            let [a, b, c] = tri_idx.map(&mut vpos);
+            let face = (b - a).cross(c - a);
+            let front = if ortho { face.z > 0.0 } else { face.dot(-a) > 0.0 };
+            let back = front == mirrored;
+            let mut color = DVec3::ZERO;
+            for (k, &vi) in tri_idx.iter().enumerate() {
+                let lit = lit_vertex(&mut cache.lit, vi, [a, b, c][k]);
+                color += if back { lit.back.color } else { lit.front.color } * w[k];
+            }
+            color
+        };
+        let mine = interpolate(idx, bary);
+        let mut ambiguity = 0.0f64;
+        for &(other, w) in &fits {
+            if other != t && w.iter().all(|&x| x >= -1e-3) {
+                ambiguity = ambiguity.max((interpolate(tri(other), w) - mine).abs().max_element());
+            }
+        }
         let face = (b - a).cross(c - a);
         let front = if ortho { face.z > 0.0 } else { face.dot(-a) > 0.0 };
         let back = front == mirrored;
@@ -282,6 +311,7 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
         bound += INTERPOLATION_TOL * hi.abs().max_element().max(lo.abs().max_element())
             + spread * bary_gap
             + unpinned_spread
+            + ambiguity
             + spread * 16.0 * U32 * p.length().max(a.length()) / h_view.max(1e-300)
             + spread * 16.0 * U32 * (w_px + h_px) / h_screen.max(1e-300)
             + spread * (ATTRIBUTE_PX / h_screen.max(1e-300)).min(1.0);
