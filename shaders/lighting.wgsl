@@ -48,9 +48,10 @@ enable f16;
 @group(0) @binding(3) var<storage, read> local_lights: array<Light>;
 @group(0) @binding(4) var gb_position: texture_2d<u32>;
 @group(0) @binding(5) var gb_normal: texture_2d<u32>;
-@group(0) @binding(6) var hdr_out: texture_storage_2d<rgba32float, write>;
+// The HDR image as f32 bits (rgba32uint: see src/passes/lighting.rs).
+@group(0) @binding(6) var hdr_out: texture_storage_2d<rgba32uint, write>;
 @group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
-@group(0) @binding(8) var hdr_prev: texture_2d<f32>;
+@group(0) @binding(8) var hdr_prev: texture_2d<u32>;
 // This batch's binning constants: light_base is the first light of the bound window of local_lights.
 @group(0) @binding(10) var<uniform> batch: BinParams;
 #if EMISSIVE
@@ -102,11 +103,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let material = nm.w;
 #endif
     if (material == BACKGROUND) {
-        textureStore(hdr_out, px, vec4<f32>(frame.background, 1.0));
+        textureStore(hdr_out, px, bitcast<vec4<u32>>(vec4<f32>(frame.background, 1.0)));
         return;
     }
 #if GOURAUD
-    textureStore(hdr_out, px, vec4<f32>(bitcast<vec3<f32>>(nm.xyz), 1.0));
+    textureStore(hdr_out, px, vec4<u32>(nm.xyz, bitcast<u32>(1.0)));
 #else
     let pos = textureLoad(gb_position, px, 0);
 #if COMPACT
@@ -131,7 +132,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #endif
 
 #if ACCUMULATE
-    var color = textureLoad(hdr_prev, px, 0).xyz;
+    var color = bitcast<vec3<f32>>(textureLoad(hdr_prev, px, 0).xyz);
 #else
     var color = frame.ambient * mat.ka;
 #if HAS_DIRECTIONAL
@@ -196,6 +197,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     color += bitcast<vec3<f32>>(textureLoad(gb_emissive, px, 0).xyz);
 #endif
 #endif
-    textureStore(hdr_out, px, vec4<f32>(color, 1.0));
+    textureStore(hdr_out, px, bitcast<vec4<u32>>(vec4<f32>(color, 1.0)));
 #endif
 }

@@ -7,7 +7,8 @@
 #include "shared/types.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var hdr: texture_2d<f32>;
+// The HDR image as f32 bits (rgba32uint: see src/passes/lighting.rs).
+@group(0) @binding(1) var hdr: texture_2d<u32>;
 
 @vertex
 fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -40,7 +41,7 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
 fn fs_main(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let px = vec2<i32>(pos.xy);
     // Capped at 1e18 (display white under every tonemap): the curves square c, which overflows f32 past 1.8e19.
-    let c = clamp(textureLoad(hdr, px, 0).rgb * frame.exposure, vec3<f32>(0.0), vec3<f32>(1e18));
+    let c = clamp(bitcast<vec3<f32>>(textureLoad(hdr, px, 0).rgb) * frame.exposure, vec3<f32>(0.0), vec3<f32>(1e18));
     var out = tonemap(c);
 #if ENCODE_SRGB
     out = srgb_encode(out);

@@ -7,8 +7,7 @@ use crate::error::{Error, Result};
 use crate::gpu::types::GpuTileBounds;
 
 /// Bytes per pixel of the largest per-pixel images the renderer holds: the
-/// two G-buffer targets (rgba32uint), the emission target and the two HDR
-/// images (rgba32float).
+/// two G-buffer targets, the emission target and the two HDR images (all rgba32uint).
 pub const IMAGE_BYTES_PER_PIXEL: u64 = 16;
 
 /// Checks that a `width`×`height` frame fits the device, for every tile size

@@ -4,7 +4,11 @@ use super::{shader_module, storage_entry, storage_window_entry, texture_entry, u
 use crate::error::Result;
 use crate::shader::LightingKey;
 
-pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+/// The HDR image: linear RGBA as f32 bits in an integer format. llvmpipe
+/// stores to an `rgba32float` storage image far more slowly: the lighting
+/// pass of the sphere scene with one light at 1280×720 took 93–143 ms with
+/// `Rgba32Float` and 68–70 ms with `Rgba32Uint` (same session, 2026-12-14).
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const WORKGROUP: u32 = 8;
 
 /// Point/spot lights one lighting pass may shade at a pixel. llvmpipe
@@ -68,7 +72,7 @@ impl LightingPass {
                 },
                 // The fourth storage buffer of the stage: WebGPU's downlevel limits allow four.
                 storage_entry(7, c),
-                texture_entry(8, c, wgpu::TextureSampleType::Float { filterable: false }),
+                texture_entry(8, c, wgpu::TextureSampleType::Uint),
                 texture_entry(9, c, wgpu::TextureSampleType::Uint),
                 uniform_entry(10, c),
             ],

@@ -18,7 +18,7 @@ impl OutputPass {
         let f = wgpu::ShaderStages::FRAGMENT;
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("output bind group layout"),
-            entries: &[uniform_entry(0, f), texture_entry(1, f, wgpu::TextureSampleType::Float { filterable: false })],
+            entries: &[uniform_entry(0, f), texture_entry(1, f, wgpu::TextureSampleType::Uint)],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("output pipeline layout"),
