@@ -1,11 +1,10 @@
 // Fine binning (compute): each fine tile tests the lights of its coarse tile's list against its own bounds; count, then ordered fill.
 //
-// One 64-thread workgroup per fine tile walks its coarse tile's list 64
-// entries at a time, one entry per thread. `count` writes how many pass;
-// an exclusive scan (scan.wgsl) turns the counts into the header of
-// fine_lists = [n_tiles + 1 offsets | entries]; `fill` repeats the same tests
-// and writes the passing lights in list order through a workgroup prefix sum
-// of the pass flags, so each fine list is strictly ascending like its parent.
+// One invocation per fine tile walks its coarse tile's list in order.
+// `count` writes how many pass; an exclusive scan (scan.wgsl) turns the
+// counts into the header of fine_lists = [n_tiles + 1 offsets | entries];
+// `fill` repeats the same tests and writes the passing lights in list order,
+// so each fine list is strictly ascending like its parent.
 // Entries past fine_capacity are not written; the CPU reads the total back.
 
 #include "shared/types.wgsl"
@@ -17,8 +16,6 @@
 @group(0) @binding(3) var<storage, read> fine_bounds: array<TileBounds>;
 @group(0) @binding(4) var<storage, read_write> fine_counts: array<u32>;
 @group(0) @binding(5) var<storage, read_write> fine_lists: array<u32>;
-
-var<workgroup> wg_flags: array<u32, 64>;
 
 struct Parent {
     begin: u32,
@@ -53,9 +50,13 @@ fn passes(k: u32, end: u32, b: TileBounds, rect: vec4<f32>) -> bool {
     return light_meets_tile(light, b) && sphere_meets_frustum(light.center, light.radius, rect, params);
 }
 
+// One invocation per fine tile (64 tiles a workgroup): no shared memory and
+// no barriers, which llvmpipe runs slowly. Eight entries per loop iteration:
+// llvmpipe ends an invocation's loops after 65,535 iterations, and a coarse
+// list holds at most a batch's MAX_LIGHTS_PER_PASS (480,000) lights.
 @compute @workgroup_size(64, 1, 1)
 fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let t = linear_workgroup(wid, nwg);
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
     if (t >= params.tiles.x * params.tiles.y) {
         return;
     }
@@ -63,25 +64,38 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     var n = 0u;
     if (b.covered != 0u) {
         let p = parent_list(t);
-        for (var k = p.begin + lid; k < p.end; k += 64u) {
-            n += u32(passes(k, p.end, b, tile_rect(t)));
+        let rect = tile_rect(t);
+        var k = p.begin;
+        for (; k + 8u <= p.end; k += 8u) {
+            n += u32(passes(k, p.end, b, rect)) + u32(passes(k + 1u, p.end, b, rect))
+                + u32(passes(k + 2u, p.end, b, rect)) + u32(passes(k + 3u, p.end, b, rect))
+                + u32(passes(k + 4u, p.end, b, rect)) + u32(passes(k + 5u, p.end, b, rect))
+                + u32(passes(k + 6u, p.end, b, rect)) + u32(passes(k + 7u, p.end, b, rect));
+        }
+        for (; k < p.end; k++) {
+            n += u32(passes(k, p.end, b, rect));
         }
     }
-    wg_flags[lid] = n;
-    for (var stride = 32u; stride > 0u; stride = stride >> 1u) {
-        workgroupBarrier();
-        if (lid < stride) {
-            wg_flags[lid] += wg_flags[lid + stride];
+    fine_counts[t] = n;
+}
+
+// Writes coarse entry k to the tile's list at *pos if it passes; never past
+// this tile's own range `end`: count and fill run the same tests, but were the
+// two compiled differently, a borderline light could otherwise spill into the
+// next tile's list.
+fn emit(k: u32, p_end: u32, b: TileBounds, rect: vec4<f32>, header: u32, end: u32, pos: ptr<function, u32>) {
+    if (passes(k, p_end, b, rect)) {
+        let at = *pos;
+        if (at < params.fine_capacity && at < end) {
+            fine_lists[header + at] = coarse_lists[k];
         }
-    }
-    if (lid == 0u) {
-        fine_counts[t] = wg_flags[0];
+        *pos = at + 1u;
     }
 }
 
 @compute @workgroup_size(64, 1, 1)
 fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let t = linear_workgroup(wid, nwg);
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
     let n_tiles = params.tiles.x * params.tiles.y;
     if (t >= n_tiles) {
         return;
@@ -95,31 +109,18 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let header = n_tiles + 1u;
     var pos = fine_lists[t];
     let end = fine_lists[t + 1u];
-    for (var base = p.begin; base < p.end; base += 64u) {
-        let k = base + lid;
-        let hit = passes(k, p.end, b, rect);
-        // Inclusive prefix sum of the 64 pass flags (Hillis-Steele).
-        wg_flags[lid] = u32(hit);
-        for (var stride = 1u; stride < 64u; stride = stride << 1u) {
-            workgroupBarrier();
-            var v = wg_flags[lid];
-            if (lid >= stride) {
-                v += wg_flags[lid - stride];
-            }
-            workgroupBarrier();
-            wg_flags[lid] = v;
-        }
-        workgroupBarrier();
-        if (hit) {
-            let at = pos + wg_flags[lid] - 1u;
-            // Never past this tile's own range: count and fill run the same tests, but
-            // were the two compiled differently, a borderline light could otherwise
-            // spill into the next tile's list.
-            if (at < params.fine_capacity && at < end) {
-                fine_lists[header + at] = coarse_lists[k];
-            }
-        }
-        pos += wg_flags[63];
-        workgroupBarrier();
+    var k = p.begin;
+    for (; k + 8u <= p.end; k += 8u) {
+        emit(k, p.end, b, rect, header, end, &pos);
+        emit(k + 1u, p.end, b, rect, header, end, &pos);
+        emit(k + 2u, p.end, b, rect, header, end, &pos);
+        emit(k + 3u, p.end, b, rect, header, end, &pos);
+        emit(k + 4u, p.end, b, rect, header, end, &pos);
+        emit(k + 5u, p.end, b, rect, header, end, &pos);
+        emit(k + 6u, p.end, b, rect, header, end, &pos);
+        emit(k + 7u, p.end, b, rect, header, end, &pos);
+    }
+    for (; k < p.end; k++) {
+        emit(k, p.end, b, rect, header, end, &pos);
     }
 }

@@ -197,8 +197,10 @@ impl BinningPass {
         dispatch(&mut pass, &p.mask, &b.mask, &cull, light_count.div_ceil(64));
         self.scan.record(&mut pass, &b.coarse_scan);
         dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, &[], (n_words as u32).div_ceil(64));
-        dispatch(&mut pass, &p.fine_count, &b.fine_count, &cull, grid.n_tiles() as u32);
+        // One invocation per fine tile, 64 a workgroup.
+        let fine_groups = (grid.n_tiles() as u32).div_ceil(64);
+        dispatch(&mut pass, &p.fine_count, &b.fine_count, &cull, fine_groups);
         self.scan.record(&mut pass, &b.fine_scan);
-        dispatch(&mut pass, &p.fine_fill, &b.fine_fill, &cull, grid.n_tiles() as u32);
+        dispatch(&mut pass, &p.fine_fill, &b.fine_fill, &cull, fine_groups);
     }
 }
