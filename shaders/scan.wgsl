@@ -25,8 +25,6 @@ struct ScanParams {
 
 const BLOCK: u32 = 1024u;
 
-var<workgroup> wg: array<u32, 256>;
-
 // a + b, saturating at 2³² − 1: a list total past u32 must read as "too large", never wrap to a small number.
 fn sat_add(a: u32, b: u32) -> u32 {
     let s = a + b;
@@ -56,81 +54,52 @@ fn load_sums(i: u32) -> u32 {
     return sums[sp.in_offset + i];
 }
 
-// Exclusive scan of the workgroup's 256 per-thread totals (Hillis-Steele, inclusive, then shifted); returns this thread's offset and leaves the block total in wg[255].
-fn scan_workgroup(lid: u32, own: u32) -> u32 {
-    wg[lid] = own;
-    for (var stride = 1u; stride < 256u; stride = stride << 1u) {
-        workgroupBarrier();
-        var v = wg[lid];
-        if (lid >= stride) {
-            v = sat_add(v, wg[lid - stride]);
-        }
-        workgroupBarrier();
-        wg[lid] = v;
-    }
-    workgroupBarrier();
-    // The exclusive sum is the previous thread's inclusive one (exact, also where a later sum saturated).
-    if (lid == 0u) {
-        return 0u;
-    }
-    return wg[lid - 1u];
+// Scan steps: one invocation per block of BLOCK elements, 64 blocks a
+// workgroup, each a sequential running sum: no shared memory and no barriers,
+// which llvmpipe runs slowly (a 256-thread Hillis-Steele scan per block was
+// the binning pass's largest step at 100,000 lights). Saturating addition is
+// associative, so the sums are those of any order.
+fn scan_block(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
+    return (wid.x + wid.y * nwg.x) * 64u + lid;
 }
 
-@compute @workgroup_size(256, 1, 1)
+@compute @workgroup_size(64, 1, 1)
 fn scan_input(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = wid.x + wid.y * nwg.x;
+    let block = scan_block(wid, nwg, lid);
     if (block >= max(n_blocks(), 1u)) {
         return;
     }
-    let base = block * BLOCK + lid * 4u;
-    let a = load_input(base);
-    let b = load_input(base + 1u);
-    let c = load_input(base + 2u);
-    let d = load_input(base + 3u);
-    let ab = sat_add(a, b);
-    let abc = sat_add(ab, c);
-    let off = scan_workgroup(lid, sat_add(abc, d));
-    let vals = array<u32, 4>(off, sat_add(off, a), sat_add(off, ab), sat_add(off, abc));
-    for (var k = 0u; k < 4u; k++) {
-        if (base + k < sp.n) {
-            output[sp.out_offset + base + k] = vals[k];
-        }
+    let base = block * BLOCK;
+    let end = min(base + BLOCK, sp.n);
+    var run = 0u;
+    for (var i = base; i < end; i++) {
+        let v = load_input(i);
+        output[sp.out_offset + i] = run;
+        run = sat_add(run, v);
     }
-    if (lid == 255u) {
-        let total = wg[255];
-        sums[sp.sum_offset + block] = total;
-        if (sp.n <= BLOCK) {
-            output[sp.out_offset + sp.n] = total;
-        }
+    sums[sp.sum_offset + block] = run;
+    if (sp.n <= BLOCK) {
+        output[sp.out_offset + sp.n] = run;
     }
 }
 
-@compute @workgroup_size(256, 1, 1)
+@compute @workgroup_size(64, 1, 1)
 fn scan_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = wid.x + wid.y * nwg.x;
+    let block = scan_block(wid, nwg, lid);
     if (block >= max(n_blocks(), 1u)) {
         return;
     }
-    let base = block * BLOCK + lid * 4u;
-    let a = load_sums(base);
-    let b = load_sums(base + 1u);
-    let c = load_sums(base + 2u);
-    let d = load_sums(base + 3u);
-    let ab = sat_add(a, b);
-    let abc = sat_add(ab, c);
-    let off = scan_workgroup(lid, sat_add(abc, d));
-    let vals = array<u32, 4>(off, sat_add(off, a), sat_add(off, ab), sat_add(off, abc));
-    for (var k = 0u; k < 4u; k++) {
-        if (base + k < sp.n) {
-            sums[sp.out_offset + base + k] = vals[k];
-        }
+    let base = block * BLOCK;
+    let end = min(base + BLOCK, sp.n);
+    var run = 0u;
+    for (var i = base; i < end; i++) {
+        let v = load_sums(i);
+        sums[sp.out_offset + i] = run;
+        run = sat_add(run, v);
     }
-    if (lid == 255u) {
-        let total = wg[255];
-        sums[sp.sum_offset + block] = total;
-        if (sp.n <= BLOCK) {
-            sums[sp.out_offset + sp.n] = total;
-        }
+    sums[sp.sum_offset + block] = run;
+    if (sp.n <= BLOCK) {
+        sums[sp.out_offset + sp.n] = run;
     }
 }
 

@@ -162,7 +162,13 @@ impl ScanPass {
             };
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &job.bind_group, &[i as u32 * job.stride]);
-            let (x, y) = grid_1d(p.n.div_ceil(BLOCK));
+            // Scan steps run one invocation per block, 64 a workgroup; add steps a workgroup per block.
+            let blocks = p.n.div_ceil(BLOCK);
+            let groups = match step {
+                Step::ScanInput | Step::ScanSums => blocks.div_ceil(64),
+                Step::AddOutput | Step::AddSums => blocks,
+            };
+            let (x, y) = grid_1d(groups);
             pass.dispatch_workgroups(x, y, 1);
         }
     }
