@@ -89,8 +89,8 @@ pub enum Arithmetic {
 /// lighting and tile-bounds passes read (16 instead of 32), at the price of a
 /// position rebuilt from view-space depth through the pixel's centre (f32
 /// rounding of the inverse projection, a few ulps of |P|) and a normal
-/// quantized to 16 + 16 bits octahedral (about 3·10⁻⁵ rad at worst, ~0.5 of a
-/// quantization step in each axis). Gouraud shading writes colours, not
+/// quantized to 16 + 16 bits octahedral (at worst about 6.5·10⁻⁵ rad: half a
+/// step of 1/32767 per axis, turned √18 times at the octahedron's face centre). Gouraud shading writes colours, not
 /// geometry, into the G-buffer, so it only runs with the full layout.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum GBufferPrecision {

@@ -238,7 +238,8 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
         let unpinned_spread = if pinned {
             0.0
         } else {
-            let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+            // Plus the largest vertex bound there: the GPU's vertex colours are each off by theirs.
+            let (mut lo, mut hi, mut vertex_bound) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN), 0.0f64);
             for &c in entries[offsets[i] as usize..offsets[i + 1] as usize].iter().chain(&cache.unbounded) {
                 let corners = tri(c as usize);
                 let vps = corners.map(&mut vpos);
@@ -246,9 +247,10 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
                     let s = lit_vertex(&mut cache.lit, vi, vps[k]);
                     lo = lo.min(s.front.color.min(s.back.color));
                     hi = hi.max(s.front.color.max(s.back.color));
+                    vertex_bound = vertex_bound.max(s.front.bound.max(s.back.bound));
                 }
             }
-            (hi - lo).max_element().max(0.0)
+            (hi - lo).max_element().max(0.0) + vertex_bound
         };
         let idx = tri(t);
         let [a, b, c] = idx.map(&mut vpos);
@@ -263,24 +265,28 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
             _ => 1.0,
         };
         cache.last_triangle = t;
-        // The colour triangle `tri` interpolates with `w` (its vertices lit on the side it shows).
-        let mut interpolate = |tri_idx: [u32; 3], w: [f64; 3]| -> DVec3 {
+        // The colour triangle `tri_idx` interpolates with `w` (its vertices lit
+        // on the side it shows), and its vertices' largest bound.
+        let mut interpolate = |tri_idx: [u32; 3], w: [f64; 3]| -> (DVec3, f64) {
             let [a, b, c] = tri_idx.map(&mut vpos);
             let face = (b - a).cross(c - a);
             let front = if ortho { face.z > 0.0 } else { face.dot(-a) > 0.0 };
             let back = front == mirrored;
-            let mut color = DVec3::ZERO;
+            let (mut color, mut vertex_bound) = (DVec3::ZERO, 0.0f64);
             for (k, &vi) in tri_idx.iter().enumerate() {
                 let lit = lit_vertex(&mut cache.lit, vi, [a, b, c][k]);
-                color += if back { lit.back.color } else { lit.front.color } * w[k];
+                let s = if back { lit.back } else { lit.front };
+                color += s.color * w[k];
+                vertex_bound = vertex_bound.max(s.bound);
             }
-            color
+            (color, vertex_bound)
         };
-        let mine = interpolate(idx, bary);
+        let (mine, _) = interpolate(idx, bary);
         let mut ambiguity = 0.0f64;
         for &(other, w) in &fits {
             if other != t && w.iter().all(|&x| x >= -1e-3) {
-                ambiguity = ambiguity.max((interpolate(tri(other), w) - mine).abs().max_element());
+                let (theirs, vertex_bound) = interpolate(tri(other), w);
+                ambiguity = ambiguity.max((theirs - mine).abs().max_element() + vertex_bound);
             }
         }
         let face = (b - a).cross(c - a);
