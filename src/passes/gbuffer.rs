@@ -336,41 +336,8 @@ impl GBufferPass {
     ) {
         let pipelines = &self.pipelines[&key];
         let emissive = pipelines.emissive.as_ref().filter(|_| !instance_meshes.is_empty());
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("gbuffer pass"),
-            color_attachments: &[
-                Some(wgpu::RenderPassColorAttachment {
-                    view: &targets.position_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                }),
-                Some(wgpu::RenderPassColorAttachment {
-                    view: &targets.normal_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(normal_clear(targets)),
-                        store: wgpu::StoreOp::Store,
-                    },
-                }),
-            ],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0.0),
-                    // The emission pass tests against it.
-                    store: if emissive.is_some() { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard },
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        // The emission pass tests against the depth.
+        let mut pass = begin_gbuffer_pass(encoder, "gbuffer pass", targets, emissive.is_some(), timestamp_writes);
         if !instance_meshes.is_empty() {
             self.draw(&mut pass, &pipelines.main, key, geometry, instance_meshes, instance_groups);
         }
@@ -445,12 +412,14 @@ fn normal_clear(targets: &GBufferTargets) -> wgpu::Color {
     }
 }
 
-/// A render pass into the G-buffer's position and normal targets, cleared as
-/// the G-buffer pass clears them: the Gouraud pass writes the same targets.
+/// A render pass into the G-buffer's position and normal targets, cleared
+/// (the G-buffer and the Gouraud pass write the same targets); `keep_depth`
+/// stores the depth for a later pass.
 pub(crate) fn begin_gbuffer_pass<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
     label: &str,
     targets: &GBufferTargets,
+    keep_depth: bool,
     timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
 ) -> wgpu::RenderPass<'e> {
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -474,7 +443,10 @@ pub(crate) fn begin_gbuffer_pass<'e>(
         ],
         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
             view: &targets.depth_view,
-            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(0.0),
+                store: if keep_depth { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard },
+            }),
             stencil_ops: None,
         }),
         timestamp_writes,

@@ -124,7 +124,7 @@ impl GouraudPass {
         instance_meshes: &[usize],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let mut pass = super::gbuffer::begin_gbuffer_pass(encoder, "gouraud pass", targets, timestamp_writes);
+        let mut pass = super::gbuffer::begin_gbuffer_pass(encoder, "gouraud pass", targets, false, timestamp_writes);
         if instance_meshes.is_empty() {
             return;
         }
