@@ -47,6 +47,7 @@ pub struct RenderSettings {
 /// instead of a normalize per pixel, and highlights on flat surfaces no longer
 /// move with the eye (they stretch and shift towards the image's edges).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Viewer {
     /// V = normalize(eye − P) (exact; an orthographic camera always has V = +Z).
     #[default]
@@ -62,6 +63,7 @@ pub enum Viewer {
 /// the triangle edges (the seed's discussion), so its error depends on the
 /// mesh's subdivision.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Shading {
     /// The deferred path: G-buffer, binning, lighting per pixel (exact model).
     #[default]
@@ -72,6 +74,7 @@ pub enum Shading {
 
 /// The arithmetic of the lighting loop.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Arithmetic {
     /// f32 throughout.
     #[default]
@@ -82,6 +85,10 @@ pub enum Arithmetic {
     /// exponent (f16 stops at 65504) and the accumulation stay f32, so no
     /// sum and no intensity can overflow f16. A device without SHADER_F16
     /// refuses it with [`Error::Unsupported`].
+    #[cfg_attr(
+        feature = "cli",
+        value(help = "f16 for each light's geometry and factors (needs SHADER_F16); colours and sums stay f32")
+    )]
     F16,
 }
 
@@ -93,6 +100,7 @@ pub enum Arithmetic {
 /// step of 1/32767 per axis, turned √18 times at the octahedron's face centre). Gouraud shading writes colours, not
 /// geometry, into the G-buffer, so it only runs with the full layout.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum GBufferPrecision {
     /// View-space position and normal as f32 xyz (32 bytes a pixel).
     #[default]

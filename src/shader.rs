@@ -131,12 +131,17 @@ fn compose_into(file: &str, defines: &[&str], out: &mut String, included: &mut H
 
 /// Which specular term the lighting pass evaluates.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SpecularModel {
     /// max(N·H, 0)^n, H = normalize(L + V) (the default).
     #[default]
     BlinnPhong,
     /// max(N·H, 0)^(4n): Blinn-Phong with the exponent scaled by
     /// [`BLINN_MATCH_FACTOR`] so its highlight has Phong's size (see there).
+    #[cfg_attr(
+        feature = "cli",
+        value(name = "blinn-phong-4n", help = "Blinn-Phong with the exponent × 4: Phong's highlight size")
+    )]
     BlinnPhongMatched,
     /// max(R·V, 0)^n, R = reflect(−L, N).
     Phong,

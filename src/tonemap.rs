@@ -3,6 +3,7 @@
 
 /// How HDR values become displayable ones (after exposure).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[repr(u32)]
 pub enum Tonemap {
     /// clamp(c, 0, 1).

@@ -7,7 +7,7 @@ use glam::{DQuat, DVec3};
 use crate::builtin::{self, SphereParams, StressParams};
 use crate::scene::{LightKind, Scene};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum BenchScene {
     /// Lights over a 40×40 floor with 64 spheres and boxes (a quarter of them spots).
     Stress,
@@ -25,7 +25,7 @@ impl BenchScene {
 }
 
 /// How a light's range follows the light count.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum Density {
     /// The range stays put: more lights, more lights per pixel.
     Radius,

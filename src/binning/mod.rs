@@ -30,11 +30,13 @@ pub use radius::{cull_light, influence_radius, LightRadii};
 
 /// How the lighting pass finds its lights.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum LightingMode {
     /// Each pixel loops over its tile's list (the default).
     #[default]
     Tiled,
     /// Every light at every pixel: the ground truth the tiled path is tested against.
+    #[cfg_attr(feature = "cli", value(name = "brute"))]
     BruteForce,
 }
 

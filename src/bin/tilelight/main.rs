@@ -1,0 +1,52 @@
+//! `tilelight` command line: `info`, `render`, `bench` and `accuracy`, one module each;
+//! the scene options `render` and `accuracy` share live in `scene`.
+
+mod accuracy;
+mod bench;
+mod info;
+mod render;
+mod scene;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+use tilelight::AdapterRequest;
+
+#[derive(Parser)]
+#[command(name = "tilelight", version, about = "Deferred tiled-lighting renderer on wgpu (headless)")]
+struct Cli {
+    /// Backends to consider: vulkan, gl, metal, dx12 (comma list). Default: $TILELIGHT_BACKEND or all.
+    #[arg(long, global = true)]
+    backend: Option<String>,
+    /// Substring of the adapter name to use. Default: $TILELIGHT_ADAPTER or the best adapter.
+    #[arg(long, global = true)]
+    adapter: Option<String>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Sweep light counts, tile sizes and lighting modes; report per-pass GPU, CPU and wall times.
+    Bench(bench::BenchArgs),
+    /// List adapters; print the chosen one's backend, features and limits.
+    /// With a FILE: list what the glTF file holds and what will be skipped.
+    Info(info::InfoArgs),
+    /// Render a built-in scene or a glTF file to PNG (and optionally EXR and a G-buffer dump).
+    Render(render::RenderArgs),
+    /// Every approximation switch against the f64 exact model and its own
+    /// model: errors beside GPU time per pass (markdown on stdout, JSON, a
+    /// frontier plot and FLIP difference images under --out).
+    Accuracy(accuracy::AccuracyArgs),
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let request = AdapterRequest { backend: cli.backend, adapter: cli.adapter }.or_env();
+    match cli.command {
+        Command::Info(args) => info::run(&request, &args),
+        Command::Accuracy(args) => accuracy::run(&request, &args),
+        Command::Bench(args) => bench::run(&request, &args),
+        Command::Render(args) => render::run(&request, &args),
+    }
+}
