@@ -5,6 +5,8 @@
 //!   boxes and spheres of several materials.
 //! - [`stress`]: N point and spot lights of a given radius over a floor and a
 //!   grid of objects, from a seeded RNG (same N and seed, same scene).
+//! - [`scatter_lights`]: seeded point and spot lights added to any scene's bounds
+//!   (`tilelight render FILE --add-lights`, the glTF benchmarks).
 
 use glam::{DMat4, DQuat, DVec3};
 
@@ -412,5 +414,31 @@ pub fn sphere_camera(frame: u64) -> Camera {
         target: rot * DVec3::new(0.0, 0.0, -1.0),
         up: rot * DVec3::Y,
         projection: Projection::Perspective { fovy: 45f64.to_radians(), near: 0.1, far: 200.0 },
+    }
+}
+
+/// Adds `n` point and spot lights (one in four a spot) at seeded random places
+/// in `bounds`, grown upwards so that a flat scene gets lights above it. Each
+/// has range R = a third of the bounds' diagonal and f(R/2) = 1/4 (as the stress scene).
+pub fn scatter_lights(scene: &mut Scene, bounds: (DVec3, DVec3), n: usize, seed: u64) {
+    let mut rng = Rng::new(seed);
+    let (lo, hi) = bounds;
+    let diag = (hi - lo).length().max(1e-3);
+    let hi = hi + DVec3::Y * 0.25 * diag;
+    let radius = diag / 3.0;
+    let att = Attenuation::new(1.0, 0.0, 12.0 / (radius * radius));
+    for i in 0..n {
+        let pos = DVec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z));
+        let color = hue(rng.f64()) * rng.range(0.6, 1.2);
+        let mut l = if rng.f64() < 0.25 {
+            let dir = DVec3::new(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5));
+            let inner = rng.range(15.0, 35.0).to_radians();
+            let outer = inner + rng.range(3.0, 15.0).to_radians();
+            Light::spot(&format!("added spot {i}"), pos, dir, color * 2.0, att, inner, outer)
+        } else {
+            Light::point(&format!("added point {i}"), pos, color, att)
+        };
+        l.ambient = color * 0.01;
+        scene.lights.push(l.with_range(Some(radius)));
     }
 }

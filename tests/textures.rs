@@ -440,7 +440,7 @@ fn gpu_matches_the_f64_reference_on_textured_scenes() {
             tilelight::gltf::load(samples.join(file), &LoadOptions { aspect: 16.0 / 9.0, ..Default::default() })
                 .unwrap();
         let mut s = loaded.scene;
-        tilelight::gltf::scatter_lights(&mut s, loaded.bounds.unwrap(), 24, 5);
+        tilelight::builtin::scatter_lights(&mut s, loaded.bounds.unwrap(), 24, 5);
         let r = common::render(&s, settings, 160, 90);
         common::assert_matches(file, &r, 400);
         // The reference shaded textured pixels: colours vary inside the material.

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 
-use tilelight::builtin::{self, SphereParams, StressParams};
-use tilelight::gltf::{load as load_gltf, scatter_lights, LoadOptions};
+use tilelight::builtin::{self, scatter_lights, SphereParams, StressParams};
+use tilelight::gltf::{load as load_gltf, LoadOptions};
 use tilelight::Scene;
 
 #[derive(Clone, Copy, ValueEnum)]
