@@ -60,9 +60,7 @@ fn vulkan_and_gl_draw_the_same_picture() {
     let gl = open("gl");
     let stress = builtin::stress(builtin::StressParams { lights: 300, seed: 7, ..Default::default() });
     // The texture path and the emission pass: BoxTextured glowing with its own logo.
-    let samples = std::env::var_os("TILELIGHT_GLTF_SAMPLES")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"));
+    let samples = common::samples_dir();
     let mut textured = tilelight::gltf::load(samples.join("BoxTextured.gltf"), &Default::default()).unwrap().scene;
     textured.materials[0].emissive = glam::DVec3::new(0.2, 0.1, 0.05);
     textured.materials[0].emissive_texture = textured.materials[0].base_color_texture;

@@ -8,170 +8,12 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use common::gltf_writer::Doc;
 use glam::{DVec3, DVec4};
 use serde_json::{json, Value};
 use tilelight::gltf::{load, load_slice, metallic_roughness_to_blinn_phong, LoadOptions, PHOTOMETRIC_SCALE};
 use tilelight::scene::*;
 use tilelight::{Error, RenderSettings};
-
-// ---------------------------------------------------------------- a glTF writer
-
-/// A glTF document under construction: JSON plus one binary buffer.
-#[derive(Clone)]
-struct Doc {
-    json: Value,
-    bin: Vec<u8>,
-}
-
-impl Doc {
-    fn new() -> Self {
-        Doc {
-            json: json!({
-                "asset": {"version": "2.0", "generator": "tilelight tests"},
-                "scene": 0, "scenes": [{"nodes": []}], "nodes": [], "meshes": [], "materials": [],
-                "accessors": [], "bufferViews": [], "buffers": [],
-            }),
-            bin: Vec::new(),
-        }
-    }
-
-    fn push(&mut self, key: &str, v: Value) -> usize {
-        if self.json[key].is_null() {
-            self.json[key] = json!([]);
-        }
-        let a = self.json[key].as_array_mut().unwrap();
-        a.push(v);
-        a.len() - 1
-    }
-
-    fn view(&mut self, bytes: &[u8]) -> usize {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let offset = self.bin.len();
-        self.bin.extend_from_slice(bytes);
-        self.push("bufferViews", json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}))
-    }
-
-    fn vec3(&mut self, data: &[[f32; 3]]) -> usize {
-        let bytes: Vec<u8> = data.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
-        let v = self.view(&bytes);
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
-        for p in data {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        let (lo, hi) = if data.is_empty() { ([0.0; 3], [0.0; 3]) } else { (lo, hi) };
-        let mm = |a: [f32; 3]| -> Value {
-            if a.iter().all(|x| x.is_finite()) {
-                json!(a)
-            } else {
-                json!([0, 0, 0])
-            }
-        };
-        self.push(
-            "accessors",
-            json!({"bufferView": v, "componentType": 5126, "count": data.len(), "type": "VEC3", "min": mm(lo), "max": mm(hi)}),
-        )
-    }
-
-    /// Indices as u8 (5121), u16 (5123) or u32 (5125).
-    fn indices(&mut self, idx: &[u32], component: u32) -> usize {
-        let bytes: Vec<u8> = match component {
-            5121 => idx.iter().map(|&i| i as u8).collect(),
-            5123 => idx.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(),
-            _ => idx.iter().flat_map(|&i| i.to_le_bytes()).collect(),
-        };
-        let v = self.view(&bytes);
-        self.push(
-            "accessors",
-            json!({"bufferView": v, "componentType": component, "count": idx.len(), "type": "SCALAR"}),
-        )
-    }
-
-    /// A mesh from a tilelight mesh (positions, normals, u16 indices).
-    fn mesh(&mut self, m: &Mesh, material: Option<usize>) -> usize {
-        let pos = self.vec3(&m.positions);
-        let mut attributes = json!({"POSITION": pos});
-        if let Some(n) = &m.normals {
-            attributes["NORMAL"] = json!(self.vec3(n));
-        }
-        let idx = self.indices(&m.indices, 5123);
-        let mut prim = json!({"attributes": attributes, "indices": idx});
-        if let Some(mat) = material {
-            prim["material"] = json!(mat);
-        }
-        self.push("meshes", json!({"name": m.name, "primitives": [prim]}))
-    }
-
-    /// A node placed at the scene's root.
-    fn root(&mut self, node: Value) -> usize {
-        let i = self.push("nodes", node);
-        self.json["scenes"][0]["nodes"].as_array_mut().unwrap().push(json!(i));
-        i
-    }
-
-    fn light(&mut self, light: Value) -> usize {
-        let ext = &mut self.json["extensions"];
-        if ext.is_null() {
-            *ext = json!({"KHR_lights_punctual": {"lights": []}});
-            self.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
-        }
-        let a = self.json["extensions"]["KHR_lights_punctual"]["lights"].as_array_mut().unwrap();
-        a.push(light);
-        a.len() - 1
-    }
-
-    fn with_buffer(&self, uri: Option<String>) -> Value {
-        let mut j = self.json.clone();
-        let mut b = json!({"byteLength": self.bin.len()});
-        if let Some(u) = uri {
-            b["uri"] = json!(u);
-        }
-        j["buffers"] = json!([b]);
-        j
-    }
-
-    fn embedded(&self) -> Vec<u8> {
-        let uri = format!("data:application/octet-stream;base64,{}", base64::encode(&self.bin));
-        serde_json::to_vec_pretty(&self.with_buffer(Some(uri))).unwrap()
-    }
-
-    /// Writes NAME.gltf and NAME.bin into `dir`; returns the .gltf's path.
-    fn external(&self, dir: &Path, name: &str) -> PathBuf {
-        std::fs::write(dir.join(format!("{name}.bin")), &self.bin).unwrap();
-        let path = dir.join(format!("{name}.gltf"));
-        std::fs::write(&path, serde_json::to_vec_pretty(&self.with_buffer(Some(format!("{name}.bin")))).unwrap())
-            .unwrap();
-        path
-    }
-
-    fn glb(&self) -> Vec<u8> {
-        let mut js = serde_json::to_vec(&self.with_buffer(None)).unwrap();
-        while !js.len().is_multiple_of(4) {
-            js.push(b' ');
-        }
-        let mut bin = self.bin.clone();
-        while !bin.len().is_multiple_of(4) {
-            bin.push(0);
-        }
-        let total = 12 + 8 + js.len() + 8 + bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(js.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&js);
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&bin);
-        out
-    }
-}
 
 fn tmp(test: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf").join(test);
@@ -186,15 +28,8 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     p
 }
 
-fn samples_dir() -> PathBuf {
-    match std::env::var_os("TILELIGHT_GLTF_SAMPLES") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"),
-    }
-}
-
 fn sample(name: &str) -> PathBuf {
-    let p = samples_dir().join(name);
+    let p = common::samples_dir().join(name);
     assert!(p.exists(), "{} is missing: set TILELIGHT_GLTF_SAMPLES to the samples directory", p.display());
     p
 }
@@ -783,7 +618,7 @@ fn mirrored_node_is_lit_on_its_outside() {
 
 #[test]
 fn every_sample_renders_finite_and_reports_what_it_skips() {
-    let dir = samples_dir();
+    let dir = common::samples_dir();
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("samples directory {}: {e} (set TILELIGHT_GLTF_SAMPLES)", dir.display()))
         .map(|e| e.unwrap().path())

@@ -6,8 +6,9 @@
 
 mod common;
 
+use common::gltf_writer::{data_uri, Doc};
 use glam::DVec3;
-use serde_json::{json, Value};
+use serde_json::json;
 use tilelight::gltf::{load_slice, LoadOptions};
 use tilelight::reference::SurfaceMaterial;
 use tilelight::scene::*;
@@ -23,136 +24,60 @@ fn png(w: u32, h: u32, rgba: &[u8]) -> Vec<u8> {
     out.into_inner()
 }
 
-fn data_uri(mime: &str, bytes: &[u8]) -> String {
-    format!("data:{mime};base64,{}", base64::encode(bytes))
-}
+const GL_WRAP_REPEAT: u32 = 10497;
+const GL_CLAMP: u32 = 33071;
+const GL_MIRRORED: u32 = 33648;
+const GL_NEAREST: u32 = 9728;
 
 /// A glTF file: a quad filling an orthographic 2×2 view (x, y ∈ [−1, 1] at z = 0,
 /// facing the camera), UV (lo.x, lo.y) at its top-left and (hi.x, hi.y) at its
 /// bottom-right, the checker as its base colour texture (nearest, `wrap`), and a
 /// directional light along −Z of D = 1 (no ambient, no specular): a pixel's HDR
 /// value is its texel's linear colour.
-struct Quad {
-    json: Value,
-    bin: Vec<u8>,
+fn quad(lo: [f32; 2], hi: [f32; 2], wrap: u32) -> Doc {
+    let json = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0, "scenes": [{"nodes": [0, 1, 2]}],
+        "nodes": [
+            {"mesh": 0},
+            {"camera": 0, "translation": [0, 0, 2]},
+            {"extensions": {"KHR_lights_punctual": {"light": 0}}},
+        ],
+        "cameras": [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}}],
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": [
+            {"type": "directional", "color": [1, 1, 1], "intensity": 1,
+             "extras": {"ambient": 0, "diffuse": 1, "specular": 0}},
+        ]}},
+        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0},
+                       "extras": {"kd": 1, "ks": 0, "shininess": 1}}],
+        "textures": [{"source": 0, "sampler": 0}],
+        "samplers": [{"magFilter": GL_NEAREST, "minFilter": GL_NEAREST, "wrapS": wrap, "wrapT": wrap}],
+        "images": [{"uri": data_uri("image/png", &png(2, 2, TEXELS.as_flattened()))}],
+        "accessors": [],
+        "bufferViews": [],
+    });
+    let mut q = Doc::from_json(json);
+    let pos = q.floats(&[[-1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0]], "VEC3");
+    let nrm = q.floats(&[[0.0, 0.0, 1.0]; 4], "VEC3");
+    let uv = q.floats(&[[lo[0], lo[1]], [hi[0], lo[1]], [lo[0], hi[1]], [hi[0], hi[1]]], "VEC2");
+    let view = q.view(&[0u16, 2, 1, 1, 2, 3].iter().flat_map(|i| i.to_le_bytes()).collect::<Vec<u8>>());
+    let idx = q.push("accessors", json!({"bufferView": view, "componentType": 5123, "count": 6, "type": "SCALAR"}));
+    q.json["meshes"] = json!([{"primitives": [{
+        "attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0,
+    }]}]);
+    q
 }
 
-const GL_WRAP_REPEAT: u32 = 10497;
-const GL_CLAMP: u32 = 33071;
-const GL_MIRRORED: u32 = 33648;
-const GL_NEAREST: u32 = 9728;
-
-impl Quad {
-    fn new(lo: [f32; 2], hi: [f32; 2], wrap: u32) -> Self {
-        let json = json!({
-            "asset": {"version": "2.0"},
-            "scene": 0, "scenes": [{"nodes": [0, 1, 2]}],
-            "nodes": [
-                {"mesh": 0},
-                {"camera": 0, "translation": [0, 0, 2]},
-                {"extensions": {"KHR_lights_punctual": {"light": 0}}},
-            ],
-            "cameras": [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}}],
-            "extensionsUsed": ["KHR_lights_punctual"],
-            "extensions": {"KHR_lights_punctual": {"lights": [
-                {"type": "directional", "color": [1, 1, 1], "intensity": 1,
-                 "extras": {"ambient": 0, "diffuse": 1, "specular": 0}},
-            ]}},
-            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0},
-                           "extras": {"kd": 1, "ks": 0, "shininess": 1}}],
-            "textures": [{"source": 0, "sampler": 0}],
-            "samplers": [{"magFilter": GL_NEAREST, "minFilter": GL_NEAREST, "wrapS": wrap, "wrapT": wrap}],
-            "images": [{"uri": data_uri("image/png", &png(2, 2, TEXELS.as_flattened()))}],
-            "accessors": [],
-            "bufferViews": [],
-        });
-        let mut q = Quad { json, bin: Vec::new() };
-        let pos = q.floats(&[[-1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0]], "VEC3");
-        let nrm = q.floats(&[[0.0, 0.0, 1.0]; 4], "VEC3");
-        let uv = q.floats(&[[lo[0], lo[1]], [hi[0], lo[1]], [lo[0], hi[1]], [hi[0], hi[1]]], "VEC2");
-        let view = q.view(&[0u16, 2, 1, 1, 2, 3].iter().flat_map(|i| i.to_le_bytes()).collect::<Vec<u8>>());
-        let idx = q.push("accessors", json!({"bufferView": view, "componentType": 5123, "count": 6, "type": "SCALAR"}));
-        q.json["meshes"] = json!([{"primitives": [{
-            "attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": 0,
-        }]}]);
-        q
-    }
-
-    fn push(&mut self, key: &str, v: Value) -> usize {
-        let a = self.json[key].as_array_mut().unwrap();
-        a.push(v);
-        a.len() - 1
-    }
-
-    fn view(&mut self, bytes: &[u8]) -> usize {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let offset = self.bin.len();
-        self.bin.extend_from_slice(bytes);
-        self.push("bufferViews", json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}))
-    }
-
-    /// A float accessor of `ty` (VEC2, VEC3, VEC4).
-    fn floats<const N: usize>(&mut self, data: &[[f32; N]], ty: &str) -> usize {
-        let bytes: Vec<u8> = data.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
-        let v = self.view(&bytes);
-        let mut acc = json!({"bufferView": v, "componentType": 5126, "count": data.len(), "type": ty});
-        if ty == "VEC3" && N == 3 {
-            let lo: Vec<f32> = (0..N).map(|k| data.iter().map(|d| d[k]).fold(f32::INFINITY, f32::min)).collect();
-            let hi: Vec<f32> = (0..N).map(|k| data.iter().map(|d| d[k]).fold(f32::NEG_INFINITY, f32::max)).collect();
-            acc["min"] = json!(lo);
-            acc["max"] = json!(hi);
-        }
-        self.push("accessors", acc)
-    }
-
-    /// Normalized unsigned integers (5121 u8, 5123 u16) of `ty`.
-    fn normalized(&mut self, data: &[Vec<f32>], component: u32, ty: &str) -> usize {
-        let bytes: Vec<u8> = data
-            .iter()
-            .flatten()
-            .flat_map(|&f| match component {
-                5121 => vec![(f * 255.0).round() as u8],
-                _ => ((f * 65535.0).round() as u16).to_le_bytes().to_vec(),
-            })
-            .collect();
-        let mut bytes = bytes;
-        // Vertex attribute elements are 4-byte aligned.
-        let elem = data[0].len() * if component == 5121 { 1 } else { 2 };
-        let stride = elem.next_multiple_of(4);
-        if stride != elem {
-            let mut padded = Vec::new();
-            for c in bytes.chunks(elem) {
-                padded.extend_from_slice(c);
-                padded.resize(padded.len() + stride - elem, 0);
-            }
-            bytes = padded;
-        }
-        let v = self.view(&bytes);
-        self.json["bufferViews"][v]["byteStride"] = json!(stride);
-        self.push(
-            "accessors",
-            json!({"bufferView": v, "componentType": component, "normalized": true, "count": data.len(), "type": ty}),
-        )
-    }
-
-    fn bytes(&self) -> Vec<u8> {
-        let mut j = self.json.clone();
-        j["buffers"] = json!([{"byteLength": self.bin.len(), "uri": data_uri("application/octet-stream", &self.bin)}]);
-        serde_json::to_vec(&j).unwrap()
-    }
-
-    fn load(&self, options: &LoadOptions) -> tilelight::gltf::Loaded {
-        load_slice(&self.bytes(), None, "quad.gltf", options).unwrap_or_else(|e| panic!("{e}"))
-    }
+fn load(q: &Doc, options: &LoadOptions) -> tilelight::gltf::Loaded {
+    load_slice(&q.embedded(), None, "quad.gltf", options).unwrap_or_else(|e| panic!("{e}"))
 }
 
 const W: u32 = 64;
 
 /// Renders a quad file (scene ambient 0) at W×W; checks it against the f64 reference.
-fn render(name: &str, q: &Quad) -> (common::Rendered, Scene) {
-    let mut s = q.load(&LoadOptions::default()).scene;
+fn render(name: &str, q: &Doc) -> (common::Rendered, Scene) {
+    let mut s = load(q, &LoadOptions::default()).scene;
     s.ambient = DVec3::ZERO;
     let r = common::render(&s, RenderSettings::default(), W, W);
     common::assert_matches(name, &r, 1);
@@ -222,7 +147,7 @@ fn mirror(t: f64) -> f64 {
 
 #[test]
 fn checker_texels_land_in_their_quarters_with_repeat_clamp_and_mirror() {
-    let (r, s) = render("checker 0..1", &Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT));
+    let (r, s) = render("checker 0..1", &quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT));
     assert!(s.materials[0].base_color_texture.is_some());
     // Each quarter of the image is one texel: top-left red, top-right green, bottom-left blue.
     for (x, y, t) in [(16, 16, 0), (48, 16, 1), (16, 48, 2), (48, 48, 3)] {
@@ -231,19 +156,18 @@ fn checker_texels_land_in_their_quarters_with_repeat_clamp_and_mirror() {
     check_texels("checker 0..1", &r, [0.0, 0.0], [1.0, 1.0], texel);
 
     let (lo, hi) = ([-0.5, -0.5], [2.5, 1.5]);
-    let (r, _) =
-        render("repeat", &Quad::new([lo[0] as f32, lo[1] as f32], [hi[0] as f32, hi[1] as f32], GL_WRAP_REPEAT));
+    let (r, _) = render("repeat", &quad([lo[0] as f32, lo[1] as f32], [hi[0] as f32, hi[1] as f32], GL_WRAP_REPEAT));
     check_texels("repeat", &r, lo, hi, |u, v| texel(repeat(u), repeat(v)));
-    let (r, _) = render("clamp", &Quad::new([lo[0] as f32, lo[1] as f32], [hi[0] as f32, hi[1] as f32], GL_CLAMP));
+    let (r, _) = render("clamp", &quad([lo[0] as f32, lo[1] as f32], [hi[0] as f32, hi[1] as f32], GL_CLAMP));
     check_texels("clamp", &r, lo, hi, |u, v| texel(clamp(u), clamp(v)));
-    let (r, _) = render("mirror", &Quad::new([lo[0] as f32, lo[1] as f32], [hi[0] as f32, hi[1] as f32], GL_MIRRORED));
+    let (r, _) = render("mirror", &quad([lo[0] as f32, lo[1] as f32], [hi[0] as f32, hi[1] as f32], GL_MIRRORED));
     check_texels("mirror", &r, lo, hi, |u, v| texel(mirror(u), mirror(v)));
 }
 
 #[test]
 fn texture_transform_and_second_coordinate_set_are_applied() {
     // KHR_texture_transform: rotation π/2 then offset (0, 1): u' = v, v' = 1 − u (the extension's matrix).
-    let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
     q.json["extensionsUsed"] = json!(["KHR_lights_punctual", "KHR_texture_transform"]);
     q.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] =
         json!({"KHR_texture_transform": {"rotation": std::f64::consts::FRAC_PI_2, "offset": [0, 1]}});
@@ -251,7 +175,7 @@ fn texture_transform_and_second_coordinate_set_are_applied() {
     check_texels("transform", &r, [0.0, 0.0], [1.0, 1.0], |u, v| texel(repeat(v), repeat(1.0 - u)));
 
     // texCoord 1 samples TEXCOORD_1 (here flipped left-right); TEXCOORD_0 is a constant.
-    let mut q = Quad::new([0.7, 0.7], [0.7, 0.7], GL_WRAP_REPEAT);
+    let mut q = quad([0.7, 0.7], [0.7, 0.7], GL_WRAP_REPEAT);
     let uv1 = q.floats(&[[1.0f32, 0.0], [0.0, 0.0], [1.0, 1.0], [0.0, 1.0]], "VEC2");
     q.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] = json!(uv1);
     q.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["texCoord"] = json!(1);
@@ -283,10 +207,10 @@ fn mipmaps_average_in_linear_light_and_minified_textures_use_them() {
     let image = data_uri("image/png", &png(n, n, &fine));
     let mut spread = Vec::new();
     for mip in [true, false] {
-        let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+        let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
         q.json["images"][0]["uri"] = json!(image);
         q.json["samplers"][0] = json!({"magFilter": 9729, "minFilter": if mip { 9987 } else { GL_NEAREST }});
-        let mut s = q.load(&LoadOptions::default()).scene;
+        let mut s = load(&q, &LoadOptions::default()).scene;
         s.ambient = DVec3::ZERO;
         let r = common::render(&s, RenderSettings::default(), 16, 16);
         common::assert_matches("minified checker", &r, 200);
@@ -304,7 +228,7 @@ fn vertex_colours_multiply_the_base_colour_at_each_corner() {
     // Two triangles: float VEC4 colours (with the texture) and normalized u16 VEC3 (no texture).
     let corners = [[1.0f32, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]];
     for (name, u16_colors, textured) in [("float colours", false, false), ("u16 colours on the texture", true, true)] {
-        let mut q = Quad::new([0.3, 0.3], [0.3, 0.3], GL_WRAP_REPEAT); // the red texel everywhere
+        let mut q = quad([0.3, 0.3], [0.3, 0.3], GL_WRAP_REPEAT); // the red texel everywhere
         let col = if u16_colors {
             let c: Vec<Vec<f32>> = corners.iter().map(|c| c[..3].to_vec()).collect();
             q.normalized(&c, 5123, "VEC3")
@@ -358,11 +282,11 @@ fn alpha_mask_cuts_below_the_cutoff_blend_and_opaque_do_not() {
         ("BLEND", 1.0, [false; 4]),
         ("OPAQUE", 1.0, [false; 4]),
     ] {
-        let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+        let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
         q.json["images"][0]["uri"] = json!(image);
         q.json["materials"][0]["alphaMode"] = json!(mode);
         q.json["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([1, 1, 1, factor]);
-        let loaded = q.load(&LoadOptions::default());
+        let loaded = load(&q, &LoadOptions::default());
         assert_eq!(loaded.warnings.iter().any(|w| w.contains("BLEND drawn opaque")), mode == "BLEND");
         let mut s = loaded.scene;
         s.ambient = DVec3::ZERO;
@@ -383,7 +307,7 @@ fn alpha_mask_cuts_below_the_cutoff_blend_and_opaque_do_not() {
 #[test]
 fn emission_is_added_after_lighting_and_dumped() {
     // The checker as emissive texture × factor (1, 0.5, 0.25) over a dark diffuse quad.
-    let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
     q.json["materials"][0]["emissiveFactor"] = json!([1.0, 0.5, 0.25]);
     q.json["materials"][0]["emissiveTexture"] = json!({"index": 0});
     q.json["materials"][0]["extras"]["kd"] = json!(0.1);
@@ -406,10 +330,10 @@ fn emission_is_added_after_lighting_and_dumped() {
         assert!((hdr(&r, x, y) - want).abs().max_element() < 3e-3, "quarter {k}: {:?} vs {want:?}", hdr(&r, x, y));
     }
     // Emission alone (no texture): a factor; and the dump carries it per pixel.
-    let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
     q.json["materials"][0]["emissiveFactor"] = json!([0.0, 0.3, 0.0]);
     q.json["materials"][0]["pbrMetallicRoughness"] = json!({"metallicFactor": 0});
-    let mut s = q.load(&LoadOptions::default()).scene;
+    let mut s = load(&q, &LoadOptions::default()).scene;
     s.ambient = DVec3::ZERO;
     s.lights.clear();
     let ctx = common::gpu();
@@ -429,9 +353,7 @@ fn emission_is_added_after_lighting_and_dumped() {
 #[test]
 fn gpu_matches_the_f64_reference_on_textured_scenes() {
     // Linear filtering with mips, point and spot lights, Phong and Blinn-Phong, a metal (tinted K_s).
-    let samples = std::env::var_os("TILELIGHT_GLTF_SAMPLES")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"));
+    let samples = common::samples_dir();
     // No cutoff (brute force; tiled with ε = 0): the bound is the rounding bound alone.
     let brute = RenderSettings { lighting: tilelight::LightingMode::BruteForce, ..Default::default() };
     let tiled = RenderSettings { cutoff: 0.0, specular: SpecularModel::Phong, ..Default::default() };
@@ -458,30 +380,30 @@ fn gpu_matches_the_f64_reference_on_textured_scenes() {
 fn bad_textures_warn_or_fail_by_name_never_panic() {
     let opts = LoadOptions::default();
     // A missing image file (a relative path that is not there): a warning; the factor is used.
-    let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
     q.json["images"][0] = json!({"uri": "no-such-image.png"});
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("textures-bad");
     std::fs::create_dir_all(&dir).unwrap();
-    let l = load_slice(&q.bytes(), Some(&dir), "missing.gltf", &opts).unwrap();
+    let l = load_slice(&q.embedded(), Some(&dir), "missing.gltf", &opts).unwrap();
     println!("{:?}", l.warnings);
     assert!(l.warnings.iter().any(|w| w.contains("base colour texture skipped") && w.contains("no-such-image.png")));
     assert!(l.scene.materials[0].base_color_texture.is_none() && l.scene.images.is_empty());
 
     // An undecodable image: a warning naming the image; the rest of the file loads.
-    let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
     let mut broken = png(2, 2, TEXELS.as_flattened());
     broken.truncate(30);
     q.json["images"][0] = json!({"name": "torn", "uri": data_uri("image/png", &broken)});
-    let l = q.load(&opts);
+    let l = load(&q, &opts);
     assert!(l.warnings.iter().any(|w| w.contains("image 0 \"torn\": cannot decode")), "{:?}", l.warnings);
     q.json["images"][0] = json!({"uri": data_uri("image/png", b"GIF89a not a png")});
-    let l = q.load(&opts);
+    let l = load(&q, &opts);
     assert!(l.warnings.iter().any(|w| w.contains("not a PNG or JPEG") || w.contains("only PNG and JPEG")));
 
     // A texture index out of range: a named error (the glTF's own validation).
-    let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
     q.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = json!(7);
-    match load_slice(&q.bytes(), None, "index.gltf", &opts) {
+    match load_slice(&q.embedded(), None, "index.gltf", &opts) {
         Err(Error::Gltf { file, message }) => {
             println!("{message}");
             assert_eq!(file, "index.gltf");
@@ -491,14 +413,14 @@ fn bad_textures_warn_or_fail_by_name_never_panic() {
     }
 
     // An image larger than the device allows: the loader warns (and keeps the factor) ...
-    let q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
-    let l = q.load(&LoadOptions { max_texture_size: 1, ..Default::default() });
+    let q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let l = load(&q, &LoadOptions { max_texture_size: 1, ..Default::default() });
     assert!(l.warnings.iter().any(|w| w.contains("larger than the device's largest texture")), "{:?}", l.warnings);
     assert!(l.scene.materials[0].base_color_texture.is_none());
     // ... and a scene built by hand gets a named error from load_scene, nothing loaded.
     let ctx = common::gpu();
     let max = ctx.device.limits().max_texture_dimension_2d;
-    let mut s = q.load(&opts).scene;
+    let mut s = load(&q, &opts).scene;
     s.images[0] = Image::new("wide", max + 1, 1, vec![255; (max as usize + 1) * 4]);
     let mut r = tilelight::Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
     match r.load_scene(&s) {
@@ -515,19 +437,19 @@ fn bad_textures_warn_or_fail_by_name_never_panic() {
     image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 95)
         .encode(&[200u8, 40, 40].repeat(64), 8, 8, image::ExtendedColorType::Rgb8)
         .unwrap();
-    let mut q = Quad::new([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
+    let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
     q.json["images"][0] = json!({"uri": data_uri("image/jpeg", &jpeg)});
-    let l = q.load(&opts);
+    let l = load(&q, &opts);
     assert!(l.warnings.is_empty(), "{:?}", l.warnings);
     let px = &l.scene.images[0].rgba8[..4];
     assert!(px[0].abs_diff(200) < 8 && px[1].abs_diff(40) < 8, "{px:?}");
 
     // Scene validation names the material and the field.
-    let mut s = q.load(&opts).scene;
+    let mut s = load(&q, &opts).scene;
     s.materials[0].base_color_texture = Some(TextureRef::new(5));
     let e = s.validate().unwrap_err().to_string();
     assert!(e.contains("material 0") && e.contains("base_color_texture") && e.contains("image 5"), "{e}");
-    let mut s = q.load(&opts).scene;
+    let mut s = load(&q, &opts).scene;
     s.meshes[0].colors = Some(vec![[2.0, 0.0, 0.0, 1.0]; 4]);
     assert!(s.validate().unwrap_err().to_string().contains("colors"));
 }

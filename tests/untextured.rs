@@ -21,17 +21,10 @@ fn hash_hdr(scene: &Scene, settings: RenderSettings, w: u32, h: u32) -> u64 {
     hsh
 }
 
-fn samples_dir() -> std::path::PathBuf {
-    match std::env::var_os("TILELIGHT_GLTF_SAMPLES") {
-        Some(d) => d.into(),
-        None => std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"),
-    }
-}
-
 fn cases() -> Vec<(&'static str, Scene, RenderSettings)> {
     let brute_phong =
         RenderSettings { lighting: LightingMode::BruteForce, specular: SpecularModel::Phong, ..Default::default() };
-    let boxed = load(samples_dir().join("Box.gltf"), &LoadOptions::default()).unwrap().scene;
+    let boxed = load(common::samples_dir().join("Box.gltf"), &LoadOptions::default()).unwrap().scene;
     vec![
         ("lab tiled", builtin::lab(), RenderSettings::default()),
         ("lab brute phong", builtin::lab(), brute_phong),

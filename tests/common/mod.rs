@@ -2,6 +2,8 @@
 //! renders a scene and reads everything back.
 #![allow(dead_code)]
 
+pub mod gltf_writer;
+
 use std::sync::OnceLock;
 
 use tilelight::headless::Offscreen;
@@ -141,5 +143,13 @@ pub fn check_golden(name: &str, actual: &image::RgbaImage) {
             a.display(),
             d.display()
         );
+    }
+}
+
+/// The glTF sample files: $TILELIGHT_GLTF_SAMPLES, or ../shared/gltf-samples beside the crate (where CI puts them).
+pub fn samples_dir() -> std::path::PathBuf {
+    match std::env::var_os("TILELIGHT_GLTF_SAMPLES") {
+        Some(d) => d.into(),
+        None => std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"),
     }
 }
