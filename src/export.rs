@@ -1,6 +1,6 @@
 //! Files out: the PNG, the linear HDR EXR, and the G-buffer dump (EXR files
-//! plus `scene.json`) from which anyone can recompute the lighting. The
-//! README's "Dump format" section documents every file and field.
+//! plus `scene.json`) from which anyone can recompute the lighting. docs/dump.md
+//! documents every file and field.
 
 use std::path::Path;
 

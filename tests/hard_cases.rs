@@ -1,9 +1,9 @@
 //! The hard-case suite: each test renders one numerically hard scene, checks
 //! that every output pixel is finite and that the frame matches the f64
 //! reference (src/reference.rs, shading the G-buffer the GPU wrote) under
-//! the bound stated on the test; "bound: reference" is the README's
+//! the bound stated on the test; "bound: reference" is docs/lighting.md's
 //! per-pixel bound (rounding, pow, cone width, branch terms, cutoff).
-//! Measured figures are in the README's hard-case table. The last tests are
+//! Measured figures are in docs/hard-cases.md's table. The last tests are
 //! the cases users of other engines reported (playcanvas#4861, #7923,
 //! Castor3D#633).
 

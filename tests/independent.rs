@@ -9,7 +9,7 @@
 //! meets another instance, nothing, or a normal more than 0.05 away, the
 //! rasterizer's coverage may pick the other surface at the pixel centre.
 //!
-//! Bounds (stated, measured in the README): colour |gpu − ray| ≤ 5e-5 ·
+//! Bounds (stated, measured in docs/hard-cases.md): colour |gpu − ray| ≤ 5e-5 ·
 //! (1 + |ray|) per channel; position |gbuffer − hit| ≤ 1e-5 · (1 + distance);
 //! normal |gbuffer − hit| ≤ 1e-5.
 

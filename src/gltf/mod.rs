@@ -1,17 +1,17 @@
 //! glTF 2.0 files (`.gltf` with external or embedded buffers, `.glb`) → [`Scene`].
 //!
-//! 1. Parse: the `gltf` crate reads the JSON (or the GLB container) and checks
+//! 1. Parse (`buffers`): the `gltf` crate reads the JSON (or the GLB container) and checks
 //!    every index in it; required extensions other than `KHR_lights_punctual`
 //!    are refused first, by name.
-//! 2. Buffers: GLB chunk, `data:` URIs and relative paths, read here (not by the
+//! 2. Buffers (`buffers`): GLB chunk, `data:` URIs and relative paths, read here (not by the
 //!    crate's importer, which would also decode every image we do not use).
-//! 3. Accessors: read here with every byte range checked against its buffer
+//! 3. Accessors (`accessor`): read here with every byte range checked against its buffer
 //!    view and buffer, all component types, normalized integers, strides and
 //!    sparse substitution; a bad range is an error naming the accessor.
-//! 4. Nodes: the default scene's hierarchy, matrix or TRS, composed in f64.
+//! 4. Nodes (`nodes`, `mesh`): the default scene's hierarchy, matrix or TRS, composed in f64.
 //!    Each triangle primitive becomes one [`Mesh`]; each node × primitive one
 //!    [`Instance`]. Strips and fans become lists; points and lines are skipped.
-//! 5. Materials, lights and cameras are mapped as the README's glTF section
+//! 5. Materials, lights and cameras (`material`, `light`, `camera`) are mapped as docs/gltf.md
 //!    documents (`metallic_roughness_to_blinn_phong`, [`PHOTOMETRIC_SCALE`]).
 //!    Base colour and emissive textures: their images are decoded (PNG, JPEG)
 //!    once each, on first use; samplers, texture coordinate sets 0 and 1 and
