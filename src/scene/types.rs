@@ -1,0 +1,403 @@
+//! The scene's types: what a host builds and [`super::Scene::validate`] checks.
+
+use std::sync::Arc;
+
+use glam::{DMat3, DMat4, DVec2, DVec3};
+
+/// An RGB triple in linear space (intensity or reflectance, per channel).
+pub type Rgb = DVec3;
+
+/// A triangle mesh in its own model space.
+///
+/// Vertex data is f32 because it is mesh-local (small coordinates); where the
+/// mesh sits in the world is the instance's f64 transform.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub name: String,
+    pub positions: Vec<[f32; 3]>,
+    /// Per-vertex normals. `None`, or a zero-length entry, is repaired at
+    /// upload from the area-weighted normals of the faces around the vertex.
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// Triangle list.
+    pub indices: Vec<u32>,
+    /// Texture coordinate sets (glTF's TEXCOORD_0, TEXCOORD_1): one entry per
+    /// vertex each, (0, 0) at the image's top-left corner as in glTF. Only the
+    /// first two sets can be sampled.
+    pub texcoords: Vec<Vec<[f32; 2]>>,
+    /// Linear RGBA vertex colours in [0, 1] (glTF's COLOR_0): they multiply the
+    /// base colour (RGB: K_d, K_a and the tinted part of K_s; A: the alpha MASK tests).
+    pub colors: Option<Vec<[f32; 4]>>,
+}
+
+/// A decoded image: 8-bit RGBA rows from the top-left, colour channels
+/// sRGB-encoded (as glTF stores base colour and emissive textures), alpha linear.
+/// Shared (`Arc`) so that cloning a scene does not copy its pixels.
+#[derive(Clone, Debug)]
+pub struct Image {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Arc<Vec<u8>>,
+}
+
+impl Image {
+    pub fn new(name: &str, width: u32, height: u32, rgba8: Vec<u8>) -> Self {
+        Image { name: name.to_string(), width, height, rgba8: Arc::new(rgba8) }
+    }
+}
+
+/// How texture coordinates outside [0, 1] fold back (glTF's wrapS/wrapT).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    ClampToEdge,
+    MirroredRepeat,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Filter {
+    Nearest,
+    #[default]
+    Linear,
+}
+
+/// A texture's sampler (glTF's `samplers`); the default is glTF's usual
+/// choice where a file names none: repeat, bilinear, trilinear between mips.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Sampler {
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+    pub mag: Filter,
+    pub min: Filter,
+    /// Filtering between mip levels; `None` samples the full-size image only
+    /// (glTF's minFilter NEAREST or LINEAR).
+    pub mipmap: Option<Filter>,
+}
+
+/// KHR_texture_transform: uv' = T(offset) · R(rotation) · S(scale) · uv.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    pub offset: DVec2,
+    /// Radians, counter-clockwise in UV space as the extension defines it.
+    pub rotation: f64,
+    pub scale: DVec2,
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        UvTransform { offset: DVec2::ZERO, rotation: 0.0, scale: DVec2::ONE }
+    }
+}
+
+impl UvTransform {
+    /// The 3×3 matrix of the extension (column-major; uv' = M · (u, v, 1)).
+    pub fn matrix(&self) -> DMat3 {
+        let (s, c) = self.rotation.sin_cos();
+        let t = DMat3::from_cols(DVec3::X, DVec3::Y, DVec3::new(self.offset.x, self.offset.y, 1.0));
+        let r = DMat3::from_cols(DVec3::new(c, -s, 0.0), DVec3::new(s, c, 0.0), DVec3::Z);
+        let sc = DMat3::from_diagonal(DVec3::new(self.scale.x, self.scale.y, 1.0));
+        t * r * sc
+    }
+}
+
+/// A material's use of an image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index in [`Scene::images`].
+    pub image: usize,
+    pub sampler: Sampler,
+    /// Which of the mesh's [`Mesh::texcoords`] sets (0 or 1).
+    pub texcoord: u32,
+    pub transform: UvTransform,
+}
+
+impl TextureRef {
+    pub fn new(image: usize) -> Self {
+        TextureRef { image, sampler: Sampler::default(), texcoord: 0, transform: UvTransform::default() }
+    }
+}
+
+/// glTF's alphaMode. The pipeline is deferred: nothing is blended.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored.
+    #[default]
+    Opaque,
+    /// Pixels whose alpha (base alpha × texture alpha × vertex alpha) is below
+    /// `cutoff` are not drawn (what lies behind them shows).
+    Mask { cutoff: f64 },
+    /// Drawn as [`AlphaMode::Opaque`] (the glTF loader warns).
+    Blend,
+}
+
+/// A Blinn-Phong material: K_a, K_d, K_s per RGB channel and the shininess n,
+/// plus what textures and vertex colours add to it.
+///
+/// A pixel's colour c (base colour texture × vertex colour, RGB, 1 without
+/// either) scales K_a and K_d, and K_s by its tinted part:
+/// K_s(c) = K_s + specular_tint ⊙ (c − 1). Emission E = emissive ⊙ texture is
+/// added after lighting.
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    /// K_a; `None` means K_a = K_d (as the seed's shader does).
+    pub ambient: Option<Rgb>,
+    pub diffuse: Rgb,
+    pub specular: Rgb,
+    pub shininess: f64,
+    /// The part of K_s that the pixel's colour scales, 0 ≤ tint ≤ K_s (glTF:
+    /// a metal's highlight takes its base colour, base·metallic).
+    pub specular_tint: Rgb,
+    pub base_color_texture: Option<TextureRef>,
+    /// Base colour alpha (glTF's baseColorFactor[3]); only [`AlphaMode::Mask`] reads it.
+    pub alpha: f64,
+    pub alpha_mode: AlphaMode,
+    /// Linear emitted radiance, added to the lit colour (×emissive texture if any).
+    pub emissive: Rgb,
+    pub emissive_texture: Option<TextureRef>,
+}
+
+impl Material {
+    pub fn new(name: &str, diffuse: Rgb, specular: Rgb, shininess: f64) -> Self {
+        Material {
+            name: name.to_string(),
+            ambient: None,
+            diffuse,
+            specular,
+            shininess,
+            specular_tint: DVec3::ZERO,
+            base_color_texture: None,
+            alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
+            emissive: DVec3::ZERO,
+            emissive_texture: None,
+        }
+    }
+
+    /// Whether the material emits (an emissive texture with a zero factor does not).
+    pub fn emits(&self) -> bool {
+        self.emissive.max_element() > 0.0
+    }
+
+    /// Whether drawing it needs the texture path of the G-buffer pass (its
+    /// colour varies per pixel, it can be cut by alpha, or it emits).
+    pub fn needs_texture_path(&self) -> bool {
+        self.base_color_texture.is_some() || matches!(self.alpha_mode, AlphaMode::Mask { .. }) || self.emits()
+    }
+
+    /// K_a as used by the lighting model (K_d where none is given).
+    pub fn ka(&self) -> Rgb {
+        self.ambient.unwrap_or(self.diffuse)
+    }
+}
+
+/// One placed copy of a mesh.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    pub mesh: usize,
+    pub material: usize,
+    /// Model → world, in f64. A negative determinant (a mirror, common in
+    /// exported files) is allowed: the G-buffer pass then swaps which side
+    /// of its triangles counts as the front, so normals still face outwards.
+    pub transform: DMat4,
+}
+
+/// Distance attenuation f(d) = min(1, 1 / (c0 + c1·d + c2·d²)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attenuation {
+    pub c0: f64,
+    pub c1: f64,
+    pub c2: f64,
+}
+
+impl Attenuation {
+    pub const NONE: Attenuation = Attenuation { c0: 1.0, c1: 0.0, c2: 0.0 };
+    pub fn new(c0: f64, c1: f64, c2: f64) -> Self {
+        Attenuation { c0, c1, c2 }
+    }
+}
+
+/// What kind of light, with its geometry.
+#[derive(Clone, Debug)]
+pub enum LightKind {
+    /// A light at infinity shining along `direction` (no attenuation, never binned).
+    Directional { direction: DVec3 },
+    Point {
+        position: DVec3,
+        attenuation: Attenuation,
+        /// glTF-style range R: contribution × clamp(1 − (d/R)⁴, 0, 1)²; `None` = infinite.
+        range: Option<f64>,
+    },
+    Spot {
+        position: DVec3,
+        /// The direction the cone points to.
+        direction: DVec3,
+        attenuation: Attenuation,
+        range: Option<f64>,
+        /// Half-angles in radians, 0 ≤ inner ≤ outer ≤ π/2.
+        inner: f64,
+        outer: f64,
+    },
+}
+
+/// A light with the seed's three per-light intensities.
+#[derive(Clone, Debug)]
+pub struct Light {
+    pub name: String,
+    pub kind: LightKind,
+    pub ambient: Rgb,
+    pub diffuse: Rgb,
+    pub specular: Rgb,
+    /// Switched off lights stay in the scene but contribute nothing.
+    pub on: bool,
+}
+
+impl Light {
+    pub fn directional(name: &str, direction: DVec3, ambient: Rgb, diffuse: Rgb, specular: Rgb) -> Self {
+        Light { name: name.into(), kind: LightKind::Directional { direction }, ambient, diffuse, specular, on: true }
+    }
+
+    pub fn point(name: &str, position: DVec3, color: Rgb, attenuation: Attenuation) -> Self {
+        Light {
+            name: name.into(),
+            kind: LightKind::Point { position, attenuation, range: None },
+            ambient: DVec3::ZERO,
+            diffuse: color,
+            specular: color,
+            on: true,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn spot(
+        name: &str,
+        position: DVec3,
+        direction: DVec3,
+        color: Rgb,
+        attenuation: Attenuation,
+        inner: f64,
+        outer: f64,
+    ) -> Self {
+        Light {
+            name: name.into(),
+            kind: LightKind::Spot { position, direction, attenuation, range: None, inner, outer },
+            ambient: DVec3::ZERO,
+            diffuse: color,
+            specular: color,
+            on: true,
+        }
+    }
+
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind {
+            LightKind::Directional { .. } => "directional",
+            LightKind::Point { .. } => "point",
+            LightKind::Spot { .. } => "spot",
+        }
+    }
+
+    /// Sets the range R of a point or spot light (no effect on a directional one).
+    pub fn with_range(mut self, r: Option<f64>) -> Self {
+        match &mut self.kind {
+            LightKind::Point { range, .. } | LightKind::Spot { range, .. } => *range = r,
+            LightKind::Directional { .. } => {}
+        }
+        self
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Vertical field of view in radians; near and far distances along −Z.
+    /// `far` may be `f64::INFINITY` (glTF's absent `zfar`): reversed Z then
+    /// maps depth to near/distance, which never reaches 0.
+    Perspective { fovy: f64, near: f64, far: f64 },
+    /// Height of the view volume in world units.
+    Orthographic { height: f64, near: f64, far: f64 },
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    pub projection: Projection,
+}
+
+impl Camera {
+    /// World → view (right-handed, camera looking down −Z), in f64.
+    pub fn view_matrix(&self) -> DMat4 {
+        let f = (self.target - self.eye).normalize();
+        let s = f.cross(self.up).normalize();
+        let u = s.cross(f);
+        DMat4::from_cols(
+            glam::DVec4::new(s.x, u.x, -f.x, 0.0),
+            glam::DVec4::new(s.y, u.y, -f.y, 0.0),
+            glam::DVec4::new(s.z, u.z, -f.z, 0.0),
+            glam::DVec4::new(-s.dot(self.eye), -u.dot(self.eye), f.dot(self.eye), 1.0),
+        )
+    }
+
+    /// View → clip with reversed Z (depth 1 at near, 0 at far), in f64.
+    pub fn projection_matrix(&self, aspect: f64) -> DMat4 {
+        match self.projection {
+            Projection::Perspective { fovy, near, far } => {
+                let f = 1.0 / (fovy * 0.5).tan();
+                // The limits of both terms as far → ∞ (the finite formula gives ∞/∞ there).
+                let (a, b) =
+                    if far.is_infinite() { (0.0, near) } else { (near / (far - near), near * far / (far - near)) };
+                DMat4::from_cols_array(&[
+                    f / aspect,
+                    0.0,
+                    0.0,
+                    0.0, //
+                    0.0,
+                    f,
+                    0.0,
+                    0.0, //
+                    0.0,
+                    0.0,
+                    a,
+                    -1.0, //
+                    0.0,
+                    0.0,
+                    b,
+                    0.0,
+                ])
+            }
+            Projection::Orthographic { height, near, far } => {
+                let sy = 2.0 / height;
+                let sx = sy / aspect;
+                let a = 1.0 / (far - near);
+                let b = far / (far - near);
+                DMat4::from_cols_array(&[
+                    sx, 0.0, 0.0, 0.0, //
+                    0.0, sy, 0.0, 0.0, //
+                    0.0, 0.0, a, 0.0, //
+                    0.0, 0.0, b, 1.0,
+                ])
+            }
+        }
+    }
+
+    pub fn is_orthographic(&self) -> bool {
+        matches!(self.projection, Projection::Orthographic { .. })
+    }
+}
+
+/// Everything a frame needs.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub meshes: Vec<Mesh>,
+    pub materials: Vec<Material>,
+    pub instances: Vec<Instance>,
+    pub lights: Vec<Light>,
+    /// Images that materials' textures sample; uploaded by `Renderer::load_scene`.
+    pub images: Vec<Image>,
+    /// Scene ambient I_a.
+    pub ambient: Rgb,
+    /// Linear HDR colour of pixels no geometry covers.
+    pub background: Rgb,
+    pub camera: Camera,
+}
