@@ -5,7 +5,12 @@
 // counts into the header of fine_lists = [n_tiles + 1 offsets | entries];
 // `fill` repeats the same tests and writes the passing lights in list order,
 // so each fine list is strictly ascending like its parent.
-// Entries past fine_capacity are not written; the CPU reads the total back.
+// Entries past fine_capacity are not written; the CPU reads the total back
+// (a frame or more late) and grows the buffer for later frames. A fine tile
+// whose coarse list was cut short by coarse_capacity counts 0xffffffff: the
+// saturating scan then puts its list's end (and every later tile's) past
+// fine_capacity, which is how the lighting pass knows to walk the coarse mask
+// instead (shaders/lighting.wgsl, overflow path); its own list would look whole.
 
 #include "shared/types.wgsl"
 #include "shared/cull.wgsl"
@@ -20,6 +25,8 @@
 struct Parent {
     begin: u32,
     end: u32,
+    // The coarse list was cut short by coarse_capacity.
+    cut: bool,
 }
 
 // The coarse list of the coarse tile holding fine tile t (clamped to what was written).
@@ -32,6 +39,7 @@ fn parent_list(t: u32) -> Parent {
     p.begin = header + coarse_lists[ct];
     p.end = header + min(coarse_lists[ct + 1u], params.coarse_capacity);
     p.begin = min(p.begin, p.end);
+    p.cut = coarse_lists[ct + 1u] > params.coarse_capacity;
     return p;
 }
 
@@ -53,7 +61,7 @@ fn passes(k: u32, end: u32, b: TileBounds, rect: vec4<f32>) -> bool {
 // One invocation per fine tile (64 tiles a workgroup): no shared memory and
 // no barriers, which llvmpipe runs slowly. Eight entries per loop iteration:
 // llvmpipe ends an invocation's loops after 65,535 iterations, and a coarse
-// list holds at most a batch's MAX_LIGHTS_PER_PASS (480,000) lights.
+// list holds at most a batch's MAX_LIGHTS_PER_PASS (448,000) lights.
 @compute @workgroup_size(64, 1, 1)
 fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let t = linear_workgroup(wid, nwg) * 64u + lid;
@@ -62,8 +70,10 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     }
     let b = fine_bounds[t];
     var n = 0u;
-    if (b.covered != 0u) {
-        let p = parent_list(t);
+    let p = parent_list(t);
+    if (b.covered != 0u && p.cut) {
+        n = 0xffffffffu;
+    } else if (b.covered != 0u) {
         let rect = tile_rect(t);
         var k = p.begin;
         for (; k + 8u <= p.end; k += 8u) {
@@ -105,6 +115,9 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         return;
     }
     let p = parent_list(t);
+    if (p.cut) {
+        return;
+    }
     let rect = tile_rect(t);
     let header = n_tiles + 1u;
     var pos = fine_lists[t];

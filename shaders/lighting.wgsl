@@ -19,6 +19,15 @@
 // depth + octahedral normal (shared/gbuffer_compact.wgsl): P and N are decoded.
 // Lights past the storage-binding limit are bound a window at a time (a
 // dynamic offset): list entries stay scene-order indices, less batch.light_base.
+// A tile whose fine list did not fit the list buffer (its end offset is past
+// batch.fine_capacity; bin_fine.wgsl also pushes it there when the coarse
+// list was cut) takes the overflow path: it walks its coarse tile's light
+// mask, which the CPU sizes exactly from the light count, and applies the
+// fine binning test (shared/cull.wgsl, the same calls as bin_fine's
+// `passes`) to each light, reading the tile's bounds, the mask and the
+// culling records from the list buffer (copied there after binning; the
+// pass has no fifth storage binding). Same lights, same ascending order, so
+// the same sums: an overflowing frame is bit-identical to one whose lists fit.
 #if F16
 enable f16;
 #endif
@@ -72,6 +81,76 @@ fn colored(m: Material, packed: u32) -> Material {
 
 #if TILED
 override TILE_SIZE: u32 = 16u;
+
+fn list_vec3(o: u32) -> vec3<f32> {
+    return bitcast<vec3<f32>>(vec3<u32>(tile_lists[o], tile_lists[o + 1u], tile_lists[o + 2u]));
+}
+
+fn list_f32(o: u32) -> f32 {
+    return bitcast<f32>(tile_lists[o]);
+}
+
+// Fine tile t's bounds, as the tile-bounds pass wrote them (16 words, TileBounds' layout).
+fn list_tile_bounds(t: u32) -> TileBounds {
+    let o = batch.bounds_base + 16u * t;
+    var b: TileBounds;
+    b.lo = list_vec3(o);
+    b.covered = tile_lists[o + 3u];
+    b.hi = list_vec3(o + 4u);
+    b.slab_lo = list_f32(o + 7u);
+    b.axis = list_vec3(o + 8u);
+    b.slab_hi = list_f32(o + 11u);
+    b.depth_mask = tile_lists[o + 12u];
+    return b;
+}
+
+// The culling record of the batch's k-th light (12 words, CullLight's layout).
+fn list_cull_light(k: u32) -> CullLight {
+    let o = batch.cull_base + 12u * k;
+    var l: CullLight;
+    l.center = list_vec3(o);
+    l.radius = list_f32(o + 3u);
+    l.axis = list_vec3(o + 4u);
+    l.ambient_radius = list_f32(o + 7u);
+    l.cos_outer = list_f32(o + 8u);
+    l.sin_outer = list_f32(o + 9u);
+    l.kind = tile_lists[o + 10u];
+    return l;
+}
+
+// Where the overflow path is in its coarse tile's mask.
+struct MaskWalk {
+    // The tile's first mask word, the next to load, and one past its last.
+    start: u32,
+    word: u32,
+    end: u32,
+    // Bits of the current word not yet taken, and the light index of its bit 0.
+    bits: u32,
+    first: u32,
+    // The fine tile: its bounds and pixel rectangle (as bin_fine.wgsl's tile_rect).
+    bounds: TileBounds,
+    rect: vec4<f32>,
+}
+
+// One step: load the next mask word if the current one is spent, then take
+// its lowest light, shading it if it passes bin_fine's test for this tile.
+// A step takes at most one word and one light, so a batch's walk takes at
+// most (n_chunks + light_count) steps.
+fn mask_step(w: ptr<function, MaskWalk>, color: ptr<function, vec3<f32>>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) {
+    if ((*w).bits == 0u && (*w).word < (*w).end) {
+        (*w).bits = tile_lists[(*w).word];
+        (*w).first = batch.light_begin + 32u * ((*w).word - (*w).start);
+        (*w).word += 1u;
+    }
+    if ((*w).bits != 0u) {
+        let i = (*w).first + firstTrailingBit((*w).bits);
+        (*w).bits &= (*w).bits - 1u;
+        let light = list_cull_light(i - batch.light_begin);
+        if (light_meets_tile(light, (*w).bounds) && sphere_meets_frustum(light.center, light.radius, (*w).rect, batch)) {
+            *color += local_term(local_lights[i - batch.light_base], p, n, v, mat);
+        }
+    }
+}
 #endif
 
 fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
@@ -157,8 +236,37 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let tile = gid.xy / TILE_SIZE;
     let t = tile.y * frame.tiles_x + tile.x;
     let header = frame.tiles_x * frame.tiles_y + 1u;
-    // A list cut short by an overflow is never shown: the renderer redoes that frame.
-    let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
+    let list_end = tile_lists[t + 1u];
+    if (list_end > batch.fine_capacity) {
+        // The overflow path (see the header). At most (n_chunks + light_count) / 8 + 1
+        // iterations: under llvmpipe's limit for MAX_LIGHTS_PER_PASS lights.
+        var w: MaskWalk;
+        let ratio = batch.coarse_size / batch.tile_size;
+        let c = tile / ratio;
+        w.start = batch.mask_base + (c.y * batch.coarse.x + c.x) * batch.n_chunks;
+        w.word = w.start;
+        w.end = w.start + batch.n_chunks;
+        w.bits = 0u;
+        w.first = 0u;
+        w.bounds = list_tile_bounds(t);
+        let o = tile * batch.tile_size;
+        let e = min(o + vec2<u32>(batch.tile_size), batch.size) - 1u;
+        w.rect = vec4<f32>(vec2<f32>(o), vec2<f32>(e) + 1.0);
+        loop {
+            if (w.bits == 0u && w.word >= w.end) {
+                break;
+            }
+            mask_step(&w, &color, p, n, v, mat);
+            mask_step(&w, &color, p, n, v, mat);
+            mask_step(&w, &color, p, n, v, mat);
+            mask_step(&w, &color, p, n, v, mat);
+            mask_step(&w, &color, p, n, v, mat);
+            mask_step(&w, &color, p, n, v, mat);
+            mask_step(&w, &color, p, n, v, mat);
+            mask_step(&w, &color, p, n, v, mat);
+        }
+    } else {
+    let end = min(header + list_end, arrayLength(&tile_lists));
     // Indices into the bound window of local_lights (tile_lists holds scene-order indices).
     let base = batch.light_base;
     var k = header + tile_lists[t];
@@ -174,6 +282,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     for (; k < end; k++) {
         color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
+    }
     }
 #else
     var i = 0u;

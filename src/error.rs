@@ -57,6 +57,10 @@ pub enum Error {
     /// An image cannot be uploaded (larger than the device allows); names the image.
     #[error("texture: {0}")]
     Texture(String),
+    /// The device was lost (destroyed, or the driver reset it): every later
+    /// call fails so; make a new `Renderer` on a new device.
+    #[error("the GPU device was lost ({reason}); {call} did nothing: create a new device and Renderer")]
+    DeviceLost { call: &'static str, reason: String },
     /// `render` was called before `load_scene`, or with other meshes than were loaded.
     #[error("scene geometry is not loaded: {0}")]
     GeometryNotLoaded(String),

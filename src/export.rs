@@ -8,10 +8,10 @@ use serde_json::{json, Value};
 
 use crate::binning::{LightRadii, TileLists};
 use crate::error::{Error, Result};
-use crate::frame::{ViewLight, ViewLightKind, ViewLights};
-use crate::renderer::{GBufferImage, HdrImage};
+use crate::images::{GBufferImage, HdrImage};
 use crate::scene::{Projection, Scene};
 use crate::settings::RenderSettings;
+use crate::view_lights::{ViewLight, ViewLightKind, ViewLights};
 
 fn out_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Output { path: path.display().to_string(), message: e.to_string() }

@@ -16,6 +16,7 @@ pub mod accuracy;
 pub mod bench;
 pub mod binning;
 pub mod builtin;
+mod clock;
 pub mod error;
 pub mod export;
 pub mod frame;
@@ -24,6 +25,7 @@ pub mod gltf;
 pub mod gpu;
 pub mod headless;
 pub mod heatmap;
+pub mod images;
 pub mod passes;
 pub mod probe;
 pub mod raytrace;
@@ -34,12 +36,15 @@ pub mod settings;
 pub mod shader;
 pub mod texture;
 pub mod tonemap;
+pub mod view_lights;
 
 pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
 pub use gpu::target::check_target_size;
-pub use renderer::{FrameInfo, FrameTiming, GBufferImage, HdrImage, PassTimes, RenderTarget, Renderer, RendererStats};
+pub use renderer::{
+    FrameInfo, FrameTiming, GBufferImage, HdrImage, ListTotals, PassTimes, RenderTarget, Renderer, RendererStats,
+};
 pub use scene::{Attenuation, Camera, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
 pub use settings::RenderSettings;
 pub use shader::{LightingKey, SpecularModel};

@@ -551,8 +551,11 @@ fn render(
     let t0 = Instant::now();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue, settings)?;
     renderer.load_scene(scene)?;
+    // One frame whose lists are read back whole (heatmap, dump, the summary): redo it if they overflowed.
+    renderer.redo_overflow = true;
     let target = Offscreen::try_new(&ctx.device, width, height, wgpu::TextureFormat::Rgba8UnormSrgb)?;
     let info = renderer.render(scene, &target.target())?;
+    let totals = if info.grid.is_some() { Some(renderer.read_list_totals()?) } else { None };
     let png = target.read_rgba8(&ctx.device, &ctx.queue)?;
     let wall = t0.elapsed();
     bar.inc(1);
@@ -600,16 +603,15 @@ fn render(
     );
     if let Some(g) = info.grid {
         println!(
-            "tiled: {}×{} tiles of {} px (coarse {} px), cutoff {}, {} batch(es), {} list entries ({} coarse){}",
+            "tiled: {}×{} tiles of {} px (coarse {} px), cutoff {}, {} batch(es), {} list entries ({} coarse)",
             g.tiles_x,
             g.tiles_y,
             g.tile_size,
             g.coarse_size,
             settings.cutoff,
             info.batches,
-            info.list_entries,
-            info.coarse_entries,
-            if info.redone > 0 { format!(", redone {}× after a list overflow", info.redone) } else { String::new() }
+            totals.map_or(0, |t| t.list_entries),
+            totals.map_or(0, |t| t.coarse_entries),
         );
         if let Some(l) = &lists {
             let (mean, max) = l.lights_per_tile();

@@ -7,11 +7,11 @@ use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
 
 use crate::error::{Error, Result};
-use crate::frame::ViewLight;
 use crate::gpu::readback::map_read;
 use crate::gpu::types::{GpuLight, GpuMaterial};
 use crate::reference::SurfaceMaterial;
 use crate::shader::SpecularModel;
+use crate::view_lights::ViewLight;
 
 /// Keep in sync with `ProbeCase` in shaders/probe.wgsl.
 #[repr(C)]

@@ -2,7 +2,7 @@
 //! inputs alone, sharing none of the engine's steps.
 //!
 //! [`crate::reference`] shades the G-buffer the GPU wrote with the engine's own
-//! view-space lights ([`crate::frame::ViewLights`]), so a slip in the
+//! view-space lights ([`crate::view_lights::ViewLights`]), so a slip in the
 //! world-to-view step, in the camera matrices or in reading DESIGN.md's model
 //! would pass it unseen. Here, in f64:
 //! 1. the camera basis is built from eye, target and up (not `view_matrix`),

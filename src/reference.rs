@@ -4,9 +4,9 @@
 
 use glam::DVec3;
 
-use crate::frame::{ViewLight, ViewLightKind, ViewLights};
 use crate::settings::{Arithmetic, Viewer};
 use crate::shader::SpecularModel;
+use crate::view_lights::{ViewLight, ViewLightKind, ViewLights};
 
 /// The material terms a pixel is shaded with.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -436,7 +436,7 @@ pub fn shade_gbuffer(
     scene: &crate::scene::Scene,
     lights: &ViewLights,
     model: SpecularModel,
-    gbuffer: &crate::renderer::GBufferImage,
+    gbuffer: &crate::images::GBufferImage,
     cutoff: f64,
 ) -> ReferenceImage {
     shade_gbuffer_with(scene, lights, &Model::of(model), gbuffer, cutoff)
@@ -447,7 +447,7 @@ pub fn shade_gbuffer_with(
     scene: &crate::scene::Scene,
     lights: &ViewLights,
     model: &Model,
-    gbuffer: &crate::renderer::GBufferImage,
+    gbuffer: &crate::images::GBufferImage,
     cutoff: f64,
 ) -> ReferenceImage {
     let exact: Vec<crate::binning::ExactLight> = if cutoff > 0.0 {
@@ -494,7 +494,7 @@ pub struct ErrorStats {
     pub background_mismatch: usize,
 }
 
-pub fn compare(reference: &ReferenceImage, hdr: &crate::renderer::HdrImage, background: DVec3) -> ErrorStats {
+pub fn compare(reference: &ReferenceImage, hdr: &crate::images::HdrImage, background: DVec3) -> ErrorStats {
     let mut s = ErrorStats::default();
     for (i, (r, g)) in reference.pixels.iter().zip(&hdr.pixels).enumerate() {
         let gv = DVec3::new(g[0] as f64, g[1] as f64, g[2] as f64);

@@ -28,6 +28,8 @@ fn render(scene: &Scene, settings: RenderSettings, w: u32, h: u32) -> Frame {
     let ctx = gpu();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue, settings).expect("renderer");
     renderer.load_scene(scene).expect("load");
+    // The lists are read back whole: a frame whose lists overflowed is rendered again.
+    renderer.redo_overflow = true;
     let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
     let info = renderer.render(scene, &target.target()).expect("render");
     let lists = (info.grid.is_some() && info.batches == 1).then(|| renderer.read_tile_lists().expect("lists"));
@@ -321,6 +323,7 @@ fn the_same_frame_twice_is_bit_identical() {
     let ctx = gpu();
     let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings { tile_size: 8, ..Default::default() }).unwrap();
     r.load_scene(&scene).unwrap();
+    r.redo_overflow = true;
     let target = Offscreen::new(&ctx.device, 160, 90, wgpu::TextureFormat::Rgba8UnormSrgb);
     let mut frames = Vec::new();
     for _ in 0..3 {
@@ -330,10 +333,11 @@ fn the_same_frame_twice_is_bit_identical() {
     assert!(frames[1] == frames[0] && frames[2] == frames[0], "frames of the same scene differ");
 }
 
-/// A first frame overflows its small initial lists and is redone; a lowered
-/// list limit splits the lights into batches; both images match brute force.
+/// A first frame overflows its small initial lists and is shaded exactly all
+/// the same (the overflow path), and the lists grow for the next; a lowered
+/// list limit splits the lights into batches; every image matches brute force.
 #[test]
-fn overflow_is_redone_and_batches_accumulate() {
+fn overflow_is_shaded_exactly_and_batches_accumulate() {
     let scene = builtin::stress(StressParams { lights: 2000, seed: 2, ..Default::default() });
     let settings = RenderSettings { cutoff: 0.0, tile_size: 8, ..Default::default() };
     let reference = render(&scene, brute(settings), 320, 180);
@@ -344,17 +348,31 @@ fn overflow_is_redone_and_batches_accumulate() {
                 worst = worst.max((a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6));
             }
         }
-        println!("{name}: batches {}, redone {}, max relative difference {worst:.2e}", f.info.batches, f.info.redone);
+        println!("{name}: batches {}, max relative difference {worst:.2e}", f.info.batches);
         assert!(worst <= 1e-5, "{name}: differs from brute force by {worst:.2e}");
     };
-    let first = render(&scene, settings, 320, 180);
-    assert!(first.info.redone >= 1, "the first frame's lists should overflow the initial buffers");
-    assert!(first.renderer.stats().list_overflows >= 1);
-    close("overflow", &first);
+    let ctx = gpu();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 320, 180, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let info = r.render(&scene, &target.target()).unwrap();
+    let overflowed =
+        Frame { hdr: r.read_hdr().unwrap(), gbuffer: r.read_gbuffer().unwrap(), info, lists: None, renderer: r };
+    let mut r = overflowed.renderer;
+    let totals = r.read_list_totals().unwrap();
+    assert!(totals.overflowed, "the first frame's lists should overflow the initial buffers: {totals:?}");
+    assert_eq!(r.stats().list_overflows, 1);
+    let overflowed = Frame { renderer: r, ..overflowed };
+    close("overflow", &overflowed);
+    let mut r = overflowed.renderer;
+    r.render(&scene, &target.target()).unwrap();
+    assert!(!r.read_list_totals().unwrap().overflowed, "the lists did not grow for the next frame");
+    assert_eq!(r.read_hdr().unwrap().pixels, overflowed.hdr.pixels, "the overflow frame differs from a whole one");
 
     let limited = RenderSettings { max_list_bytes: Some(64 * 1024), ..settings };
-    let split = render(&scene, limited, 320, 180);
-    assert!(split.info.batches > 1, "a 64 KiB list limit must split {} entries", split.info.list_entries);
+    let mut split = render(&scene, limited, 320, 180);
+    let entries = split.renderer.read_list_totals().unwrap().list_entries;
+    assert!(split.info.batches > 1, "a 64 KiB list limit must split {entries} entries");
     close("batches", &split);
     assert!(split.renderer.read_tile_lists().is_err(), "lists of a batched frame are not readable as one");
 }
@@ -367,10 +385,13 @@ fn a_steady_frame_does_no_extra_work() {
     r.load_scene(&scene).unwrap();
     let target = Offscreen::new(&ctx.device, 128, 72, wgpu::TextureFormat::Rgba8UnormSrgb);
     r.render(&scene, &target.target()).unwrap();
+    r.read_list_totals().unwrap();
+    r.render(&scene, &target.target()).unwrap();
+    assert!(!r.read_list_totals().unwrap().overflowed, "the second frame's lists still overflowed");
     let after_first = r.stats();
     for _ in 0..3 {
-        let info = r.render(&scene, &target.target()).unwrap();
-        assert_eq!(info.redone, 0, "a steady frame was redone");
+        r.render(&scene, &target.target()).unwrap();
+        assert!(!r.read_list_totals().unwrap().overflowed, "a steady frame overflowed");
     }
     let s = r.stats();
     assert_eq!(s.list_overflows, after_first.list_overflows);
@@ -485,10 +506,11 @@ fn an_odd_list_limit_is_honoured() {
     let scene = builtin::stress(StressParams { lights: 2000, seed: 8, ..Default::default() });
     let limit = 100_000u64;
     let settings = RenderSettings { cutoff: 0.0, tile_size: 8, max_list_bytes: Some(limit), ..Default::default() };
-    let f = render(&scene, settings, 320, 180);
+    let mut f = render(&scene, settings, 320, 180);
     let header = f.info.grid.unwrap().n_tiles() as u64 + 1;
-    let per_batch = f.info.list_entries / f.info.batches as u64;
-    println!("limit {limit} B: {} batches, {} entries", f.info.batches, f.info.list_entries);
+    let entries = f.renderer.read_list_totals().unwrap().list_entries;
+    let per_batch = entries / f.info.batches as u64;
+    println!("limit {limit} B: {} batches, {entries} entries", f.info.batches);
     assert!(f.info.batches > 1);
     assert!(per_batch <= limit / 4 - header, "a batch's list passes the limit");
     let reference = render(&scene, brute(settings), 320, 180);

@@ -137,10 +137,12 @@ fn a_hundred_thousand_lights_at_one_pixel() {
     let reference = shade_gbuffer(&scene, r.last_view_lights(), s.specular, &gb, s.cutoff);
     let stats = compare(&reference, &hdr, scene.background);
     let centre = hdr.pixels[(h / 2 * w + w / 2) as usize];
+    // The first frame's lists overflow their initial buffers: the overflow path shades it.
+    let totals = r.read_list_totals().unwrap();
     println!(
-        "hard case: 10^5 lights at one pixel ({w}×{h}): {} list entries, centre {centre:?}, max abs error {:.3e}, \
-         max error/bound {:.3}",
-        info.list_entries, stats.max_abs, stats.max_bound_ratio
+        "hard case: 10^5 lights at one pixel ({w}×{h}, {} batch(es)): {} list entries (overflowed: {}), centre \
+         {centre:?}, max abs error {:.3e}, max error/bound {:.3}",
+        info.batches, totals.list_entries, totals.overflowed, stats.max_abs, stats.max_bound_ratio
     );
     assert_eq!(stats.non_finite, 0);
     assert!(centre[0] > 50.0, "the 10^5 lights must all reach the centre: {centre:?}");

@@ -36,8 +36,16 @@ struct BinParams {
     // First light of the window of the light arrays bound for this batch (0 unless the lights
     // pass the storage-binding limit): light i is at index i − light_base of cull_lights and local_lights.
     light_base: u32,
+    // Where the lighting pass's overflow path finds this batch's data in the fine list buffer
+    // (u32 indices past the fine lists; src/gpu/tiles.rs ListLayout): each fine tile's bounds
+    // (16 words a tile), the coarse masks (n_chunks words per coarse tile), the batch's culling
+    // records (12 words a light, from light_begin).
+    bounds_base: u32,
+    mask_base: u32,
+    cull_base: u32,
     _pad1: u32,
     _pad2: u32,
+    _pad3: u32,
 }
 
 // What binning knows of a point or spot light (the shading record is `Light`).

@@ -22,11 +22,11 @@
 
 use glam::{DMat3, DVec3, Mat3, Mat4, Vec3, Vec4};
 
-use crate::frame::ViewLights;
+use crate::images::GBufferImage;
 use crate::reference::{shade_with, view_vector, Model, ReferenceImage, Shaded, SurfaceMaterial, U32};
-use crate::renderer::GBufferImage;
 use crate::scene::Scene;
 use crate::settings::Viewer;
+use crate::view_lights::ViewLights;
 
 /// The rasterizer's attribute interpolation, relative to the largest vertex
 /// colour. Vulkan leaves interpolation precision to the implementation;

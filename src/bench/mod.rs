@@ -4,7 +4,8 @@
 //! `stress` or `sphere` scene; reports per case the median over K frames
 //! (after warm-up) of each pass's GPU time (timestamp queries), of the CPU
 //! time of the frame (the calling thread's CPU clock from `Renderer::render`'s
-//! start to its last submit: [`crate::FrameTiming`]) and of the wall
+//! start to its submit: [`crate::FrameTiming`]), of the wall time the thread
+//! spends in `render` (`render_ms`: it never waits for the GPU) and of the wall
 //! time of the whole frame (from the scene change to finished GPU work).
 //! After the timed frames it reads the last frame's lists back for the list
 //! statistics: entries per tile, entries visited per lit pixel, and the
@@ -293,8 +294,8 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
         }
         renderer.settings.lighting = case.lighting;
         renderer.settings.tile_size = case.tile;
-        let (mut passes, mut cpu, mut wall, mut wait, mut submit) =
-            (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut passes, mut cpu, mut wall, mut render) =
+            (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
         let (mut lights, mut helpers) = (Vec::new(), Vec::new());
         let mut info = None;
         for k in 0..warmup + frames {
@@ -313,8 +314,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
             cpu.push(timing.cpu.as_secs_f64() * 1e3);
             lights.push(timing.lights.as_secs_f64() * 1e3);
             helpers.push(timing.helpers.as_secs_f64() * 1e3);
-            wait.push(timing.wait.as_secs_f64() * 1e3);
-            submit.push(timing.to_submit.as_secs_f64() * 1e3);
+            render.push(timing.to_submit.as_secs_f64() * 1e3);
             wall.push(w.as_secs_f64() * 1e3);
             for (v, ms) in passes.iter_mut().zip([
                 times.gbuffer_ms,
@@ -335,9 +335,10 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
         row.lights_ms = report::median(&mut lights);
         row.helpers_ms = report::median(&mut helpers);
         row.wall_ms = report::median(&mut wall);
-        row.wait_ms = report::median(&mut wait);
-        row.submit_ms = report::median(&mut submit);
-        row.list_entries = info.list_entries;
+        row.render_ms = report::median(&mut render);
+        if info.grid.is_some() {
+            row.list_entries = renderer.read_list_totals()?.list_entries;
+        }
         row.batches = info.batches;
         if info.lighting == LightingMode::BruteForce {
             row.visited_per_px = Some(info.local_lights as f64);
@@ -345,7 +346,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
                 ns_per_pair = row.pass("lighting") * 1e6 / (info.local_lights as f64 * px);
             }
         } else if info.grid.is_some() && info.batches == 1 {
-            list_stats(&renderer, &bench_scene.scene, &mut row)?;
+            list_stats(&mut renderer, &bench_scene.scene, &mut row)?;
         }
         rows.push(row);
     }
@@ -354,7 +355,7 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
 }
 
 /// Entries per tile, entries visited and pairs contributing per lit pixel, from the last frame (of `scene`).
-fn list_stats(renderer: &Renderer, scene: &crate::Scene, row: &mut Row) -> Result<()> {
+fn list_stats(renderer: &mut Renderer, scene: &crate::Scene, row: &mut Row) -> Result<()> {
     let lists = renderer.read_tile_lists()?;
     let gb = renderer.read_gbuffer()?;
     let (mean, max) = lists.lights_per_tile();
@@ -367,7 +368,7 @@ fn list_stats(renderer: &Renderer, scene: &crate::Scene, row: &mut Row) -> Resul
     }
     row.visited_per_px = Some(lists.pairs_evaluated() as f64 / lit as f64);
     let cutoff = renderer.settings.cutoff;
-    let view_lights = crate::frame::ViewLights::new(scene, &scene.camera.view_matrix());
+    let view_lights = crate::view_lights::ViewLights::new(scene, &scene.camera.view_matrix());
     let exact: Vec<ExactLight> = view_lights.local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
     let g = lists.grid;
     let mut contributing = 0u64;

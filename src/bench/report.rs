@@ -33,10 +33,9 @@ pub struct Row {
     pub helpers_ms: f64,
     /// From the scene change to finished GPU work (median).
     pub wall_ms: f64,
-    /// The blocking readback of the list totals before the output submit (median).
-    pub wait_ms: f64,
-    /// Wall time from `render`'s start to its last submit, waits and held-back submits included (median).
-    pub submit_ms: f64,
+    /// Wall time the calling thread spends in `render` (prepare + encode +
+    /// submit; [`crate::FrameTiming::to_submit`]), median: it never waits for the GPU.
+    pub render_ms: f64,
     pub list_entries: u64,
     pub batches: u32,
     /// Lights per tile over tiles with geometry (the last frame's lists).
@@ -85,8 +84,7 @@ impl Row {
             "lights_ms": self.lights_ms,
             "helpers_ms": self.helpers_ms,
             "wall_ms": self.wall_ms,
-            "wait_ms": self.wait_ms,
-            "submit_ms": self.submit_ms,
+            "render_ms": self.render_ms,
             "passes": passes,
             "list_entries": self.list_entries,
             "batches": self.batches,
@@ -121,7 +119,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
         "scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,lights_ms,helpers_ms,wall_ms,\
-         wait_ms,submit_ms",
+         render_ms",
     );
     for p in PASSES {
         let _ = write!(s, ",{p}_ms");
@@ -133,7 +131,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
@@ -148,8 +146,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.lights_ms,
             r.helpers_ms,
             r.wall_ms,
-            r.wait_ms,
-            r.submit_ms
+            r.render_ms
         );
         for ms in r.passes {
             let _ = write!(s, ",{ms:.4}");

@@ -6,7 +6,7 @@ use glam::Vec3;
 
 use super::{TileGrid, TileLists};
 use crate::gpu::types::{GpuBinParams, GpuCullLight, GpuTileBounds, LIGHT_SPOT};
-use crate::renderer::GBufferImage;
+use crate::images::GBufferImage;
 
 const BIG: f32 = 3.0e38;
 const BIG_RADIUS: f32 = 1.0e30;

@@ -8,8 +8,8 @@
 
 use glam::DVec3;
 
-use crate::frame::{ViewLight, ViewLightKind};
 use crate::gpu::types::{GpuCullLight, LIGHT_POINT, LIGHT_SPOT};
+use crate::view_lights::{ViewLight, ViewLightKind};
 
 /// The radii binning uses for one light, in f64. `f64::INFINITY`: reaches
 /// everywhere; negative: reaches nowhere above ε (the light is never listed).

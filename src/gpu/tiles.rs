@@ -1,14 +1,52 @@
 //! The buffers of the tiled path: tile bounds, coarse masks and lists, fine
 //! counts and lists, the culling records, and the totals read back to catch
 //! an overflow. Sized for a tile grid, a batch size and two list capacities;
-//! they only grow, so a steady frame reuses them as they are.
+//! they only grow, so a steady frame reuses them as they are. The fine list
+//! buffer also holds the lighting pass's overflow data after the lists
+//! ([`ListLayout`]).
 
 use super::buffer::GrowBuffer;
 use crate::binning::TileGrid;
 use crate::gpu::types::*;
 
-/// Totals per batch in the readback: coarse entries, fine entries.
-pub const TOTALS_PER_BATCH: u64 = 2;
+/// Words of a fine tile's bounds (`GpuTileBounds`) and of a culling record (`GpuCullLight`).
+pub const BOUNDS_WORDS: u64 = 16;
+pub const CULL_WORDS: u64 = 12;
+
+/// Where each part of the fine list buffer starts (u32 indices).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ListLayout {
+    /// The fine lists: `n_tiles + 1` offsets, then `fine_capacity` entries.
+    pub fine_capacity: u32,
+    pub bounds_base: u32,
+    pub mask_base: u32,
+    pub cull_base: u32,
+    /// Words in all.
+    pub words: u64,
+}
+
+/// Words the overflow path needs for a batch of `per_batch` lights.
+pub fn overflow_words(grid: &TileGrid, per_batch: u32) -> u64 {
+    grid.n_tiles() as u64 * BOUNDS_WORDS
+        + grid.n_coarse() as u64 * per_batch.div_ceil(32) as u64
+        + per_batch as u64 * CULL_WORDS
+}
+
+impl ListLayout {
+    pub fn new(grid: &TileGrid, per_batch: u32, fine_capacity: u32) -> Self {
+        let bounds_base = grid.n_tiles() as u64 + 1 + fine_capacity as u64;
+        let mask_base = bounds_base + grid.n_tiles() as u64 * BOUNDS_WORDS;
+        let cull_base = mask_base + grid.n_coarse() as u64 * per_batch.div_ceil(32) as u64;
+        let words = cull_base + per_batch as u64 * CULL_WORDS;
+        ListLayout {
+            fine_capacity,
+            bounds_base: bounds_base as u32,
+            mask_base: mask_base as u32,
+            cull_base: cull_base as u32,
+            words,
+        }
+    }
+}
 
 pub struct TileBuffers {
     pub grid: TileGrid,
@@ -28,8 +66,8 @@ pub struct TileBuffers {
     pub coarse_lists: GrowBuffer,
     pub fine_counts: GrowBuffer,
     pub fine_lists: GrowBuffer,
-    pub totals: wgpu::Buffer,
-    pub max_batches: u32,
+    /// Where the fine lists' buffer holds what (for the batch size of `ensure`).
+    pub layout: ListLayout,
 }
 
 /// What a frame needs of the tile buffers.
@@ -37,23 +75,14 @@ pub struct TileBuffers {
 pub struct TileNeeds {
     pub grid: TileGrid,
     pub lights: u32,
-    pub n_chunks: u32,
+    /// Lights per batch: the masks hold ceil(per_batch / 32) words a coarse tile.
+    pub per_batch: u32,
     pub coarse_capacity: u32,
     pub fine_capacity: u32,
     /// The most entries a list may hold (the binding limit or `max_list_bytes`):
     /// a buffer that grew past it by doubling is not used beyond it.
     pub coarse_limit: u32,
     pub fine_limit: u32,
-    pub batches: u32,
-}
-
-fn totals_buffer(device: &wgpu::Device, batches: u32) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("binning totals readback"),
-        size: batches as u64 * TOTALS_PER_BATCH * 4,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    })
 }
 
 impl TileBuffers {
@@ -71,17 +100,16 @@ impl TileBuffers {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
-            cull: GrowBuffer::new(device, "culling records", s, 256),
+            cull: GrowBuffer::new(device, "culling records", src, 256),
             cull_window: None,
             fine_bounds: GrowBuffer::new(device, "fine tile bounds", src, 256),
             coarse_bounds: GrowBuffer::new(device, "coarse tile bounds", s, 256),
-            masks: GrowBuffer::new(device, "coarse masks", s, 256),
+            masks: GrowBuffer::new(device, "coarse masks", src, 256),
             mask_offsets: GrowBuffer::new(device, "coarse mask offsets", src, 256),
             coarse_lists: GrowBuffer::new(device, "coarse lists", src, 256),
             fine_counts: GrowBuffer::new(device, "fine counts", s, 256),
             fine_lists: GrowBuffer::new(device, "fine lists", src, 256),
-            totals: totals_buffer(device, 1),
-            max_batches: 1,
+            layout: ListLayout::new(&TileGrid::default(), 0, 0),
         }
     }
 
@@ -89,10 +117,11 @@ impl TileBuffers {
     /// (bind groups that name them must be remade).
     pub fn ensure(&mut self, device: &wgpu::Device, needs: &TileNeeds) -> bool {
         let g = &needs.grid;
-        let mut changed = self.grid != *g || self.n_chunks != needs.n_chunks;
+        let n_chunks = needs.per_batch.div_ceil(32);
+        let mut changed = self.grid != *g || self.n_chunks != n_chunks;
         self.grid = *g;
-        self.n_chunks = needs.n_chunks;
-        let words = g.n_coarse() as u64 * needs.n_chunks as u64;
+        self.n_chunks = n_chunks;
+        let words = g.n_coarse() as u64 * n_chunks as u64;
         let bounds = std::mem::size_of::<GpuTileBounds>() as u64;
         changed |= self.cull.reserve(device, needs.lights as u64 * std::mem::size_of::<GpuCullLight>() as u64);
         changed |= self.fine_bounds.reserve(device, g.n_tiles() as u64 * bounds);
@@ -101,17 +130,16 @@ impl TileBuffers {
         changed |= self.mask_offsets.reserve(device, (words + 1) * 4);
         changed |= self.fine_counts.reserve(device, g.n_tiles() as u64 * 4);
         let coarse_bytes = (g.n_coarse() as u64 + 1 + needs.coarse_capacity as u64) * 4;
-        let fine_bytes = (g.n_tiles() as u64 + 1 + needs.fine_capacity as u64) * 4;
+        let overflow = overflow_words(g, needs.per_batch);
+        let fine_bytes = (g.n_tiles() as u64 + 1 + needs.fine_capacity as u64 + overflow) * 4;
         changed |= self.coarse_lists.reserve(device, coarse_bytes);
         changed |= self.fine_lists.reserve(device, fine_bytes);
         // What the buffers hold after growth (doubling may give more room than asked).
         self.coarse_capacity =
             (self.coarse_lists.size() / 4 - g.n_coarse() as u64 - 1).min(needs.coarse_limit as u64) as u32;
-        self.fine_capacity = (self.fine_lists.size() / 4 - g.n_tiles() as u64 - 1).min(needs.fine_limit as u64) as u32;
-        if needs.batches > self.max_batches {
-            self.max_batches = needs.batches.next_power_of_two();
-            self.totals = totals_buffer(device, self.max_batches);
-        }
+        self.fine_capacity =
+            (self.fine_lists.size() / 4 - g.n_tiles() as u64 - 1 - overflow).min(needs.fine_limit as u64) as u32;
+        self.layout = ListLayout::new(g, needs.per_batch, self.fine_capacity);
         changed
     }
 

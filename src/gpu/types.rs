@@ -114,8 +114,15 @@ pub struct GpuBinParams {
     /// First light of the bound window of the light buffers (0 unless the
     /// lights pass the storage-binding limit): shaders index `i − light_base`.
     pub light_base: u32,
+    /// Where the lighting pass's overflow path finds the fine tile bounds, the
+    /// coarse masks and the batch's culling records in the fine list buffer
+    /// (u32 indices; see `gpu::tiles::ListLayout`).
+    pub bounds_base: u32,
+    pub mask_base: u32,
+    pub cull_base: u32,
     pub _pad1: u32,
     pub _pad2: u32,
+    pub _pad3: u32,
 }
 
 /// What binning knows of a point or spot light: 48 bytes against the 96 of
@@ -183,7 +190,7 @@ const _: () = assert!(std::mem::size_of::<GpuVertexExtra>() == 32);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 96);
 const _: () = assert!(std::mem::size_of::<GpuInstance>() == 128);
 const _: () = assert!(std::mem::size_of::<GpuVertex>() == 24);
-const _: () = assert!(std::mem::size_of::<GpuBinParams>() == 80);
+const _: () = assert!(std::mem::size_of::<GpuBinParams>() == 96);
 const _: () = assert!(std::mem::size_of::<GpuCullLight>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuTileBounds>() == 64);
 const _: () = assert!(std::mem::size_of::<GpuScanParams>() == 16);

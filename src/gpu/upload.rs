@@ -1,20 +1,23 @@
-//! Staging memory for the light records that lives across frames.
+//! Staging memory for the per-frame uploads that lives across frames.
 //!
 //! `queue.write_buffer` (and `write_buffer_with`) stage every call in a new
 //! allocation that is freed once the GPU has copied it: at a million lights
 //! that is 144 MB of fresh pages a frame, and on lavapipe (where staging is
 //! ordinary host memory) the kernel faults and zeroes each page on first
 //! touch. A plain C probe on this machine (2026-12-14) wrote 144 MB in 70–87 ms
-//! into a fresh mapping against 18–21 ms into pages already touched. So the
-//! frame writes its records into one of (at most) two mapped `MAP_WRITE`
-//! buffers that it keeps, copies them into the storage buffers in its first
-//! command buffer, and maps the buffer again after its last submit; the
-//! mapping completes once the GPU has done the copy, normally long before
-//! the next frame.
+//! into a fresh mapping against 18–21 ms into pages already touched. And a
+//! `write_buffer` lands at the start of the host's next submit, so two frames
+//! recorded before one submit would both see the second's data. So a frame
+//! writes into one of a few mapped `MAP_WRITE` buffers that it keeps, its
+//! commands copy from there in the host's encoder, and the encoder maps the
+//! buffer again once the host submits it (`map_buffer_on_submit`): the ring
+//! learns that the GPU is done with a buffer without ever waiting for it.
+//! Where every buffer is still in flight the ring makes another rather than
+//! wait (at most [`MAX_SLOTS`]; past that the smallest is dropped, and wgpu
+//! keeps it alive until the GPU is done with it).
 
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
 
 use crate::error::{Error, Result};
 
@@ -22,8 +25,9 @@ const IDLE: u8 = 0;
 const PENDING: u8 = 1;
 const READY: u8 = 2;
 
-/// Buffers a ring holds at most: one being copied by the GPU, one being written.
-const MAX_SLOTS: usize = 2;
+/// Buffers a ring holds at most: frames in flight, one being written, and a
+/// spare for a host that records two frames before one submit.
+const MAX_SLOTS: usize = 4;
 
 struct Slot {
     buffer: wgpu::Buffer,
@@ -58,10 +62,9 @@ impl UploadRing {
         UploadRing { label, slots: Vec::new(), current: None }
     }
 
-    /// A mapped buffer of at least `size` bytes for this frame, and how long
-    /// the call blocked waiting for the GPU to release one (zero unless the
-    /// host submits faster than the GPU copies).
-    pub fn acquire(&mut self, device: &wgpu::Device, size: u64) -> Result<(&wgpu::Buffer, Duration)> {
+    /// A mapped buffer of at least `size` bytes for this frame. Never waits
+    /// for the GPU: a ring whose buffers are all in flight makes another.
+    pub fn acquire(&mut self, device: &wgpu::Device, size: u64) -> Result<&wgpu::Buffer> {
         let size = size.max(4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
         let max = device.limits().max_buffer_size;
         if size > max {
@@ -70,24 +73,19 @@ impl UploadRing {
                 self.label
             )));
         }
-        // A frame that failed after writing never handed its buffer back.
+        // A frame that failed after writing, or was prepared again before it was
+        // encoded, never used its buffer: map it again.
         self.current = None;
         for s in self.slots.iter().filter(|s| s.state() == IDLE) {
             s.request_map();
         }
         let fits = |s: &Slot| s.buffer.size() >= size;
         let ready = |slots: &[Slot]| slots.iter().position(|s| fits(s) && s.state() == READY);
-        let mut waited = Duration::ZERO;
         let mut found = ready(&self.slots);
-        if found.is_none() && self.slots.iter().any(|s| fits(s) && s.state() == PENDING) {
+        if found.is_none() && self.slots.iter().any(|s| s.state() == PENDING) {
+            // Runs the callbacks of mappings the GPU has finished; does not wait.
             let _ = device.poll(wgpu::PollType::Poll);
             found = ready(&self.slots);
-            if found.is_none() && self.slots.len() >= MAX_SLOTS {
-                let t = Instant::now();
-                device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
-                waited = t.elapsed();
-                found = ready(&self.slots);
-            }
         }
         let index = match found {
             Some(i) => i,
@@ -105,15 +103,18 @@ impl UploadRing {
                     self.slots.push(slot);
                     self.slots.len() - 1
                 } else {
-                    // Replace the smallest (a buffer the GPU still reads stays alive until it is done).
-                    let i = (0..self.slots.len()).min_by_key(|&i| self.slots[i].buffer.size()).expect("slots");
+                    // Replace the smallest not ready (a buffer the GPU still reads stays alive until it is done).
+                    let i = (0..self.slots.len())
+                        .filter(|&i| self.slots[i].state() != READY)
+                        .min_by_key(|&i| self.slots[i].buffer.size())
+                        .unwrap_or(0);
                     self.slots[i] = slot;
                     i
                 }
             }
         };
         self.current = Some(index);
-        Ok((&self.slots[index].buffer, waited))
+        Ok(&self.slots[index].buffer)
     }
 
     /// Ends the frame's writing: unmaps its buffer, which its copies then read.
@@ -129,10 +130,17 @@ impl UploadRing {
         self.current.map(|i| &self.slots[i].buffer)
     }
 
-    /// After the frame's last submit: maps this frame's buffer again for a later frame.
-    pub fn recall(&mut self) {
+    /// After this frame's copies are recorded into the host's `encoder`: the
+    /// buffer is mapped again once the host submits it and the GPU is done
+    /// (an encoder dropped unsubmitted leaves it pending; it is then replaced).
+    pub fn recall_on_submit(&mut self, encoder: &wgpu::CommandEncoder) {
         if let Some(i) = self.current.take() {
-            self.slots[i].request_map();
+            let slot = &self.slots[i];
+            slot.state.store(PENDING, Ordering::Release);
+            let state = slot.state.clone();
+            encoder.map_buffer_on_submit(&slot.buffer, wgpu::MapMode::Write, .., move |r| {
+                state.store(if r.is_ok() { READY } else { IDLE }, Ordering::Release);
+            });
         }
     }
 

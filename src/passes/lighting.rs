@@ -14,10 +14,13 @@ pub const WORKGROUP: u32 = 8;
 /// Point/spot lights one lighting pass may shade at a pixel. llvmpipe
 /// (lavapipe, Mesa 22.3) ends an invocation's loops after 65,535 iterations in
 /// all and drops what is left, without an error; the shader shades eight
-/// lights per iteration, so 60,000 iterations for these and 4,096 for
-/// [`MAX_DIRECTIONAL_LIGHTS`] stay inside that. A tiled frame with more lights
-/// runs in batches of at most this many; a brute-force frame is refused.
-pub const MAX_LIGHTS_PER_PASS: u32 = 8 * 60_000;
+/// lights per iteration. The tiled overflow path (a tile whose list did not
+/// fit walks its coarse mask) takes eight steps an iteration, a step being a
+/// mask word or a light, so (448,000 + 448,000 / 32) / 8 = 57,750 iterations
+/// for these and 4,096 for [`MAX_DIRECTIONAL_LIGHTS`] stay inside that. A
+/// tiled frame with more lights runs in batches of at most this many; a
+/// brute-force frame is refused.
+pub const MAX_LIGHTS_PER_PASS: u32 = 8 * 56_000;
 /// Directional lights a frame may hold (every pass shades all of them).
 pub const MAX_DIRECTIONAL_LIGHTS: u32 = 8 * 4096;
 

@@ -1,0 +1,227 @@
+//! `encode`: records a prepared frame into the host's command encoder. Every
+//! upload is a copy from staging recorded here, in order with the passes
+//! that read it (batch constants included), so all batches of a frame and
+//! several frames may sit in one encoder before the host submits it.
+
+use std::mem::size_of;
+
+use super::prepare::{Prepared, TiledPrep};
+use super::{FrameInfo, RenderTarget, Renderer};
+use crate::error::{Error, Result};
+use crate::frame::FrameData;
+use crate::gpu::timer::PassKind;
+use crate::gpu::types::*;
+use crate::shader::LightingKey;
+
+const LIGHT_RECORD: u64 = size_of::<GpuLight>() as u64;
+const CULL_RECORD: u64 = size_of::<GpuCullLight>() as u64;
+
+/// Copies this frame's staged light records of `record` bytes each from
+/// `staging` into `dst`, closing the gaps between the light pass's runs.
+fn record_light_copies(
+    encoder: &mut wgpu::CommandEncoder,
+    data: &FrameData,
+    staging: Option<&wgpu::Buffer>,
+    dst: &wgpu::Buffer,
+    record: u64,
+) {
+    let Some(src) = staging else { return };
+    for (first, dest, count) in data.light_copies() {
+        encoder.copy_buffer_to_buffer(src, first as u64 * record, dst, dest as u64 * record, count as u64 * record);
+    }
+}
+
+/// Runs `f` inside a debug group named `name` (what a GPU capture shows).
+fn group<R>(encoder: &mut wgpu::CommandEncoder, name: &str, f: impl FnOnce(&mut wgpu::CommandEncoder) -> R) -> R {
+    encoder.push_debug_group(name);
+    let r = f(encoder);
+    encoder.pop_debug_group();
+    r
+}
+
+impl Renderer {
+    /// Records the frame [`Self::prepare`] made into the host's `encoder`,
+    /// ending with the output pass into `target` (the target `prepare` was
+    /// given, or one of the same size and format). Submits nothing and waits
+    /// for nothing; the host submits when it likes. The frame's staging
+    /// buffers are mapped again once that submission is done.
+    pub fn encode(&mut self, encoder: &mut wgpu::CommandEncoder, target: &RenderTarget) -> Result<FrameInfo> {
+        self.check_lost("Renderer::encode")?;
+        let Some(p) = self.prepared.take() else {
+            return Err(Error::Target("encode needs a prepared frame: call Renderer::prepare first".into()));
+        };
+        if (p.width, p.height, p.format) != (target.width, target.height, target.format) {
+            return Err(Error::Target(format!(
+                "encode got a {}×{} {:?} target, but the frame was prepared for {}×{} {:?}",
+                target.width, target.height, target.format, p.width, p.height, p.format
+            )));
+        }
+        self.check_target(target)?;
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        group(encoder, "tilelight", |encoder| self.record_frame(encoder, &p, target));
+        if let Some(e) = pollster::block_on(validation.pop()) {
+            return Err(Error::Gpu { context: "Renderer::encode", message: e.to_string() });
+        }
+        self.stats.frames += 1;
+        self.last_info = Some(p.info);
+        self.timing.mark_submitted(&mut self.last_timing);
+        Ok(p.info)
+    }
+
+    fn record_frame(&mut self, encoder: &mut wgpu::CommandEncoder, p: &Prepared, target: &RenderTarget) {
+        group(encoder, "tilelight uploads", |encoder| {
+            if let Some(src) = self.upload_staging.current() {
+                for c in &p.copies {
+                    encoder.copy_buffer_to_buffer(src, c.src_offset, &c.dst, 0, c.size);
+                }
+            }
+            let (data, lights) = (&self.data, &self.local_lights.buffer);
+            record_light_copies(encoder, data, self.light_staging.current(), lights, LIGHT_RECORD);
+            if p.tiled.is_some() {
+                let culls = &self.tiles.cull.buffer;
+                record_light_copies(encoder, data, self.cull_staging.current(), culls, CULL_RECORD);
+            }
+        });
+        if let Some(t) = self.timer.as_mut() {
+            t.begin_frame();
+        }
+        let totals_slot = match &p.tiled {
+            None => {
+                self.record_brute(encoder, p.first_key);
+                None
+            }
+            Some(t) => Some(self.record_tiled(encoder, t, p.info.frame, p.first_key, p.later_key)),
+        };
+        let mut timer = self.timer.as_mut();
+        let (out_key, hdr) = (p.out_key, self.last_hdr);
+        group(encoder, "tilelight output", |encoder| {
+            let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output));
+            self.output_pass.record(encoder, out_key, hdr, target.view, writes);
+        });
+        if let Some(t) = timer {
+            t.resolve(encoder);
+        }
+        // The staging buffers go back to be mapped once the host's submission is done.
+        self.light_staging.recall_on_submit(encoder);
+        self.cull_staging.recall_on_submit(encoder);
+        self.upload_staging.recall_on_submit(encoder);
+        if let Some(slot) = totals_slot {
+            self.totals.map_on_submit(slot, encoder);
+        }
+    }
+
+    fn record_brute(&mut self, encoder: &mut wgpu::CommandEncoder, key: LightingKey) {
+        let t = self.targets.as_ref().expect("sized");
+        let geometry = self.geometry.as_ref().expect("loaded");
+        let mut timer = self.timer.as_mut();
+        // A Gouraud frame lights per vertex in place of the G-buffer pass (timed as it).
+        group(encoder, "tilelight G-buffer", |encoder| {
+            let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer));
+            if key.gouraud {
+                self.gouraud_pass.record(encoder, key, &t.gbuffer, geometry, &self.instance_meshes, writes);
+            } else {
+                self.gbuffer_pass.record(
+                    encoder,
+                    self.gbuffer_key,
+                    &t.gbuffer,
+                    geometry,
+                    &self.instance_meshes,
+                    &self.instance_groups,
+                    writes,
+                );
+            }
+        });
+        group(encoder, "tilelight lighting", |encoder| {
+            let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
+            self.lighting_pass.record(encoder, key, 0, 0, t.width, t.height, writes);
+        });
+        self.last_hdr = 0;
+    }
+
+    /// Records the batches; returns the slot of the frame's list totals.
+    fn record_tiled(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        plan: &TiledPrep,
+        frame: u64,
+        first: LightingKey,
+        later: LightingKey,
+    ) -> usize {
+        let slot = self.totals.slot(&self.device, frame, plan.caps);
+        let t = self.targets.as_ref().expect("sized");
+        let geometry = self.geometry.as_ref().expect("loaded");
+        let grid = plan.grid;
+        let tiles = &self.tiles;
+        let layout = tiles.layout;
+        let staging = self.upload_staging.current().expect("a tiled frame stages its batch constants");
+        let mut timer = self.timer.as_mut();
+        let totals = self.totals.buffer(slot);
+        for (b, batch) in plan.batches.iter().enumerate() {
+            let params_size = size_of::<GpuBinParams>() as u64;
+            encoder.copy_buffer_to_buffer(staging, batch.params_offset, &tiles.params, 0, params_size);
+            if b == 0 {
+                group(encoder, "tilelight G-buffer", |encoder| {
+                    let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer));
+                    self.gbuffer_pass.record(
+                        encoder,
+                        self.gbuffer_key,
+                        &t.gbuffer,
+                        geometry,
+                        &self.instance_meshes,
+                        &self.instance_groups,
+                        writes,
+                    );
+                });
+                group(encoder, "tilelight tile bounds", |encoder| {
+                    let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::TileBounds));
+                    self.bounds_pass.record(encoder, &grid, self.gbuffer_key.compact, writes);
+                });
+            }
+            group(encoder, "tilelight binning", |encoder| {
+                let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Binning));
+                let cull_offset = batch.light_base * CULL_RECORD as u32;
+                self.binning_pass.record(encoder, plan.bin_key, tiles, batch.count, cull_offset, writes);
+                // What the lighting pass's overflow path reads, into the fine list buffer after the lists.
+                let lists = &tiles.fine_lists.buffer;
+                let bounds_bytes = grid.n_tiles() as u64 * size_of::<GpuTileBounds>() as u64;
+                encoder.copy_buffer_to_buffer(
+                    &tiles.fine_bounds.buffer,
+                    0,
+                    lists,
+                    layout.bounds_base as u64 * 4,
+                    bounds_bytes,
+                );
+                let mask_bytes = grid.n_coarse() as u64 * tiles.n_chunks as u64 * 4;
+                encoder.copy_buffer_to_buffer(&tiles.masks.buffer, 0, lists, layout.mask_base as u64 * 4, mask_bytes);
+                if batch.count > 0 {
+                    encoder.copy_buffer_to_buffer(
+                        &tiles.cull.buffer,
+                        batch.begin as u64 * CULL_RECORD,
+                        lists,
+                        layout.cull_base as u64 * 4,
+                        batch.count as u64 * CULL_RECORD,
+                    );
+                }
+            });
+            let out = b % 2;
+            group(encoder, "tilelight lighting", |encoder| {
+                let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
+                let key = if b == 0 { first } else { later };
+                let light_offset = batch.light_base * LIGHT_RECORD as u32;
+                self.lighting_pass.record(encoder, key, out, light_offset, t.width, t.height, writes);
+            });
+            // What the batch's lists needed (saturated at u32::MAX: "more than that"), read back later.
+            let words = grid.n_coarse() as u64 * tiles.n_chunks as u64;
+            encoder.copy_buffer_to_buffer(&tiles.mask_offsets.buffer, words * 4, totals, b as u64 * 8, 4);
+            encoder.copy_buffer_to_buffer(
+                &tiles.fine_lists.buffer,
+                grid.n_tiles() as u64 * 4,
+                totals,
+                b as u64 * 8 + 4,
+                4,
+            );
+            self.last_hdr = out;
+        }
+        slot
+    }
+}

@@ -1,0 +1,429 @@
+//! The engine module: renders a [`Scene`] with the host's device and queue,
+//! recording into the host's command encoder, frame after frame.
+//!
+//! ```text
+//! let mut r = Renderer::new(&device, &queue, RenderSettings::default())?;
+//! r.load_scene(&scene)?;                        // meshes and images → GPU, once
+//! loop {
+//!     scene.camera.eye = …; scene.lights[2].on = false;   // any per-frame change
+//!     let target = RenderTarget { view: &view, format, width, height };
+//!     r.prepare(&scene, &target)?;              // CPU work and staging writes
+//!     r.encode(&mut encoder, &target)?;         // every pass, into the host's encoder
+//!     // … the host's own passes …
+//!     queue.submit([encoder.finish()]);          // when the host likes
+//! }
+//! ```
+//! ([`Renderer::render`] does the three in one call.)
+//!
+//! A frame: G-buffer; then, for a tiled frame with point or spot lights, tile
+//! bounds and, per batch of lights, binning and tiled lighting; otherwise one
+//! brute-force lighting pass; then the output pass into the host's view. Each
+//! pass sits in a debug group named after it, inside one named "tilelight".
+//!
+//! Nothing waits for the GPU. Every upload goes through staging buffers the
+//! renderer keeps mapped and copies from inside the host's encoder (so all
+//! batches, and several frames, may be recorded before one submit); the
+//! host's submit maps them again (`map_buffer_on_submit`). The list totals
+//! come back the same way, a frame or more late, and grow the list buffers
+//! for later frames. A frame whose lists did not fit is still exact: the
+//! lighting of a tile whose list overflowed walks its coarse tile's light mask,
+//! sized on the CPU from the light count, with the fine test (see
+//! shaders/lighting.wgsl), and gives the image a large enough renderer gives,
+//! bit for bit.
+//!
+//! Pipelines are compiled on first use of a key and cached; buffers grow only
+//! when a frame needs more room; G-buffer and HDR textures are remade only
+//! when the target size changes. Every wgpu call runs inside error scopes, so
+//! a validation failure comes back as [`Error::Gpu`] rather than a panic in
+//! the host, and a lost device as [`Error::DeviceLost`].
+
+mod encode;
+pub mod plan;
+mod prepare;
+mod readback;
+mod targets;
+mod totals;
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use crate::binning::{LightingMode, TileGrid};
+use crate::error::{Error, Result};
+use crate::frame::FrameData;
+use crate::geometry::Geometry;
+use crate::gpu::buffer::GrowBuffer;
+use crate::gpu::tiles::TileBuffers;
+pub use crate::gpu::timer::PassTimes;
+use crate::gpu::timer::Timer;
+use crate::gpu::types::*;
+use crate::gpu::upload::UploadRing;
+pub use crate::images::{oct_decode_f64, CompactDecode, GBufferImage, HdrImage};
+use crate::passes::binning::BinningPass;
+use crate::passes::gbuffer::GBufferPass;
+use crate::passes::gouraud::GouraudPass;
+use crate::passes::lighting::LightingPass;
+use crate::passes::output::OutputPass;
+use crate::passes::tile_bounds::TileBoundsPass;
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+use crate::shader::{GBufferKey, LightingKey};
+use crate::texture::Textures;
+use plan::TilePlan;
+use prepare::Prepared;
+use totals::Totals;
+
+/// The host's view and what it is.
+pub struct RenderTarget<'a> {
+    pub view: &'a wgpu::TextureView,
+    /// The view's format: an sRGB, linear unorm or float colour format.
+    pub format: wgpu::TextureFormat,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl<'a> RenderTarget<'a> {
+    /// A target covering mip 0 of the view's texture, in the texture's format.
+    pub fn from_view(view: &'a wgpu::TextureView) -> Self {
+        let t = view.texture();
+        RenderTarget { view, format: t.format(), width: t.width(), height: t.height() }
+    }
+}
+
+/// Counters a host or test can watch (e.g. that frames create no pipelines).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RendererStats {
+    /// Frames encoded.
+    pub frames: u64,
+    pub pipelines_created: u64,
+    pub bind_groups_created: u64,
+    pub target_resizes: u64,
+    /// Tiled frames whose lists did not fit their buffers (shaded through the
+    /// overflow path): counted when their totals come back, a frame or more
+    /// after they were encoded (the next `prepare` after the GPU finished them).
+    pub list_overflows: u64,
+    /// GPU memory held by the tiled path: lists, masks, bounds, culling records, scan scratch.
+    pub list_bytes: u64,
+}
+
+/// What one prepared frame does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameInfo {
+    /// The frame's number (the first frame is 1): what [`ListTotals::frame`] refers to.
+    pub frame: u64,
+    /// The lighting variant the frame used (of its first batch).
+    pub key: LightingKey,
+    pub directional_lights: u32,
+    pub local_lights: u32,
+    /// Tiled or brute force, as run: a frame without point or spot lights runs
+    /// no binning and reports `BruteForce` (there is nothing to bin).
+    pub lighting: LightingMode,
+    /// The tile grid of a tiled frame.
+    pub grid: Option<TileGrid>,
+    /// Batches of lights (1 unless the lists would pass the binding limit).
+    pub batches: u32,
+}
+
+/// What a tiled frame's lists held, as read back from the GPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ListTotals {
+    /// The frame (see [`FrameInfo::frame`]).
+    pub frame: u64,
+    pub batches: u32,
+    /// Entries of the fine and coarse lists, summed over batches (u32::MAX
+    /// per batch where a cut coarse list made the fine total unknowable).
+    pub list_entries: u64,
+    pub coarse_entries: u64,
+    /// The lists did not fit: some tiles were shaded through the overflow path.
+    pub overflowed: bool,
+}
+
+/// Where the time of the last [`Renderer::prepare`] + [`Renderer::encode`]
+/// (and, through [`Renderer::render`], its submit) went.
+///
+/// The light pass splits a frame's lights over the machine's cores: `cpu`
+/// counts the calling thread's own CPU time plus the time it waited for its
+/// helper threads after finishing its share (their work is on the frame's
+/// path); `helpers` is the helpers' own CPU time, so
+/// `cpu − (wait for helpers) + helpers` is all the CPU work of the frame.
+/// `lights` is the wall time of the light pass (validation of the lights and
+/// their records written into staging memory), part of `cpu`. `cpu` is the
+/// thread's own clock on Unix (`CLOCK_THREAD_CPUTIME_ID`), so time the
+/// thread sleeps — inside a `queue.submit` the driver holds back, say — is
+/// not in it; elsewhere, the wall time. `to_submit` is the wall time from the
+/// start of `prepare` to the end of `encode` (and `render`'s submit): what
+/// the host's thread spends in tilelight. Nothing in it waits for the GPU.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTiming {
+    pub cpu: Duration,
+    pub to_submit: Duration,
+    pub helpers: Duration,
+    pub lights: Duration,
+}
+
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pub settings: RenderSettings,
+    /// Keep the last frame's lights on the CPU in f64 view space, with their
+    /// influence radii and culling records, for [`Self::last_view_lights`],
+    /// [`Self::last_radii`] and [`Self::last_binning_inputs`] (the reference,
+    /// the dump, the binning mirror). On by default. Off, a frame keeps
+    /// nothing per light but what it uploads; on, it writes 256 bytes more a
+    /// light (a 192-byte `ViewLight`, 16 bytes of radii, the 48-byte record),
+    /// 256 MB a frame at a million lights (its cost: BENCHMARKS.md).
+    pub keep_lights: bool,
+    /// Opt-in, off by default: [`Self::render`] waits for a tiled frame's list
+    /// totals and, where its lists overflowed, renders it again with grown
+    /// buffers, so that [`Self::read_tile_lists`] can read whole lists (the
+    /// CLI's heatmap and dump, the binning tests). The image needs no redo:
+    /// an overflowing frame is already exact.
+    pub redo_overflow: bool,
+    /// Threads the light pass may split a frame's lights over (a thread per
+    /// 16,384 lights at most): the machine's cores (at most 8) by default.
+    pub light_threads: usize,
+    gbuffer_pass: GBufferPass,
+    gouraud_pass: GouraudPass,
+    bounds_pass: TileBoundsPass,
+    binning_pass: BinningPass,
+    lighting_pass: LightingPass,
+    output_pass: OutputPass,
+    frame_buf: wgpu::Buffer,
+    materials: GrowBuffer,
+    surfaces: GrowBuffer,
+    instances: GrowBuffer,
+    dir_lights: GrowBuffer,
+    local_lights: GrowBuffer,
+    /// Staging for the point and spot lights' shading and culling records, and
+    /// for everything else a frame uploads (see `gpu::upload`).
+    light_staging: UploadRing,
+    cull_staging: UploadRing,
+    upload_staging: UploadRing,
+    /// This frame's small uploads, gathered before they go into `upload_staging`.
+    upload_bytes: Vec<u8>,
+    tiles: TileBuffers,
+    plan: TilePlan,
+    totals: Totals,
+    /// The newest list totals that came back.
+    latest_totals: Option<ListTotals>,
+    geometry: Option<Geometry>,
+    textures: Option<Textures>,
+    targets: Option<targets::SizedTargets>,
+    /// Bind groups need remaking (a buffer was replaced or the size changed).
+    stale: bool,
+    timer: Option<Timer>,
+    instance_meshes: Vec<usize>,
+    /// Each instance's material bind group in the G-buffer pass (textured frames).
+    instance_groups: Vec<usize>,
+    /// What the last frame's G-buffer pass was specialized for.
+    gbuffer_key: GBufferKey,
+    /// This frame's upload, refilled every frame (allocations kept).
+    data: FrameData,
+    /// The frame prepared and not yet encoded.
+    prepared: Option<Prepared>,
+    /// Frames prepared so far (the next frame's number is one more).
+    frame_counter: u64,
+    /// The HDR image the last frame ended in.
+    last_hdr: usize,
+    last_info: Option<FrameInfo>,
+    stats: RendererStats,
+    /// Lights per window of the light buffers when they pass the binding
+    /// limit (each batch binds its window by a dynamic offset); None: bound whole.
+    light_window: Option<u32>,
+    timing: prepare::TimingState,
+    last_timing: FrameTiming,
+    /// Set by the device's lost callback: the reason.
+    lost: Arc<Mutex<Option<String>>>,
+}
+
+impl Renderer {
+    /// Builds the passes on the host's device. Fails if the device lacks
+    /// [`required_features`](crate::gpu::context::required_features) or
+    /// [`required_limits`](crate::gpu::context::required_limits).
+    ///
+    /// wgpu holds one device-lost callback per device: the renderer installs
+    /// its own (so that every later call can return [`Error::DeviceLost`]),
+    /// replacing any the host set before; [`Self::device_lost`] tells the host.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, settings: RenderSettings) -> Result<Self> {
+        crate::gpu::context::check_device(device)?;
+        settings.validate()?;
+        let lost = Arc::new(Mutex::new(None));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut l) = flag.lock() {
+                *l = Some(format!("{reason:?}: {message}"));
+            }
+        });
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let gbuffer_pass = GBufferPass::new(device)?;
+        let gouraud_pass = GouraudPass::new(device);
+        let bounds_pass = TileBoundsPass::new(device)?;
+        let binning_pass = BinningPass::new(device)?;
+        let lighting_pass = LightingPass::new(device);
+        let output_pass = OutputPass::new(device);
+        let storage = wgpu::BufferUsages::STORAGE;
+        let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniforms"),
+            size: std::mem::size_of::<GpuFrame>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let r = Renderer {
+            materials: GrowBuffer::new(device, "materials", storage, 256),
+            surfaces: GrowBuffer::new(device, "material surfaces", storage, 256),
+            instances: GrowBuffer::new(device, "instances", storage, 256),
+            dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
+            local_lights: GrowBuffer::new(device, "point and spot lights", storage, 256),
+            light_staging: UploadRing::new("point and spot lights' shading records"),
+            cull_staging: UploadRing::new("point and spot lights' culling records"),
+            upload_staging: UploadRing::new("frame uploads"),
+            upload_bytes: Vec::new(),
+            tiles: TileBuffers::new(device),
+            plan: TilePlan::default(),
+            totals: Totals::default(),
+            latest_totals: None,
+            timer: Timer::new(device, queue),
+            device: device.clone(),
+            queue: queue.clone(),
+            settings,
+            keep_lights: true,
+            redo_overflow: false,
+            light_threads: crate::frame::light_threads(),
+            gbuffer_pass,
+            gouraud_pass,
+            bounds_pass,
+            binning_pass,
+            lighting_pass,
+            output_pass,
+            frame_buf,
+            geometry: None,
+            textures: None,
+            targets: None,
+            stale: true,
+            instance_meshes: Vec::new(),
+            instance_groups: Vec::new(),
+            gbuffer_key: GBufferKey::default(),
+            data: FrameData::default(),
+            prepared: None,
+            frame_counter: 0,
+            last_hdr: 0,
+            last_info: None,
+            light_window: None,
+            timing: prepare::TimingState::default(),
+            last_timing: FrameTiming::default(),
+            // The G-buffer, tile bounds (2) and scan (5) pipelines are made up front.
+            stats: RendererStats { pipelines_created: 8, ..Default::default() },
+            lost,
+        };
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu { context: "Renderer::new", message: e.to_string() });
+        }
+        Ok(r)
+    }
+
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    pub fn stats(&self) -> RendererStats {
+        self.stats
+    }
+
+    /// Whether [`Arithmetic::F16`](crate::settings::Arithmetic::F16) can run (the device has SHADER_F16).
+    pub fn supports_f16(&self) -> bool {
+        self.device.features().contains(wgpu::Features::SHADER_F16)
+    }
+
+    /// Whether GPU pass times are measured (the device has TIMESTAMP_QUERY).
+    pub fn has_timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// Why the device was lost, once wgpu has said so (None while it works).
+    pub fn device_lost(&self) -> Option<String> {
+        self.lost.lock().ok().and_then(|l| l.clone())
+    }
+
+    /// [`Error::DeviceLost`] for `call` once the device is gone. wgpu reports a
+    /// loss when the device is polled, so this polls (without waiting).
+    fn check_lost(&self, call: &'static str) -> Result<()> {
+        if self.device_lost().is_none() {
+            let _ = self.device.poll(wgpu::PollType::Poll);
+        }
+        match self.device_lost() {
+            Some(reason) => Err(Error::DeviceLost { call, reason }),
+            None => Ok(()),
+        }
+    }
+
+    /// Validates the scene and uploads its meshes and images (with their mip
+    /// chains). Call again when meshes or images change; materials (their
+    /// textures included), instances, lights and camera are read anew every
+    /// frame. An image larger than the device's `max_texture_dimension_2d` is
+    /// an [`Error::Texture`] naming it, and nothing is loaded.
+    pub fn load_scene(&mut self, scene: &Scene) -> Result<()> {
+        self.check_lost("Renderer::load_scene")?;
+        scene.validate()?;
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let textures = Textures::upload(&self.device, &self.queue, &scene.images);
+        let textures = match textures {
+            Ok(t) => t,
+            Err(e) => {
+                let _ = pollster::block_on(scope.pop());
+                return Err(e);
+            }
+        };
+        self.geometry = Some(Geometry::upload(&self.device, &scene.meshes));
+        self.textures = Some(textures);
+        self.gbuffer_pass.clear_material_groups();
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu { context: "load_scene", message: e.to_string() });
+        }
+        Ok(())
+    }
+
+    /// One frame in one call: [`Self::prepare`], [`Self::encode`] into an
+    /// encoder of its own, and a submit. Never waits for the GPU (unless
+    /// [`Self::redo_overflow`] asks it to).
+    pub fn render(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        let mut info = self.render_once(scene, target)?;
+        if self.redo_overflow && info.grid.is_some() {
+            // Each redo at least doubles a capacity or adds batches.
+            for _ in 0..8 {
+                if !self.read_list_totals()?.overflowed {
+                    break;
+                }
+                info = self.render_once(scene, target)?;
+            }
+        }
+        Ok(info)
+    }
+
+    fn render_once(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        self.prepare(scene, target)?;
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight frame") });
+        let info = self.encode(&mut encoder, target);
+        if info.is_ok() {
+            self.queue.submit([encoder.finish()]);
+        }
+        let error = pollster::block_on(validation.pop());
+        let info = info?;
+        if let Some(e) = error {
+            return Err(Error::Gpu { context: "Renderer::render", message: e.to_string() });
+        }
+        self.check_lost("Renderer::render")?;
+        self.timing.mark_submitted(&mut self.last_timing);
+        Ok(info)
+    }
+
+    /// CPU time of the last frame up to the end of its encode (or render's
+    /// submit), and where it went (see [`FrameTiming`]).
+    pub fn last_timing(&self) -> FrameTiming {
+        self.last_timing
+    }
+}

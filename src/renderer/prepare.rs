@@ -1,0 +1,495 @@
+//! `prepare`: everything a frame does on the CPU before anything is recorded.
+//! The scene is validated (its error is the one `Scene::validate_frame`
+//! gives), the lights go through the light pass into staging memory, every
+//! other upload is gathered into one staging buffer, pipelines are compiled
+//! for the frame's keys, buffers grow where the plan asks, and the batches of
+//! a tiled frame are planned. List totals that have come back from earlier
+//! frames are taken first (without waiting), so the plan grows as soon as it
+//! can.
+
+use std::mem::size_of;
+use std::time::{Duration, Instant};
+
+use super::plan::{self, BatchLimits, FrameCapacities};
+use super::{FrameInfo, FrameTiming, ListTotals, RenderTarget, Renderer};
+use crate::binning::{LightingMode, TileGrid};
+use crate::clock::thread_cpu_time;
+use crate::error::{Error, Result};
+use crate::frame::{FrameData, LightOutput};
+use crate::gpu::tiles::TileNeeds;
+use crate::gpu::types::*;
+use crate::gpu::upload::UploadRing;
+use crate::passes::lighting::{MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS};
+use crate::scene::Scene;
+use crate::shader::{BinningKey, LightingKey, OutputKey};
+
+/// A copy from the frame's upload staging into a buffer, recorded by `encode`.
+pub(super) struct UploadCopy {
+    pub dst: wgpu::Buffer,
+    pub src_offset: u64,
+    pub size: u64,
+}
+
+/// One batch of a tiled frame.
+pub(super) struct BatchPrep {
+    pub begin: u32,
+    pub count: u32,
+    /// First light of the bound window of the light buffers.
+    pub light_base: u32,
+    /// Where the batch's binning constants are in the upload staging.
+    pub params_offset: u64,
+}
+
+pub(super) struct TiledPrep {
+    pub grid: TileGrid,
+    pub bin_key: BinningKey,
+    pub batches: Vec<BatchPrep>,
+    pub caps: FrameCapacities,
+}
+
+/// What `prepare` leaves for `encode`.
+pub(super) struct Prepared {
+    pub info: FrameInfo,
+    pub width: u32,
+    pub height: u32,
+    pub format: wgpu::TextureFormat,
+    pub first_key: LightingKey,
+    pub later_key: LightingKey,
+    pub out_key: OutputKey,
+    pub copies: Vec<UploadCopy>,
+    pub tiled: Option<TiledPrep>,
+}
+
+/// CPU timing of the frame in progress.
+#[derive(Default)]
+pub(super) struct TimingState {
+    start: Option<Instant>,
+    start_cpu: Option<Duration>,
+    helper_wait: Duration,
+    helper_cpu: Duration,
+    lights: Duration,
+}
+
+impl TimingState {
+    fn begin(&mut self) {
+        *self = TimingState { start: Some(Instant::now()), start_cpu: thread_cpu_time(), ..Default::default() };
+    }
+
+    /// The frame's CPU path ends here (the end of encode, or render's submit).
+    pub(super) fn mark_submitted(&mut self, out: &mut FrameTiming) {
+        let Some(start) = self.start else { return };
+        let to_submit = start.elapsed();
+        let cpu = match (self.start_cpu, thread_cpu_time()) {
+            (Some(a), Some(b)) => b.saturating_sub(a) + self.helper_wait,
+            _ => to_submit,
+        };
+        *out = FrameTiming { cpu, to_submit, helpers: self.helper_cpu, lights: self.lights };
+    }
+}
+
+/// Appends `data` to the frame's uploads (4-byte aligned, as buffer copies need).
+fn push_upload(bytes: &mut Vec<u8>, copies: &mut Vec<UploadCopy>, dst: &wgpu::Buffer, data: &[u8]) {
+    if data.is_empty() {
+        return;
+    }
+    let src_offset = bytes.len() as u64;
+    bytes.extend_from_slice(data);
+    bytes.resize(bytes.len().next_multiple_of(4), 0);
+    copies.push(UploadCopy { dst: dst.clone(), src_offset, size: data.len() as u64 });
+}
+
+impl Renderer {
+    /// Prepares one frame of `scene` for `target`: validation, the light pass,
+    /// staging writes, pipelines, buffer growth. The scene is validated first;
+    /// on an error nothing is left to encode. [`Self::encode`] records it.
+    pub fn prepare(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        self.timing.begin();
+        self.prepared = None;
+        self.check_lost("Renderer::prepare")?;
+        self.take_totals();
+        self.settings.validate()?;
+        if self.settings.arithmetic == crate::settings::Arithmetic::F16 && !self.supports_f16() {
+            return Err(Error::Unsupported(
+                "`arithmetic`: F16 needs the device feature SHADER_F16, which this device was not created with".into(),
+            ));
+        }
+        // Mesh contents were validated by load_scene; the sizes are checked below.
+        // Scene::validate_frame's checks in its order, the lights' in the light pass.
+        scene.validate_globals()?;
+        let lights_start = Instant::now();
+        self.build_lights(scene)?;
+        self.timing.lights = lights_start.elapsed();
+        scene.validate_instances()?;
+        self.check_target(target)?;
+        match &self.geometry {
+            None => return Err(Error::GeometryNotLoaded("call Renderer::load_scene first".into())),
+            Some(g) if !g.matches(&scene.meshes) => {
+                return Err(Error::GeometryNotLoaded(
+                    "the scene's meshes differ from those loaded: call load_scene again".into(),
+                ))
+            }
+            _ => {}
+        }
+        if !self.textures.as_ref().is_some_and(|t| t.matches(&scene.images)) {
+            return Err(Error::GeometryNotLoaded(
+                "the scene's images differ from those loaded: call load_scene again".into(),
+            ));
+        }
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let prepared = self.plan_frame(scene, target);
+        let oom = pollster::block_on(oom.pop());
+        let validation = pollster::block_on(validation.pop());
+        let prepared = prepared?;
+        if let Some(e) = validation.or(oom) {
+            return Err(Error::Gpu { context: "Renderer::prepare", message: e.to_string() });
+        }
+        let info = prepared.info;
+        self.prepared = Some(prepared);
+        Ok(info)
+    }
+
+    /// The list totals that have come back (never waits): the plan grows from
+    /// them, and overflowing frames are counted.
+    pub(super) fn take_totals(&mut self) {
+        for t in self.totals.collect(&self.device) {
+            let overflowed = plan::overflowed(&t.caps, &t.batches);
+            if overflowed {
+                self.stats.list_overflows += 1;
+            }
+            self.plan = plan::grow(self.plan, &t.caps, &t.batches);
+            let sum = |f: fn(&plan::BatchTotals) -> u64| t.batches.iter().map(f).sum();
+            self.latest_totals = Some(ListTotals {
+                frame: t.frame,
+                batches: t.caps.batches,
+                list_entries: sum(|b| b.fine),
+                coarse_entries: sum(|b| b.coarse),
+                overflowed,
+            });
+        }
+    }
+
+    /// The light pass (`FrameData::rebuild_lights`) into this frame's staging
+    /// memory, and the rest of [`Scene::validate_frame`] but the instances'
+    /// own checks: the error a scene gets is the one `validate_frame` gives.
+    fn build_lights(&mut self, scene: &Scene) -> Result<()> {
+        let culls = FrameData::culls(&self.settings);
+        let (light_bytes, cull_bytes) = LightOutput::sizes(scene.lights.len(), culls);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let mut scan = {
+            let device = &self.device;
+            let acquire = |ring: &mut UploadRing, bytes: u64| -> Result<Option<wgpu::BufferViewMut>> {
+                if bytes == 0 {
+                    return Ok(None);
+                }
+                let buffer = ring.acquire(device, bytes)?;
+                let view = buffer
+                    .slice(..bytes)
+                    .get_mapped_range_mut()
+                    .map_err(|e| Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() })?;
+                Ok(Some(view))
+            };
+            let staged = acquire(&mut self.light_staging, light_bytes)
+                .and_then(|l| Ok((l, acquire(&mut self.cull_staging, cull_bytes)?)));
+            let (mut light_view, mut cull_view) = match staged {
+                Ok(views) => views,
+                Err(e) => {
+                    // A bad scene is reported as such before any limit of the device.
+                    scene.validate_frame()?;
+                    return Err(e);
+                }
+            };
+            let mut none: [u8; 0] = [];
+            let shading = match light_view.as_mut() {
+                Some(v) => v.slice(..),
+                None => wgpu::WriteOnly::from_mut(&mut none[..]),
+            };
+            let out = LightOutput { shading, cull: cull_view.as_mut().map(|v| v.slice(..)) };
+            self.data.rebuild_lights(scene, &self.settings, self.keep_lights, self.light_threads, out)
+        };
+        self.light_staging.unmap();
+        self.cull_staging.unmap();
+        let oom = pollster::block_on(oom.pop());
+        if let Some(e) = pollster::block_on(validation.pop()).or(oom) {
+            return Err(Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() });
+        }
+        self.timing.helper_wait += scan.helper_wait;
+        self.timing.helper_cpu += scan.helper_cpu;
+        Ok(FrameData::finish_validation(scene, &mut scan)?)
+    }
+
+    /// Lights per window (a multiple of [`Self::light_step`]) when the
+    /// frame's lights pass what one storage binding holds; None otherwise.
+    fn light_window_for(&self, n_local: u32) -> Option<u32> {
+        let mut bytes = self.device.limits().max_storage_buffer_binding_size;
+        if let Some(b) = self.settings.max_light_bytes {
+            bytes = bytes.min(b);
+        }
+        let step = self.light_step() as u64;
+        let max = (bytes / size_of::<GpuLight>() as u64 / step * step).min(u32::MAX as u64) as u32;
+        (n_local > max).then_some(max)
+    }
+
+    /// The fewest lights whose shading and culling records both fill whole
+    /// steps of the storage-offset alignment (16 for 256-byte alignment).
+    fn light_step(&self) -> u32 {
+        let align = self.device.limits().min_storage_buffer_offset_alignment.max(1);
+        let fits = |k: u32| {
+            (k * size_of::<GpuLight>() as u32).is_multiple_of(align)
+                && (k * size_of::<GpuCullLight>() as u32).is_multiple_of(align)
+        };
+        (1..=align).find(|&k| fits(k)).unwrap_or(align)
+    }
+
+    /// Words one list binding may hold: the device's limit or `max_list_bytes`.
+    fn list_words(&self) -> u64 {
+        let mut bytes = self.device.limits().max_storage_buffer_binding_size;
+        if let Some(b) = self.settings.max_list_bytes {
+            bytes = bytes.min(b);
+        }
+        bytes / 4
+    }
+
+    fn plan_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<Prepared> {
+        let (w, h) = (target.width, target.height);
+        self.ensure_size(w, h);
+        self.data.rebuild(scene, &self.settings, w, h);
+        let data = &self.data;
+        let max_binding = self.device.limits().max_storage_buffer_binding_size;
+        let light_bytes = data.n_local as u64 * size_of::<GpuLight>() as u64;
+        if !data.key().tiled && light_bytes > max_binding {
+            return Err(Error::Unsupported(format!(
+                "brute-force lighting binds every light at once: the point and spot lights need {light_bytes} bytes, \
+                 but the device binds at most {max_binding} bytes per storage buffer (tiled lighting binds them in \
+                 windows)"
+            )));
+        }
+        for (what, bytes) in [
+            ("directional lights", std::mem::size_of_val(data.dir_lights.as_slice())),
+            ("instances", std::mem::size_of_val(data.instances.as_slice())),
+            ("materials", std::mem::size_of_val(data.materials.as_slice())),
+        ] {
+            if bytes as u64 > max_binding {
+                return Err(Error::Unsupported(format!(
+                    "{what} need {bytes} bytes, but the device binds at most {max_binding} bytes per storage buffer"
+                )));
+            }
+        }
+        let base = data.key();
+        let tiled = base.tiled;
+        let gbuffer_key = data.gbuffer_key;
+        let key = |accumulate: bool| {
+            let k = LightingKey { accumulate, ..base };
+            if self.settings.general_pipeline {
+                LightingKey { specular: self.settings.specular.shader_model(), ..k.general() }
+            } else {
+                k
+            }
+        };
+        let (first_key, later_key) = (key(false), key(true));
+        let bin_key = BinningKey { has_spot: self.settings.general_pipeline || base.has_spot };
+        let out_key = OutputKey { format: target.format };
+        let n_local = data.n_local;
+        let n_dir = data.dir_lights.len() as u32;
+        if n_dir > MAX_DIRECTIONAL_LIGHTS || (!tiled && n_local > MAX_LIGHTS_PER_PASS) {
+            return Err(Error::Unsupported(format!(
+                "{n_dir} directional and {n_local} point/spot lights: a lighting pass shades at most \
+                 {MAX_DIRECTIONAL_LIGHTS} directional lights, and a brute-force frame at most {MAX_LIGHTS_PER_PASS} \
+                 point/spot lights (llvmpipe stops a shader's loops after 65,535 iterations; tiled frames batch)"
+            )));
+        }
+        // Gouraud lights each vertex twice (both sides), 8 lights per loop iteration.
+        let gouraud_iterations = 2 * (n_dir.div_ceil(8) + 7 + n_local.div_ceil(8) + 7);
+        if first_key.gouraud && gouraud_iterations > 65_535 {
+            return Err(Error::Unsupported(format!(
+                "{n_dir} directional and {n_local} point/spot lights are too many for Gouraud shading, which lights \
+                 every vertex with every light on both sides (llvmpipe stops a shader's loops after 65,535 \
+                 iterations): use per-pixel shading"
+            )));
+        }
+        self.stats.pipelines_created += self.gbuffer_pass.prepare(&self.device, gbuffer_key)?;
+        self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, first_key)? as u64;
+        self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
+        if base.gouraud {
+            self.stats.pipelines_created += self.gouraud_pass.prepare(&self.device, first_key)? as u64;
+        }
+        if tiled {
+            self.stats.pipelines_created += self.binning_pass.prepare(&self.device, bin_key)?;
+            self.stats.pipelines_created += self.bounds_pass.prepare(&self.device, gbuffer_key.compact)?;
+        }
+
+        let window = if tiled { self.light_window_for(n_local) } else { None };
+        let mut grown = false;
+        let data = &self.data;
+        let mut reserve = |b: &mut crate::gpu::buffer::GrowBuffer, bytes: usize| {
+            grown |= b.reserve(&self.device, bytes as u64);
+        };
+        reserve(&mut self.materials, std::mem::size_of_val(data.materials.as_slice()));
+        reserve(&mut self.surfaces, std::mem::size_of_val(data.surfaces.as_slice()));
+        reserve(&mut self.instances, std::mem::size_of_val(data.instances.as_slice()));
+        reserve(&mut self.dir_lights, std::mem::size_of_val(data.dir_lights.as_slice()));
+        if let Some(w) = window {
+            // Room for the last batch's whole window past its offset.
+            reserve(&mut self.local_lights, (n_local + w) as usize * size_of::<GpuLight>());
+        }
+        // The records themselves are copied from staging in the frame's commands.
+        reserve(&mut self.local_lights, light_bytes as usize);
+        self.stale |= grown || window != self.light_window;
+        self.light_window = window;
+        if gbuffer_key.emissive {
+            self.stale |= self.targets.as_mut().expect("sized").gbuffer.ensure_emissive(&self.device);
+        }
+        self.gbuffer_key = gbuffer_key;
+        self.instance_meshes.clear();
+        self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
+        self.instance_groups.clear();
+        if gbuffer_key.textured {
+            let textures = self.textures.as_mut().expect("loaded");
+            for inst in &scene.instances {
+                let (group, made) =
+                    self.gbuffer_pass.material_group(&self.device, textures, &scene.materials[inst.material]);
+                self.instance_groups.push(group);
+                self.stats.bind_groups_created += made;
+            }
+        }
+        self.frame_counter += 1;
+        let mut info = FrameInfo {
+            frame: self.frame_counter,
+            key: first_key,
+            directional_lights: self.data.frame.n_dir,
+            local_lights: n_local,
+            lighting: if tiled { LightingMode::Tiled } else { LightingMode::BruteForce },
+            grid: None,
+            batches: 1,
+        };
+        let tiled_prep = if tiled { Some(self.plan_tiled(w, h, n_local, window, bin_key, &mut info)?) } else { None };
+        if tiled_prep.as_ref().is_some_and(|t| t.batches.len() > 1) {
+            self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, later_key)? as u64;
+        }
+        if self.stale {
+            self.make_bind_groups();
+        }
+
+        // Every other upload, into one staging buffer the frame's commands copy from.
+        let mut bytes = std::mem::take(&mut self.upload_bytes);
+        bytes.clear();
+        let mut copies = Vec::new();
+        let data = &self.data;
+        push_upload(&mut bytes, &mut copies, &self.frame_buf, bytemuck::bytes_of(&data.frame));
+        push_upload(&mut bytes, &mut copies, &self.materials.buffer, bytemuck::cast_slice(&data.materials));
+        push_upload(&mut bytes, &mut copies, &self.surfaces.buffer, bytemuck::cast_slice(&data.surfaces));
+        push_upload(&mut bytes, &mut copies, &self.instances.buffer, bytemuck::cast_slice(&data.instances));
+        push_upload(&mut bytes, &mut copies, &self.dir_lights.buffer, bytemuck::cast_slice(&data.dir_lights));
+        let mut tiled_prep = tiled_prep;
+        if let Some(t) = tiled_prep.as_mut() {
+            let grid = t.grid;
+            let proj = data.frame.proj;
+            let layout = self.tiles.layout;
+            for b in &mut t.batches {
+                let params = GpuBinParams {
+                    proj_scale: [proj[0][0], proj[1][1]],
+                    near: data.near,
+                    ortho: data.frame.ortho,
+                    size: [grid.width, grid.height],
+                    tile_size: grid.tile_size,
+                    coarse_size: grid.coarse_size,
+                    tiles: [grid.tiles_x, grid.tiles_y],
+                    coarse: [grid.coarse_x, grid.coarse_y],
+                    light_begin: b.begin,
+                    light_count: b.count,
+                    n_chunks: self.tiles.n_chunks,
+                    coarse_capacity: self.tiles.coarse_capacity,
+                    fine_capacity: self.tiles.fine_capacity,
+                    light_base: b.light_base,
+                    bounds_base: layout.bounds_base,
+                    mask_base: layout.mask_base,
+                    cull_base: layout.cull_base,
+                    ..Default::default()
+                };
+                b.params_offset = bytes.len() as u64;
+                bytes.extend_from_slice(bytemuck::bytes_of(&params));
+            }
+        }
+        if !bytes.is_empty() {
+            let buffer = self.upload_staging.acquire(&self.device, bytes.len() as u64)?;
+            let mut view = buffer
+                .slice(..bytes.len() as u64)
+                .get_mapped_range_mut()
+                .map_err(|e| Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() })?;
+            view.slice(..).copy_from_slice(&bytes);
+            drop(view);
+            self.upload_staging.unmap();
+        }
+        self.upload_bytes = bytes;
+        Ok(Prepared {
+            info,
+            width: w,
+            height: h,
+            format: target.format,
+            first_key,
+            later_key,
+            out_key,
+            copies,
+            tiled: tiled_prep,
+        })
+    }
+
+    /// Plans the batches of a tiled frame and grows the tile buffers for them.
+    fn plan_tiled(
+        &mut self,
+        w: u32,
+        h: u32,
+        n_local: u32,
+        window: Option<u32>,
+        bin_key: BinningKey,
+        info: &mut FrameInfo,
+    ) -> Result<TiledPrep> {
+        let grid = TileGrid::for_lights(w, h, self.settings.tile_size, n_local);
+        info.grid = Some(grid);
+        let limits = BatchLimits { window, light_step: self.light_step(), list_words: self.list_words() };
+        let max_coarse = plan::max_coarse_entries(&grid, &limits);
+        let batches = plan::plan_batches(&grid, n_local, self.plan.batches, &limits).filter(|_| max_coarse >= 1024);
+        let Some(batches) = batches else {
+            return Err(Error::Settings(format!(
+                "`max_list_bytes`: a list buffer must hold the {} tile offsets of a {w}×{h} frame, 1024 entries and \
+                 the overflow data of a batch of lights ({} words a light and {} for the tiles)",
+                grid.n_tiles() + 1,
+                crate::gpu::tiles::CULL_WORDS,
+                grid.n_tiles() as u64 * crate::gpu::tiles::BOUNDS_WORDS
+            )));
+        };
+        let max_fine = plan::max_fine_entries(&grid, batches.per_batch, &limits);
+        let needs = TileNeeds {
+            grid,
+            lights: n_local + window.unwrap_or(0),
+            per_batch: batches.per_batch,
+            coarse_capacity: self.plan.coarse_capacity.min(max_coarse as u32),
+            fine_capacity: self.plan.fine_capacity.min(max_fine as u32),
+            coarse_limit: max_coarse as u32,
+            fine_limit: max_fine as u32,
+        };
+        self.stale |= self.tiles.ensure(&self.device, &needs);
+        info.batches = batches.batches;
+        let per_batch = batches.per_batch;
+        let list = (0..batches.batches)
+            .map(|b| {
+                let begin = b * per_batch;
+                BatchPrep {
+                    begin,
+                    count: per_batch.min(n_local - begin.min(n_local)),
+                    light_base: if window.is_some() { begin } else { 0 },
+                    params_offset: 0,
+                }
+            })
+            .collect();
+        let caps = FrameCapacities {
+            batches: batches.batches,
+            coarse_capacity: self.tiles.coarse_capacity,
+            fine_capacity: self.tiles.fine_capacity,
+            max_coarse,
+            max_fine,
+        };
+        Ok(TiledPrep { grid, bin_key, batches: list, caps })
+    }
+}

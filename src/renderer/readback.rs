@@ -1,0 +1,181 @@
+//! What a host asks back of the last frame: its lights, lists, pass times,
+//! images and list totals. The `read_*` calls wait for the GPU: they are the
+//! host's explicit request, never part of a frame.
+
+use super::targets::SizedTargets;
+use super::{FrameInfo, ListTotals, Renderer};
+use crate::binning::{TileGrid, TileLists};
+use crate::error::{Error, Result};
+use crate::gpu::readback::{read_buffer, read_texture};
+use crate::gpu::timer::PassTimes;
+use crate::gpu::types::*;
+use crate::images::{CompactDecode, GBufferImage, HdrImage};
+use crate::view_lights::ViewLights;
+
+impl Renderer {
+    /// The newest list totals that have come back from the GPU (never waits);
+    /// the frame they belong to is in [`ListTotals::frame`].
+    pub fn list_totals(&mut self) -> Option<ListTotals> {
+        self.take_totals();
+        self.latest_totals
+    }
+
+    /// The list totals of the last tiled frame, waiting for the GPU to finish
+    /// it (its commands must have been submitted).
+    pub fn read_list_totals(&mut self) -> Result<ListTotals> {
+        self.check_lost("Renderer::read_list_totals")?;
+        let info = self.last_info.ok_or_else(|| Error::Readback("nothing rendered yet".into()))?;
+        if info.grid.is_none() {
+            return Err(Error::Readback("the last frame was not tiled".into()));
+        }
+        self.totals.wait_for(&self.device, info.frame)?;
+        self.take_totals();
+        self.latest_totals
+            .filter(|t| t.frame == info.frame)
+            .ok_or_else(|| Error::Readback(format!("frame {}'s list totals never came back", info.frame)))
+    }
+
+    /// The view-space lights of the last frame, in f64 (what the CPU reference
+    /// shades with); empty unless [`Self::keep_lights`] was on for it.
+    pub fn last_view_lights(&self) -> &ViewLights {
+        &self.data.view_lights
+    }
+
+    /// What the last frame did (None before the first).
+    pub fn last_frame(&self) -> Option<FrameInfo> {
+        self.last_info
+    }
+
+    /// The influence radii (f64) binning used for each point/spot light of the
+    /// last tiled frame; empty unless [`Self::keep_lights`] was on for it.
+    pub fn last_radii(&self) -> &[crate::binning::LightRadii] {
+        &self.data.radii
+    }
+
+    /// The culling records and binning constants of the last tiled frame's
+    /// single batch (what the CPU mirror needs to repeat the binning); None
+    /// unless [`Self::keep_lights`] was on for it.
+    pub fn last_binning_inputs(&self) -> Option<(TileGrid, GpuBinParams, &[GpuCullLight])> {
+        let info = self.last_info.filter(|i| i.batches == 1)?;
+        if self.data.cull_lights.len() != self.data.n_local as usize {
+            return None;
+        }
+        let grid = info.grid?;
+        let proj = self.data.frame.proj;
+        let params = GpuBinParams {
+            proj_scale: [proj[0][0], proj[1][1]],
+            near: self.data.near,
+            ortho: self.data.frame.ortho,
+            size: [grid.width, grid.height],
+            tile_size: grid.tile_size,
+            coarse_size: grid.coarse_size,
+            tiles: [grid.tiles_x, grid.tiles_y],
+            coarse: [grid.coarse_x, grid.coarse_y],
+            light_begin: 0,
+            light_count: self.data.cull_lights.len() as u32,
+            n_chunks: self.tiles.n_chunks,
+            coarse_capacity: self.tiles.coarse_capacity,
+            fine_capacity: self.tiles.fine_capacity,
+            bounds_base: self.tiles.layout.bounds_base,
+            mask_base: self.tiles.layout.mask_base,
+            cull_base: self.tiles.layout.cull_base,
+            ..Default::default()
+        };
+        Some((grid, params, &self.data.cull_lights))
+    }
+
+    /// The fine tile lists of the last frame (blocking readback), indices into
+    /// the frame's point/spot lights ([`ViewLights::local`]). Only for a tiled
+    /// frame of one batch: with batches, each batch's lists replace the last.
+    pub fn read_tile_lists(&mut self) -> Result<TileLists> {
+        self.check_lost("Renderer::read_tile_lists")?;
+        let info = self.last_info.ok_or_else(|| Error::Readback("nothing rendered yet".into()))?;
+        let grid = info.grid.ok_or_else(|| Error::Readback("the last frame was not tiled".into()))?;
+        if info.batches != 1 {
+            return Err(Error::Readback(format!(
+                "the last frame ran in {} batches of lights; lists are kept only for one",
+                info.batches
+            )));
+        }
+        let totals = self.read_list_totals()?;
+        if totals.overflowed {
+            return Err(Error::Readback(format!(
+                "the last frame's lists overflowed their buffers (shaded through the overflow path): \
+                 render it again to read whole lists ({} entries needed)",
+                totals.list_entries
+            )));
+        }
+        let n = grid.n_tiles();
+        let total = totals.list_entries as usize;
+        let words = read_buffer(&self.device, &self.queue, &self.tiles.fine_lists.buffer, (n + 1 + total) as u64 * 4)?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&words);
+        let bounds_size = std::mem::size_of::<GpuTileBounds>() as u64;
+        let bounds = read_buffer(&self.device, &self.queue, &self.tiles.fine_bounds.buffer, n as u64 * bounds_size)?;
+        let bounds: Vec<GpuTileBounds> = bytemuck::pod_collect_to_vec(&bounds);
+        Ok(TileLists {
+            grid,
+            offsets: words[..=n].to_vec(),
+            entries: words[n + 1..].to_vec(),
+            covered: bounds.iter().map(|b| b.covered).collect(),
+        })
+    }
+
+    /// GPU time of each pass of the last frame (blocks until it is done);
+    /// `None` without TIMESTAMP_QUERY.
+    pub fn read_pass_times(&self) -> Result<Option<PassTimes>> {
+        match &self.timer {
+            None => Ok(None),
+            Some(t) => t.read(&self.device).map(Some),
+        }
+    }
+
+    fn sized(&self) -> Result<&SizedTargets> {
+        self.targets.as_ref().ok_or_else(|| Error::Readback("nothing rendered yet".into()))
+    }
+
+    /// The linear HDR image of the last frame (blocking readback).
+    pub fn read_hdr(&self) -> Result<HdrImage> {
+        let t = self.sized()?;
+        let bytes = read_texture(&self.device, &self.queue, &t.hdr[self.last_hdr], 16)?;
+        Ok(HdrImage { width: t.width, height: t.height, pixels: bytemuck::pod_collect_to_vec(&bytes) })
+    }
+
+    /// The G-buffer of the last frame (blocking readback).
+    pub fn read_gbuffer(&self) -> Result<GBufferImage> {
+        let t = self.sized()?;
+        let texel = if t.gbuffer.compact { 8 } else { 16 };
+        let pos = read_texture(&self.device, &self.queue, &t.gbuffer.position, texel)?;
+        let nm = read_texture(&self.device, &self.queue, &t.gbuffer.normal, texel)?;
+        let emissive = if self.gbuffer_key.emissive {
+            let bits: Vec<[u32; 4]> =
+                bytemuck::pod_collect_to_vec(&read_texture(&self.device, &self.queue, &t.gbuffer.emissive, 16)?);
+            Some(bits.iter().map(|p| p.map(f32::from_bits)).collect())
+        } else {
+            None
+        };
+        if !t.gbuffer.compact {
+            return Ok(GBufferImage {
+                width: t.width,
+                height: t.height,
+                position: bytemuck::pod_collect_to_vec(&pos),
+                normal_material: bytemuck::pod_collect_to_vec(&nm),
+                emissive,
+                compact: None,
+            });
+        }
+        // The compact layout, spread into the full one's slots: see GBufferImage::compact.
+        let spread = |bytes: &[u8]| -> Vec<[u32; 4]> {
+            let xy: Vec<[u32; 2]> = bytemuck::pod_collect_to_vec(bytes);
+            xy.iter().map(|&[x, y]| [x, 0, 0, y]).collect()
+        };
+        let proj = self.data.frame.proj;
+        Ok(GBufferImage {
+            width: t.width,
+            height: t.height,
+            position: spread(&pos),
+            normal_material: spread(&nm),
+            emissive,
+            compact: Some(CompactDecode { proj_scale: [proj[0][0], proj[1][1]], ortho: self.data.frame.ortho != 0 }),
+        })
+    }
+}

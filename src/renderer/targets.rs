@@ -1,0 +1,135 @@
+//! The textures that follow the target's size (G-buffer, HDR ping-pong pair),
+//! the check of the host's target, and the bind groups that name them.
+
+use super::{RenderTarget, Renderer};
+use crate::error::{Error, Result};
+use crate::gpu::types::*;
+use crate::passes::gbuffer::GBufferTargets;
+use crate::passes::gouraud::GouraudResources;
+use crate::passes::lighting::{LightingResources, HDR_FORMAT};
+use crate::passes::tile_bounds::TileBoundsResources;
+use crate::settings::GBufferPrecision;
+
+/// Textures that depend on the target size.
+pub(super) struct SizedTargets {
+    pub width: u32,
+    pub height: u32,
+    pub gbuffer: GBufferTargets,
+    /// Two HDR images: batches of lights alternate, each adding to the other's result.
+    pub hdr: [wgpu::Texture; 2],
+    pub hdr_views: [wgpu::TextureView; 2],
+}
+
+impl Renderer {
+    pub(super) fn check_target(&self, target: &RenderTarget) -> Result<()> {
+        let limits = self.device.limits();
+        crate::gpu::target::check_target_size(&limits, target.width, target.height, &[self.settings.tile_size])?;
+        let tex = target.view.texture();
+        if (tex.width(), tex.height()) != (target.width, target.height) {
+            return Err(Error::Target(format!(
+                "size {}×{} given, but the view's texture is {}×{}",
+                target.width,
+                target.height,
+                tex.width(),
+                tex.height()
+            )));
+        }
+        if tex.format().remove_srgb_suffix() != target.format.remove_srgb_suffix() {
+            return Err(Error::Target(format!(
+                "format {:?} given, but the view's texture is {:?}",
+                target.format,
+                tex.format()
+            )));
+        }
+        let float_color = matches!(target.format.sample_type(None, None), Some(wgpu::TextureSampleType::Float { .. }));
+        if target.format.is_depth_stencil_format() || !float_color {
+            return Err(Error::Target(format!(
+                "format {:?} is not a colour format tilelight can write",
+                target.format
+            )));
+        }
+        Ok(())
+    }
+
+    /// Makes the sized targets for this size and G-buffer layout unless they exist.
+    pub(super) fn ensure_size(&mut self, width: u32, height: u32) {
+        let compact = self.settings.gbuffer == GBufferPrecision::Compact;
+        if self.targets.as_ref().is_some_and(|t| t.width == width && t.height == height && t.gbuffer.compact == compact)
+        {
+            return;
+        }
+        let hdr = |label| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: HDR_FORMAT,
+                usage: wgpu::TextureUsages::STORAGE_BINDING
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let hdr = [hdr("hdr 0"), hdr("hdr 1")];
+        self.targets = Some(SizedTargets {
+            width,
+            height,
+            gbuffer: GBufferTargets::new(&self.device, width, height, compact),
+            hdr_views: [hdr[0].create_view(&Default::default()), hdr[1].create_view(&Default::default())],
+            hdr,
+        });
+        self.stale = true;
+        self.stats.target_resizes += 1;
+    }
+
+    pub(super) fn make_bind_groups(&mut self) {
+        let t = self.targets.as_ref().expect("targets exist");
+        let hdr = [&t.hdr_views[0], &t.hdr_views[1]];
+        let mut n =
+            self.gbuffer_pass.bind(&self.device, &self.frame_buf, &self.instances.buffer, &self.surfaces.buffer);
+        n += self.gouraud_pass.bind(
+            &self.device,
+            &GouraudResources {
+                frame: &self.frame_buf,
+                instances: &self.instances.buffer,
+                materials: &self.materials.buffer,
+                dir_lights: &self.dir_lights.buffer,
+                local_lights: &self.local_lights.buffer,
+            },
+        );
+        n += self.lighting_pass.bind(
+            &self.device,
+            &LightingResources {
+                frame: &self.frame_buf,
+                materials: &self.materials.buffer,
+                dir_lights: &self.dir_lights.buffer,
+                local_lights: &self.local_lights.buffer,
+                local_window: self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuLight>() as u64),
+                batch: &self.tiles.params,
+                tile_lists: &self.tiles.fine_lists.buffer,
+                position: &t.gbuffer.position_view,
+                normal: &t.gbuffer.normal_view,
+                emissive: &t.gbuffer.emissive_view,
+                hdr,
+            },
+        );
+        n += self.output_pass.bind(&self.device, &self.frame_buf, hdr);
+        n += self.bounds_pass.bind(
+            &self.device,
+            &TileBoundsResources {
+                params: &self.tiles.params,
+                position: &t.gbuffer.position_view,
+                normal: &t.gbuffer.normal_view,
+                fine_bounds: &self.tiles.fine_bounds.buffer,
+                coarse_bounds: &self.tiles.coarse_bounds.buffer,
+            },
+        );
+        self.tiles.cull_window = self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuCullLight>() as u64);
+        n += self.binning_pass.bind(&self.device, &self.queue, &self.tiles);
+        self.stats.bind_groups_created += n;
+        self.stats.list_bytes = self.tiles.bytes() + self.binning_pass.scratch_bytes();
+        self.stale = false;
+    }
+}

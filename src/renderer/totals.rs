@@ -1,0 +1,147 @@
+//! The list totals of each tiled frame, read back without waiting: a frame's
+//! commands copy its per-batch totals (coarse entries, fine entries) into a
+//! small `MAP_READ` buffer that the host's submit maps
+//! (`map_buffer_on_submit`); a later frame's `prepare` polls without
+//! blocking and takes whatever has arrived. So the capacities grow a frame
+//! or more after the frame that needed them (that frame is still exact: the
+//! lighting pass's overflow path), and nothing ever waits for the GPU except
+//! an explicit [`Totals::wait_for`] (the host's request, like a readback).
+
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Arc;
+
+use super::plan::{BatchTotals, FrameCapacities};
+use crate::error::{Error, Result};
+
+const FREE: u8 = 0;
+const PENDING: u8 = 1;
+const READY: u8 = 2;
+const FAILED: u8 = 3;
+
+/// Readbacks kept at most: frames in flight. A slot whose encoder was dropped
+/// unsubmitted stays pending and is replaced once this many are.
+const MAX_SLOTS: usize = 8;
+
+struct Slot {
+    buffer: wgpu::Buffer,
+    state: Arc<AtomicU8>,
+    frame: u64,
+    caps: FrameCapacities,
+}
+
+/// One frame's totals as they came back.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ArrivedTotals {
+    pub frame: u64,
+    pub caps: FrameCapacities,
+    pub batches: Vec<BatchTotals>,
+}
+
+#[derive(Default)]
+pub struct Totals {
+    slots: Vec<Slot>,
+}
+
+impl Totals {
+    /// A readback buffer for frame `frame`'s totals (8 bytes a batch: coarse,
+    /// fine), which the frame's commands copy into; [`Self::map_on_submit`]
+    /// then schedules its mapping.
+    pub fn slot(&mut self, device: &wgpu::Device, frame: u64, caps: FrameCapacities) -> usize {
+        let size = (caps.batches as u64 * 8).max(8);
+        let free = self.slots.iter().position(|s| s.state.load(Ordering::Acquire) == FREE && s.buffer.size() >= size);
+        let index = match free {
+            Some(i) => i,
+            None => {
+                let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("list totals readback"),
+                    size: size.next_power_of_two().max(64),
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                });
+                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(FREE)), frame, caps };
+                if self.slots.len() < MAX_SLOTS {
+                    self.slots.push(slot);
+                    self.slots.len() - 1
+                } else {
+                    let oldest = (0..self.slots.len())
+                        .filter(|&i| self.slots[i].state.load(Ordering::Acquire) != READY)
+                        .min_by_key(|&i| self.slots[i].frame)
+                        .unwrap_or(0);
+                    self.slots[oldest] = slot;
+                    oldest
+                }
+            }
+        };
+        let slot = &mut self.slots[index];
+        slot.frame = frame;
+        slot.caps = caps;
+        // Taken: not FREE until its mapping comes back.
+        slot.state.store(PENDING, Ordering::Release);
+        index
+    }
+
+    pub fn buffer(&self, slot: usize) -> &wgpu::Buffer {
+        &self.slots[slot].buffer
+    }
+
+    /// The slot is mapped once the host submits `encoder` and the GPU is done.
+    pub fn map_on_submit(&self, slot: usize, encoder: &wgpu::CommandEncoder) {
+        let s = &self.slots[slot];
+        let size = (s.caps.batches as u64 * 8).max(8);
+        let state = s.state.clone();
+        encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, ..size, move |r| {
+            state.store(if r.is_ok() { READY } else { FAILED }, Ordering::Release);
+        });
+    }
+
+    /// The totals that have arrived since the last call, oldest frame first (never waits).
+    pub fn collect(&mut self, device: &wgpu::Device) -> Vec<ArrivedTotals> {
+        if self.slots.iter().any(|s| s.state.load(Ordering::Acquire) == PENDING) {
+            let _ = device.poll(wgpu::PollType::Poll);
+        }
+        let mut out = Vec::new();
+        for s in &mut self.slots {
+            match s.state.load(Ordering::Acquire) {
+                READY => {
+                    let n = s.caps.batches as usize;
+                    let words: Vec<u32> = match s.buffer.slice(..(n as u64 * 8).max(8)).get_mapped_range() {
+                        Ok(view) => bytemuck::pod_collect_to_vec(&view),
+                        Err(_) => Vec::new(),
+                    };
+                    s.buffer.unmap();
+                    s.state.store(FREE, Ordering::Release);
+                    if words.len() >= 2 * n {
+                        let batches = (0..n)
+                            .map(|b| BatchTotals { coarse: words[2 * b] as u64, fine: words[2 * b + 1] as u64 })
+                            .collect();
+                        out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches });
+                    }
+                }
+                FAILED => s.state.store(FREE, Ordering::Release),
+                _ => {}
+            }
+        }
+        out.sort_by_key(|t| t.frame);
+        out
+    }
+
+    /// Whether frame `frame`'s totals are still on their way.
+    pub fn pending(&self, frame: u64) -> bool {
+        self.slots.iter().any(|s| s.frame == frame && s.state.load(Ordering::Acquire) == PENDING)
+    }
+
+    /// Waits (blocking: the host asked) until frame `frame`'s totals can be
+    /// collected; an error when its commands were never submitted.
+    pub fn wait_for(&self, device: &wgpu::Device, frame: u64) -> Result<()> {
+        if !self.pending(frame) {
+            return Ok(());
+        }
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+        if self.pending(frame) {
+            return Err(Error::Readback(format!(
+                "frame {frame}'s list totals never came back: were its commands submitted?"
+            )));
+        }
+        Ok(())
+    }
+}
