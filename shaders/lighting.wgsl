@@ -118,38 +118,52 @@ fn list_cull_light(k: u32) -> CullLight {
     return l;
 }
 
-// Where the overflow path is in its coarse tile's mask.
+// Where the overflow path is in its coarse tile's mask: the next mask word to
+// load, the bits of the current word not yet taken, and the light index of its bit 0.
 struct MaskWalk {
-    // The tile's first mask word, the next to load, and one past its last.
-    start: u32,
     word: u32,
-    end: u32,
-    // Bits of the current word not yet taken, and the light index of its bit 0.
     bits: u32,
     first: u32,
-    // The fine tile: its bounds and pixel rectangle (as bin_fine.wgsl's tile_rect).
-    bounds: TileBounds,
-    rect: vec4<f32>,
 }
 
-// One step: load the next mask word if the current one is spent, then take
-// its lowest light, shading it if it passes bin_fine's test for this tile.
-// A step takes at most one word and one light, so a batch's walk takes at
-// most (n_chunks + light_count) steps.
-fn mask_step(w: ptr<function, MaskWalk>, color: ptr<function, vec3<f32>>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) {
-    if ((*w).bits == 0u && (*w).word < (*w).end) {
-        (*w).bits = tile_lists[(*w).word];
-        (*w).first = batch.light_begin + 32u * ((*w).word - (*w).start);
-        (*w).word += 1u;
+// Loads the next mask word of [start, end) once the current one is spent.
+fn walk_load(w: MaskWalk, start: u32, end: u32) -> MaskWalk {
+    var out = w;
+    if (w.bits == 0u && w.word < end) {
+        out.bits = tile_lists[w.word];
+        out.first = batch.light_begin + 32u * (w.word - start);
+        out.word = w.word + 1u;
     }
-    if ((*w).bits != 0u) {
-        let i = (*w).first + firstTrailingBit((*w).bits);
-        (*w).bits &= (*w).bits - 1u;
-        let light = list_cull_light(i - batch.light_begin);
-        if (light_meets_tile(light, (*w).bounds) && sphere_meets_frustum(light.center, light.radius, (*w).rect, batch)) {
-            *color += local_term(local_lights[i - batch.light_base], p, n, v, mat);
-        }
+    return out;
+}
+
+// Light i's term if it passes bin_fine.wgsl's test for the tile (its `passes`), else zero:
+// adding +0 leaves the sum's bits as they are, so the sums are the list path's.
+fn overflow_term(i: u32, b: TileBounds, rect: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+    let light = list_cull_light(i - batch.light_begin);
+    if (light_meets_tile(light, b) && sphere_meets_frustum(light.center, light.radius, rect, batch)) {
+        return local_term(local_lights[i - batch.light_base], p, n, v, mat);
     }
+    return vec3<f32>(0.0);
+}
+
+struct WalkStep {
+    walk: MaskWalk,
+    term: vec3<f32>,
+}
+
+// One step of the walk: at most one mask word loaded and one light taken (values, not
+// pointers: llvmpipe dropped lights from some lanes when the walk went through pointers).
+fn walk_step(w0: MaskWalk, start: u32, end: u32, b: TileBounds, rect: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> WalkStep {
+    var out: WalkStep;
+    out.walk = walk_load(w0, start, end);
+    out.term = vec3<f32>(0.0);
+    if (out.walk.bits != 0u) {
+        let i = out.walk.first + firstTrailingBit(out.walk.bits);
+        out.walk.bits &= out.walk.bits - 1u;
+        out.term = overflow_term(i, b, rect, p, n, v, mat);
+    }
+    return out;
 }
 #endif
 
@@ -240,30 +254,37 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (list_end > batch.fine_capacity) {
         // The overflow path (see the header). At most (n_chunks + light_count) / 8 + 1
         // iterations: under llvmpipe's limit for MAX_LIGHTS_PER_PASS lights.
-        var w: MaskWalk;
         let ratio = batch.coarse_size / batch.tile_size;
         let c = tile / ratio;
-        w.start = batch.mask_base + (c.y * batch.coarse.x + c.x) * batch.n_chunks;
-        w.word = w.start;
-        w.end = w.start + batch.n_chunks;
-        w.bits = 0u;
-        w.first = 0u;
-        w.bounds = list_tile_bounds(t);
+        let start = batch.mask_base + (c.y * batch.coarse.x + c.x) * batch.n_chunks;
+        let end = start + batch.n_chunks;
+        let bounds = list_tile_bounds(t);
         let o = tile * batch.tile_size;
         let e = min(o + vec2<u32>(batch.tile_size), batch.size) - 1u;
-        w.rect = vec4<f32>(vec2<f32>(o), vec2<f32>(e) + 1.0);
+        let rect = vec4<f32>(vec2<f32>(o), vec2<f32>(e) + 1.0);
+        var w = MaskWalk(start, 0u, 0u);
         loop {
-            if (w.bits == 0u && w.word >= w.end) {
+            if (w.bits == 0u && w.word >= end) {
                 break;
             }
-            mask_step(&w, &color, p, n, v, mat);
-            mask_step(&w, &color, p, n, v, mat);
-            mask_step(&w, &color, p, n, v, mat);
-            mask_step(&w, &color, p, n, v, mat);
-            mask_step(&w, &color, p, n, v, mat);
-            mask_step(&w, &color, p, n, v, mat);
-            mask_step(&w, &color, p, n, v, mat);
-            mask_step(&w, &color, p, n, v, mat);
+            // Eight steps, unrolled: llvmpipe's iteration limit counts inner loops too.
+            var st = walk_step(w, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+            color += st.term;
+            w = st.walk;
         }
     } else {
     let end = min(header + list_end, arrayLength(&tile_lists));

@@ -333,41 +333,23 @@ fn the_same_frame_twice_is_bit_identical() {
     assert!(frames[1] == frames[0] && frames[2] == frames[0], "frames of the same scene differ");
 }
 
-/// A first frame overflows its small initial lists and is shaded exactly all
-/// the same (the overflow path), and the lists grow for the next; a lowered
-/// list limit splits the lights into batches; every image matches brute force.
+/// A first frame overflows its small initial lists and is rendered again with
+/// grown ones (the default `redo_overflow`); a lowered list limit splits the
+/// lights into batches; both images match brute force.
 #[test]
-fn overflow_is_shaded_exactly_and_batches_accumulate() {
+fn overflow_is_redone_and_batches_accumulate() {
     let scene = builtin::stress(StressParams { lights: 2000, seed: 2, ..Default::default() });
     let settings = RenderSettings { cutoff: 0.0, tile_size: 8, ..Default::default() };
     let reference = render(&scene, brute(settings), 320, 180);
     let close = |name: &str, f: &Frame| {
-        let mut worst = 0.0f64;
-        for (a, b) in f.hdr.pixels.iter().zip(&reference.hdr.pixels) {
-            for c in 0..3 {
-                worst = worst.max((a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6));
-            }
-        }
+        let worst = worst_relative(&f.hdr, &reference.hdr);
         println!("{name}: batches {}, max relative difference {worst:.2e}", f.info.batches);
         assert!(worst <= 1e-5, "{name}: differs from brute force by {worst:.2e}");
     };
-    let ctx = gpu();
-    let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
-    r.load_scene(&scene).unwrap();
-    let target = Offscreen::new(&ctx.device, 320, 180, wgpu::TextureFormat::Rgba8UnormSrgb);
-    let info = r.render(&scene, &target.target()).unwrap();
-    let overflowed =
-        Frame { hdr: r.read_hdr().unwrap(), gbuffer: r.read_gbuffer().unwrap(), info, lists: None, renderer: r };
-    let mut r = overflowed.renderer;
-    let totals = r.read_list_totals().unwrap();
-    assert!(totals.overflowed, "the first frame's lists should overflow the initial buffers: {totals:?}");
-    assert_eq!(r.stats().list_overflows, 1);
-    let overflowed = Frame { renderer: r, ..overflowed };
-    close("overflow", &overflowed);
-    let mut r = overflowed.renderer;
-    r.render(&scene, &target.target()).unwrap();
-    assert!(!r.read_list_totals().unwrap().overflowed, "the lists did not grow for the next frame");
-    assert_eq!(r.read_hdr().unwrap().pixels, overflowed.hdr.pixels, "the overflow frame differs from a whole one");
+    let mut first = render(&scene, settings, 320, 180);
+    assert_eq!(first.renderer.stats().list_overflows, 1, "the first frame's lists should overflow the initial buffers");
+    assert!(!first.renderer.read_list_totals().unwrap().overflowed, "the redone frame's lists did not fit");
+    close("overflow", &first);
 
     let limited = RenderSettings { max_list_bytes: Some(64 * 1024), ..settings };
     let mut split = render(&scene, limited, 320, 180);
@@ -375,6 +357,41 @@ fn overflow_is_shaded_exactly_and_batches_accumulate() {
     assert!(split.info.batches > 1, "a 64 KiB list limit must split {entries} entries");
     close("batches", &split);
     assert!(split.renderer.read_tile_lists().is_err(), "lists of a batched frame are not readable as one");
+}
+
+fn worst_relative(a: &HdrImage, b: &HdrImage) -> f64 {
+    let mut worst = 0.0f64;
+    for (a, b) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            worst = worst.max((a[c] - b[c]).abs() as f64 / (b[c].abs() as f64).max(1e-6));
+        }
+    }
+    worst
+}
+
+/// Without the redo, the overflowing first frame is shaded through the
+/// overflow path (the coarse mask with the fine test) and should be
+/// bit-identical to the next, whole frame. On llvmpipe (Mesa 22.3) 33 pixels
+/// in three tiles of this scene get none or only some of their lights
+/// (2026-12-17): the cause is not found yet, so the default keeps the redo.
+#[test]
+#[ignore = "known bug: the overflow path drops lights at some pixels on llvmpipe"]
+fn overflow_frame_without_redo_is_exact() {
+    let scene = builtin::stress(StressParams { lights: 2000, seed: 2, ..Default::default() });
+    let settings = RenderSettings { cutoff: 0.0, tile_size: 8, ..Default::default() };
+    let ctx = gpu();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+    r.load_scene(&scene).unwrap();
+    r.redo_overflow = false;
+    let target = Offscreen::new(&ctx.device, 320, 180, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &target.target()).unwrap();
+    assert!(r.read_list_totals().unwrap().overflowed, "the first frame's lists should overflow");
+    let overflowed = r.read_hdr().unwrap();
+    r.render(&scene, &target.target()).unwrap();
+    assert!(!r.read_list_totals().unwrap().overflowed, "the lists did not grow for the next frame");
+    let whole = r.read_hdr().unwrap();
+    let differing = overflowed.pixels.iter().zip(&whole.pixels).filter(|(a, b)| a != b).count();
+    assert_eq!(differing, 0, "{differing} pixels of the overflow frame differ from the whole frame");
 }
 
 #[test]

@@ -31,12 +31,13 @@ fn record_light_copies(
     }
 }
 
-/// Runs `f` inside a debug group named `name` (what a GPU capture shows).
-fn group<R>(encoder: &mut wgpu::CommandEncoder, name: &str, f: impl FnOnce(&mut wgpu::CommandEncoder) -> R) -> R {
-    encoder.push_debug_group(name);
-    let r = f(encoder);
-    encoder.pop_debug_group();
-    r
+/// Runs `f` for the part of the frame named `name`. Each pass is labelled
+/// "tilelight …" and wgpu wraps a labelled pass in a debug group of its label
+/// (what a GPU capture shows). Encoder-level groups (`push_debug_group`)
+/// around passes crash lavapipe (Mesa 22.3) inside `CommandEncoder::finish`
+/// (measured 2026-12-17), so the name here is only the code's.
+fn group<R>(encoder: &mut wgpu::CommandEncoder, _name: &str, f: impl FnOnce(&mut wgpu::CommandEncoder) -> R) -> R {
+    f(encoder)
 }
 
 impl Renderer {

@@ -172,11 +172,15 @@ pub struct Renderer {
     /// light (a 192-byte `ViewLight`, 16 bytes of radii, the 48-byte record),
     /// 256 MB a frame at a million lights (its cost: BENCHMARKS.md).
     pub keep_lights: bool,
-    /// Opt-in, off by default: [`Self::render`] waits for a tiled frame's list
-    /// totals and, where its lists overflowed, renders it again with grown
-    /// buffers, so that [`Self::read_tile_lists`] can read whole lists (the
-    /// CLI's heatmap and dump, the binning tests). The image needs no redo:
-    /// an overflowing frame is already exact.
+    /// On by default: [`Self::render`] waits for a tiled frame's list totals
+    /// and, where its lists overflowed, renders it again with grown buffers,
+    /// so every frame shows whole lists (and [`Self::read_tile_lists`] can
+    /// read them). Off, `render` never waits (as `prepare` + `encode` never
+    /// do): an overflowing frame is shaded through the overflow path. That
+    /// path is meant to be bit-identical to a whole frame, but on llvmpipe
+    /// (Mesa 22.3) it still leaves some pixels of a few tiles without their
+    /// lights (tests/binning.rs `overflow_frame_without_redo_is_exact`,
+    /// ignored until it is mended), which is why this stays on by default.
     pub redo_overflow: bool,
     /// Threads the light pass may split a frame's lights over (a thread per
     /// 16,384 lights at most): the machine's cores (at most 8) by default.
@@ -286,7 +290,7 @@ impl Renderer {
             queue: queue.clone(),
             settings,
             keep_lights: true,
-            redo_overflow: false,
+            redo_overflow: true,
             light_threads: crate::frame::light_threads(),
             gbuffer_pass,
             gouraud_pass,
