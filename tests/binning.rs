@@ -351,10 +351,11 @@ fn overflow_is_redone_and_batches_accumulate() {
     assert!(!first.renderer.read_list_totals().unwrap().overflowed, "the redone frame's lists did not fit");
     close("overflow", &first);
 
-    let limited = RenderSettings { max_list_bytes: Some(64 * 1024), ..settings };
+    // 128 KiB: the tile offsets and bounds of 920 tiles take 62 KiB of it, the rest holds lists and a batch's masks.
+    let limited = RenderSettings { max_list_bytes: Some(128 * 1024), ..settings };
     let mut split = render(&scene, limited, 320, 180);
     let entries = split.renderer.read_list_totals().unwrap().list_entries;
-    assert!(split.info.batches > 1, "a 64 KiB list limit must split {entries} entries");
+    assert!(split.info.batches > 1, "a 128 KiB list limit must split {entries} entries");
     close("batches", &split);
     assert!(split.renderer.read_tile_lists().is_err(), "lists of a batched frame are not readable as one");
 }

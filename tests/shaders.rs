@@ -144,8 +144,12 @@ fn rust_layouts() -> Vec<Layout> {
                 coarse_capacity,
                 fine_capacity,
                 light_base,
+                bounds_base,
+                mask_base,
+                cull_base,
                 _pad1,
-                _pad2
+                _pad2,
+                _pad3
             ]
         ),
         layout!("CullLight", GpuCullLight, [center, radius, axis, ambient_radius, cos_outer, sin_outer, kind, _pad0]),

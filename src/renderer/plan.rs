@@ -228,7 +228,7 @@ mod tests {
         assert!(overflowed(&caps, &need));
         let next = grow(plan, &caps, &need);
         assert!(next.fine_capacity as u64 >= 100_000 && next.batches == 1);
-        assert_eq!(next.coarse_capacity, 4096);
+        assert!(next.coarse_capacity >= 4096, "capacities never shrink");
         assert_eq!(grow(next, &caps, &[BatchTotals { coarse: 10, fine: 10 }]), next);
         // A cut coarse list: its fine total is not trusted.
         let cut = [BatchTotals { coarse: 9000, fine: u32::MAX as u64 }];

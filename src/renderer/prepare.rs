@@ -105,6 +105,8 @@ impl Renderer {
     pub fn prepare(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
         self.timing.begin();
         self.prepared = None;
+        // A failed frame leaves nothing to read back as if it were the last one.
+        self.last_info = None;
         self.check_lost("Renderer::prepare")?;
         self.take_totals();
         self.settings.validate()?;

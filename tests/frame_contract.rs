@@ -1,0 +1,173 @@
+//! The frame contract: tilelight records into the host's encoder and submits
+//! nothing; several frames and all batches may share one submit; a lost
+//! device is an error, never a panic. Each test checks what the host sees
+//! (its target's pixels, the HDR image), not the renderer's own counters.
+
+mod common;
+
+use common::gpu;
+use tilelight::builtin::{self, StressParams};
+use tilelight::headless::Offscreen;
+use tilelight::{AdapterRequest, Error, GpuContext, RenderSettings, Renderer};
+
+const CLEAR: [u8; 4] = [255, 0, 255, 255];
+
+/// A host pass after tilelight's: clears nothing, draws a 8×8 scissored quad of
+/// magenta via a clear of its own attachment region (load + scissor draw is
+/// not available without a pipeline, so the host clears a second texture and
+/// copies it into a corner of the target).
+fn host_corner(encoder: &mut wgpu::CommandEncoder, device: &wgpu::Device, target: &wgpu::Texture) -> wgpu::Texture {
+    let corner = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("host corner"),
+        size: wgpu::Extent3d { width: 8, height: 8, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: target.format(),
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = corner.create_view(&Default::default());
+    let c = |v: u8| v as f64 / 255.0;
+    drop(encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("host pass"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: &view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color { r: c(CLEAR[0]), g: c(CLEAR[1]), b: c(CLEAR[2]), a: 1.0 }),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        ..Default::default()
+    }));
+    encoder.copy_texture_to_texture(corner.as_image_copy(), target.as_image_copy(), corner.size());
+    corner
+}
+
+#[test]
+fn the_host_submits_tilelight_and_its_own_pass_in_one_encoder() {
+    let ctx = gpu();
+    let scene = builtin::lab();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8Unorm);
+    // The target starts black (a fresh texture): nothing of tilelight's may land before the submit.
+    let before = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    r.prepare(&scene, &target.target()).unwrap();
+    r.encode(&mut encoder, &target.target()).unwrap();
+    let _corner = host_corner(&mut encoder, &ctx.device, &target.texture);
+    let unsubmitted = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+    assert_eq!(unsubmitted, before, "the target changed before the host submitted");
+    ctx.queue.submit([encoder.finish()]);
+    let after = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+    assert_eq!(after.get_pixel(3, 3).0, CLEAR, "the host's pass is missing");
+    // Outside the corner: tilelight's frame, the same as render() gives.
+    let mut alone = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    alone.load_scene(&scene).unwrap();
+    let other = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8Unorm);
+    alone.render(&scene, &other.target()).unwrap();
+    let reference = other.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+    let lit = (0..64).flat_map(|x| (8..36).map(move |y| (x, y))).filter(|&(x, y)| after.get_pixel(x, y).0[0] > 0);
+    assert!(lit.count() > 100, "tilelight's frame is missing from the target");
+    for (x, y) in (0..64).flat_map(|x| (8..36).map(move |y| (x, y))) {
+        assert_eq!(after.get_pixel(x, y), reference.get_pixel(x, y), "pixel ({x}, {y})");
+    }
+}
+
+/// All batches of a frame (a lowered list limit) and two frames (two views)
+/// recorded before one submit: each equals the same frame rendered alone.
+#[test]
+fn two_frames_of_several_batches_share_one_submit() {
+    let ctx = gpu();
+    let mut scene = builtin::stress(StressParams { lights: 600, seed: 5, ..Default::default() });
+    let settings = RenderSettings { max_list_bytes: Some(16 * 1024), tile_size: 16, ..Default::default() };
+    let views = [scene.camera.eye, scene.camera.eye + glam::DVec3::new(2.0, 1.0, 0.0)];
+    let (w, h) = (160, 90);
+    let alone: Vec<_> = views
+        .iter()
+        .map(|&eye| {
+            scene.camera.eye = eye;
+            let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+            r.load_scene(&scene).unwrap();
+            let t = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+            let info = r.render(&scene, &t.target()).unwrap();
+            assert!(info.batches > 1, "the list limit should split the lights into batches");
+            (t.read_rgba8(&ctx.device, &ctx.queue).unwrap(), r.read_hdr().unwrap().pixels)
+        })
+        .collect();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+    r.load_scene(&scene).unwrap();
+    let targets = [0, 1].map(|_| Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb));
+    // Warm up once so the lists fit (an overflowing frame is redone by render(), not by encode()).
+    r.render(&scene, &targets[0].target()).unwrap();
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    for (eye, t) in views.iter().zip(&targets) {
+        scene.camera.eye = *eye;
+        r.prepare(&scene, &t.target()).unwrap();
+        r.encode(&mut encoder, &t.target()).unwrap();
+    }
+    ctx.queue.submit([encoder.finish()]);
+    assert!(!r.read_list_totals().unwrap().overflowed);
+    for (k, t) in targets.iter().enumerate() {
+        assert!(t.read_rgba8(&ctx.device, &ctx.queue).unwrap() == alone[k].0, "view {k} differs from its frame alone");
+    }
+    assert!(r.read_hdr().unwrap().pixels == alone[1].1, "the last view's HDR image differs");
+}
+
+/// A host that records and submits many frames without ever waiting: the
+/// staging buffers come back through the host's submits, not by blocking.
+#[test]
+fn frames_recorded_without_waiting_come_out_right() {
+    let ctx = gpu();
+    let mut scene = builtin::lab();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+    for frame in 0..6 {
+        scene.camera.eye.x = 0.2 * frame as f64;
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        r.prepare(&scene, &target.target()).unwrap();
+        r.encode(&mut encoder, &target.target()).unwrap();
+        ctx.queue.submit([encoder.finish()]);
+    }
+    let last = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+    let mut alone = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    alone.load_scene(&scene).unwrap();
+    let other = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
+    alone.render(&scene, &other.target()).unwrap();
+    assert!(last == other.read_rgba8(&ctx.device, &ctx.queue).unwrap(), "the sixth frame differs from itself alone");
+    // encode without prepare is a named error, not a stale frame.
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    assert!(matches!(r.encode(&mut encoder, &target.target()), Err(Error::Target(_))));
+}
+
+#[test]
+fn a_lost_device_is_an_error_and_a_new_device_works() {
+    let ctx = GpuContext::new(&AdapterRequest::from_env()).expect("adapter");
+    let scene = builtin::lab();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 32, 18, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &target.target()).unwrap();
+    ctx.device.destroy();
+    let lost = |e: Error, call: &str| match e {
+        Error::DeviceLost { call: c, .. } => assert_eq!(c, call),
+        e => panic!("{call}: expected DeviceLost, got {e}"),
+    };
+    lost(r.render(&scene, &target.target()).unwrap_err(), "Renderer::prepare");
+    lost(r.load_scene(&scene).unwrap_err(), "Renderer::load_scene");
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    lost(r.encode(&mut encoder, &target.target()).unwrap_err(), "Renderer::encode");
+    lost(r.read_list_totals().unwrap_err(), "Renderer::read_list_totals");
+    assert!(r.device_lost().is_some());
+    drop(r);
+    let fresh = GpuContext::new(&AdapterRequest::from_env()).expect("adapter");
+    let mut r = Renderer::new(&fresh.device, &fresh.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&fresh.device, 32, 18, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &target.target()).unwrap();
+    assert!(target.read_rgba8(&fresh.device, &fresh.queue).unwrap().pixels().any(|p| p.0[0] > 0));
+}
