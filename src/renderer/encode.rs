@@ -133,7 +133,7 @@ impl Renderer {
             }
         });
         group(encoder, "tilelight lighting", |encoder| {
-            let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
+            let writes = timer.and_then(|t| t.compute_writes(PassKind::Lighting));
             self.lighting_pass.record(encoder, key, 0, 0, t.width, t.height, writes);
         });
         self.last_hdr = 0;
