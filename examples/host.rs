@@ -1,6 +1,9 @@
 //! A host that owns its device, queue and target, driving tilelight as an
 //! engine module for several frames: camera orbit, a light switched off,
-//! a resize, an sRGB swapchain-like target. Writes the last frame to PNG.
+//! a resize, an sRGB swapchain-like target. Every frame it records
+//! tilelight and a pass of its own (a UI-like strip copied over the top rows)
+//! into one encoder and submits once; it never waits for the GPU between
+//! frames and reads nothing back until the end. Writes the last frame to PNG.
 //!
 //!     cargo run --release --example host -- [out.png]
 
@@ -34,12 +37,27 @@ fn main() -> Result<()> {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         })
     };
+    // The host's own pass: a strip it clears to its UI colour, copied over the frame's top rows.
+    let strip = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("host UI strip"),
+        size: wgpu::Extent3d { width: 320, height: 6, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let strip_view = strip.create_view(&Default::default());
     let mut texture = make_target(320, 180);
     let frames = 8;
+    let start = std::time::Instant::now();
     for frame in 0..frames {
         if frame == 4 {
             texture = make_target(480, 270); // the host's window was resized
@@ -50,17 +68,37 @@ fn main() -> Result<()> {
         let a = 0.15 * frame as f64;
         scene.camera.eye = glam::DVec3::new(11.5 * a.sin(), 6.0, 11.5 * a.cos());
         let view = texture.create_view(&Default::default());
-        let info = renderer.render(&scene, &RenderTarget::from_view(&view))?;
-        let times = renderer.read_pass_times()?;
+        let target = RenderTarget::from_view(&view);
+        let t0 = std::time::Instant::now();
+        let info = renderer.prepare(&scene, &target)?;
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("host frame") });
+        renderer.encode(&mut encoder, &target)?;
+        drop(encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("host UI pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &strip_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::WHITE), store: wgpu::StoreOp::Store },
+            })],
+            ..Default::default()
+        }));
+        encoder.copy_texture_to_texture(strip.as_image_copy(), texture.as_image_copy(), strip.size());
+        let in_tilelight = t0.elapsed();
+        queue.submit([encoder.finish()]);
         println!(
-            "frame {frame}: {}×{}, {} + {} lights, GPU {}",
+            "frame {frame}: {}×{}, {} + {} lights, {:.2} ms from prepare to the end of encode (the host's submit after it)",
             texture.width(),
             texture.height(),
             info.directional_lights,
             info.local_lights,
-            times.map_or("n/a".into(), |t| format!("{:.2} ms", t.total_ms()))
+            in_tilelight.as_secs_f64() * 1e3
         );
     }
+    println!("{frames} frames recorded and submitted in {:.1} ms, no waits", start.elapsed().as_secs_f64() * 1e3);
+    // Only now does the host read anything back (this waits for the GPU).
+    let times = renderer.read_pass_times()?;
+    println!("last frame GPU {}", times.map_or("n/a".into(), |t| format!("{:.2} ms", t.total_ms())));
     let stats = renderer.stats();
     println!(
         "{} frames, {} pipelines created, {} bind groups created, {} target sizes",
