@@ -136,7 +136,14 @@ impl Totals {
         if !self.pending(frame) {
             return Ok(());
         }
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+        // A mapping asked for at the submit may only be handled by the maintain after the one
+        // that saw the submission finish: poll a second time before giving up.
+        for _ in 0..2 {
+            device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+            if !self.pending(frame) {
+                return Ok(());
+            }
+        }
         if self.pending(frame) {
             return Err(Error::Readback(format!(
                 "frame {frame}'s list totals never came back: were its commands submitted?"
