@@ -105,6 +105,9 @@ fn main() -> Result<()> {
         stats.frames, stats.pipelines_created, stats.bind_groups_created, stats.target_resizes
     );
     let out = std::env::args().nth(1).unwrap_or_else(|| "host.png".into());
+    if let Some(dir) = std::path::Path::new(&out).parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
     let bytes = tilelight::gpu::readback::read_texture(&device, &queue, &texture, 4)?;
     let mut img = image::RgbaImage::from_raw(texture.width(), texture.height(), bytes).context("size")?;
     for p in img.pixels_mut() {
