@@ -19,9 +19,9 @@
 // depth + octahedral normal (shared/gbuffer_compact.wgsl): P and N are decoded.
 // Lights past the storage-binding limit are bound a window at a time (a
 // dynamic offset): list entries stay scene-order indices, less batch.light_base.
-// A tile whose fine list did not fit the list buffer (its end offset is past
-// batch.fine_capacity; bin_fine.wgsl also pushes it there when the coarse
-// list was cut) takes the overflow path: it walks its coarse tile's light
+// In a batch whose fine lists did not fit the list buffer (the total is past
+// batch.fine_capacity; bin_fine.wgsl also pushes it there when a coarse list
+// was cut), every tile takes the overflow path: it walks its coarse tile's light
 // mask, which the CPU sizes exactly from the light count, and applies the
 // fine binning test (shared/cull.wgsl, the same calls as bin_fine's
 // `passes`) to each light, reading the tile's bounds, the mask and the
@@ -141,10 +141,11 @@ fn walk_load(w: MaskWalk, start: u32, end: u32) -> MaskWalk {
 // adding +0 leaves the sum's bits as they are, so the sums are the list path's.
 fn overflow_term(i: u32, b: TileBounds, rect: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
     let light = list_cull_light(i - batch.light_begin);
+    var term = vec3<f32>(0.0);
     if (light_meets_tile(light, b) && sphere_meets_frustum(light.center, light.radius, rect, batch)) {
-        return local_term(local_lights[i - batch.light_base], p, n, v, mat);
+        term = local_term(local_lights[i - batch.light_base], p, n, v, mat);
     }
-    return vec3<f32>(0.0);
+    return term;
 }
 
 struct WalkStep {
@@ -152,8 +153,7 @@ struct WalkStep {
     term: vec3<f32>,
 }
 
-// One step of the walk: at most one mask word loaded and one light taken (values, not
-// pointers: llvmpipe dropped lights from some lanes when the walk went through pointers).
+// One step of the walk: at most one mask word loaded and one light taken.
 fn walk_step(w0: MaskWalk, start: u32, end: u32, b: TileBounds, rect: vec4<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> WalkStep {
     var out: WalkStep;
     out.walk = walk_load(w0, start, end);
@@ -251,7 +251,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let t = tile.y * frame.tiles_x + tile.x;
     let header = frame.tiles_x * frame.tiles_y + 1u;
     let list_end = tile_lists[t + 1u];
-    if (list_end > batch.fine_capacity) {
+    // Every tile of a batch whose lists overflowed walks its mask, not just the tiles
+    // whose own list ran past the capacity: with the list path kept for tiles whose lists
+    // looked whole, 33 pixels of the stress scene lost lights (2026-12-17; not explained:
+    // the offsets past a saturated count are suspect). tile_lists[header - 1] is the total.
+    if (list_end > batch.fine_capacity || tile_lists[header - 1u] > batch.fine_capacity) {
         // The overflow path (see the header). At most (n_chunks + light_count) / 8 + 1
         // iterations: under llvmpipe's limit for MAX_LIGHTS_PER_PASS lights.
         let ratio = batch.coarse_size / batch.tile_size;

@@ -334,8 +334,8 @@ fn the_same_frame_twice_is_bit_identical() {
 }
 
 /// A first frame overflows its small initial lists and is rendered again with
-/// grown ones (the default `redo_overflow`); a lowered list limit splits the
-/// lights into batches; both images match brute force.
+/// grown ones (`redo_overflow`, as the helper `render` sets it); a lowered list
+/// limit splits the lights into batches; both images match brute force.
 #[test]
 fn overflow_is_redone_and_batches_accumulate() {
     let scene = builtin::stress(StressParams { lights: 2000, seed: 2, ..Default::default() });
@@ -370,20 +370,17 @@ fn worst_relative(a: &HdrImage, b: &HdrImage) -> f64 {
     worst
 }
 
-/// Without the redo, the overflowing first frame is shaded through the
-/// overflow path (the coarse mask with the fine test) and should be
-/// bit-identical to the next, whole frame. On llvmpipe (Mesa 22.3) 33 pixels
-/// in three tiles of this scene get none or only some of their lights
-/// (2026-12-17): the cause is not found yet, so the default keeps the redo.
+/// Without the redo (the default), an overflowing frame is shaded through the
+/// overflow path (every tile walks its coarse mask with the fine test) and is
+/// bit-identical to the next, whole frame: the first frame (fine and coarse
+/// lists cut) and a later one with four times the lights.
 #[test]
-#[ignore = "known bug: the overflow path drops lights at some pixels on llvmpipe"]
 fn overflow_frame_without_redo_is_exact() {
     let scene = builtin::stress(StressParams { lights: 2000, seed: 2, ..Default::default() });
     let settings = RenderSettings { cutoff: 0.0, tile_size: 8, ..Default::default() };
     let ctx = gpu();
     let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
     r.load_scene(&scene).unwrap();
-    r.redo_overflow = false;
     let target = Offscreen::new(&ctx.device, 320, 180, wgpu::TextureFormat::Rgba8UnormSrgb);
     r.render(&scene, &target.target()).unwrap();
     assert!(r.read_list_totals().unwrap().overflowed, "the first frame's lists should overflow");
@@ -392,7 +389,24 @@ fn overflow_frame_without_redo_is_exact() {
     assert!(!r.read_list_totals().unwrap().overflowed, "the lists did not grow for the next frame");
     let whole = r.read_hdr().unwrap();
     let differing = overflowed.pixels.iter().zip(&whole.pixels).filter(|(a, b)| a != b).count();
+    // A later frame that overflows (four times the lights) against its own whole frame.
+    let more = builtin::stress(StressParams { lights: 8000, seed: 2, ..Default::default() });
+    r.load_scene(&more).unwrap();
+    r.render(&more, &target.target()).unwrap();
+    let later = r.read_list_totals().unwrap();
+    let later_img = r.read_hdr().unwrap();
+    for _ in 0..4 {
+        r.render(&more, &target.target()).unwrap();
+        if !r.read_list_totals().unwrap().overflowed {
+            break;
+        }
+    }
+    assert!(!r.read_list_totals().unwrap().overflowed);
+    let later_whole = r.read_hdr().unwrap();
+    let later_diff = later_img.pixels.iter().zip(&later_whole.pixels).filter(|(a, b)| a != b).count();
+    println!("first frame: {differing} pixels differ; a later overflow frame ({later:?}): {later_diff} differ");
     assert_eq!(differing, 0, "{differing} pixels of the overflow frame differ from the whole frame");
+    assert_eq!(later_diff, 0, "{later_diff} pixels of a later overflow frame differ from its whole frame");
 }
 
 #[test]

@@ -233,8 +233,6 @@ pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
     let started = Instant::now();
     let adapter = ctx.adapter_name();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default())?;
-    // The timed frames take the no-wait path (render_ms); their lists have grown in the warm-up frames.
-    renderer.redo_overflow = false;
     // A host's frame keeps nothing per light; the list statistics redo the f64 lights from the scene.
     renderer.keep_lights = false;
     if !renderer.has_timestamps() {

@@ -26,10 +26,10 @@
 //! host's submit maps them again (`map_buffer_on_submit`). The list totals
 //! come back the same way, a frame or more late, and grow the list buffers
 //! for later frames. A frame whose lists did not fit is still exact: the
-//! lighting of a tile whose list overflowed walks its coarse tile's light mask,
-//! sized on the CPU from the light count, with the fine test (see
-//! shaders/lighting.wgsl), and gives the image a large enough renderer gives,
-//! bit for bit.
+//! lighting of every tile of a batch whose lists overflowed walks its coarse
+//! tile's light mask, sized on the CPU from the light count, with the fine
+//! test (see shaders/lighting.wgsl), and gives the image a large enough
+//! renderer gives, bit for bit (tests/binning.rs).
 //!
 //! Pipelines are compiled on first use of a key and cached; buffers grow only
 //! when a frame needs more room; G-buffer and HDR textures are remade only
@@ -172,15 +172,11 @@ pub struct Renderer {
     /// light (a 192-byte `ViewLight`, 16 bytes of radii, the 48-byte record),
     /// 256 MB a frame at a million lights (its cost: BENCHMARKS.md).
     pub keep_lights: bool,
-    /// On by default: [`Self::render`] waits for a tiled frame's list totals
-    /// and, where its lists overflowed, renders it again with grown buffers,
-    /// so every frame shows whole lists (and [`Self::read_tile_lists`] can
-    /// read them). Off, `render` never waits (as `prepare` + `encode` never
-    /// do): an overflowing frame is shaded through the overflow path. That
-    /// path is meant to be bit-identical to a whole frame, but on llvmpipe
-    /// (Mesa 22.3) it still leaves some pixels of a few tiles without their
-    /// lights (tests/binning.rs `overflow_frame_without_redo_is_exact`,
-    /// ignored until it is mended), which is why this stays on by default.
+    /// Opt-in, off by default: [`Self::render`] waits for a tiled frame's list
+    /// totals and, where its lists overflowed, renders it again with grown
+    /// buffers, so that [`Self::read_tile_lists`] can read whole lists (the
+    /// CLI's heatmap and dump, the binning tests). The image needs no redo:
+    /// an overflowing frame is shaded exactly by the overflow path.
     pub redo_overflow: bool,
     /// Threads the light pass may split a frame's lights over (a thread per
     /// 16,384 lights at most): the machine's cores (at most 8) by default.
@@ -290,7 +286,7 @@ impl Renderer {
             queue: queue.clone(),
             settings,
             keep_lights: true,
-            redo_overflow: true,
+            redo_overflow: false,
             light_threads: crate::frame::light_threads(),
             gbuffer_pass,
             gouraud_pass,
