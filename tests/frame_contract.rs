@@ -153,6 +153,8 @@ fn a_lost_device_is_an_error_and_a_new_device_works() {
     let target = Offscreen::new(&ctx.device, 32, 18, wgpu::TextureFormat::Rgba8UnormSrgb);
     r.render(&scene, &target.target()).unwrap();
     ctx.device.destroy();
+    // wgpu reports the loss when the device is next polled (a host's event loop does).
+    let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
     let lost = |e: Error, call: &str| match e {
         Error::DeviceLost { call: c, .. } => assert_eq!(c, call),
         e => panic!("{call}: expected DeviceLost, got {e}"),

@@ -359,6 +359,18 @@ impl Renderer {
         }
     }
 
+    /// A failed call on a device that turns out to be lost (wgpu reports the
+    /// loss only when the device is polled) fails as [`Error::DeviceLost`].
+    fn lost_or<T>(&self, r: Result<T>, call: &'static str) -> Result<T> {
+        match r {
+            Err(Error::Gpu { .. }) | Err(Error::Readback(_)) => match self.check_lost(call) {
+                Err(lost) => Err(lost),
+                Ok(()) => r,
+            },
+            r => r,
+        }
+    }
+
     /// Validates the scene and uploads its meshes and images (with their mip
     /// chains). Call again when meshes or images change; materials (their
     /// textures included), instances, lights and camera are read anew every

@@ -103,6 +103,11 @@ impl Renderer {
     /// staging writes, pipelines, buffer growth. The scene is validated first;
     /// on an error nothing is left to encode. [`Self::encode`] records it.
     pub fn prepare(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        let r = self.prepare_frame(scene, target);
+        self.lost_or(r, "Renderer::prepare")
+    }
+
+    fn prepare_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
         self.timing.begin();
         self.prepared = None;
         // A failed frame leaves nothing to read back as if it were the last one.
