@@ -173,3 +173,125 @@ fn a_lost_device_is_an_error_and_a_new_device_works() {
     r.render(&scene, &target.target()).unwrap();
     assert!(target.read_rgba8(&fresh.device, &fresh.queue).unwrap().pixels().any(|p| p.0[0] > 0));
 }
+
+/// The sphere scene jumps from 8 lights to 100,000 in one frame: that frame
+/// overflows every list and is shaded through the overflow path, and it and the
+/// next frames equal, bit for bit, the frames of a renderer whose buffers were
+/// already sized for 100,000 lights. The overflow is reported a frame late.
+#[test]
+fn a_jump_to_100k_lights_is_exact_from_its_first_frame() {
+    use tilelight::builtin::SphereParams;
+    let ctx = gpu();
+    let few = builtin::sphere_lights(SphereParams { lights: 8, ..Default::default() });
+    let many = builtin::sphere_lights(SphereParams { lights: 100_000, ..Default::default() });
+    let (w, h) = (320, 180);
+    let mut sized = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    sized.load_scene(&many).unwrap();
+    let t_sized = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+    // Sized: render until the lists fit.
+    for _ in 0..6 {
+        sized.render(&many, &t_sized.target()).unwrap();
+        if !sized.read_list_totals().unwrap().overflowed {
+            break;
+        }
+    }
+    assert!(!sized.read_list_totals().unwrap().overflowed, "the sized renderer's lists never fit");
+    let reference = sized.read_hdr().unwrap().pixels;
+
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&few).unwrap();
+    let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&few, &target.target()).unwrap();
+    r.read_list_totals().unwrap();
+    let overflows_before = r.stats().list_overflows;
+    r.load_scene(&many).unwrap();
+    for k in 0..3 {
+        r.render(&many, &target.target()).unwrap();
+        let img = r.read_hdr().unwrap().pixels;
+        let differing = img.iter().zip(&reference).filter(|(a, b)| a != b).count();
+        let totals = r.read_list_totals().unwrap();
+        println!("frame {k} after the jump: overflowed {}, {differing} pixels differ", totals.overflowed);
+        if k == 0 {
+            assert!(totals.overflowed, "the jump's first frame should overflow the lists sized for 8 lights");
+        }
+        assert_eq!(differing, 0, "frame {k} after the jump differs from the sized renderer's");
+    }
+    assert!(r.stats().list_overflows > overflows_before, "the overflow was not reported");
+}
+
+/// With the GPU kept busy by a host compute dispatch submitted just before,
+/// preparing and encoding a tiled frame returns long before that work is done.
+#[test]
+fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
+    let ctx = gpu();
+    let scene = builtin::stress(StressParams { lights: 2000, seed: 3, ..Default::default() });
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&scene).unwrap();
+    let target = Offscreen::new(&ctx.device, 160, 90, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &target.target()).unwrap(); // pipelines compiled, lists grown
+    r.render(&scene, &target.target()).unwrap();
+    let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
+    // The host's busy work: every invocation spins 60,000 iterations.
+    let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("busy"),
+        source: wgpu::ShaderSource::Wgsl(
+            "@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+             @compute @workgroup_size(64) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+                 var x = f32(g.x);
+                 for (var i = 0u; i < 60000u; i++) { x = sin(x) * 1.0001 + 0.5; }
+                 out[g.x] = x;
+             }"
+            .into(),
+        ),
+    });
+    let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("busy"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let groups = 64u32;
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("busy out"),
+        size: groups as u64 * 64 * 4,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+    });
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(groups, 1, 1);
+    }
+    let busy_start = std::time::Instant::now();
+    ctx.queue.submit([encoder.finish()]);
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = done.clone();
+    ctx.queue.on_submitted_work_done(move || flag.store(true, std::sync::atomic::Ordering::Release));
+    let t0 = std::time::Instant::now();
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    r.prepare(&scene, &target.target()).unwrap();
+    r.encode(&mut encoder, &target.target()).unwrap();
+    let ours = t0.elapsed();
+    // prepare polls the device (without waiting), so a finished busy dispatch would show here.
+    let _ = ctx.device.poll(wgpu::PollType::Poll);
+    let busy_when_we_returned = !done.load(std::sync::atomic::Ordering::Acquire);
+    ctx.queue.submit([encoder.finish()]);
+    let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
+    let busy = busy_start.elapsed();
+    println!("busy GPU work {busy:.2?}; prepare + encode {ours:.2?}");
+    assert!(busy.as_secs_f64() > 0.5, "the busy work took only {busy:.2?}: not a test of waiting");
+    assert!(busy_when_we_returned, "the GPU was already idle when encode returned (did something wait?)");
+    assert!(
+        ours.as_secs_f64() < 0.3 && ours < busy / 3,
+        "prepare + encode took {ours:.2?} beside {busy:.2?} of GPU work"
+    );
+}
