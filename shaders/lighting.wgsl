@@ -19,14 +19,16 @@
 // depth + octahedral normal (shared/gbuffer_compact.wgsl): P and N are decoded.
 // Lights past the storage-binding limit are bound a window at a time (a
 // dynamic offset): list entries stay scene-order indices, less batch.light_base.
-// In a batch whose fine lists did not fit the list buffer (the total is past
+// OVERFLOW (tiled only): the overflow fix-up, a second dispatch after the
+// lighting pass of every tiled batch. It returns at once unless the batch's
+// fine lists did not fit the list buffer (their total is past
 // batch.fine_capacity; bin_fine.wgsl also pushes it there when a coarse list
-// was cut), every tile takes the overflow path: it walks its coarse tile's light
-// mask, which the CPU sizes exactly from the light count, and applies the
-// fine binning test (shared/cull.wgsl, the same calls as bin_fine's
-// `passes`) to each light, reading the tile's bounds, the mask and the
-// culling records from the list buffer (copied there after binning; the
-// pass has no fifth storage binding). Same lights, same ascending order, so
+// was cut); then it shades every pixel again, each tile walking its coarse
+// tile's light mask (sized on the CPU from the light count) with bin_fine's
+// own test (shared/cull.wgsl, the same calls as its `passes`), reading the
+// tile's bounds, the mask and the culling records from the list buffer
+// (copied there after binning; the pass has no fifth storage binding). Same
+// lights, same ascending order, so
 // the same sums: an overflowing frame is bit-identical to one whose lists fit.
 #if F16
 enable f16;
@@ -82,6 +84,7 @@ fn colored(m: Material, packed: u32) -> Material {
 #if TILED
 override TILE_SIZE: u32 = 16u;
 
+#if OVERFLOW
 fn list_vec3(o: u32) -> vec3<f32> {
     return bitcast<vec3<f32>>(vec3<u32>(tile_lists[o], tile_lists[o + 1u], tile_lists[o + 2u]));
 }
@@ -166,6 +169,7 @@ fn walk_step(w0: MaskWalk, start: u32, end: u32, b: TileBounds, rect: vec4<f32>,
     return out;
 }
 #endif
+#endif
 
 fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
 #if F16
@@ -188,6 +192,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= frame.size.x || gid.y >= frame.size.y) {
         return;
     }
+#if OVERFLOW
+    // Uniform: the batch's total. Its lists fit: the lighting pass's image stands.
+    if (tile_lists[frame.tiles_x * frame.tiles_y] <= batch.fine_capacity) {
+        return;
+    }
+#endif
     let px = vec2<i32>(gid.xy);
     let nm = textureLoad(gb_normal, px, 0);
 #if COMPACT
@@ -250,48 +260,49 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let tile = gid.xy / TILE_SIZE;
     let t = tile.y * frame.tiles_x + tile.x;
     let header = frame.tiles_x * frame.tiles_y + 1u;
-    let list_end = tile_lists[t + 1u];
-    // Every tile of a batch whose lists overflowed walks its mask, not just the tiles
-    // whose own list ran past the capacity: with the list path kept for tiles whose lists
-    // looked whole, 33 pixels of the stress scene lost lights (2026-12-17; not explained:
-    // the offsets past a saturated count are suspect). tile_lists[header - 1] is the total.
-    if (list_end > batch.fine_capacity || tile_lists[header - 1u] > batch.fine_capacity) {
-        // The overflow path (see the header). At most (n_chunks + light_count) / 8 + 1
-        // iterations: under llvmpipe's limit for MAX_LIGHTS_PER_PASS lights.
-        let ratio = batch.coarse_size / batch.tile_size;
-        let c = tile / ratio;
-        let start = batch.mask_base + (c.y * batch.coarse.x + c.x) * batch.n_chunks;
-        let end = start + batch.n_chunks;
-        let bounds = list_tile_bounds(t);
-        let o = tile * batch.tile_size;
-        let e = min(o + vec2<u32>(batch.tile_size), batch.size) - 1u;
-        let rect = vec4<f32>(vec2<f32>(o), vec2<f32>(e) + 1.0);
-        var w = MaskWalk(start, 0u, 0u);
-        loop {
-            if (w.bits == 0u && w.word >= end) {
-                break;
-            }
-            // Eight steps, unrolled: llvmpipe's iteration limit counts inner loops too.
-            var st = walk_step(w, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
-            color += st.term;
-            w = st.walk;
+#if OVERFLOW
+    // Every tile of an overflowing batch walks its mask, not just the tiles whose own
+    // list ran past the capacity: with the lists kept for tiles whose lists looked whole,
+    // 33 pixels of the stress scene lost lights (2026-12-17; not explained: the offsets
+    // past a saturated count are suspect).
+    // At most (n_chunks + light_count) / 8 + 1 iterations: under llvmpipe's limit for
+    // MAX_LIGHTS_PER_PASS lights.
+    let ratio = batch.coarse_size / batch.tile_size;
+    let c = tile / ratio;
+    let start = batch.mask_base + (c.y * batch.coarse.x + c.x) * batch.n_chunks;
+    let end = start + batch.n_chunks;
+    let bounds = list_tile_bounds(t);
+    let o = tile * batch.tile_size;
+    let e = min(o + vec2<u32>(batch.tile_size), batch.size) - 1u;
+    let rect = vec4<f32>(vec2<f32>(o), vec2<f32>(e) + 1.0);
+    var w = MaskWalk(start, 0u, 0u);
+    loop {
+        if (w.bits == 0u && w.word >= end) {
+            break;
         }
-    } else {
-    let end = min(header + list_end, arrayLength(&tile_lists));
+        // Eight steps, unrolled: llvmpipe's iteration limit counts inner loops too.
+        var st = walk_step(w, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        st = walk_step(st.walk, start, end, bounds, rect, p, n, v, mat);
+        color += st.term;
+        w = st.walk;
+    }
+#else
+    // An overflowing batch's lists may be cut or wrong here: the OVERFLOW dispatch after
+    // this one shades that batch again.
+    let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
     // Indices into the bound window of local_lights (tile_lists holds scene-order indices).
     let base = batch.light_base;
     var k = header + tile_lists[t];
@@ -308,7 +319,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (; k < end; k++) {
         color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
     }
-    }
+#endif
 #else
     var i = 0u;
     for (; i + 8u <= frame.n_local; i += 8u) {

@@ -55,6 +55,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
             "TEXTURED",
             "EMISSIVE",
             "COMPACT",
+            "OVERFLOW",
         ],
     ),
     ("tile_bounds.wgsl", &["COMPACT"]),

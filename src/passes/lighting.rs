@@ -47,6 +47,9 @@ pub struct LightingPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     pipelines: PipelineCache<LightingKey, wgpu::ComputePipeline>,
+    /// The overflow fix-up of each tiled key (OVERFLOW; see shaders/lighting.wgsl): a
+    /// dispatch apart, so that frames whose lists fit pay only its early return.
+    overflow_pipelines: PipelineCache<LightingKey, wgpu::ComputePipeline>,
     /// bind_groups[k] writes HDR image k and reads the other.
     bind_groups: Vec<wgpu::BindGroup>,
 }
@@ -81,24 +84,41 @@ impl LightingPass {
             ],
         });
         let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
-        LightingPass { bind_group_layout, layout, pipelines: PipelineCache::default(), bind_groups: Vec::new() }
+        LightingPass {
+            bind_group_layout,
+            layout,
+            pipelines: PipelineCache::default(),
+            overflow_pipelines: PipelineCache::default(),
+            bind_groups: Vec::new(),
+        }
     }
 
-    /// Compiles the pipeline for `key` unless cached; returns whether it compiled one.
-    pub fn prepare(&mut self, device: &wgpu::Device, key: LightingKey) -> Result<bool> {
+    /// Compiles the pipeline for `key` (and, tiled, its overflow fix-up) unless
+    /// cached; returns how many it compiled.
+    pub fn prepare(&mut self, device: &wgpu::Device, key: LightingKey) -> Result<u32> {
         let layout = &self.layout;
-        self.pipelines.prepare(device, "lighting pipeline", key, || {
-            let module = shader_module(device, "lighting.wgsl", &key.defines())?;
+        let compile = |extra: Option<&'static str>| {
+            let mut defines = key.defines();
+            defines.extend(extra);
+            let module = shader_module(device, "lighting.wgsl", &defines)?;
             let constants = key.constants();
             Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&format!("lighting pipeline {key:?}")),
+                label: Some(&format!("lighting pipeline {key:?}{}", if extra.is_some() { " overflow" } else { "" })),
                 layout: Some(layout),
                 module: &module,
                 entry_point: Some("main"),
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 cache: None,
             }))
-        })
+        };
+        let mut made = self.pipelines.prepare(device, "lighting pipeline", key, || compile(None))? as u32;
+        if key.tiled {
+            made += self
+                .overflow_pipelines
+                .prepare(device, "lighting overflow pipeline", key, || compile(Some("OVERFLOW")))?
+                as u32;
+        }
+        Ok(made)
     }
 
     /// Remakes both bind groups; returns how many it made.
@@ -141,10 +161,23 @@ impl LightingPass {
         height: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let mut pass =
-            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
-        pass.set_pipeline(self.pipelines.get(&key));
-        pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
-        pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
+        let groups = (width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP));
+        {
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
+            pass.set_pipeline(self.pipelines.get(&key));
+            pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
+        if key.tiled {
+            // Its own pass: the barrier after the lighting pass's writes to the same image.
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("lighting overflow pass"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(self.overflow_pipelines.get(&key));
+            pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
     }
 }
