@@ -161,23 +161,30 @@ impl LightingPass {
         height: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let groups = (width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP));
-        {
-            let mut pass = encoder
-                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
-            pass.set_pipeline(self.pipelines.get(&key));
-            pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
-        }
-        if key.tiled {
-            // Its own pass: the barrier after the lighting pass's writes to the same image.
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("lighting overflow pass"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(self.overflow_pipelines.get(&key));
-            pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
-        }
+        let mut pass =
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting pass"), timestamp_writes });
+        pass.set_pipeline(self.pipelines.get(&key));
+        pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
+        pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
+    }
+
+    /// Records a tiled key's overflow fix-up after its lighting pass (same image and
+    /// window), in a pass of its own: the barrier after the lighting pass's writes.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_overflow(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        key: LightingKey,
+        out: usize,
+        light_offset: u32,
+        width: u32,
+        height: u32,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting overflow pass"), timestamp_writes });
+        pass.set_pipeline(self.overflow_pipelines.get(&key));
+        pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
+        pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
     }
 }

@@ -210,6 +210,9 @@ impl Renderer {
                 let key = if b == 0 { first } else { later };
                 let light_offset = batch.light_base * LIGHT_RECORD as u32;
                 self.lighting_pass.record(encoder, key, out, light_offset, t.width, t.height, writes);
+                // Timed as lighting: it is the lighting of a batch whose lists overflowed (else an early return).
+                let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
+                self.lighting_pass.record_overflow(encoder, key, out, light_offset, t.width, t.height, writes);
             });
             // What the batch's lists needed (saturated at u32::MAX: "more than that"), read back later.
             let words = grid.n_coarse() as u64 * tiles.n_chunks as u64;
