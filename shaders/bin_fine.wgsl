@@ -21,6 +21,8 @@
 @group(0) @binding(3) var<storage, read> fine_bounds: array<TileBounds>;
 @group(0) @binding(4) var<storage, read_write> fine_counts: array<u32>;
 @group(0) @binding(5) var<storage, read_write> fine_lists: array<u32>;
+// The lighting overflow fix-up's indirect dispatch size (see `overflow_args`).
+@group(0) @binding(7) var<storage, read_write> overflow_args: array<u32>;
 
 struct Parent {
     begin: u32,
@@ -136,4 +138,16 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     for (; k < p.end; k++) {
         emit(k, p.end, b, rect, header, end, &pos);
     }
+}
+
+// One invocation after `fill`: the workgroups of the lighting pass's overflow
+// fix-up (shaders/lighting.wgsl, OVERFLOW; 8×8 pixels a workgroup), or none
+// when the batch's lists fit, so frames whose lists fit do not launch it.
+@compute @workgroup_size(1, 1, 1)
+fn overflow_dispatch() {
+    let over = fine_lists[params.tiles.x * params.tiles.y] > params.fine_capacity;
+    let groups = (params.size + vec2<u32>(7u)) / 8u;
+    overflow_args[0] = select(0u, groups.x, over);
+    overflow_args[1] = select(0u, groups.y, over);
+    overflow_args[2] = select(0u, 1u, over);
 }

@@ -68,6 +68,8 @@ pub struct TileBuffers {
     pub fine_lists: GrowBuffer,
     /// Where the fine lists' buffer holds what (for the batch size of `ensure`).
     pub layout: ListLayout,
+    /// The lighting overflow fix-up's indirect dispatch size, written by binning.
+    pub overflow_args: wgpu::Buffer,
 }
 
 /// What a frame needs of the tile buffers.
@@ -110,6 +112,12 @@ impl TileBuffers {
             fine_counts: GrowBuffer::new(device, "fine counts", s, 256),
             fine_lists: GrowBuffer::new(device, "fine lists", src, 256),
             layout: ListLayout::new(&TileGrid::default(), 0, 0),
+            overflow_args: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("lighting overflow dispatch"),
+                size: 16,
+                usage: s | wgpu::BufferUsages::INDIRECT,
+                mapped_at_creation: false,
+            }),
         }
     }
 

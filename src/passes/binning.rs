@@ -17,6 +17,7 @@ struct Pipelines {
     coarse_fill: wgpu::ComputePipeline,
     fine_count: wgpu::ComputePipeline,
     fine_fill: wgpu::ComputePipeline,
+    overflow_dispatch: wgpu::ComputePipeline,
 }
 
 /// The bind groups of one set of [`TileBuffers`]; remade when a buffer is replaced.
@@ -25,6 +26,7 @@ struct Bindings {
     coarse_fill: wgpu::BindGroup,
     fine_count: wgpu::BindGroup,
     fine_fill: wgpu::BindGroup,
+    overflow_dispatch: wgpu::BindGroup,
     coarse_scan: ScanJob,
     fine_scan: ScanJob,
 }
@@ -34,7 +36,8 @@ pub struct BinningPass {
     coarse_fill_bgl: wgpu::BindGroupLayout,
     fine_count_bgl: wgpu::BindGroupLayout,
     fine_fill_bgl: wgpu::BindGroupLayout,
-    layouts: [wgpu::PipelineLayout; 4],
+    overflow_bgl: wgpu::BindGroupLayout,
+    layouts: [wgpu::PipelineLayout; 5],
     pipelines: super::PipelineCache<BinningKey, Pipelines>,
     scan: ScanPass,
     bindings: Option<Bindings>,
@@ -79,17 +82,24 @@ impl BinningPass {
                 storage_rw_entry(5, c),
             ],
         );
+        let overflow_bgl = bgl(
+            device,
+            "overflow dispatch bind group layout",
+            &[uniform_entry(0, c), storage_rw_entry(5, c), storage_rw_entry(7, c)],
+        );
         let layouts = [
             pipeline_layout(device, "coarse mask pipeline layout", &mask_bgl),
             pipeline_layout(device, "coarse fill pipeline layout", &coarse_fill_bgl),
             pipeline_layout(device, "fine count pipeline layout", &fine_count_bgl),
             pipeline_layout(device, "fine fill pipeline layout", &fine_fill_bgl),
+            pipeline_layout(device, "overflow dispatch pipeline layout", &overflow_bgl),
         ];
         Ok(BinningPass {
             mask_bgl,
             coarse_fill_bgl,
             fine_count_bgl,
             fine_fill_bgl,
+            overflow_bgl,
             layouts,
             pipelines: super::PipelineCache::default(),
             scan: ScanPass::new(device)?,
@@ -108,9 +118,16 @@ impl BinningPass {
                 coarse_fill: compute_pipeline(device, &format!("coarse fill {key:?}"), &l[1], &coarse, "fill"),
                 fine_count: compute_pipeline(device, &format!("fine count {key:?}"), &l[2], &fine, "count"),
                 fine_fill: compute_pipeline(device, &format!("fine fill {key:?}"), &l[3], &fine, "fill"),
+                overflow_dispatch: compute_pipeline(
+                    device,
+                    &format!("overflow dispatch {key:?}"),
+                    &l[4],
+                    &fine,
+                    "overflow_dispatch",
+                ),
             })
         })?;
-        Ok(if made { 4 } else { 0 })
+        Ok(if made { 5 } else { 0 })
     }
 
     /// Remakes the bind groups and scan plans for `buffers`; returns how many bind groups it made.
@@ -154,13 +171,19 @@ impl BinningPass {
         fill_res.push((5, e(&b.fine_lists.buffer)));
         let fine_count = bg("fine count bind group", &self.fine_count_bgl, &count_res);
         let fine_fill = bg("fine fill bind group", &self.fine_fill_bgl, &fill_res);
+        let overflow_dispatch = bg(
+            "overflow dispatch bind group",
+            &self.overflow_bgl,
+            &[(0, params.clone()), (5, e(&b.fine_lists.buffer)), (7, e(&b.overflow_args))],
+        );
         let n_words = b.grid.n_coarse() as u32 * b.n_chunks;
         let masks = ScanInput { buffer: &b.masks.buffer, n: n_words, popcount: true };
         let coarse_scan = self.scan.job(device, queue, "coarse scan", masks, &b.mask_offsets.buffer);
         let counts = ScanInput { buffer: &b.fine_counts.buffer, n: b.grid.n_tiles() as u32, popcount: false };
         let fine_scan = self.scan.job(device, queue, "fine scan", counts, &b.fine_lists.buffer);
-        self.bindings = Some(Bindings { mask, coarse_fill, fine_count, fine_fill, coarse_scan, fine_scan });
-        6
+        self.bindings =
+            Some(Bindings { mask, coarse_fill, fine_count, fine_fill, overflow_dispatch, coarse_scan, fine_scan });
+        7
     }
 
     /// Bytes of scan scratch memory in use.
@@ -202,5 +225,6 @@ impl BinningPass {
         dispatch(&mut pass, &p.fine_count, &b.fine_count, &cull, fine_groups);
         self.scan.record(&mut pass, &b.fine_scan);
         dispatch(&mut pass, &p.fine_fill, &b.fine_fill, &cull, fine_groups);
+        dispatch(&mut pass, &p.overflow_dispatch, &b.overflow_dispatch, &[], 1);
     }
 }

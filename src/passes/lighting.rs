@@ -170,21 +170,24 @@ impl LightingPass {
 
     /// Records a tiled key's overflow fix-up after its lighting pass (same image and
     /// window), in a pass of its own: the barrier after the lighting pass's writes.
-    #[allow(clippy::too_many_arguments)]
+    /// Its size is what binning wrote into `args`: none unless the batch's lists
+    /// overflowed (llvmpipe spends some 150 ms on a 1280×720 dispatch that only
+    /// returns, measured 2026-12-17).
     pub fn record_overflow(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         key: LightingKey,
         out: usize,
         light_offset: u32,
-        width: u32,
-        height: u32,
+        args: &wgpu::Buffer,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let mut pass = encoder
-            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lighting overflow pass"), timestamp_writes });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("lighting overflow pass"),
+            timestamp_writes,
+        });
         pass.set_pipeline(self.overflow_pipelines.get(&key));
         pass.set_bind_group(0, &self.bind_groups[out], &[light_offset]);
-        pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
+        pass.dispatch_workgroups_indirect(args, 0);
     }
 }

@@ -212,7 +212,7 @@ impl Renderer {
                 self.lighting_pass.record(encoder, key, out, light_offset, t.width, t.height, writes);
                 // Timed as lighting: it is the lighting of a batch whose lists overflowed (else an early return).
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
-                self.lighting_pass.record_overflow(encoder, key, out, light_offset, t.width, t.height, writes);
+                self.lighting_pass.record_overflow(encoder, key, out, light_offset, &tiles.overflow_args, writes);
             });
             // What the batch's lists needed (saturated at u32::MAX: "more than that"), read back later.
             let words = grid.n_coarse() as u64 * tiles.n_chunks as u64;
