@@ -75,3 +75,25 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, buffer: &wgpu::Bu
     queue.submit([encoder.finish()]);
     map_read(device, &staging)
 }
+
+/// Copies `size` bytes at `offset` of a COPY_SRC buffer back (blocking).
+pub fn read_buffer_range(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    buffer: &wgpu::Buffer,
+    offset: u64,
+    size: u64,
+) -> Result<Vec<u8>> {
+    let size = size.next_multiple_of(4).max(4);
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("tilelight buffer readback"),
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder =
+        device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight buffer readback") });
+    encoder.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
+    queue.submit([encoder.finish()]);
+    map_read(device, &staging)
+}

@@ -65,6 +65,7 @@ impl Renderer {
         }
         self.stats.frames += 1;
         self.last_info = Some(p.info);
+        self.last_caps = p.tiled.as_ref().map(|t| t.caps);
         self.timing.mark_submitted(&mut self.last_timing);
         Ok(p.info)
     }

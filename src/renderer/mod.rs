@@ -225,6 +225,8 @@ pub struct Renderer {
     /// The HDR image the last frame ended in.
     last_hdr: usize,
     last_info: Option<FrameInfo>,
+    /// The capacities the last tiled frame ran with (for a direct read of its totals).
+    last_caps: Option<plan::FrameCapacities>,
     stats: RendererStats,
     /// Lights per window of the light buffers when they pass the binding
     /// limit (each batch binds its window by a dynamic offset); None: bound whole.
@@ -307,6 +309,7 @@ impl Renderer {
             frame_counter: 0,
             last_hdr: 0,
             last_info: None,
+            last_caps: None,
             light_window: None,
             timing: prepare::TimingState::default(),
             last_timing: FrameTiming::default(),

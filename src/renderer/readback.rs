@@ -6,7 +6,7 @@ use super::targets::SizedTargets;
 use super::{FrameInfo, ListTotals, Renderer};
 use crate::binning::{TileGrid, TileLists};
 use crate::error::{Error, Result};
-use crate::gpu::readback::{read_buffer, read_texture};
+use crate::gpu::readback::{read_buffer, read_buffer_range, read_texture};
 use crate::gpu::timer::PassTimes;
 use crate::gpu::types::*;
 use crate::images::{CompactDecode, GBufferImage, HdrImage};
@@ -28,11 +28,42 @@ impl Renderer {
         if info.grid.is_none() {
             return Err(Error::Readback("the last frame was not tiled".into()));
         }
-        self.totals.wait_for(&self.device, info.frame)?;
+        let waited = self.totals.wait_for(&self.device, info.frame);
         self.take_totals();
-        self.latest_totals
-            .filter(|t| t.frame == info.frame)
-            .ok_or_else(|| Error::Readback(format!("frame {}'s list totals never came back", info.frame)))
+        if let Some(t) = self.latest_totals.filter(|t| t.frame == info.frame) {
+            return Ok(t);
+        }
+        // The mapping scheduled at the submit did not come back (seen intermittently on
+        // lavapipe, cause not found): a single batch's totals are still in the list
+        // buffers, so read them there (this call waits anyway).
+        let caps = self.last_caps.filter(|c| c.batches == 1);
+        let (Some(caps), Some(grid)) = (caps, info.grid) else {
+            waited?;
+            return Err(Error::Readback(format!("frame {}'s list totals never came back", info.frame)));
+        };
+        let words = grid.n_coarse() as u64 * self.tiles.n_chunks as u64;
+        let word = |buffer: &wgpu::Buffer, index: u64| -> Result<u64> {
+            let bytes = read_buffer_range(&self.device, &self.queue, buffer, index * 4, 4)?;
+            Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as u64)
+        };
+        let batch = super::plan::BatchTotals {
+            coarse: word(&self.tiles.mask_offsets.buffer, words)?,
+            fine: word(&self.tiles.fine_lists.buffer, grid.n_tiles() as u64)?,
+        };
+        let overflowed = super::plan::overflowed(&caps, &[batch]);
+        if overflowed {
+            self.stats.list_overflows += 1;
+        }
+        self.plan = super::plan::grow(self.plan, &caps, &[batch]);
+        let t = ListTotals {
+            frame: info.frame,
+            batches: 1,
+            list_entries: batch.fine,
+            coarse_entries: batch.coarse,
+            overflowed,
+        };
+        self.latest_totals = Some(t);
+        Ok(t)
     }
 
     /// The view-space lights of the last frame, in f64 (what the CPU reference
