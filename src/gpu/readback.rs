@@ -62,18 +62,7 @@ pub fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>>
 
 /// Copies the first `size` bytes of a COPY_SRC buffer back (blocking).
 pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
-    let size = size.next_multiple_of(4).max(4).min(buffer.size());
-    let staging = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("tilelight buffer readback"),
-        size,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder =
-        device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tilelight buffer readback") });
-    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
-    queue.submit([encoder.finish()]);
-    map_read(device, &staging)
+    read_buffer_range(device, queue, buffer, 0, size.next_multiple_of(4).max(4).min(buffer.size()))
 }
 
 /// Copies `size` bytes at `offset` of a COPY_SRC buffer back (blocking).

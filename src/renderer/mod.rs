@@ -18,7 +18,8 @@
 //! A frame: G-buffer; then, for a tiled frame with point or spot lights, tile
 //! bounds and, per batch of lights, binning and tiled lighting; otherwise one
 //! brute-force lighting pass; then the output pass into the host's view. Each
-//! pass sits in a debug group named after it, inside one named "tilelight".
+//! pass carries a label ("lighting pass", …) that wgpu turns into a debug
+//! marker; no encoder-level group wraps them (it crashes lavapipe, see encode.rs).
 //!
 //! Nothing waits for the GPU. Every upload goes through staging buffers the
 //! renderer keeps mapped and copies from inside the host's encoder (so all
