@@ -9,9 +9,9 @@
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
-use tilelight::bench::scenes::{build, BenchScene, Density};
-use tilelight::binning::LightingMode;
 use tilelight::headless::Offscreen;
+use tilelight::low_level::bench::scenes::{build, BenchScene, Density};
+use tilelight::low_level::binning::LightingMode;
 use tilelight::{AdapterRequest, GpuContext, PassTimes, RenderSettings, Renderer};
 
 const W: u32 = 640;

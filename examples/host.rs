@@ -22,7 +22,7 @@ fn main() -> Result<()> {
         required_limits: tilelight::required_limits().using_resolution(adapter.limits()),
         ..Default::default()
     }))?;
-    println!("host adapter: {}", tilelight::gpu::context::describe(&adapter.get_info()));
+    println!("host adapter: {}", tilelight::low_level::gpu::context::describe(&adapter.get_info()));
 
     let mut scene = builtin::lab();
     let mut renderer = Renderer::new(&device, &queue, RenderSettings::default())?;
@@ -108,7 +108,7 @@ fn main() -> Result<()> {
     if let Some(dir) = std::path::Path::new(&out).parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
-    let bytes = tilelight::gpu::readback::read_texture(&device, &queue, &texture, 4)?;
+    let bytes = tilelight::low_level::gpu::readback::read_texture(&device, &queue, &texture, 4)?;
     let mut img = image::RgbaImage::from_raw(texture.width(), texture.height(), bytes).context("size")?;
     for p in img.pixels_mut() {
         p.0.swap(0, 2); // BGRA → RGBA

@@ -15,6 +15,7 @@
 
 #include "shared/types.wgsl"
 #include "shared/lighting.wgsl"
+#include "shared/light_loops.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> instances: array<Instance>;
@@ -37,43 +38,24 @@ struct VsOut {
     @location(5) @interpolate(flat) instance: u32,
 }
 
-// Everything lighting.wgsl adds at a pixel, at a vertex. Eight lights per
-// iteration, as in lighting.wgsl: llvmpipe ends an invocation's loops after
-// 65,535 iterations in total (this runs twice per vertex; the renderer refuses
-// a Gouraud frame whose lights would need more).
+fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+    return shade_directional(light, n, v, mat);
+}
+
+fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+    return shade_local(light, p, n, v, mat);
+}
+
+// Everything lighting.wgsl adds at a pixel, at a vertex (this runs twice per
+// vertex, so the renderer refuses a Gouraud frame whose lights would pass
+// llvmpipe's loop limit, see shared/light_loops.wgsl).
 fn light_vertex(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
     var color = frame.ambient * mat.ka;
 #if HAS_DIRECTIONAL
-    var j = 0u;
-    for (; j + 8u <= frame.n_dir; j += 8u) {
-        color += shade_directional(dir_lights[j], n, v, mat);
-        color += shade_directional(dir_lights[j + 1u], n, v, mat);
-        color += shade_directional(dir_lights[j + 2u], n, v, mat);
-        color += shade_directional(dir_lights[j + 3u], n, v, mat);
-        color += shade_directional(dir_lights[j + 4u], n, v, mat);
-        color += shade_directional(dir_lights[j + 5u], n, v, mat);
-        color += shade_directional(dir_lights[j + 6u], n, v, mat);
-        color += shade_directional(dir_lights[j + 7u], n, v, mat);
-    }
-    for (; j < frame.n_dir; j++) {
-        color += shade_directional(dir_lights[j], n, v, mat);
-    }
+    color = all_directional(color, frame.n_dir, n, v, mat);
 #endif
 #if HAS_LOCAL
-    var i = 0u;
-    for (; i + 8u <= frame.n_local; i += 8u) {
-        color += shade_local(local_lights[i], p, n, v, mat);
-        color += shade_local(local_lights[i + 1u], p, n, v, mat);
-        color += shade_local(local_lights[i + 2u], p, n, v, mat);
-        color += shade_local(local_lights[i + 3u], p, n, v, mat);
-        color += shade_local(local_lights[i + 4u], p, n, v, mat);
-        color += shade_local(local_lights[i + 5u], p, n, v, mat);
-        color += shade_local(local_lights[i + 6u], p, n, v, mat);
-        color += shade_local(local_lights[i + 7u], p, n, v, mat);
-    }
-    for (; i < frame.n_local; i++) {
-        color += shade_local(local_lights[i], p, n, v, mat);
-    }
+    color = all_local(color, frame.n_local, p, n, v, mat);
 #endif
     return color;
 }

@@ -40,6 +40,7 @@ enable f16;
 #include "shared/lighting_f16.wgsl"
 #endif
 #include "shared/cull.wgsl"
+#include "shared/light_loops.wgsl"
 #if TEXTURED
 #include "shared/srgb.wgsl"
 #endif
@@ -239,20 +240,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #else
     var color = frame.ambient * mat.ka;
 #if HAS_DIRECTIONAL
-    var j = 0u;
-    for (; j + 8u <= frame.n_dir; j += 8u) {
-        color += directional_term(dir_lights[j], n, v, mat);
-        color += directional_term(dir_lights[j + 1u], n, v, mat);
-        color += directional_term(dir_lights[j + 2u], n, v, mat);
-        color += directional_term(dir_lights[j + 3u], n, v, mat);
-        color += directional_term(dir_lights[j + 4u], n, v, mat);
-        color += directional_term(dir_lights[j + 5u], n, v, mat);
-        color += directional_term(dir_lights[j + 6u], n, v, mat);
-        color += directional_term(dir_lights[j + 7u], n, v, mat);
-    }
-    for (; j < frame.n_dir; j++) {
-        color += directional_term(dir_lights[j], n, v, mat);
-    }
+    color = all_directional(color, frame.n_dir, n, v, mat);
 #endif
 #endif
 #if HAS_LOCAL
@@ -321,20 +309,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 #endif
 #else
-    var i = 0u;
-    for (; i + 8u <= frame.n_local; i += 8u) {
-        color += local_term(local_lights[i], p, n, v, mat);
-        color += local_term(local_lights[i + 1u], p, n, v, mat);
-        color += local_term(local_lights[i + 2u], p, n, v, mat);
-        color += local_term(local_lights[i + 3u], p, n, v, mat);
-        color += local_term(local_lights[i + 4u], p, n, v, mat);
-        color += local_term(local_lights[i + 5u], p, n, v, mat);
-        color += local_term(local_lights[i + 6u], p, n, v, mat);
-        color += local_term(local_lights[i + 7u], p, n, v, mat);
-    }
-    for (; i < frame.n_local; i++) {
-        color += local_term(local_lights[i], p, n, v, mat);
-    }
+    color = all_local(color, frame.n_local, p, n, v, mat);
 #endif
 #endif
 #if EMISSIVE

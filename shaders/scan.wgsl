@@ -6,7 +6,8 @@
 // `add_*` passes walk back down adding each block's scanned offset. Every
 // level writes its total at index n, so output[n] is the grand total.
 // Sums saturate at 2³² − 1 (a total that large reads as an overflow on the CPU).
-// Defines: POPCOUNT — level 0 reads countOneBits(input[i]) (light masks).
+// Defines: POPCOUNT — level 0 reads countOneBits(input[i]) (light masks);
+// SUMS — a level above 0, reading and writing `sums`.
 
 struct ScanParams {
     // Elements at this level.
@@ -36,22 +37,37 @@ fn n_blocks() -> u32 {
     return (sp.n + BLOCK - 1u) / BLOCK;
 }
 
-fn load_input(i: u32) -> u32 {
+// Level 0 reads `input` and writes `output`; further levels (SUMS) scan the
+// block sums in place. One body each for scan and add, the level chosen here.
+fn load(i: u32) -> u32 {
     if (i >= sp.n) {
         return 0u;
     }
+#if SUMS
+    return sums[sp.in_offset + i];
+#else
 #if POPCOUNT
     return countOneBits(input[sp.in_offset + i]);
 #else
     return input[sp.in_offset + i];
 #endif
+#endif
 }
 
-fn load_sums(i: u32) -> u32 {
-    if (i >= sp.n) {
-        return 0u;
-    }
-    return sums[sp.in_offset + i];
+fn stored(i: u32) -> u32 {
+#if SUMS
+    return sums[sp.out_offset + i];
+#else
+    return output[sp.out_offset + i];
+#endif
+}
+
+fn store(i: u32, v: u32) {
+#if SUMS
+    sums[sp.out_offset + i] = v;
+#else
+    output[sp.out_offset + i] = v;
+#endif
 }
 
 // Scan steps: one invocation per block of BLOCK elements, 64 blocks a
@@ -59,13 +75,9 @@ fn load_sums(i: u32) -> u32 {
 // which llvmpipe runs slowly (a 256-thread Hillis-Steele scan per block was
 // the binning pass's largest step at 100,000 lights). Saturating addition is
 // associative, so the sums are those of any order.
-fn scan_block(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
-    return (wid.x + wid.y * nwg.x) * 64u + lid;
-}
-
 @compute @workgroup_size(64, 1, 1)
-fn scan_input(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = scan_block(wid, nwg, lid);
+fn scan(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let block = (wid.x + wid.y * nwg.x) * 64u + lid;
     if (block >= max(n_blocks(), 1u)) {
         return;
     }
@@ -73,69 +85,31 @@ fn scan_input(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
     let end = min(base + BLOCK, sp.n);
     var run = 0u;
     for (var i = base; i < end; i++) {
-        let v = load_input(i);
-        output[sp.out_offset + i] = run;
+        let v = load(i);
+        store(i, run);
         run = sat_add(run, v);
     }
     sums[sp.sum_offset + block] = run;
     if (sp.n <= BLOCK) {
-        output[sp.out_offset + sp.n] = run;
-    }
-}
-
-@compute @workgroup_size(64, 1, 1)
-fn scan_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = scan_block(wid, nwg, lid);
-    if (block >= max(n_blocks(), 1u)) {
-        return;
-    }
-    let base = block * BLOCK;
-    let end = min(base + BLOCK, sp.n);
-    var run = 0u;
-    for (var i = base; i < end; i++) {
-        let v = load_sums(i);
-        sums[sp.out_offset + i] = run;
-        run = sat_add(run, v);
-    }
-    sums[sp.sum_offset + block] = run;
-    if (sp.n <= BLOCK) {
-        sums[sp.out_offset + sp.n] = run;
+        store(sp.n, run);
     }
 }
 
 // Adds each block's scanned offset (sums[sum_offset + block]) to its elements; the total comes from the level above.
 @compute @workgroup_size(256, 1, 1)
-fn add_output(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+fn add(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let block = wid.x + wid.y * nwg.x;
     if (block >= n_blocks()) {
         return;
     }
-    let add = sums[sp.sum_offset + block];
+    let offset = sums[sp.sum_offset + block];
     for (var k = 0u; k < 4u; k++) {
         let i = block * BLOCK + lid * 4u + k;
         if (i < sp.n) {
-            output[sp.out_offset + i] = sat_add(output[sp.out_offset + i], add);
+            store(i, sat_add(stored(i), offset));
         }
     }
     if (block == 0u && lid == 0u) {
-        output[sp.out_offset + sp.n] = sums[sp.sum_offset + n_blocks()];
-    }
-}
-
-@compute @workgroup_size(256, 1, 1)
-fn add_sums(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let block = wid.x + wid.y * nwg.x;
-    if (block >= n_blocks()) {
-        return;
-    }
-    let add = sums[sp.sum_offset + block];
-    for (var k = 0u; k < 4u; k++) {
-        let i = block * BLOCK + lid * 4u + k;
-        if (i < sp.n) {
-            sums[sp.out_offset + i] = sat_add(sums[sp.out_offset + i], add);
-        }
-    }
-    if (block == 0u && lid == 0u) {
-        sums[sp.out_offset + sp.n] = sums[sp.sum_offset + n_blocks()];
+        store(sp.n, sums[sp.sum_offset + n_blocks()]);
     }
 }

@@ -33,6 +33,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shared/lighting_f16.wgsl", include_str!("../shaders/shared/lighting_f16.wgsl")),
     ("gouraud.wgsl", include_str!("../shaders/gouraud.wgsl")),
     ("shared/gbuffer_compact.wgsl", include_str!("../shaders/shared/gbuffer_compact.wgsl")),
+    ("shared/light_loops.wgsl", include_str!("../shaders/shared/light_loops.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -59,7 +60,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
         ],
     ),
     ("tile_bounds.wgsl", &["COMPACT"]),
-    ("scan.wgsl", &["POPCOUNT"]),
+    ("scan.wgsl", &["POPCOUNT", "SUMS"]),
     ("bin_coarse.wgsl", &["HAS_SPOT"]),
     ("bin_fine.wgsl", &["HAS_SPOT"]),
     ("output.wgsl", &["ENCODE_SRGB"]),

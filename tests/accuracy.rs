@@ -6,11 +6,11 @@ mod common;
 
 use common::gpu;
 use glam::DVec3;
-use tilelight::accuracy::gouraud::shade_gouraud;
-use tilelight::accuracy::run::{self, Options};
 use tilelight::builtin;
 use tilelight::headless::Offscreen;
-use tilelight::reference::{compare, Model};
+use tilelight::low_level::accuracy::gouraud::shade_gouraud;
+use tilelight::low_level::accuracy::run::{self, Options};
+use tilelight::low_level::reference::{compare, Model};
 use tilelight::settings::{Arithmetic, GBufferPrecision, Shading, Viewer};
 use tilelight::{RenderSettings, Renderer, SpecularModel};
 
@@ -107,14 +107,14 @@ fn own_references_detect_a_wrong_model() {
     // exceed the bound of the f32 positions and normals they came from.
     let (full_hdr, full_gb, lights) = frame(exact);
     let (hdr, _, _) = frame(RenderSettings { gbuffer: GBufferPrecision::Compact, ..exact });
-    let full_model = tilelight::reference::shade_gbuffer_with(&scene, &lights, &Model::EXACT, &full_gb, 0.0);
+    let full_model = tilelight::low_level::reference::shade_gbuffer_with(&scene, &lights, &Model::EXACT, &full_gb, 0.0);
     assert!(compare(&full_model, &full_hdr, scene.background).max_bound_ratio <= 1.0);
     let s = compare(&full_model, &hdr, scene.background);
     println!("compact GPU vs the full G-buffer's bound: max error/bound {:.1}", s.max_bound_ratio);
     assert!(s.max_bound_ratio > 2.0, "the compact frame should not fit the full G-buffer's bound");
     if ctx.device.features().contains(wgpu::Features::SHADER_F16) {
         let (hdr, gb, lights) = frame(RenderSettings { arithmetic: Arithmetic::F16, ..exact });
-        let f32_model = tilelight::reference::shade_gbuffer_with(&scene, &lights, &Model::EXACT, &gb, 0.0);
+        let f32_model = tilelight::low_level::reference::shade_gbuffer_with(&scene, &lights, &Model::EXACT, &gb, 0.0);
         let s = compare(&f32_model, &hdr, scene.background);
         println!("f16 GPU vs the f32 bound: max error/bound {:.1}", s.max_bound_ratio);
         assert!(s.max_bound_ratio > 10.0, "the f16 frame should not fit f32's bound");

@@ -8,9 +8,9 @@
 
 mod common;
 
-use tilelight::gpu::context::list_adapters;
 use tilelight::headless::Offscreen;
-use tilelight::reference::{compare, shade_gbuffer};
+use tilelight::low_level::gpu::context::list_adapters;
+use tilelight::low_level::reference::{compare, shade_gbuffer};
 use tilelight::{builtin, AdapterRequest, GBufferImage, GpuContext, HdrImage, RenderSettings, Renderer, Scene};
 
 /// Largest |vulkan − gl| / (1 + |vulkan|) allowed per channel.
@@ -19,7 +19,8 @@ const BACKEND_TOL: f64 = 1e-4;
 fn open(backend: &str) -> GpuContext {
     let request = AdapterRequest { backend: Some(backend.into()), adapter: None };
     let (_, adapters) = list_adapters(&request).unwrap();
-    let names: Vec<String> = adapters.iter().map(|a| tilelight::gpu::context::describe(&a.get_info())).collect();
+    let names: Vec<String> =
+        adapters.iter().map(|a| tilelight::low_level::gpu::context::describe(&a.get_info())).collect();
     println!("{backend}: found {names:?}");
     GpuContext::new(&request).unwrap_or_else(|e| {
         panic!(

@@ -7,8 +7,8 @@ mod common;
 use std::process::Command;
 
 use serde_json::Value;
-use tilelight::bench::report::{to_csv, to_json, Row, PASSES};
-use tilelight::bench::scenes::{build, light_range, BenchScene, Density};
+use tilelight::low_level::bench::report::{to_csv, to_json, Row, PASSES};
+use tilelight::low_level::bench::scenes::{build, light_range, BenchScene, Density};
 use tilelight::scene::LightKind;
 
 /// (height above the floor, range) of a point or spot light.
@@ -23,7 +23,7 @@ fn height_and_range(l: &tilelight::Light) -> (f64, Option<f64>) {
 fn fixed_density_shrinks_the_range_and_the_heights_with_it() {
     for n in [64, 4096, 262_144] {
         let r = light_range(BenchScene::Stress, Density::Fixed, n);
-        let expect = (tilelight::bench::scenes::STRESS_DENSITY_C / n as f64).sqrt();
+        let expect = (tilelight::low_level::bench::scenes::STRESS_DENSITY_C / n as f64).sqrt();
         assert!((r - expect).abs() < 1e-12, "{n} lights: range {r}");
         assert_eq!(light_range(BenchScene::Stress, Density::Radius, n), 3.0);
     }
@@ -46,7 +46,7 @@ fn light_position(l: &tilelight::Light) -> [f64; 3] {
 #[test]
 fn moving_lights_move_and_the_sphere_camera_turns() {
     let mut s = build(BenchScene::Stress, Density::Fixed, 100, 1);
-    let positions = |s: &tilelight::bench::scenes::BenchFrameScene| -> Vec<[f64; 3]> {
+    let positions = |s: &tilelight::low_level::bench::scenes::BenchFrameScene| -> Vec<[f64; 3]> {
         s.scene.lights.iter().map(light_position).collect()
     };
     let before = positions(&s);
@@ -166,7 +166,7 @@ fn bench_command_writes_table_json_csv_and_plots() {
 #[test]
 fn specialization_scenes_derive_their_keys() {
     let ctx = common::gpu();
-    let rows = tilelight::bench::specialization::run(ctx, 32, 18, 16, 1, 1).unwrap();
+    let rows = tilelight::low_level::bench::specialization::run(ctx, 32, 18, 16, 1, 1).unwrap();
     let key = |name: &str| rows.iter().find(|r| r.scene.starts_with(name)).unwrap().key;
     assert!(!key("only directional").has_local && key("only directional").has_directional);
     assert!(key("only point").has_local && !key("only point").has_spot && !key("only point").has_directional);
@@ -178,6 +178,6 @@ fn specialization_scenes_derive_their_keys() {
     for r in &rows {
         assert!(r.specialized.iter().chain(&r.general).all(|ms| ms.is_finite() && *ms >= 0.0), "{}", r.scene);
     }
-    let table = tilelight::bench::specialization::table(&rows);
+    let table = tilelight::low_level::bench::specialization::table(&rows);
     assert_eq!(table.lines().count(), 2 + rows.len());
 }

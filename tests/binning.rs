@@ -9,9 +9,9 @@ mod common;
 
 use common::gpu;
 use glam::DVec3;
-use tilelight::binning::{cpu_binning, exact_tile_sets, ExactLight, LightingMode, TileLists};
 use tilelight::builtin::{self, Rng, SphereParams, StressParams};
 use tilelight::headless::Offscreen;
+use tilelight::low_level::binning::{cpu_binning, exact_tile_sets, ExactLight, LightingMode, TileLists};
 use tilelight::scene::*;
 use tilelight::settings::GBufferPrecision;
 use tilelight::{FrameInfo, GBufferImage, HdrImage, RenderSettings, Renderer};
@@ -447,7 +447,7 @@ fn a_steady_frame_does_no_extra_work() {
 /// The prefix sum on its own, at the sizes where its levels change, and saturating instead of wrapping.
 #[test]
 fn scan_is_exact_at_every_level() {
-    use tilelight::passes::scan::{ScanInput, ScanPass};
+    use tilelight::low_level::passes::scan::{ScanInput, ScanPass};
     use wgpu::util::DeviceExt;
     let ctx = gpu();
     let (device, queue) = (&ctx.device, &ctx.queue);
@@ -484,7 +484,7 @@ fn scan_is_exact_at_every_level() {
             pass.record(&mut cp, &job);
         }
         queue.submit([encoder.finish()]);
-        let got = tilelight::gpu::readback::read_buffer(device, queue, &out, (n as u64 + 1) * 4).unwrap();
+        let got = tilelight::low_level::gpu::readback::read_buffer(device, queue, &out, (n as u64 + 1) * 4).unwrap();
         let got: Vec<u32> = bytemuck::pod_collect_to_vec(&got);
         let mut acc = 0u64;
         for i in 0..=n as usize {
@@ -581,7 +581,7 @@ fn lights_past_the_binding_limit_go_in_windows() {
 /// shorter lists. Never finer than twice the fine side, never coarser than `new`'s.
 #[test]
 fn coarse_tiles_follow_the_light_count() {
-    use tilelight::binning::TileGrid;
+    use tilelight::low_level::binning::TileGrid;
     let coarse = |tile, lights| TileGrid::for_lights(1280, 720, tile, lights).coarse_size;
     assert_eq!(coarse(16, 65_536), 32, "65,536 lights: 920 coarse tiles × 2,048 words fit 4 Mi words");
     assert_eq!(coarse(8, 65_536), 32);
@@ -590,6 +590,9 @@ fn coarse_tiles_follow_the_light_count() {
     for lights in [1, 1000, 100_000, 10_000_000] {
         let g = TileGrid::for_lights(1280, 720, 16, lights);
         let words = g.n_coarse() as u64 * lights.div_ceil(32) as u64;
-        assert!(g.n_coarse() <= 64 || words <= tilelight::binning::MASK_WORDS_BUDGET, "{lights}: {words} words");
+        assert!(
+            g.n_coarse() <= 64 || words <= tilelight::low_level::binning::MASK_WORDS_BUDGET,
+            "{lights}: {words} words"
+        );
     }
 }

@@ -7,8 +7,8 @@ use std::process::Command;
 
 use glam::DVec3;
 use serde_json::Value;
-use tilelight::frame::{ViewLight, ViewLightKind, ViewLights};
-use tilelight::reference::{add_emission, shade, SurfaceMaterial};
+use tilelight::low_level::frame::{ViewLight, ViewLightKind, ViewLights};
+use tilelight::low_level::reference::{add_emission, shade, SurfaceMaterial};
 use tilelight::scene::Attenuation;
 use tilelight::SpecularModel;
 
@@ -246,7 +246,7 @@ fn tiled_dumps_hold_the_exact_sets() {
         let size = ["--width", "320", "--height", "180", "--out", "/dev/null", "--dump", dump.to_str().unwrap()];
         let stdout = run_render(&[&args[..], &size[..], &["--heatmap", heat.to_str().unwrap()]].concat());
         assert!(stdout.contains("lights per tile") && stdout.contains("light-pixel pairs evaluated"));
-        let check = tilelight::binning::check_dump(&dump).unwrap();
+        let check = tilelight::low_level::binning::check_dump(&dump).unwrap();
         println!(
             "{name}: {} tiles, {} entries vs {} exact ({:.3}×), {} missing, {} malformed",
             check.tiles,
@@ -283,7 +283,7 @@ fn tiled_dumps_hold_the_exact_sets() {
     };
     write("tile_lights.bin", &kept);
     write("tile_offsets.bin", &shifted);
-    let broken = tilelight::binning::check_dump(&dir.join("stress")).unwrap();
+    let broken = tilelight::low_level::binning::check_dump(&dir.join("stress")).unwrap();
     assert!(broken.missing.iter().any(|(tile, _)| *tile == t), "the check must notice tile {t}'s missing lights");
 }
 
@@ -302,7 +302,7 @@ fn accuracy_prints_every_switch_and_writes_its_files() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    let names = tilelight::accuracy::run::switches(&[12]);
+    let names = tilelight::low_level::accuracy::run::switches(&[12]);
     for sw in &names {
         assert!(stdout.contains(&format!("| {} |", sw.name)), "no row for {} in\n{stdout}", sw.name);
     }

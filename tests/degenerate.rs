@@ -8,9 +8,9 @@ mod common;
 use common::{assert_matches, gpu, render};
 use glam::DVec3;
 use tilelight::builtin;
-use tilelight::frame::{ViewLight, ViewLightKind};
-use tilelight::probe::{self, ProbeCase};
-use tilelight::reference::{shade_light, view_vector, SurfaceMaterial};
+use tilelight::low_level::frame::{ViewLight, ViewLightKind};
+use tilelight::low_level::probe::{self, ProbeCase};
+use tilelight::low_level::reference::{shade_light, view_vector, SurfaceMaterial};
 use tilelight::scene::*;
 use tilelight::{RenderSettings, SpecularModel};
 

@@ -71,7 +71,7 @@ fn resize_and_formats() {
     let f = Offscreen::new(&ctx.device, 48, 27, wgpu::TextureFormat::Rgba16Float);
     r.render(&scene, &f.target()).unwrap();
     let hdr = r.read_hdr().unwrap();
-    let bytes = tilelight::gpu::readback::read_texture(&ctx.device, &ctx.queue, &f.texture, 8).unwrap();
+    let bytes = tilelight::low_level::gpu::readback::read_texture(&ctx.device, &ctx.queue, &f.texture, 8).unwrap();
     let halves: Vec<u16> = bytemuck::pod_collect_to_vec(&bytes);
     for (i, px) in hdr.pixels.iter().enumerate().step_by(37) {
         let want = tilelight::Tonemap::Aces.apply(px[0] as f64);

@@ -241,7 +241,7 @@ fn missing_and_zero_normals_are_generated() {
     let s = load_slice(&d.embedded(), None, "n.gltf", &LoadOptions::default()).unwrap().scene;
     assert!(s.meshes[1].normals.is_none());
     for mesh in &s.meshes {
-        for n in tilelight::geometry::repaired_normals(mesh) {
+        for n in tilelight::low_level::geometry::repaired_normals(mesh) {
             assert!((glam::Vec3::from(n) - glam::Vec3::Y).length() < 1e-6, "{n:?}");
         }
     }

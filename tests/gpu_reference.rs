@@ -1,5 +1,5 @@
 //! GPU lighting against the f64 CPU reference, which shades the G-buffer the
-//! GPU wrote. Bound: `tilelight::reference::error_bound`.
+//! GPU wrote. Bound: `tilelight::low_level::reference::error_bound`.
 
 mod common;
 
@@ -100,7 +100,7 @@ fn orthographic_camera_matches_reference() {
 /// reference must exceed the bound.
 #[test]
 fn comparison_detects_a_wrong_model() {
-    use tilelight::reference::{compare, shade_gbuffer};
+    use tilelight::low_level::reference::{compare, shade_gbuffer};
     let ctx = common::gpu();
     let scene = builtin::lab();
     let mut r = tilelight::Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();

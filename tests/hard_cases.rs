@@ -13,7 +13,7 @@ use common::{assert_matches, gpu, render, Rendered};
 use glam::{DMat4, DVec3};
 use tilelight::builtin::{self, Rng};
 use tilelight::headless::Offscreen;
-use tilelight::reference::{compare, shade_gbuffer};
+use tilelight::low_level::reference::{compare, shade_gbuffer};
 use tilelight::scene::*;
 use tilelight::{Error, LightingMode, RenderSettings, Renderer};
 
@@ -158,7 +158,7 @@ fn a_hundred_thousand_lights_at_one_pixel() {
 fn too_many_lights_for_one_pass_is_a_named_error() {
     let mut scene = builtin::lab();
     scene.lights.truncate(1);
-    let n = tilelight::passes::lighting::MAX_LIGHTS_PER_PASS as usize + 1;
+    let n = tilelight::low_level::passes::lighting::MAX_LIGHTS_PER_PASS as usize + 1;
     let l = Light::point("many", DVec3::new(0.0, 1.0, 0.0), DVec3::splat(1e-6), Attenuation::new(1.0, 0.0, 1.0));
     scene.lights.resize(n + 1, l);
     let ctx = gpu();
@@ -536,7 +536,7 @@ fn bad_targets_are_named_errors() {
 /// next prepare tries again (and succeeds with a good shader).
 #[test]
 fn a_failed_pipeline_is_not_cached() {
-    use tilelight::passes::PipelineCache;
+    use tilelight::low_level::passes::PipelineCache;
     let ctx = gpu();
     let device = &ctx.device;
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

@@ -19,7 +19,7 @@ use common::gpu;
 use glam::DVec3;
 use tilelight::builtin::{self, Rng};
 use tilelight::headless::Offscreen;
-use tilelight::raytrace::{trace_pixel, Hit, Tracer};
+use tilelight::low_level::raytrace::{trace_pixel, Hit, Tracer};
 use tilelight::scene::*;
 use tilelight::{RenderSettings, Renderer, SpecularModel};
 

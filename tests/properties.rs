@@ -16,7 +16,7 @@ use glam::DVec3;
 use proptest::prelude::*;
 use proptest::test_runner::{FileFailurePersistence, RngSeed};
 use tilelight::headless::Offscreen;
-use tilelight::reference::{compare, shade_gbuffer};
+use tilelight::low_level::reference::{compare, shade_gbuffer};
 use tilelight::scene::*;
 use tilelight::{builtin, HdrImage, LightingMode, RenderSettings, Renderer};
 

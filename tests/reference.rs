@@ -2,8 +2,8 @@
 //! DESIGN.md, the degenerate rules, and the tonemap mirror.
 
 use glam::DVec3;
-use tilelight::frame::{ViewLight, ViewLightKind, ViewLights};
-use tilelight::reference::*;
+use tilelight::low_level::frame::{ViewLight, ViewLightKind, ViewLights};
+use tilelight::low_level::reference::*;
 use tilelight::scene::Attenuation;
 use tilelight::{SpecularModel, Tonemap};
 

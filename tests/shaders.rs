@@ -4,9 +4,9 @@
 
 use std::mem::{offset_of, size_of};
 
-use tilelight::gpu::types::*;
-use tilelight::probe::GpuProbeCase;
-use tilelight::shader::{compose, ENTRY_FILES, SOURCES};
+use tilelight::low_level::gpu::types::*;
+use tilelight::low_level::probe::GpuProbeCase;
+use tilelight::low_level::shader::{compose, ENTRY_FILES, SOURCES};
 
 fn parse_and_validate(label: &str, src: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(src)));
@@ -19,21 +19,34 @@ fn parse_and_validate(label: &str, src: &str) -> naga::Module {
     module
 }
 
+/// Every combination of every entry file's defines (2¹⁵ of lighting.wgsl
+/// alone), split across the machine's threads.
 #[test]
 fn every_variant_validates() {
-    let mut count = 0;
-    for (file, defines) in ENTRY_FILES {
-        for mask in 0..(1u32 << defines.len()) {
-            let set: Vec<&str> =
-                defines.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| *d).collect();
-            let label = format!("{file} {set:?}");
-            let src = compose(file, &set).unwrap_or_else(|e| panic!("{label}: {e}"));
-            parse_and_validate(&label, &src);
-            count += 1;
+    let jobs: Vec<(&str, Vec<&str>)> = ENTRY_FILES
+        .iter()
+        .flat_map(|(file, defines)| {
+            (0..(1u32 << defines.len())).map(move |mask| {
+                let set = defines.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| *d);
+                (*file, set.collect())
+            })
+        })
+        .collect();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    std::thread::scope(|s| {
+        for t in 0..threads {
+            let jobs = &jobs;
+            s.spawn(move || {
+                for (file, set) in jobs.iter().skip(t).step_by(threads) {
+                    let label = format!("{file} {set:?}");
+                    let src = compose(file, set).unwrap_or_else(|e| panic!("{label}: {e}"));
+                    parse_and_validate(&label, &src);
+                }
+            });
         }
-    }
-    println!("{count} shader variants validated");
-    assert!(count >= 8 + 16384 + 2 + 2 + 2 + 2 + 2 + 4 + 128);
+    });
+    println!("{} shader variants validated", jobs.len());
+    assert!(jobs.len() >= 8 + 32768 + 2 + 4 + 2 + 2 + 2 + 4 + 128);
 }
 
 #[test]

@@ -10,9 +10,9 @@ use common::gltf_writer::{data_uri, Doc};
 use glam::DVec3;
 use serde_json::json;
 use tilelight::gltf::{load_slice, LoadOptions};
-use tilelight::reference::SurfaceMaterial;
+use tilelight::low_level::reference::SurfaceMaterial;
+use tilelight::low_level::texture::{downsample, mip_count, srgb8_to_linear};
 use tilelight::scene::*;
-use tilelight::texture::{downsample, mip_count, srgb8_to_linear};
 use tilelight::{Error, RenderSettings, SpecularModel};
 
 /// The checker's texels, row-major from the top-left: red, green, blue, grey (sRGB bytes, alpha).

@@ -67,12 +67,13 @@ impl ScanPass {
         let layout = pipeline_layout(device, "scan pipeline layout", &bind_group_layout);
         let plain = shader_module(device, "scan.wgsl", &[])?;
         let popcount = shader_module(device, "scan.wgsl", &["POPCOUNT"])?;
+        let sums = shader_module(device, "scan.wgsl", &["SUMS"])?;
         Ok(ScanPass {
-            scan_input: compute_pipeline(device, "scan input", &layout, &plain, "scan_input"),
-            scan_input_popcount: compute_pipeline(device, "scan input (popcount)", &layout, &popcount, "scan_input"),
-            scan_sums: compute_pipeline(device, "scan sums", &layout, &plain, "scan_sums"),
-            add_output: compute_pipeline(device, "scan add output", &layout, &plain, "add_output"),
-            add_sums: compute_pipeline(device, "scan add sums", &layout, &plain, "add_sums"),
+            scan_input: compute_pipeline(device, "scan input", &layout, &plain, "scan"),
+            scan_input_popcount: compute_pipeline(device, "scan input (popcount)", &layout, &popcount, "scan"),
+            scan_sums: compute_pipeline(device, "scan sums", &layout, &sums, "scan"),
+            add_output: compute_pipeline(device, "scan add output", &layout, &plain, "add"),
+            add_sums: compute_pipeline(device, "scan add sums", &layout, &sums, "add"),
             bind_group_layout,
         })
     }

@@ -7,7 +7,7 @@ pub mod gltf_writer;
 use std::sync::OnceLock;
 
 use tilelight::headless::Offscreen;
-use tilelight::reference::{compare, shade_gbuffer, ErrorStats};
+use tilelight::low_level::reference::{compare, shade_gbuffer, ErrorStats};
 use tilelight::{AdapterRequest, GBufferImage, GpuContext, HdrImage, RenderSettings, Renderer, Scene};
 
 /// The test device. A GPU test never passes by skipping: with no adapter

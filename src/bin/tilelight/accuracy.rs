@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 
-use tilelight::accuracy::{plot, run as measure};
+use tilelight::low_level::accuracy::{plot, run as measure};
 use tilelight::{AdapterRequest, GpuContext};
 
 use crate::scene::SceneOptions;

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 
-use tilelight::bench::{self, specialization, BenchScene, Density};
+use tilelight::low_level::bench::{self, specialization, BenchScene, Density};
 use tilelight::{AdapterRequest, GpuContext, LightingMode};
 
 #[derive(clap::Args)]
@@ -95,8 +95,8 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     if a.specialization {
         return run_specialization(request, a);
     }
-    if let Some(t) = a.tile.iter().find(|t| !tilelight::binning::TILE_SIZES.contains(t)) {
-        bail!("--tile {t}: tile sides are {:?}", tilelight::binning::TILE_SIZES);
+    if let Some(t) = a.tile.iter().find(|t| !tilelight::low_level::binning::TILE_SIZES.contains(t)) {
+        bail!("--tile {t}: tile sides are {:?}", tilelight::low_level::binning::TILE_SIZES);
     }
     if a.lights.is_empty() || a.tile.is_empty() {
         bail!("--lights and --tile need at least one value");

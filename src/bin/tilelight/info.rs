@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use tilelight::gltf::{load as load_gltf, LoadOptions};
-use tilelight::gpu::context::{describe, list_adapters};
+use tilelight::low_level::gpu::context::{describe, list_adapters};
 use tilelight::{AdapterRequest, GpuContext};
 
 #[derive(clap::Args)]
@@ -24,7 +24,7 @@ pub fn run(request: &AdapterRequest, args: &InfoArgs) -> Result<()> {
 fn adapters(request: &AdapterRequest) -> Result<()> {
     let (_, adapters) = list_adapters(request)?;
     if adapters.is_empty() {
-        bail!("{}", tilelight::gpu::context::INSTALL_HINT);
+        bail!("{}", tilelight::low_level::gpu::context::INSTALL_HINT);
     }
     println!("adapters (best first):");
     for a in &adapters {

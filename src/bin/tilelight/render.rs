@@ -7,10 +7,10 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use tilelight::binning::{LightingMode, DEFAULT_CUTOFF};
 use tilelight::builtin;
 use tilelight::export::{self, TiledDump};
 use tilelight::headless::Offscreen;
+use tilelight::low_level::binning::{LightingMode, DEFAULT_CUTOFF};
 use tilelight::settings::{Arithmetic, GBufferPrecision, Shading, Viewer};
 use tilelight::{AdapterRequest, GpuContext, RenderSettings, Renderer, SpecularModel, Tonemap};
 
@@ -159,7 +159,7 @@ fn render(
     if let Some(path) = files.heatmap {
         bar.set_message(format!("writing {}", path.display()));
         match &lists {
-            Some(l) => export::write_png(path, &tilelight::heatmap::heatmap(l, &png))?,
+            Some(l) => export::write_png(path, &tilelight::low_level::heatmap::heatmap(l, &png))?,
             None => eprintln!(
                 "note: no heatmap: the frame was not tiled (brute force, no point/spot lights, or several batches)"
             ),
