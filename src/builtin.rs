@@ -17,10 +17,12 @@ use crate::scene::*;
 pub struct Rng(u64);
 
 impl Rng {
+    /// A generator from `seed` (the same sequence on every machine).
     pub fn new(seed: u64) -> Self {
         Rng(seed)
     }
 
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -34,6 +36,7 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// Uniform in [lo, hi).
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.f64()
     }
@@ -237,7 +240,9 @@ pub fn lab() -> Scene {
 /// Parameters of the stress scene.
 #[derive(Clone, Copy, Debug)]
 pub struct StressParams {
+    /// Point and spot lights.
     pub lights: usize,
+    /// Where the lights go (the same seed gives the same scene).
     pub seed: u64,
     /// Each light's range R (its contribution is 0 beyond it).
     pub radius: f64,
@@ -334,7 +339,9 @@ pub fn stress(p: StressParams) -> Scene {
 /// Parameters of the `sphere` scene.
 #[derive(Clone, Copy, Debug)]
 pub struct SphereParams {
+    /// Point lights on the sphere.
     pub lights: usize,
+    /// Their colours and jitter (the same seed gives the same scene).
     pub seed: u64,
     /// Which frame of the camera's turn to show (0 = looking down −Z).
     pub frame: u64,

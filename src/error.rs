@@ -8,10 +8,12 @@ pub struct SceneError {
     pub object: String,
     /// The field that is wrong, e.g. `inner`, `diffuse`.
     pub field: &'static str,
+    /// What is wrong with it and, where there is one, the allowed range.
     pub reason: String,
 }
 
 impl SceneError {
+    /// The error for `object`'s `field`.
     pub fn invalid(object: &str, field: &'static str, reason: String) -> Self {
         SceneError { object: object.to_string(), field, reason }
     }
@@ -35,10 +37,20 @@ pub enum Error {
     Unsupported(String),
     /// wgpu reported a validation or out-of-memory error inside a tilelight call.
     #[error("GPU error in {context}: {message}")]
-    Gpu { context: &'static str, message: String },
+    Gpu {
+        /// The tilelight call (or pass) it happened in.
+        context: &'static str,
+        /// wgpu's message.
+        message: String,
+    },
     /// A WGSL shader failed to compose (missing include, unbalanced #if).
     #[error("shader {file}: {message}")]
-    Shader { file: String, message: String },
+    Shader {
+        /// The file under `shaders/`.
+        file: String,
+        /// The line and what is wrong.
+        message: String,
+    },
     /// Reading back from the GPU failed.
     #[error("GPU readback failed: {0}")]
     Readback(String),
@@ -47,23 +59,39 @@ pub enum Error {
     Target(String),
     /// Writing an output file failed.
     #[error("writing {path}: {message}")]
-    Output { path: String, message: String },
+    Output {
+        /// The file that could not be written.
+        path: String,
+        /// The I/O or encoder error.
+        message: String,
+    },
     /// A render setting is out of range (tile size, cutoff, exposure).
     #[error("invalid render setting {0}")]
     Settings(String),
     /// A glTF file could not be read or converted; names the file and the object in it.
     #[error("{file}: {message}")]
-    Gltf { file: String, message: String },
+    Gltf {
+        /// The file as named by the caller.
+        file: String,
+        /// The object in it and what is wrong.
+        message: String,
+    },
     /// An image cannot be uploaded (larger than the device allows); names the image.
     #[error("texture: {0}")]
     Texture(String),
     /// The device was lost (destroyed, or the driver reset it): every later
     /// call fails so; make a new `Renderer` on a new device.
     #[error("the GPU device was lost ({reason}); {call} did nothing: create a new device and Renderer")]
-    DeviceLost { call: &'static str, reason: String },
+    DeviceLost {
+        /// The call that found the device lost.
+        call: &'static str,
+        /// wgpu's reason and message.
+        reason: String,
+    },
     /// `render` was called before `load_scene`, or with other meshes than were loaded.
     #[error("scene geometry is not loaded: {0}")]
     GeometryNotLoaded(String),
 }
 
+/// Every fallible tilelight call returns this.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -17,6 +17,7 @@ fn out_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Output { path: path.display().to_string(), message: e.to_string() }
 }
 
+/// Writes an 8-bit RGBA image as PNG, or [`Error::Output`] naming the path.
 pub fn write_png(path: &Path, img: &image::RgbaImage) -> Result<()> {
     img.save_with_format(path, image::ImageFormat::Png).map_err(|e| out_err(path, e))
 }
@@ -85,9 +86,11 @@ fn light_json(l: &ViewLight, scene: &Scene) -> Value {
 
 /// What a tiled frame adds to the dump: its lists, the radii binning used, and its cutoff.
 pub struct TiledDump<'a> {
+    /// The frame's per-tile lists as read back.
     pub lists: &'a TileLists,
     /// One per point/spot light, in `ViewLights::local` order.
     pub radii: &'a [LightRadii],
+    /// The cutoff the radii were computed for.
     pub cutoff: f64,
 }
 

@@ -5,9 +5,13 @@ use crate::error::{Error, Result};
 use crate::gpu::readback::read_texture;
 use crate::renderer::RenderTarget;
 
+/// A colour texture to render into without a window, and read back.
 pub struct Offscreen {
+    /// RENDER_ATTACHMENT | COPY_SRC | COPY_DST.
     pub texture: wgpu::Texture,
+    /// Its whole view.
     pub view: wgpu::TextureView,
+    /// Its format.
     pub format: wgpu::TextureFormat,
 }
 
@@ -43,6 +47,7 @@ impl Offscreen {
         Ok(Offscreen { view: texture.create_view(&Default::default()), texture, format })
     }
 
+    /// The target to hand to [`Renderer::prepare`](crate::Renderer::prepare) or [`render`](crate::Renderer::render).
     pub fn target(&self) -> RenderTarget<'_> {
         RenderTarget {
             view: &self.view,

@@ -8,15 +8,20 @@ use crate::gpu::types::BACKGROUND;
 /// Linear HDR RGBA f32, row-major from the top-left.
 #[derive(Clone, Debug)]
 pub struct HdrImage {
+    /// Pixels per row.
     pub width: u32,
+    /// Rows.
     pub height: u32,
+    /// width × height pixels, alpha 1.
     pub pixels: Vec<[f32; 4]>,
 }
 
 /// The G-buffer as the lighting pass read it.
 #[derive(Clone, Debug)]
 pub struct GBufferImage {
+    /// Pixels per row.
     pub width: u32,
+    /// Rows.
     pub height: u32,
     /// View-space position xyz as f32 bits; w ≠ 0 exactly where covered: the
     /// pixel's colour, sRGB-encoded RGB8 with alpha byte 0xFF (0xFFFFFFFF, white,
@@ -36,7 +41,9 @@ pub struct GBufferImage {
 /// What rebuilds a compact pixel's position: the projection's x and y scales as the GPU had them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompactDecode {
+    /// `proj[0][0]` and `proj[1][1]` as f32.
     pub proj_scale: [f32; 2],
+    /// An orthographic projection (x and y do not scale with depth).
     pub ortho: bool,
 }
 
@@ -63,6 +70,7 @@ pub fn oct_decode_f64(bits: u32) -> glam::DVec3 {
 }
 
 impl GBufferImage {
+    /// The material index at pixel `i`, or `None` where no geometry covers it.
     pub fn material(&self, i: usize) -> Option<usize> {
         let m = self.normal_material[i][3];
         (m != BACKGROUND).then_some(m as usize)

@@ -6,6 +6,12 @@
 //! tests and the benches (which see the crate from outside) can reach them,
 //! and so that a curious host can; their API changes whenever the engine
 //! needs it to, without notice. Hosts use what the crate root re-exports.
+//!
+//! Each module opens with what it is for, and its items say why where it is
+//! not plain; unlike the public API, not every field carries a doc comment
+//! (`missing_docs` is allowed here).
+
+#![allow(missing_docs)]
 
 #[path = "accuracy/mod.rs"]
 pub mod accuracy;

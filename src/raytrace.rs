@@ -19,8 +19,8 @@
 //!    again below (not calling [`crate::reference`]).
 //!
 //! Tests compare the GPU's frame with [`trace_pixel`] at selected pixels, and
-//! the G-buffer's view-space positions and normals with [`Hit::view_position`]
-//! and [`Hit::view_normal`].
+//! the G-buffer's view-space positions and normals with [`Tracer::view_position`]
+//! and [`Tracer::view_normal`].
 
 use glam::{DMat3, DVec3};
 

@@ -49,7 +49,7 @@ pub struct Shaded {
 /// The model a reference shades with: the approximation switches that change
 /// the formulas (specular term, viewer) and the arithmetic whose rounding the
 /// bound allows for. Gouraud shading and the cutoff are applied around it
-/// ([`crate::accuracy::gouraud`], [`cutoff_allowance`]).
+/// ([`crate::low_level::accuracy::gouraud`], [`cutoff_allowance`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     pub specular: SpecularModel,

@@ -8,11 +8,16 @@ use crate::tonemap::Tonemap;
 /// The exposure range, in stops: 2^100 ≈ 1.3e30 keeps 2^EV finite in f32.
 pub const MAX_EXPOSURE_EV: f64 = 100.0;
 
+/// What a frame is computed with, apart from the scene: the output, the
+/// accuracy switches (each priced in ACCURACY.md) and the binning's knobs.
+/// The default is the exact model, tiled, 16-pixel tiles, ACES at 0 EV.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
     /// Exposure in stops: the HDR image is multiplied by 2^EV before tonemapping.
     pub exposure_ev: f64,
+    /// The curve from exposed HDR to the target's [0, 1].
     pub tonemap: Tonemap,
+    /// Blinn-Phong (the seed's) or Phong, and their approximations.
     pub specular: SpecularModel,
     /// Compile the lighting pass with every light kind in, whatever the scene
     /// holds (the reference the specialized pipelines are checked against).

@@ -174,6 +174,7 @@ impl SpecularModel {
         }
     }
 
+    /// The name the CLI and the reports use.
     pub fn name(self) -> &'static str {
         match self {
             SpecularModel::BlinnPhong => "blinn-phong",
@@ -188,10 +189,13 @@ impl SpecularModel {
 /// frames with the same key share one pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct LightingKey {
+    /// Directional lights present.
     pub has_directional: bool,
     /// Point or spot lights present.
     pub has_local: bool,
+    /// Spot lights present: without, the cone factor is compiled out.
     pub has_spot: bool,
+    /// The specular model compiled in.
     pub specular: SpecularModel,
     /// Loop over the pixel's tile list instead of every light.
     pub tiled: bool,
@@ -221,6 +225,7 @@ pub struct LightingKey {
 }
 
 impl LightingKey {
+    /// The WGSL defines of this variant (shaders/lighting.wgsl).
     pub fn defines(&self) -> Vec<&'static str> {
         let mut d = Vec::new();
         if self.has_directional {

@@ -16,6 +16,7 @@ pub enum Tonemap {
 }
 
 impl Tonemap {
+    /// The name the CLI and the dump use.
     pub fn name(self) -> &'static str {
         match self {
             Tonemap::Clamp => "clamp",
@@ -24,6 +25,7 @@ impl Tonemap {
         }
     }
 
+    /// The curve named `s` (`none` is `clamp`).
     pub fn from_name(s: &str) -> Option<Self> {
         match s {
             "clamp" | "none" => Some(Tonemap::Clamp),

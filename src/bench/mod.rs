@@ -20,10 +20,10 @@ pub mod report;
 pub mod scenes;
 pub mod specialization;
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::binning::{ExactLight, LightingMode};
 use crate::headless::Offscreen;
@@ -115,6 +115,27 @@ pub fn full_cases() -> Vec<Case> {
     cases
 }
 
+/// The run `tilelight bench` makes with no case options: what the engine is
+/// for, in about a minute on llvmpipe at 1280×720. The stress scene at fixed
+/// density (the lights reaching a lit pixel stay about constant, so the rows
+/// show cost against light count) from 8 to 131,072 lights, tiled beside brute
+/// force where a brute-force frame fits `--brute-max-s`, and the sphere scene at
+/// 1 and 100,000 lights (Bevy's `many_lights`: their difference is what the
+/// lights cost, the figure BENCHMARKS.md holds against Bevy's).
+pub fn default_cases() -> Vec<Case> {
+    let (t, b) = (LightingMode::Tiled, LightingMode::BruteForce);
+    let mut cases = product(
+        &[BenchScene::Stress],
+        &[8, 64, 512, 4096, 32_768, 131_072],
+        &[16],
+        &[t, b],
+        &[Density::Fixed],
+        &[false],
+    );
+    cases.extend(product(&[BenchScene::Sphere], &[1, 100_000], &[16], &[t], &[Density::Radius], &[false]));
+    cases
+}
+
 /// The point/spot lights that reach a lit pixel, and the entries a list of
 /// a tile `side` pixels wide holds, estimated at `height` pixels high: a
 /// tile lists every light whose sphere of range R reaches its footprint, so
@@ -195,18 +216,28 @@ fn brute_skip(case: &Case, opts: &BenchOptions, ns_per_pair: f64) -> Option<Stri
     (est > opts.brute_max_s).then(|| format!("brute force ≈ {est:.0} s a frame > {} s", opts.brute_max_s))
 }
 
-/// Seconds the whole run is expected to take.
+/// Seconds one case takes here: its frames and building its scene, the
+/// model's frame times multiplied by `scale` (measured over model seconds on
+/// this machine, [`Runner::calibrate`]); brute force skipped by `ns_here`,
+/// its cost per light·pixel on this machine.
+fn case_s(opts: &BenchOptions, case: &Case, scale: f64, ns_here: f64) -> f64 {
+    if brute_skip(case, opts, ns_here).is_some() {
+        return 0.0;
+    }
+    let f = scale * estimate_frame_s(case, opts.width, opts.height);
+    let (frames, warmup) = frames_for(opts, case, f);
+    (frames + warmup) as f64 * f + scale * scene_build_s(case)
+}
+
+/// Model seconds to build a case's scene.
+fn scene_build_s(case: &Case) -> f64 {
+    case.lights as f64 * 2e-6
+}
+
+/// Seconds the whole run is expected to take by the model alone (on the
+/// machine its constants were fitted on); [`Runner::calibrate`] gives this machine's.
 pub fn estimate_run_s(opts: &BenchOptions) -> f64 {
-    opts.cases
-        .iter()
-        .filter(|c| brute_skip(c, opts, BRUTE_NS_PER_PAIR).is_none())
-        .map(|c| {
-            let f = estimate_frame_s(c, opts.width, opts.height);
-            let (frames, warmup) = frames_for(opts, c, f);
-            // Building the scene.
-            (frames + warmup) as f64 * f + c.lights as f64 * 2e-6
-        })
-        .sum()
+    opts.cases.iter().map(|c| case_s(opts, c, 1.0, BRUTE_NS_PER_PAIR)).sum()
 }
 
 /// Timed and warm-up frames of a case whose frame takes about `frame_s`.
@@ -221,137 +252,248 @@ fn frames_for(opts: &BenchOptions, case: &Case, frame_s: f64) -> (usize, usize) 
 /// What a run produced.
 pub struct BenchRun {
     pub adapter: String,
+    /// The finished cases, in order (all of them unless `interrupted`).
     pub rows: Vec<Row>,
     pub elapsed: Duration,
+    /// What the run announced before its first case (calibrated), seconds.
+    pub announced_s: f64,
+    /// Stopped (Ctrl-C) before its last case: `rows` holds the cases that finished.
+    pub interrupted: bool,
 }
 
-/// Runs every case of `opts` on `ctx`'s device.
-pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
-    if opts.frames == 0 {
-        bail!("--frames must be at least 1");
+/// What a run tells its caller as it goes (the CLI draws a progress bar, or
+/// prints a line per case where stderr is not a terminal).
+pub enum Progress<'a> {
+    /// A frame of case `case` (0-based, of `cases`) is about to start.
+    Frame { case: usize, cases: usize, frame: usize, frames: usize, label: &'a str, left_s: f64 },
+    /// Case `case` finished in `took_s` (or was skipped).
+    CaseDone { case: usize, cases: usize, label: &'a str, took_s: f64, left_s: f64 },
+}
+
+/// The case as the progress and the report name it.
+pub fn case_label(case: &Case) -> String {
+    format!(
+        "{} {} lights, {}{}, {} density, {}",
+        case.scene.name(),
+        case.lights,
+        case.lighting.name(),
+        if case.lighting == LightingMode::Tiled { format!(" tile {}", case.tile) } else { String::new() },
+        case.density.name(),
+        if case.moving { "moving" } else { "still" }
+    )
+}
+
+/// The case [`Runner::calibrate`] times: small enough to take a second, with
+/// every pass of a tiled frame in it.
+const PROBE: Case = Case {
+    scene: BenchScene::Stress,
+    lights: 512,
+    lighting: LightingMode::Tiled,
+    tile: 16,
+    density: Density::Fixed,
+    moving: false,
+};
+
+/// A run in two steps: [`Runner::calibrate`] times a probe frame on this
+/// machine and says how long the run will take; [`Runner::run`] runs the
+/// cases, refining that estimate from the frames it measures.
+pub struct Runner<'a> {
+    ctx: &'a GpuContext,
+    opts: &'a BenchOptions,
+    renderer: Renderer,
+    target: Offscreen,
+    /// Measured seconds over model seconds: the probe's, then the run's own.
+    scale: f64,
+    started: Instant,
+    announced_s: f64,
+}
+
+impl<'a> Runner<'a> {
+    /// A renderer and target for `opts` on `ctx`'s device.
+    pub fn new(ctx: &'a GpuContext, opts: &'a BenchOptions) -> Result<Self> {
+        if opts.frames == 0 {
+            bail!("--frames must be at least 1");
+        }
+        if opts.cases.is_empty() {
+            bail!("nothing to run: no cases");
+        }
+        let started = Instant::now();
+        let mut renderer = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default())?;
+        // A host's frame keeps nothing per light; the list statistics redo the f64 lights from the scene.
+        renderer.keep_lights = false;
+        if !renderer.has_timestamps() {
+            bail!("the adapter {} has no TIMESTAMP_QUERY: GPU pass times cannot be measured", ctx.adapter_name());
+        }
+        let target = Offscreen::new(&ctx.device, opts.width, opts.height, wgpu::TextureFormat::Rgba8UnormSrgb);
+        Ok(Runner { ctx, opts, renderer, target, scale: 1.0, started, announced_s: estimate_run_s(opts) })
     }
-    let started = Instant::now();
-    let adapter = ctx.adapter_name();
-    let mut renderer = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default())?;
-    // A host's frame keeps nothing per light; the list statistics redo the f64 lights from the scene.
-    renderer.keep_lights = false;
-    if !renderer.has_timestamps() {
-        bail!("the adapter {adapter} has no TIMESTAMP_QUERY: GPU pass times cannot be measured");
-    }
-    let target = Offscreen::new(&ctx.device, opts.width, opts.height, wgpu::TextureFormat::Rgba8UnormSrgb);
-    let total: u64 = opts.cases.len() as u64 * (opts.frames + opts.warmup) as u64;
-    let bar = ProgressBar::new(total)
-        .with_style(ProgressStyle::with_template("{bar:30} {pos}/{len} frames [{elapsed_precise}, eta {eta}] {msg}")?);
-    let mut rows = Vec::new();
-    let mut ns_per_pair = BRUTE_NS_PER_PAIR;
-    let px = opts.width as f64 * opts.height as f64;
-    let mut current: Option<(BenchScene, Density, usize, scenes::BenchFrameScene)> = None;
-    let mut frame_counter = 0u64;
-    for case in &opts.cases {
-        let range = scenes::light_range(case.scene, case.density, case.lights);
-        let mut row = Row {
-            scene: case.scene.name().into(),
-            lights: case.lights,
-            lighting: case.lighting.name().into(),
-            tile: (case.lighting == LightingMode::Tiled).then_some(case.tile),
-            density: case.density.name().into(),
-            range,
-            moving: case.moving,
-            frames: opts.frames,
-            ..Default::default()
-        };
-        if let Some(why) = brute_skip(case, opts, ns_per_pair) {
-            row.skipped = Some(why);
-            bar.inc((opts.frames + opts.warmup) as u64);
-            rows.push(row);
-            continue;
-        }
-        bar.set_message(format!(
-            "{} {} lights, {}{}, {} density, {}",
-            case.scene.name(),
-            case.lights,
-            case.lighting.name(),
-            if case.lighting == LightingMode::Tiled { format!(" tile {}", case.tile) } else { String::new() },
-            case.density.name(),
-            if case.moving { "moving" } else { "still" }
-        ));
-        let same =
-            matches!(&current, Some((s, d, n, _)) if *s == case.scene && *d == case.density && *n == case.lights);
-        if !same {
-            let built = scenes::build(case.scene, case.density, case.lights, opts.seed);
-            renderer.load_scene(&built.scene)?;
-            current = Some((case.scene, case.density, case.lights, built));
-        }
-        let bench_scene = &mut current.as_mut().expect("built").3;
-        let est = match case.lighting {
-            LightingMode::BruteForce => px * case.lights as f64 * ns_per_pair * 1e-9,
-            LightingMode::Tiled => estimate_frame_s(case, opts.width, opts.height),
-        };
-        let (frames, warmup) = frames_for(opts, case, est);
-        row.frames = frames;
-        if frames + warmup < opts.frames + opts.warmup {
-            bar.inc((opts.frames + opts.warmup - frames - warmup) as u64);
-        }
-        renderer.settings.lighting = case.lighting;
-        renderer.settings.tile_size = case.tile;
-        let (mut passes, mut cpu, mut wall, mut render) =
-            (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
-        let (mut lights, mut helpers) = (Vec::new(), Vec::new());
-        let mut info = None;
-        for k in 0..warmup + frames {
+
+    /// Renders the probe case (512 stress lights at fixed density, tile 16)
+    /// three times at the run's size and scales the model by the median of the
+    /// last two against its estimate (the first compiles pipelines, which the
+    /// run's own first frames then do not). Returns the seconds the run is
+    /// expected to take here; costs about a second on llvmpipe.
+    pub fn calibrate(&mut self) -> Result<f64> {
+        let mut built = scenes::build(PROBE.scene, PROBE.density, PROBE.lights, self.opts.seed);
+        self.renderer.load_scene(&built.scene)?;
+        let mut walls = Vec::new();
+        for k in 0..3 {
+            built.set_frame(k, false);
             let t0 = Instant::now();
-            bench_scene.set_frame(frame_counter, case.moving);
-            frame_counter += 1;
-            let i = renderer.render(&bench_scene.scene, &target.target()).with_context(|| format!("{case:?}"))?;
-            ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
-            let w = t0.elapsed();
-            let times = renderer.read_pass_times()?.context("timestamps")?;
-            bar.inc(1);
-            if k < warmup {
+            self.renderer.render(&built.scene, &self.target.target())?;
+            self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
+            if k > 0 {
+                walls.push(t0.elapsed().as_secs_f64());
+            }
+        }
+        let model = estimate_frame_s(&PROBE, self.opts.width, self.opts.height);
+        self.scale = (report::median(&mut walls) / model).clamp(0.05, 50.0);
+        let (opts, scale) = (self.opts, self.scale);
+        self.announced_s = opts.cases.iter().map(|c| case_s(opts, c, scale, BRUTE_NS_PER_PAIR * scale)).sum();
+        Ok(self.announced_s)
+    }
+
+    /// Measured seconds over model seconds on this machine (1 before [`Self::calibrate`]).
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// Runs every case; between frames it checks `stop` (set by the CLI's
+    /// Ctrl-C handler) and, when set, returns the cases finished so far.
+    pub fn run(mut self, stop: &AtomicBool, progress: &mut dyn FnMut(Progress)) -> Result<BenchRun> {
+        let (ctx, opts) = (self.ctx, self.opts);
+        let adapter = ctx.adapter_name();
+        let mut rows = Vec::new();
+        // Brute force's cost per light·pixel here: the calibrated model's until a brute-force case measures it.
+        let mut ns_per_pair = BRUTE_NS_PER_PAIR * self.scale;
+        let px = opts.width as f64 * opts.height as f64;
+        let mut current: Option<(BenchScene, Density, usize, scenes::BenchFrameScene)> = None;
+        let mut frame_counter = 0u64;
+        // Measured and model seconds of the finished cases: once one has run, the scale is the run's own.
+        let (mut measured_s, mut modelled_s) = (0.0f64, 0.0f64);
+        let cases = opts.cases.len();
+        let mut interrupted = false;
+        'cases: for (ci, case) in opts.cases.iter().enumerate() {
+            let case_start = Instant::now();
+            let label = case_label(case);
+            let left = |scale: f64, ns: f64, from: usize| -> f64 {
+                opts.cases[from..].iter().map(|c| case_s(opts, c, scale, ns)).sum::<f64>()
+            };
+            let case_here_s = case_s(opts, case, self.scale, ns_per_pair);
+            let range = scenes::light_range(case.scene, case.density, case.lights);
+            let mut row = Row {
+                scene: case.scene.name().into(),
+                lights: case.lights,
+                lighting: case.lighting.name().into(),
+                tile: (case.lighting == LightingMode::Tiled).then_some(case.tile),
+                density: case.density.name().into(),
+                range,
+                moving: case.moving,
+                frames: opts.frames,
+                ..Default::default()
+            };
+            if let Some(why) = brute_skip(case, opts, ns_per_pair) {
+                row.skipped = Some(why);
+                rows.push(row);
+                let left_s = left(self.scale, ns_per_pair, ci + 1);
+                progress(Progress::CaseDone { case: ci, cases, label: &label, took_s: 0.0, left_s });
                 continue;
             }
-            let timing = renderer.last_timing();
-            cpu.push(timing.cpu.as_secs_f64() * 1e3);
-            lights.push(timing.lights.as_secs_f64() * 1e3);
-            helpers.push(timing.helpers.as_secs_f64() * 1e3);
-            render.push(timing.to_submit.as_secs_f64() * 1e3);
-            wall.push(w.as_secs_f64() * 1e3);
-            for (v, ms) in passes.iter_mut().zip([
-                times.gbuffer_ms,
-                times.bounds_ms,
-                times.binning_ms,
-                times.lighting_ms,
-                times.output_ms,
-            ]) {
-                v.push(ms);
+            let same =
+                matches!(&current, Some((s, d, n, _)) if *s == case.scene && *d == case.density && *n == case.lights);
+            if !same {
+                let built = scenes::build(case.scene, case.density, case.lights, opts.seed);
+                self.renderer.load_scene(&built.scene)?;
+                current = Some((case.scene, case.density, case.lights, built));
             }
-            info = Some(i);
-        }
-        let info = info.expect("at least one timed frame");
-        for (out, v) in row.passes.iter_mut().zip(passes.iter_mut()) {
-            *out = report::median(v);
-        }
-        row.cpu_ms = report::median(&mut cpu);
-        row.lights_ms = report::median(&mut lights);
-        row.helpers_ms = report::median(&mut helpers);
-        row.wall_ms = report::median(&mut wall);
-        row.render_ms = report::median(&mut render);
-        if info.grid.is_some() {
-            row.list_entries = renderer.read_list_totals()?.list_entries;
-        }
-        row.batches = info.batches;
-        if info.lighting == LightingMode::BruteForce {
-            row.visited_per_px = Some(info.local_lights as f64);
-            if info.local_lights > 0 {
-                ns_per_pair = row.pass("lighting") * 1e6 / (info.local_lights as f64 * px);
+            let bench_scene = &mut current.as_mut().expect("built").3;
+            let model_frame = estimate_frame_s(case, opts.width, opts.height);
+            let (frames, warmup) = frames_for(opts, case, self.scale * model_frame);
+            row.frames = frames;
+            let renderer = &mut self.renderer;
+            renderer.settings.lighting = case.lighting;
+            renderer.settings.tile_size = case.tile;
+            let (mut passes, mut cpu, mut wall, mut render) =
+                (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
+            let (mut lights, mut helpers) = (Vec::new(), Vec::new());
+            let mut info = None;
+            for k in 0..warmup + frames {
+                if stop.load(Ordering::Relaxed) {
+                    interrupted = true;
+                    break 'cases;
+                }
+                // Time left: this case's model less its share done, then the cases after it.
+                let done = k as f64 / (warmup + frames) as f64;
+                let left_s = case_here_s * (1.0 - done) + left(self.scale, ns_per_pair, ci + 1);
+                progress(Progress::Frame { case: ci, cases, frame: k, frames: warmup + frames, label: &label, left_s });
+                let t0 = Instant::now();
+                bench_scene.set_frame(frame_counter, case.moving);
+                frame_counter += 1;
+                let i =
+                    renderer.render(&bench_scene.scene, &self.target.target()).with_context(|| format!("{case:?}"))?;
+                ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
+                let w = t0.elapsed();
+                let times = renderer.read_pass_times()?.context("timestamps")?;
+                if k < warmup {
+                    continue;
+                }
+                let timing = renderer.last_timing();
+                cpu.push(timing.cpu.as_secs_f64() * 1e3);
+                lights.push(timing.lights.as_secs_f64() * 1e3);
+                helpers.push(timing.helpers.as_secs_f64() * 1e3);
+                render.push(timing.to_submit.as_secs_f64() * 1e3);
+                wall.push(w.as_secs_f64() * 1e3);
+                for (v, ms) in passes.iter_mut().zip([
+                    times.gbuffer_ms,
+                    times.bounds_ms,
+                    times.binning_ms,
+                    times.lighting_ms,
+                    times.output_ms,
+                ]) {
+                    v.push(ms);
+                }
+                info = Some(i);
             }
-        } else if info.grid.is_some() && info.batches == 1 {
-            list_stats(&mut renderer, &bench_scene.scene, &mut row)?;
+            let info = info.expect("at least one timed frame");
+            for (out, v) in row.passes.iter_mut().zip(passes.iter_mut()) {
+                *out = report::median(v);
+            }
+            row.cpu_ms = report::median(&mut cpu);
+            row.lights_ms = report::median(&mut lights);
+            row.helpers_ms = report::median(&mut helpers);
+            row.wall_ms = report::median(&mut wall);
+            row.render_ms = report::median(&mut render);
+            if info.grid.is_some() {
+                row.list_entries = renderer.read_list_totals()?.list_entries;
+            }
+            row.batches = info.batches;
+            if info.lighting == LightingMode::BruteForce {
+                row.visited_per_px = Some(info.local_lights as f64);
+                if info.local_lights > 0 {
+                    ns_per_pair = row.pass("lighting") * 1e6 / (info.local_lights as f64 * px);
+                }
+            } else if info.grid.is_some() && info.batches == 1 {
+                list_stats(renderer, &bench_scene.scene, &mut row)?;
+            }
+            rows.push(row);
+            let took_s = case_start.elapsed().as_secs_f64();
+            measured_s += took_s;
+            modelled_s += (frames + warmup) as f64 * model_frame + scene_build_s(case);
+            if modelled_s > 0.0 {
+                self.scale = measured_s / modelled_s;
+            }
+            let left_s = left(self.scale, ns_per_pair, ci + 1);
+            progress(Progress::CaseDone { case: ci, cases, label: &label, took_s, left_s });
         }
-        rows.push(row);
+        Ok(BenchRun { adapter, rows, elapsed: self.started.elapsed(), announced_s: self.announced_s, interrupted })
     }
-    bar.finish_and_clear();
-    Ok(BenchRun { adapter, rows, elapsed: started.elapsed() })
+}
+
+/// Runs every case of `opts` on `ctx`'s device, calibrated, without progress or a way to stop.
+pub fn run(ctx: &GpuContext, opts: &BenchOptions) -> Result<BenchRun> {
+    let mut runner = Runner::new(ctx, opts)?;
+    runner.calibrate()?;
+    runner.run(&AtomicBool::new(false), &mut |_| {})
 }
 
 /// Entries per tile, entries visited and pairs contributing per lit pixel, from the last frame (of `scene`).

@@ -167,12 +167,23 @@ pub fn to_csv(rows: &[Row]) -> String {
 }
 
 /// The Markdown table printed on stdout.
+/// What the table's columns mean, printed above it (docs/benchmark.md says more).
+pub const LEGEND: &str = "\
+Columns: G-buffer … output: each pass's GPU time (timestamp queries), ms; GPU ms: their sum; \
+CPU ms: the calling thread's CPU time in prepare + encode (validation and the light pass); \
+render ms: wall time the thread spends in Renderer::render (it never waits for the GPU); \
+wall ms: from the scene change to finished GPU work; list entries: the fine lists' total; \
+visited/px: list entries a lit pixel loops over; contributing/px: of them, the lights that \
+really reach it (f64 test). Medians over the timed frames. See docs/benchmark.md.
+";
+
+/// The rows as a Markdown table (columns: [`LEGEND`]).
 pub fn table(rows: &[Row]) -> String {
     let mut s = String::from(
         "| scene | lights | lighting | tile | density | moving | G-buffer | bounds | binning | lighting | output | \
-         GPU ms | CPU ms | wall ms | list entries | lights/tile mean (max) | visited/px | contributing/px |\n",
+         GPU ms | CPU ms | render ms | wall ms | list entries | lights/tile mean (max) | visited/px | contributing/px |\n",
     );
-    s.push_str("|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
         let _ = write!(
             s,
@@ -185,7 +196,7 @@ pub fn table(rows: &[Row]) -> String {
             if r.moving { "moving" } else { "still" }
         );
         if let Some(why) = &r.skipped {
-            let _ = writeln!(s, " skipped: {why} ||||||||||||");
+            let _ = writeln!(s, " skipped: {why} |||||||||||||");
             continue;
         }
         for ms in r.passes {
@@ -197,9 +208,10 @@ pub fn table(rows: &[Row]) -> String {
         };
         let _ = writeln!(
             s,
-            " {:.2} | {:.2} | {:.2} | {}{} | {} | {} | {} |",
+            " {:.2} | {:.2} | {:.2} | {:.2} | {}{} | {} | {} | {} |",
             r.gpu_ms(),
             r.cpu_ms,
+            r.render_ms,
             r.wall_ms,
             r.list_entries,
             if r.batches > 1 { format!(" ({} batches)", r.batches) } else { String::new() },

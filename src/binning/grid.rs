@@ -13,30 +13,39 @@ pub const MASK_WORDS_BUDGET: u64 = 1 << 22;
 /// tests at most the coarse tiles its sphere covers, not fine-tile counts of them.
 pub const MAX_COARSE_TILES_FEW_LIGHTS: u64 = 1024;
 
+/// The screen cut into fine tiles (whose lists the lighting pass reads)
+/// and coarse tiles (which the binning tests lights against first).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TileGrid {
+    /// The frame's pixels per row.
     pub width: u32,
+    /// The frame's rows.
     pub height: u32,
     /// Fine tile side in pixels.
     pub tile_size: u32,
+    /// Fine tiles per row (the last may be partial).
     pub tiles_x: u32,
+    /// Fine tile rows.
     pub tiles_y: u32,
     /// Coarse tile side: the smallest power-of-two multiple of the fine side
-    /// that leaves at most [`MAX_COARSE_TILES`] coarse tiles ([`TileGrid::new`]),
+    /// that leaves at most `MAX_COARSE_TILES` coarse tiles ([`TileGrid::new`]),
     /// or as many as the frame's lights allow ([`TileGrid::for_lights`]).
     pub coarse_size: u32,
+    /// Coarse tiles per row.
     pub coarse_x: u32,
+    /// Coarse tile rows.
     pub coarse_y: u32,
 }
 
 impl TileGrid {
+    /// The grid of `tile_size` fine tiles with at most `MAX_COARSE_TILES` coarse ones.
     pub fn new(width: u32, height: u32, tile_size: u32) -> Self {
         Self::with_max_coarse(width, height, tile_size, MAX_COARSE_TILES as u64, 1)
     }
 
     /// The grid binning uses for `lights` point/spot lights: as many coarse
-    /// tiles as [`MASK_WORDS_BUDGET`] allows (at least [`MAX_COARSE_TILES`],
-    /// at most [`MAX_COARSE_TILES_FEW_LIGHTS`]), each at least twice the fine side.
+    /// tiles as `MASK_WORDS_BUDGET` allows (at least `MAX_COARSE_TILES`,
+    /// at most `MAX_COARSE_TILES_FEW_LIGHTS`), each at least twice the fine side.
     /// Measured on llvmpipe, 1280×720, 65,536 lights at fixed density (BENCHMARKS.md):
     /// 128-pixel coarse tiles made the fine pass walk lists of a 128×128 region per 16-pixel tile.
     pub fn for_lights(width: u32, height: u32, tile_size: u32, lights: u32) -> Self {
@@ -62,10 +71,12 @@ impl TileGrid {
         }
     }
 
+    /// Fine tiles.
     pub fn n_tiles(&self) -> usize {
         (self.tiles_x * self.tiles_y) as usize
     }
 
+    /// Coarse tiles.
     pub fn n_coarse(&self) -> usize {
         (self.coarse_x * self.coarse_y) as usize
     }

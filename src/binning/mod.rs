@@ -41,6 +41,7 @@ pub enum LightingMode {
 }
 
 impl LightingMode {
+    /// The name the CLI and the reports use.
     pub fn name(&self) -> &'static str {
         match self {
             LightingMode::Tiled => "tiled",
@@ -62,14 +63,18 @@ pub const DEFAULT_CUTOFF: f64 = 1.0 / 4096.0;
 /// top-left; `entries[offsets[t]..offsets[t + 1]]` is tile t's list.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct TileLists {
+    /// The tiles the lists belong to.
     pub grid: TileGrid,
+    /// Where each tile's list starts in `entries`, and the total last.
     pub offsets: Vec<u32>,
+    /// Point/spot light indices (in `ViewLights::local` order), ascending within a list.
     pub entries: Vec<u32>,
     /// Covered pixels per fine tile (0: an empty tile, never lit).
     pub covered: Vec<u32>,
 }
 
 impl TileLists {
+    /// Tile `t`'s lights.
     pub fn list(&self, t: usize) -> &[u32] {
         &self.entries[self.offsets[t] as usize..self.offsets[t + 1] as usize]
     }

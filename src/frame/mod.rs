@@ -4,8 +4,8 @@
 //!
 //! The lights are the bulk of it (a million lights are 208 MB of 208-byte
 //! [`Light`](crate::scene::Light)s to read and 144 MB of records to write), so they go through
-//! a pass of their own ([`lights`]), whose stores into staging memory sit in
-//! [`staging`]; this file refills the rest (materials, instances, the frame's
+//! a pass of their own (`lights.rs`), whose stores into staging memory sit in
+//! `staging.rs`; this file refills the rest (materials, instances, the frame's
 //! constants and lighting key) and holds [`FrameData`], which the renderer keeps
 //! between frames for its allocations.
 

@@ -82,10 +82,15 @@ impl Default for LoadOptions {
 /// What a file holds, one line per object, for `tilelight info FILE`.
 #[derive(Clone, Debug, Default)]
 pub struct Contents {
+    /// Meshes and their primitives.
     pub meshes: Vec<String>,
+    /// Materials and what of each is used.
     pub materials: Vec<String>,
+    /// Textures, images and samplers.
     pub textures: Vec<String>,
+    /// KHR_lights_punctual lights.
     pub lights: Vec<String>,
+    /// Cameras.
     pub cameras: Vec<String>,
     /// Scenes, nodes, skins, animations, extensions.
     pub other: Vec<String>,
@@ -94,6 +99,7 @@ pub struct Contents {
 /// A loaded file.
 #[derive(Clone, Debug)]
 pub struct Loaded {
+    /// The file as a scene, validated.
     pub scene: Scene,
     /// What was skipped or approximated, one line each (the CLI prints them to stderr).
     pub warnings: Vec<String>,
@@ -101,6 +107,7 @@ pub struct Loaded {
     pub notes: Vec<String>,
     /// World-space bounds (min, max) of the drawn geometry; `None` when nothing is drawn.
     pub bounds: Option<(DVec3, DVec3)>,
+    /// What the file holds, for `tilelight info`.
     pub contents: Contents,
 }
 

@@ -103,9 +103,13 @@ impl AdapterRequest {
 
 /// An instance, adapter, device and queue made by tilelight (CLI, tests).
 pub struct GpuContext {
+    /// The instance the adapter came from.
     pub instance: wgpu::Instance,
+    /// The chosen adapter (see [`AdapterRequest`]).
     pub adapter: wgpu::Adapter,
+    /// A device with [`required_features`], what it can of [`optional_features`], and [`required_limits`].
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
 }
 
@@ -168,6 +172,7 @@ impl GpuContext {
     }
 }
 
+/// An adapter in one line, as [`GpuContext::adapter_name`] gives it.
 pub fn describe(info: &wgpu::AdapterInfo) -> String {
     format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
 }

@@ -19,14 +19,20 @@ pub enum PassKind {
 /// queries; passes that did not run are 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PassTimes {
+    /// The G-buffer pass (or the Gouraud pass, which lights the vertices).
     pub gbuffer_ms: f64,
+    /// The tile bounds pass.
     pub bounds_ms: f64,
+    /// Coarse and fine binning with their scans, all batches.
     pub binning_ms: f64,
+    /// The lighting pass, all batches and the overflow fix-up.
     pub lighting_ms: f64,
+    /// The output pass.
     pub output_ms: f64,
 }
 
 impl PassTimes {
+    /// The sum of the passes.
     pub fn total_ms(&self) -> f64 {
         self.gbuffer_ms + self.bounds_ms + self.binning_ms + self.lighting_ms + self.output_ms
     }

@@ -84,7 +84,7 @@ pub struct GpuLight {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuInstance {
     pub model_view: [[f32; 4]; 4],
-    /// mat3x3<f32>: three columns, each padded to 16 bytes.
+    /// `mat3x3<f32>`: three columns, each padded to 16 bytes.
     pub normal_matrix: [[f32; 4]; 3],
     pub material: u32,
     /// 1 when the model → view transform has a negative determinant (a mirror):

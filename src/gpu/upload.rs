@@ -13,7 +13,7 @@
 //! buffer again once the host submits it (`map_buffer_on_submit`): the ring
 //! learns that the GPU is done with a buffer without ever waiting for it.
 //! Where every buffer is still in flight the ring makes another rather than
-//! wait (at most [`MAX_SLOTS`]; past that the smallest is dropped, and wgpu
+//! wait (at most `MAX_SLOTS`; past that the smallest is dropped, and wgpu
 //! keeps it alive until the GPU is done with it).
 
 use std::sync::atomic::{AtomicU8, Ordering};

@@ -32,7 +32,7 @@ pub struct ScanInput<'a> {
     pub popcount: bool,
 }
 
-/// One planned scan: output[0..n] = exclusive prefix sums of input[0..n], output[n] = total.
+/// One planned scan: `output[0..n]` = exclusive prefix sums of `input[0..n]`, `output[n]` = total.
 pub struct ScanJob {
     pub n: u32,
     popcount: bool,

@@ -39,7 +39,7 @@
 //! the host, and a lost device as [`Error::DeviceLost`].
 
 mod encode;
-pub mod plan;
+pub(crate) mod plan;
 mod prepare;
 mod readback;
 mod targets;
@@ -75,10 +75,13 @@ use totals::Totals;
 
 /// The host's view and what it is.
 pub struct RenderTarget<'a> {
+    /// What the output pass draws into (mip 0, one layer).
     pub view: &'a wgpu::TextureView,
     /// The view's format: an sRGB, linear unorm or float colour format.
     pub format: wgpu::TextureFormat,
+    /// Pixels; the frame is rendered at this size.
     pub width: u32,
+    /// Pixels.
     pub height: u32,
 }
 
@@ -95,8 +98,11 @@ impl<'a> RenderTarget<'a> {
 pub struct RendererStats {
     /// Frames encoded.
     pub frames: u64,
+    /// Pipelines compiled so far (each specialization key once).
     pub pipelines_created: u64,
+    /// Bind groups made so far (again only when a buffer grows or the size changes).
     pub bind_groups_created: u64,
+    /// Times the internal targets were reallocated for a new size.
     pub target_resizes: u64,
     /// Tiled frames whose lists did not fit their buffers (shaded through the
     /// overflow path): counted when their totals come back, a frame or more
@@ -113,7 +119,9 @@ pub struct FrameInfo {
     pub frame: u64,
     /// The lighting variant the frame used (of its first batch).
     pub key: LightingKey,
+    /// Switched-on directional lights.
     pub directional_lights: u32,
+    /// Switched-on point and spot lights.
     pub local_lights: u32,
     /// Tiled or brute force, as run: a frame without point or spot lights runs
     /// no binning and reports `BruteForce` (there is nothing to bin).
@@ -129,10 +137,12 @@ pub struct FrameInfo {
 pub struct ListTotals {
     /// The frame (see [`FrameInfo::frame`]).
     pub frame: u64,
+    /// Batches of lights the frame ran.
     pub batches: u32,
     /// Entries of the fine and coarse lists, summed over batches (u32::MAX
     /// per batch where a cut coarse list made the fine total unknowable).
     pub list_entries: u64,
+    /// As `list_entries`, for the coarse tiles' lists.
     pub coarse_entries: u64,
     /// The lists did not fit: some tiles were shaded through the overflow path.
     pub overflowed: bool,
@@ -155,15 +165,24 @@ pub struct ListTotals {
 /// the host's thread spends in tilelight. Nothing in it waits for the GPU.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameTiming {
+    /// The calling thread's CPU time, with its waits for the helpers.
     pub cpu: Duration,
+    /// Wall time in tilelight on the host's thread, up to the submit.
     pub to_submit: Duration,
+    /// The light pass's helper threads' own CPU time.
     pub helpers: Duration,
+    /// Wall time of the light pass.
     pub lights: Duration,
 }
 
+/// The engine module: made once on the host's device, fed a scene each frame.
+/// It keeps its buffers, pipelines and targets between frames and grows them
+/// only when a frame needs more; see `docs/engine.md` for the calls in order.
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
+    /// The settings the next frame is prepared with (changing one may compile
+    /// a pipeline on that frame).
     pub settings: RenderSettings,
     /// Keep the last frame's lights on the CPU in f64 view space, with their
     /// influence radii and culling records, for [`Self::last_view_lights`],
@@ -324,14 +343,17 @@ impl Renderer {
         Ok(r)
     }
 
+    /// The device it was made on.
     pub fn device(&self) -> &wgpu::Device {
         &self.device
     }
 
+    /// The queue it was made with.
     pub fn queue(&self) -> &wgpu::Queue {
         &self.queue
     }
 
+    /// Its counters so far.
     pub fn stats(&self) -> RendererStats {
         self.stats
     }

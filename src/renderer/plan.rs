@@ -3,14 +3,16 @@
 //! earlier frames read back, so they are tested without a GPU.
 //!
 //! The fine list buffer holds, after the fine lists, what the lighting pass's
-//! overflow path reads ([`ListLayout`]): every fine tile's bounds, the coarse
+//! overflow path reads ([`ListLayout`](crate::gpu::tiles::ListLayout)): every fine tile's bounds, the coarse
 //! masks and the batch's culling records. Its size is known on the CPU from
 //! the light count alone, so a frame whose lists outgrow their capacity is
 //! still shaded exactly; the capacities grow for later frames from the
 //! totals that come back a frame or more late.
 
 use crate::binning::TileGrid;
-pub use crate::gpu::tiles::{overflow_words, ListLayout};
+pub use crate::gpu::tiles::overflow_words;
+#[cfg(test)]
+use crate::gpu::tiles::ListLayout;
 use crate::passes::lighting::MAX_LIGHTS_PER_PASS;
 
 /// First capacities: a frame that needs more takes the overflow path once and the lists grow.

@@ -13,7 +13,9 @@ pub type Rgb = DVec3;
 /// mesh sits in the world is the instance's f64 transform.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
+    /// For error messages and `tilelight info`.
     pub name: String,
+    /// Vertex positions in model space.
     pub positions: Vec<[f32; 3]>,
     /// Per-vertex normals. `None`, or a zero-length entry, is repaired at
     /// upload from the area-weighted normals of the faces around the vertex.
@@ -34,13 +36,18 @@ pub struct Mesh {
 /// Shared (`Arc`) so that cloning a scene does not copy its pixels.
 #[derive(Clone, Debug)]
 pub struct Image {
+    /// For error messages.
     pub name: String,
+    /// Pixels per row.
     pub width: u32,
+    /// Rows.
     pub height: u32,
+    /// width × height × 4 bytes.
     pub rgba8: Arc<Vec<u8>>,
 }
 
 impl Image {
+    /// An image of `width` × `height` RGBA8 pixels (checked by [`super::Scene::validate`], not here).
     pub fn new(name: &str, width: u32, height: u32, rgba8: Vec<u8>) -> Self {
         Image { name: name.to_string(), width, height, rgba8: Arc::new(rgba8) }
     }
@@ -49,15 +56,21 @@ impl Image {
 /// How texture coordinates outside [0, 1] fold back (glTF's wrapS/wrapT).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Wrap {
+    /// The image tiles the plane.
     #[default]
     Repeat,
+    /// Coordinates clamp to the edge texels.
     ClampToEdge,
+    /// Every other tile is mirrored.
     MirroredRepeat,
 }
 
+/// How a texture is sampled between texels (or between mip levels).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Filter {
+    /// The nearest texel.
     Nearest,
+    /// Bilinear (or linear between mips).
     #[default]
     Linear,
 }
@@ -66,9 +79,13 @@ pub enum Filter {
 /// choice where a file names none: repeat, bilinear, trilinear between mips.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Sampler {
+    /// Along u (glTF wrapS).
     pub wrap_u: Wrap,
+    /// Along v (glTF wrapT).
     pub wrap_v: Wrap,
+    /// Magnification: a texel covers several pixels.
     pub mag: Filter,
+    /// Minification within a mip level.
     pub min: Filter,
     /// Filtering between mip levels; `None` samples the full-size image only
     /// (glTF's minFilter NEAREST or LINEAR).
@@ -78,9 +95,11 @@ pub struct Sampler {
 /// KHR_texture_transform: uv' = T(offset) · R(rotation) · S(scale) · uv.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvTransform {
+    /// Added last, in UV units.
     pub offset: DVec2,
     /// Radians, counter-clockwise in UV space as the extension defines it.
     pub rotation: f64,
+    /// Applied first, per axis.
     pub scale: DVec2,
 }
 
@@ -106,13 +125,16 @@ impl UvTransform {
 pub struct TextureRef {
     /// Index in [`Scene::images`].
     pub image: usize,
+    /// Wrapping and filtering.
     pub sampler: Sampler,
     /// Which of the mesh's [`Mesh::texcoords`] sets (0 or 1).
     pub texcoord: u32,
+    /// KHR_texture_transform, identity by default.
     pub transform: UvTransform,
 }
 
 impl TextureRef {
+    /// Image `image`, sampled with glTF's defaults from texture coordinate set 0.
     pub fn new(image: usize) -> Self {
         TextureRef { image, sampler: Sampler::default(), texcoord: 0, transform: UvTransform::default() }
     }
@@ -126,7 +148,10 @@ pub enum AlphaMode {
     Opaque,
     /// Pixels whose alpha (base alpha × texture alpha × vertex alpha) is below
     /// `cutoff` are not drawn (what lies behind them shows).
-    Mask { cutoff: f64 },
+    Mask {
+        /// glTF's alphaCutoff (0.5 where a file gives none).
+        cutoff: f64,
+    },
     /// Drawn as [`AlphaMode::Opaque`] (the glTF loader warns).
     Blend,
 }
@@ -140,25 +165,34 @@ pub enum AlphaMode {
 /// added after lighting.
 #[derive(Clone, Debug)]
 pub struct Material {
+    /// For error messages.
     pub name: String,
     /// K_a; `None` means K_a = K_d (as the seed's shader does).
     pub ambient: Option<Rgb>,
+    /// K_d.
     pub diffuse: Rgb,
+    /// K_s.
     pub specular: Rgb,
+    /// The exponent n of the specular term (of Blinn-Phong's N·H; the Phong
+    /// switch uses it on R·V).
     pub shininess: f64,
     /// The part of K_s that the pixel's colour scales, 0 ≤ tint ≤ K_s (glTF:
     /// a metal's highlight takes its base colour, base·metallic).
     pub specular_tint: Rgb,
+    /// The base colour image, sRGB-decoded, multiplying K_a and K_d.
     pub base_color_texture: Option<TextureRef>,
-    /// Base colour alpha (glTF's baseColorFactor[3]); only [`AlphaMode::Mask`] reads it.
+    /// Base colour alpha (glTF's `baseColorFactor[3]`); only [`AlphaMode::Mask`] reads it.
     pub alpha: f64,
+    /// Opaque, cut by alpha, or (drawn opaque) blended.
     pub alpha_mode: AlphaMode,
     /// Linear emitted radiance, added to the lit colour (×emissive texture if any).
     pub emissive: Rgb,
+    /// The emissive image, sRGB-decoded, multiplying `emissive`.
     pub emissive_texture: Option<TextureRef>,
 }
 
 impl Material {
+    /// An untextured opaque material with K_a = K_d and no emission.
     pub fn new(name: &str, diffuse: Rgb, specular: Rgb, shininess: f64) -> Self {
         Material {
             name: name.to_string(),
@@ -195,7 +229,9 @@ impl Material {
 /// One placed copy of a mesh.
 #[derive(Clone, Debug)]
 pub struct Instance {
+    /// Index in [`Scene::meshes`].
     pub mesh: usize,
+    /// Index in [`Scene::materials`].
     pub material: usize,
     /// Model → world, in f64. A negative determinant (a mirror, common in
     /// exported files) is allowed: the G-buffer pass then swaps which side
@@ -206,13 +242,18 @@ pub struct Instance {
 /// Distance attenuation f(d) = min(1, 1 / (c0 + c1·d + c2·d²)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Attenuation {
+    /// The constant term.
     pub c0: f64,
+    /// The linear term.
     pub c1: f64,
+    /// The quadratic term.
     pub c2: f64,
 }
 
 impl Attenuation {
+    /// f(d) = 1: no fall-off with distance.
     pub const NONE: Attenuation = Attenuation { c0: 1.0, c1: 0.0, c2: 0.0 };
+    /// f(d) = min(1, 1 / (c0 + c1·d + c2·d²)).
     pub fn new(c0: f64, c1: f64, c2: f64) -> Self {
         Attenuation { c0, c1, c2 }
     }
@@ -222,21 +263,32 @@ impl Attenuation {
 #[derive(Clone, Debug)]
 pub enum LightKind {
     /// A light at infinity shining along `direction` (no attenuation, never binned).
-    Directional { direction: DVec3 },
+    Directional {
+        /// The direction the light travels (world space; need not be unit length).
+        direction: DVec3,
+    },
+    /// A light at a point, shining every way.
     Point {
+        /// World space.
         position: DVec3,
+        /// The fall-off with distance.
         attenuation: Attenuation,
         /// glTF-style range R: contribution × clamp(1 − (d/R)⁴, 0, 1)²; `None` = infinite.
         range: Option<f64>,
     },
+    /// A point light limited to a cone, full inside `inner` and fading to zero at `outer`.
     Spot {
+        /// World space.
         position: DVec3,
         /// The direction the cone points to.
         direction: DVec3,
+        /// The fall-off with distance.
         attenuation: Attenuation,
+        /// As a point light's range.
         range: Option<f64>,
-        /// Half-angles in radians, 0 ≤ inner ≤ outer ≤ π/2.
+        /// Half-angle in radians of the full-intensity cone, 0 ≤ inner ≤ outer.
         inner: f64,
+        /// Half-angle in radians past which the light is zero, outer ≤ π/2.
         outer: f64,
     },
 }
@@ -244,20 +296,27 @@ pub enum LightKind {
 /// A light with the seed's three per-light intensities.
 #[derive(Clone, Debug)]
 pub struct Light {
+    /// For error messages and the dump.
     pub name: String,
+    /// Directional, point or spot, with its geometry.
     pub kind: LightKind,
+    /// I_a of the light: added as I_a ⊙ K_a, attenuated with distance (not by N·L or a cone).
     pub ambient: Rgb,
+    /// I_d: scaled by K_d and max(N·L, 0).
     pub diffuse: Rgb,
+    /// I_s: scaled by K_s and the specular power.
     pub specular: Rgb,
     /// Switched off lights stay in the scene but contribute nothing.
     pub on: bool,
 }
 
 impl Light {
+    /// A directional light with its three intensities.
     pub fn directional(name: &str, direction: DVec3, ambient: Rgb, diffuse: Rgb, specular: Rgb) -> Self {
         Light { name: name.into(), kind: LightKind::Directional { direction }, ambient, diffuse, specular, on: true }
     }
 
+    /// A point light of one colour (diffuse = specular = `color`, no ambient, infinite range).
     pub fn point(name: &str, position: DVec3, color: Rgb, attenuation: Attenuation) -> Self {
         Light {
             name: name.into(),
@@ -269,6 +328,7 @@ impl Light {
         }
     }
 
+    /// A spot light of one colour (as [`Light::point`]) with cone half-angles `inner` ≤ `outer`.
     #[allow(clippy::too_many_arguments)]
     pub fn spot(
         name: &str,
@@ -289,6 +349,7 @@ impl Light {
         }
     }
 
+    /// "directional", "point" or "spot", as messages and the dump spell it.
     pub fn kind_name(&self) -> &'static str {
         match self.kind {
             LightKind::Directional { .. } => "directional",
@@ -307,21 +368,42 @@ impl Light {
     }
 }
 
+/// How the camera maps view space to the image.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
     /// Vertical field of view in radians; near and far distances along −Z.
     /// `far` may be `f64::INFINITY` (glTF's absent `zfar`): reversed Z then
     /// maps depth to near/distance, which never reaches 0.
-    Perspective { fovy: f64, near: f64, far: f64 },
+    Perspective {
+        /// Vertical field of view, radians.
+        fovy: f64,
+        /// Near plane distance, > 0.
+        near: f64,
+        /// Far plane distance, > near, or infinite.
+        far: f64,
+    },
     /// Height of the view volume in world units.
-    Orthographic { height: f64, near: f64, far: f64 },
+    Orthographic {
+        /// World units from the bottom of the image to the top.
+        height: f64,
+        /// Near plane distance.
+        near: f64,
+        /// Far plane distance, > near.
+        far: f64,
+    },
 }
 
+/// A look-at camera, in f64 so that a scene far from the origin keeps its
+/// precision near the eye.
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
+    /// Where the camera is, world space.
     pub eye: DVec3,
+    /// A point it looks at (not equal to `eye`).
     pub target: DVec3,
+    /// Which way is up (not parallel to `target − eye`).
     pub up: DVec3,
+    /// Perspective or orthographic; the aspect ratio is the target's.
     pub projection: Projection,
 }
 
@@ -381,6 +463,7 @@ impl Camera {
         }
     }
 
+    /// Whether the projection is orthographic (the view vector is then constant).
     pub fn is_orthographic(&self) -> bool {
         matches!(self.projection, Projection::Orthographic { .. })
     }
@@ -389,9 +472,13 @@ impl Camera {
 /// Everything a frame needs.
 #[derive(Clone, Debug)]
 pub struct Scene {
+    /// Uploaded by `Renderer::load_scene`.
     pub meshes: Vec<Mesh>,
+    /// Read every frame (a change costs nothing but the upload).
     pub materials: Vec<Material>,
+    /// The meshes as placed, read every frame.
     pub instances: Vec<Instance>,
+    /// Any number of directional, point and spot lights, read every frame.
     pub lights: Vec<Light>,
     /// Images that materials' textures sample; uploaded by `Renderer::load_scene`.
     pub images: Vec<Image>,
@@ -399,5 +486,6 @@ pub struct Scene {
     pub ambient: Rgb,
     /// Linear HDR colour of pixels no geometry covers.
     pub background: Rgb,
+    /// The view, read every frame.
     pub camera: Camera,
 }

@@ -279,6 +279,7 @@ impl TextureRef {
 }
 
 impl Image {
+    /// Checks image `index`: a size that matches its bytes, within `max_dimension` (the device's limit) where given.
     pub fn validate(&self, index: usize, max_dimension: Option<u32>) -> Result<(), SceneError> {
         let object = label("image", index, &self.name).to_string();
         if self.width == 0 || self.height == 0 {
@@ -306,6 +307,7 @@ impl Image {
 }
 
 impl Mesh {
+    /// Checks mesh `index`: finite positions, indices in range, attribute lengths that match.
     pub fn validate(&self, index: usize) -> Result<(), SceneError> {
         let object = label("mesh", index, &self.name);
         if !self.indices.len().is_multiple_of(3) {
@@ -366,6 +368,7 @@ impl Mesh {
 }
 
 impl Camera {
+    /// Checks the camera: a finite eye, a target apart from it, an up not along the view, a valid projection.
     pub fn validate(&self) -> Result<(), SceneError> {
         let object: &dyn std::fmt::Display = &"camera";
         check_position(object, "eye", self.eye)?;
@@ -439,7 +442,7 @@ impl Scene {
     /// The first checks of [`Self::validate_frame`]: ambient, background,
     /// camera, materials. The renderer runs the pieces of `validate_frame` in
     /// its order, with the per-light checks fused into the pass that builds
-    /// the light records (`frame::LightPass`), so a frame reads its lights once.
+    /// the light records (`FrameData::rebuild_lights` in `frame/lights.rs`), so a frame reads its lights once.
     pub(crate) fn validate_globals(&self) -> Result<(), SceneError> {
         check_rgb(&"scene", "ambient", self.ambient)?;
         check_rgb(&"scene", "background", self.background)?;

@@ -1,35 +1,38 @@
 //! `tilelight bench`: the sweep of light counts, tile sides and lighting modes, or
 //! (`--specialization`) the specialized pipelines against the general one.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
 
 use tilelight::low_level::bench::{self, specialization, BenchScene, Density};
 use tilelight::{AdapterRequest, GpuContext, LightingMode};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Scenes (comma list).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "stress")]
-    scene: Vec<BenchScene>,
-    /// Point/spot light counts (comma list).
-    #[arg(long, value_delimiter = ',', default_value = "8,64,512,4096,32768")]
-    lights: Vec<usize>,
+    /// Scenes (comma list). [default: stress, with any other case option; with none, the default run]
+    #[arg(long, value_enum, value_delimiter = ',')]
+    scene: Option<Vec<BenchScene>>,
+    /// Point/spot light counts (comma list). [default: 8,64,512,4096,32768, with any other case option]
+    #[arg(long, value_delimiter = ',')]
+    lights: Option<Vec<usize>>,
     #[arg(long, default_value_t = 1280)]
     width: u32,
     #[arg(long, default_value_t = 720)]
     height: u32,
-    /// Tile sides (comma list of 8, 16, 32).
-    #[arg(long, value_delimiter = ',', default_value = "16")]
-    tile: Vec<u32>,
-    /// Lighting modes (comma list).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "tiled")]
-    lighting: Vec<LightingMode>,
-    /// Fixed light density, fixed light radius, or both (comma list).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "radius")]
-    density: Vec<Density>,
+    /// Tile sides (comma list of 8, 16, 32). [default: 16]
+    #[arg(long, value_delimiter = ',')]
+    tile: Option<Vec<u32>>,
+    /// Lighting modes (comma list). [default: tiled, with any other case option]
+    #[arg(long, value_enum, value_delimiter = ',')]
+    lighting: Option<Vec<LightingMode>>,
+    /// Fixed light density, fixed light radius, or both (comma list). [default: radius, with any other case option]
+    #[arg(long, value_enum, value_delimiter = ',')]
+    density: Option<Vec<Density>>,
     /// Also run every case with the lights moving every frame.
     #[arg(long)]
     moving: bool,
@@ -64,7 +67,7 @@ pub struct BenchArgs {
 }
 
 fn run_specialization(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
-    let lights = *a.lights.first().context("--lights needs a value")?;
+    let lights = a.lights.as_ref().map_or(Some(&512), |l| l.first()).copied().context("--lights needs a value")?;
     let ctx = GpuContext::new(request)?;
     eprintln!(
         "specialization: 6 scenes × 2 pipelines at {}×{}, {lights} lights, 2 + {} frames each",
@@ -91,29 +94,68 @@ fn run_specialization(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
+/// Set by the Ctrl-C handler; the run checks it between frames.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// On the first Ctrl-C (SIGINT) the run stops after the frame in flight and
+/// writes what it finished; the handler then gives SIGINT back its default,
+/// so a second Ctrl-C ends the process at once. Unix only: elsewhere Ctrl-C
+/// ends the run as before, losing its rows.
+fn catch_ctrl_c() {
+    #[cfg(unix)]
+    {
+        extern "C" fn on_sigint(_: libc::c_int) {
+            STOP.store(true, Ordering::Relaxed);
+            // SAFETY: signal() is async-signal-safe; SIG_DFL is a valid disposition.
+            unsafe {
+                libc::signal(libc::SIGINT, libc::SIG_DFL);
+            }
+        }
+        // SAFETY: the handler only stores to an atomic and calls signal(), both async-signal-safe.
+        unsafe {
+            libc::signal(libc::SIGINT, on_sigint as extern "C" fn(libc::c_int) as libc::sighandler_t);
+        }
+    }
+}
+
+/// The exit status of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
+const INTERRUPTED_EXIT: i32 = 130;
+
 pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     if a.specialization {
         return run_specialization(request, a);
     }
-    if let Some(t) = a.tile.iter().find(|t| !tilelight::low_level::binning::TILE_SIZES.contains(t)) {
+    let tiles = a.tile.clone().unwrap_or_else(|| vec![16]);
+    if let Some(t) = tiles.iter().find(|t| !tilelight::low_level::binning::TILE_SIZES.contains(t)) {
         bail!("--tile {t}: tile sides are {:?}", tilelight::low_level::binning::TILE_SIZES);
     }
-    if a.lights.is_empty() || a.tile.is_empty() {
+    if a.lights.as_ref().is_some_and(|l| l.is_empty()) || tiles.is_empty() {
         bail!("--lights and --tile need at least one value");
     }
     if !(a.brute_max_s.is_finite() && a.brute_max_s >= 0.0) {
         bail!("--brute-max-s must be finite and ≥ 0, got {}", a.brute_max_s);
     }
     let moving: &[bool] = if a.moving { &[false, true] } else { &[false] };
-    let (cases, width, height, brute_max_s) = if a.full {
-        (bench::full_cases(), 1280, 720, a.brute_max_s.max(120.0))
+    let default_run = a.scene.is_none()
+        && a.lights.is_none()
+        && a.tile.is_none()
+        && a.lighting.is_none()
+        && a.density.is_none()
+        && !a.moving;
+    let (cases, width, height, brute_max_s, what) = if a.full {
+        (bench::full_cases(), 1280, 720, a.brute_max_s.max(120.0), "the full run (BENCHMARKS.md's targets)")
+    } else if default_run && !a.full {
+        (bench::default_cases(), a.width, a.height, a.brute_max_s, "the default run (--help for the case options)")
     } else {
-        (
-            bench::product(&a.scene, &a.lights, &a.tile, &a.lighting, &a.density, moving),
-            a.width,
-            a.height,
-            a.brute_max_s,
-        )
+        let cases = bench::product(
+            a.scene.as_deref().unwrap_or(&[BenchScene::Stress]),
+            a.lights.as_deref().unwrap_or(&[8, 64, 512, 4096, 32768]),
+            &tiles,
+            a.lighting.as_deref().unwrap_or(&[LightingMode::Tiled]),
+            a.density.as_deref().unwrap_or(&[Density::Radius]),
+            moving,
+        );
+        (cases, a.width, a.height, a.brute_max_s, "the cases asked for")
     };
     if width == 0 || height == 0 {
         bail!("--width and --height must be > 0");
@@ -121,20 +163,59 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     let opts =
         bench::BenchOptions { cases, width, height, frames: a.frames, warmup: a.warmup, brute_max_s, seed: a.seed };
     let ctx = GpuContext::new(request)?;
+    let mut runner = bench::Runner::new(&ctx, &opts)?;
     eprintln!(
-        "{} cases at {width}×{height}, {} + {} frames each; expected to take about {:.0} s on llvmpipe",
+        "{}: {} cases at {width}×{height}, {} + {} frames each; timing a probe frame…",
+        what,
         opts.cases.len(),
         opts.warmup,
-        opts.frames,
-        bench::estimate_run_s(&opts)
+        opts.frames
     );
-    let run = bench::run(&ctx, &opts)?;
+    let announced = runner.calibrate()?;
+    eprintln!(
+        "expected to take about {:.0} s on {} (the model × {:.2}, measured on a probe frame); Ctrl-C stops and writes the finished cases",
+        announced,
+        ctx.adapter_name(),
+        runner.scale()
+    );
+    catch_ctrl_c();
+    let run = {
+        let tty = std::io::stderr().is_terminal();
+        let bar = ProgressBar::new(opts.cases.len() as u64)
+            .with_style(ProgressStyle::with_template("{bar:30} case {pos}/{len} [{elapsed_precise}] {msg}")?);
+        let run = runner.run(&STOP, &mut |p| match p {
+            bench::Progress::Frame { frame, frames, label, left_s, .. } => {
+                bar.set_message(format!("{label}, frame {}/{frames}, about {left_s:.0} s left", frame + 1));
+            }
+            bench::Progress::CaseDone { case, cases, label, took_s, left_s } => {
+                bar.inc(1);
+                if !tty {
+                    eprintln!("case {}/{cases} done: {label}, {took_s:.1} s; about {left_s:.0} s left", case + 1);
+                }
+            }
+        })?;
+        bar.finish_and_clear();
+        run
+    };
+    let secs = run.elapsed.as_secs_f64();
+    if run.interrupted {
+        println!(
+            "interrupted (Ctrl-C) after {} of {} cases: the table and files hold the finished ones",
+            run.rows.len(),
+            opts.cases.len()
+        );
+    }
     println!(
         "adapter: {}; {width}×{height}; median of {} frames after {} warm-up",
         run.adapter, opts.frames, opts.warmup
     );
+    print!("{}", bench::report::LEGEND);
     print!("{}", bench::report::table(&run.rows));
-    println!("took {:.0} s", run.elapsed.as_secs_f64());
+    println!(
+        "took {secs:.0} s (announced {:.0} s: {:+.0} %)",
+        run.announced_s,
+        (secs / run.announced_s.max(1e-9) - 1.0) * 100.0
+    );
     if let Some(p) = &a.json {
         let json = bench::report::to_json(&run.adapter, width, height, &run.rows);
         std::fs::write(p, serde_json::to_string_pretty(&json)?).with_context(|| format!("writing {}", p.display()))?;
@@ -148,6 +229,11 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         for p in bench::plots::write_plots(dir, &run.adapter, width, height, &run.rows)? {
             println!("wrote {}", p.display());
         }
+    }
+    if run.interrupted {
+        use std::io::Write;
+        std::io::stdout().flush()?;
+        std::process::exit(INTERRUPTED_EXIT);
     }
     Ok(())
 }
