@@ -118,20 +118,13 @@ pub fn full_cases() -> Vec<Case> {
 /// The run `tilelight bench` makes with no case options: what the engine is
 /// for, in about a minute on llvmpipe at 1280×720. The stress scene at fixed
 /// density (the lights reaching a lit pixel stay about constant, so the rows
-/// show cost against light count) from 8 to 131,072 lights, tiled beside brute
+/// show cost against light count) at 8, 1,024 and 100,000 lights, tiled beside brute
 /// force where a brute-force frame fits `--brute-max-s`, and the sphere scene at
 /// 1 and 100,000 lights (Bevy's `many_lights`: their difference is what the
 /// lights cost, the figure BENCHMARKS.md holds against Bevy's).
 pub fn default_cases() -> Vec<Case> {
     let (t, b) = (LightingMode::Tiled, LightingMode::BruteForce);
-    let mut cases = product(
-        &[BenchScene::Stress],
-        &[8, 64, 512, 4096, 32_768, 131_072],
-        &[16],
-        &[t, b],
-        &[Density::Fixed],
-        &[false],
-    );
+    let mut cases = product(&[BenchScene::Stress], &[8, 1024, 100_000], &[16], &[t, b], &[Density::Fixed], &[false]);
     cases.extend(product(&[BenchScene::Sphere], &[1, 100_000], &[16], &[t], &[Density::Radius], &[false]));
     cases
 }
@@ -160,6 +153,17 @@ pub fn estimate_lists(case: &Case, height: u32, side: u32) -> (f64, f64) {
     (contributing, contributing * (1.0 + t / r).powi(2))
 }
 
+/// List capacities (coarse, fine entries) a tiled case is expected to need,
+/// from [`estimate_lists`] with half again as much room: what the bench
+/// reserves ([`Renderer::reserve_lists`]) before a case's first frame.
+fn reserve_for(case: &Case, width: u32, height: u32) -> (u32, u32) {
+    let grid = crate::TileGrid::for_lights(width, height, case.tile, case.lights.min(u32::MAX as usize) as u32);
+    let (_, fine) = estimate_lists(case, height, case.tile);
+    let (_, coarse) = estimate_lists(case, height, grid.coarse_size);
+    let cap = |per_tile: f64, tiles: usize| (1.5 * per_tile * tiles as f64).min(u32::MAX as f64 / 2.0) as u32;
+    (cap(coarse, grid.n_coarse()), cap(fine, grid.n_tiles()))
+}
+
 /// Share of the pixels the scene's geometry covers (measured at 1280×720).
 fn lit_share(scene: BenchScene) -> f64 {
     match scene {
@@ -168,38 +172,66 @@ fn lit_share(scene: BenchScene) -> f64 {
     }
 }
 
-/// Rough cost of one frame on lavapipe (seconds), for the time a run
-/// announces and to give slow cases fewer frames. Constants from runs on
-/// llvmpipe (Vulkan, 2 cores), 1280×720, 2026-12-14: a frame with no lights
-/// of 0.29–0.40 s (0.38 s a megapixel); tiled lighting 60 ns per contributing
-/// entry and 28 ns per other entry a lit pixel visits (stress at 1,024–65,536
-/// fixed-density lights and 32,768 of range 3: within 10 % of the lighting
-/// pass but at 1,024 lights, where it is 70 % over); binning 50 ms, 1 µs a
-/// light and 130 ns for each entry of a coarse list that a fine tile tests
-/// (0.45 s measured, 0.46 s estimated at 32,768 stress lights; 15.7–16.3 s
-/// and 16.0 s at a million; within 2× elsewhere); brute force 28 ns per
-/// light·pixel. The whole frame came within 0.77–1.8× of the measured wall
-/// times of those runs, but for stress at 1,024 lights and tile 32 (2.7×)
-/// and the full run's first million-light frame (0.55×, a redone frame).
+/// Rough cost of one frame (seconds) on the machine the constants were
+/// fitted on, for the time a run announces and to give slow cases fewer
+/// frames; [`Runner::calibrate`] scales it to the machine it runs on. Fitted
+/// to the full run of BENCHMARKS.md (llvmpipe, Vulkan, 2 vCPUs, 1280×720,
+/// ec1d52a, 2026-12-17): a frame with no lights 0.32 s a megapixel; tiled
+/// lighting 270 ns per contributing entry and 160 ns per other entry a lit
+/// pixel visits (a least-squares fit to the stress scene's 11 tiled cases at
+/// 1,024–65,536 fixed-density lights, tiles 8–32: each within 12 % of its
+/// lighting pass); binning 50 ms, 1 µs a light and 130 ns for each entry of
+/// a coarse list that a fine tile tests (from the runs of 2026-12-14; it
+/// overestimates this run's binning at a million stress lights 1.7×, where
+/// lighting is 5× binning); brute force 130 ns per light·pixel (124.9 s for
+/// 1,024 lights at 1280×720).
 pub fn estimate_frame_s(case: &Case, width: u32, height: u32) -> f64 {
+    let (fixed, lights) = frame_parts(case, width, height);
+    fixed + lights
+}
+
+/// [`estimate_frame_s`] in its two parts, which machines scale differently
+/// ([`Runner::calibrate`] measures both): what a frame costs without lights
+/// (the G-buffer, the passes' fixed costs, the output) and what its lights add
+/// (binning and shading).
+pub fn frame_parts(case: &Case, width: u32, height: u32) -> (f64, f64) {
     let px = width as f64 * height as f64;
-    let base = 0.38 * px / 1e6;
+    let base = 0.32 * px / 1e6;
     match case.lighting {
-        LightingMode::BruteForce => base + case.lights as f64 * px * BRUTE_NS_PER_PAIR * 1e-9,
+        LightingMode::BruteForce => (base, case.lights as f64 * px * BRUTE_NS_PER_PAIR * 1e-9),
         LightingMode::Tiled => {
             let (contributing, visited) = estimate_lists(case, height, case.tile);
             let lit = px * lit_share(case.scene);
-            let lighting = lit * (contributing * 60e-9 + (visited - contributing).max(0.0) * 28e-9);
+            let lighting = lit * (contributing * 270e-9 + (visited - contributing).max(0.0) * 160e-9);
             let grid = crate::TileGrid::for_lights(width, height, case.tile, case.lights.min(u32::MAX as usize) as u32);
             let (_, coarse_list) = estimate_lists(case, height, grid.coarse_size);
             let binning = 0.05 + case.lights as f64 * 1e-6 + grid.n_tiles() as f64 * coarse_list * 130e-9;
-            base + lighting + binning
+            (base, lighting + binning)
         }
     }
 }
 
+/// Measured over model seconds on this machine, for each part of a frame ([`frame_parts`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scales {
+    /// Of the cost without lights.
+    pub fixed: f64,
+    /// Of what the lights add.
+    pub lights: f64,
+}
+
+impl Scales {
+    /// The model as fitted (its own machine).
+    pub const MODEL: Scales = Scales { fixed: 1.0, lights: 1.0 };
+
+    fn frame_s(&self, case: &Case, width: u32, height: u32) -> f64 {
+        let (fixed, lights) = frame_parts(case, width, height);
+        self.fixed * fixed + self.lights * lights
+    }
+}
+
 /// Brute force's cost per light·pixel before a run has measured its own.
-const BRUTE_NS_PER_PAIR: f64 = 28.0;
+const BRUTE_NS_PER_PAIR: f64 = 130.0;
 
 /// A case whose frames are this slow (estimated, seconds) runs fewer frames:
 /// brute force one timed frame and no warm-up (it compiles one pipeline and is
@@ -216,17 +248,16 @@ fn brute_skip(case: &Case, opts: &BenchOptions, ns_per_pair: f64) -> Option<Stri
     (est > opts.brute_max_s).then(|| format!("brute force ≈ {est:.0} s a frame > {} s", opts.brute_max_s))
 }
 
-/// Seconds one case takes here: its frames and building its scene, the
-/// model's frame times multiplied by `scale` (measured over model seconds on
-/// this machine, [`Runner::calibrate`]); brute force skipped by `ns_here`,
-/// its cost per light·pixel on this machine.
-fn case_s(opts: &BenchOptions, case: &Case, scale: f64, ns_here: f64) -> f64 {
+/// Seconds one case takes here: its frames at `scales` ([`Runner::calibrate`])
+/// and building its scene; brute force skipped by `ns_here`, its cost per
+/// light·pixel on this machine.
+fn case_s(opts: &BenchOptions, case: &Case, scales: Scales, ns_here: f64) -> f64 {
     if brute_skip(case, opts, ns_here).is_some() {
         return 0.0;
     }
-    let f = scale * estimate_frame_s(case, opts.width, opts.height);
+    let f = scales.frame_s(case, opts.width, opts.height);
     let (frames, warmup) = frames_for(opts, case, f);
-    (frames + warmup) as f64 * f + scale * scene_build_s(case)
+    (frames + warmup) as f64 * f + scales.fixed * scene_build_s(case)
 }
 
 /// Model seconds to build a case's scene.
@@ -237,7 +268,7 @@ fn scene_build_s(case: &Case) -> f64 {
 /// Seconds the whole run is expected to take by the model alone (on the
 /// machine its constants were fitted on); [`Runner::calibrate`] gives this machine's.
 pub fn estimate_run_s(opts: &BenchOptions) -> f64 {
-    opts.cases.iter().map(|c| case_s(opts, c, 1.0, BRUTE_NS_PER_PAIR)).sum()
+    opts.cases.iter().map(|c| case_s(opts, c, Scales::MODEL, BRUTE_NS_PER_PAIR)).sum()
 }
 
 /// Timed and warm-up frames of a case whose frame takes about `frame_s`.
@@ -283,27 +314,59 @@ pub fn case_label(case: &Case) -> String {
     )
 }
 
-/// The case [`Runner::calibrate`] times: small enough to take a second, with
-/// every pass of a tiled frame in it.
-const PROBE: Case = Case {
-    scene: BenchScene::Stress,
-    lights: 512,
-    lighting: LightingMode::Tiled,
-    tile: 16,
-    density: Density::Fixed,
-    moving: false,
-};
+/// The cases [`Runner::calibrate`] times: the sphere with one light (almost
+/// all of its cost is the part without lights) and 512 stress lights at fixed
+/// density (about 16 lights reaching each lit pixel), each about a second or
+/// less on llvmpipe at 1280×720.
+const PROBES: [Case; 2] = [
+    Case {
+        scene: BenchScene::Sphere,
+        lights: 1,
+        lighting: LightingMode::Tiled,
+        tile: 16,
+        density: Density::Radius,
+        moving: false,
+    },
+    Case {
+        scene: BenchScene::Stress,
+        lights: 512,
+        lighting: LightingMode::Tiled,
+        tile: 16,
+        density: Density::Fixed,
+        moving: false,
+    },
+];
 
-/// A run in two steps: [`Runner::calibrate`] times a probe frame on this
+/// The scales that make the model's parts (fixed, lights) of two probe frames
+/// sum to their measured seconds: a 2×2 system, each scale kept within
+/// [0.05, 50] (where the probes cannot tell the parts apart, one scale for both).
+fn solve_scales(a: (f64, f64), b: (f64, f64), measured: [f64; 2]) -> Scales {
+    let det = a.0 * b.1 - a.1 * b.0;
+    let one = || {
+        let s = ((measured[0] + measured[1]) / (a.0 + a.1 + b.0 + b.1)).clamp(0.05, 50.0);
+        Scales { fixed: s, lights: s }
+    };
+    if det.abs() < 1e-6 * (a.0 * b.1).abs().max(1e-12) {
+        return one();
+    }
+    let fixed = (measured[0] * b.1 - measured[1] * a.1) / det;
+    let lights = (a.0 * measured[1] - b.0 * measured[0]) / det;
+    if !(fixed.is_finite() && lights.is_finite()) || fixed <= 0.0 || lights <= 0.0 {
+        return one();
+    }
+    Scales { fixed: fixed.clamp(0.05, 50.0), lights: lights.clamp(0.05, 50.0) }
+}
+
+/// A run in two steps: [`Runner::calibrate`] times two probe frames on this
 /// machine and says how long the run will take; [`Runner::run`] runs the
-/// cases, refining that estimate from the frames it measures.
+/// cases, refining that estimate from the cases it finishes.
 pub struct Runner<'a> {
     ctx: &'a GpuContext,
     opts: &'a BenchOptions,
     renderer: Renderer,
     target: Offscreen,
-    /// Measured seconds over model seconds: the probe's, then the run's own.
-    scale: f64,
+    /// This machine's costs against the model's, from the probes.
+    scales: Scales,
     started: Instant,
     announced_s: f64,
 }
@@ -325,37 +388,48 @@ impl<'a> Runner<'a> {
             bail!("the adapter {} has no TIMESTAMP_QUERY: GPU pass times cannot be measured", ctx.adapter_name());
         }
         let target = Offscreen::new(&ctx.device, opts.width, opts.height, wgpu::TextureFormat::Rgba8UnormSrgb);
-        Ok(Runner { ctx, opts, renderer, target, scale: 1.0, started, announced_s: estimate_run_s(opts) })
+        let announced_s = estimate_run_s(opts);
+        Ok(Runner { ctx, opts, renderer, target, scales: Scales::MODEL, started, announced_s })
     }
 
-    /// Renders the probe case (512 stress lights at fixed density, tile 16)
-    /// three times at the run's size and scales the model by the median of the
-    /// last two against its estimate (the first compiles pipelines, which the
-    /// run's own first frames then do not). Returns the seconds the run is
-    /// expected to take here; costs about a second on llvmpipe.
+    /// Renders each probe case three times at half the run's size and takes
+    /// the median of the last two (the first compiles pipelines, which the
+    /// run's own first frames then do not); the two medians give the two
+    /// scales of [`Scales`] (two equations, two unknowns). Returns the seconds
+    /// the whole run is expected to take here, the probes included: about 4 s
+    /// of them on llvmpipe at 1280×720.
     pub fn calibrate(&mut self) -> Result<f64> {
-        let mut built = scenes::build(PROBE.scene, PROBE.density, PROBE.lights, self.opts.seed);
-        self.renderer.load_scene(&built.scene)?;
-        let mut walls = Vec::new();
-        for k in 0..3 {
-            built.set_frame(k, false);
-            let t0 = Instant::now();
-            self.renderer.render(&built.scene, &self.target.target())?;
-            self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
-            if k > 0 {
-                walls.push(t0.elapsed().as_secs_f64());
+        let (w, h) = ((self.opts.width / 2).max(16), (self.opts.height / 2).max(16));
+        let probe_target = Offscreen::new(&self.ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+        let mut measured = [0.0; 2];
+        for (m, probe) in measured.iter_mut().zip(&PROBES) {
+            let mut built = scenes::build(probe.scene, probe.density, probe.lights, self.opts.seed);
+            self.renderer.load_scene(&built.scene)?;
+            self.renderer.settings.lighting = probe.lighting;
+            self.renderer.settings.tile_size = probe.tile;
+            let mut walls = Vec::new();
+            for k in 0..3 {
+                built.set_frame(k, false);
+                let t0 = Instant::now();
+                self.renderer.render(&built.scene, &probe_target.target())?;
+                self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
+                if k > 0 {
+                    walls.push(t0.elapsed().as_secs_f64());
+                }
             }
+            *m = report::median(&mut walls);
         }
-        let model = estimate_frame_s(&PROBE, self.opts.width, self.opts.height);
-        self.scale = (report::median(&mut walls) / model).clamp(0.05, 50.0);
-        let (opts, scale) = (self.opts, self.scale);
-        self.announced_s = opts.cases.iter().map(|c| case_s(opts, c, scale, BRUTE_NS_PER_PAIR * scale)).sum();
+        self.scales = solve_scales(frame_parts(&PROBES[0], w, h), frame_parts(&PROBES[1], w, h), measured);
+        let (opts, scales) = (self.opts, self.scales);
+        let ns = BRUTE_NS_PER_PAIR * scales.lights;
+        let cases: f64 = opts.cases.iter().map(|c| case_s(opts, c, scales, ns)).sum();
+        self.announced_s = self.started.elapsed().as_secs_f64() + cases;
         Ok(self.announced_s)
     }
 
-    /// Measured seconds over model seconds on this machine (1 before [`Self::calibrate`]).
-    pub fn scale(&self) -> f64 {
-        self.scale
+    /// This machine's costs against the model's ([`Scales::MODEL`] before [`Self::calibrate`]).
+    pub fn scales(&self) -> Scales {
+        self.scales
     }
 
     /// Runs every case; between frames it checks `stop` (set by the CLI's
@@ -365,21 +439,23 @@ impl<'a> Runner<'a> {
         let adapter = ctx.adapter_name();
         let mut rows = Vec::new();
         // Brute force's cost per light·pixel here: the calibrated model's until a brute-force case measures it.
-        let mut ns_per_pair = BRUTE_NS_PER_PAIR * self.scale;
+        let mut ns_per_pair = BRUTE_NS_PER_PAIR * self.scales.lights;
+        let scales = self.scales;
         let px = opts.width as f64 * opts.height as f64;
         let mut current: Option<(BenchScene, Density, usize, scenes::BenchFrameScene)> = None;
         let mut frame_counter = 0u64;
-        // Measured and model seconds of the finished cases: once one has run, the scale is the run's own.
-        let (mut measured_s, mut modelled_s) = (0.0f64, 0.0f64);
+        // Measured and predicted seconds of the finished cases: their ratio corrects what is left.
+        let (mut measured_s, mut predicted_s) = (0.0f64, 0.0f64);
+        let mut correction = 1.0;
         let cases = opts.cases.len();
         let mut interrupted = false;
         'cases: for (ci, case) in opts.cases.iter().enumerate() {
             let case_start = Instant::now();
             let label = case_label(case);
-            let left = |scale: f64, ns: f64, from: usize| -> f64 {
-                opts.cases[from..].iter().map(|c| case_s(opts, c, scale, ns)).sum::<f64>()
+            let left = |correction: f64, ns: f64, from: usize| -> f64 {
+                correction * opts.cases[from..].iter().map(|c| case_s(opts, c, scales, ns)).sum::<f64>()
             };
-            let case_here_s = case_s(opts, case, self.scale, ns_per_pair);
+            let case_here_s = case_s(opts, case, scales, ns_per_pair);
             let range = scenes::light_range(case.scene, case.density, case.lights);
             let mut row = Row {
                 scene: case.scene.name().into(),
@@ -395,7 +471,7 @@ impl<'a> Runner<'a> {
             if let Some(why) = brute_skip(case, opts, ns_per_pair) {
                 row.skipped = Some(why);
                 rows.push(row);
-                let left_s = left(self.scale, ns_per_pair, ci + 1);
+                let left_s = left(correction, ns_per_pair, ci + 1);
                 progress(Progress::CaseDone { case: ci, cases, label: &label, took_s: 0.0, left_s });
                 continue;
             }
@@ -407,12 +483,16 @@ impl<'a> Runner<'a> {
                 current = Some((case.scene, case.density, case.lights, built));
             }
             let bench_scene = &mut current.as_mut().expect("built").3;
-            let model_frame = estimate_frame_s(case, opts.width, opts.height);
-            let (frames, warmup) = frames_for(opts, case, self.scale * model_frame);
+            let (frames, warmup) = frames_for(opts, case, scales.frame_s(case, opts.width, opts.height));
             row.frames = frames;
             let renderer = &mut self.renderer;
             renderer.settings.lighting = case.lighting;
             renderer.settings.tile_size = case.tile;
+            if case.lighting == LightingMode::Tiled {
+                // So the warm-up frame does not take the (exact but slow) overflow path.
+                let (coarse, fine) = reserve_for(case, opts.width, opts.height);
+                renderer.reserve_lists(coarse, fine);
+            }
             let (mut passes, mut cpu, mut wall, mut render) =
                 (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
             let (mut lights, mut helpers) = (Vec::new(), Vec::new());
@@ -424,7 +504,7 @@ impl<'a> Runner<'a> {
                 }
                 // Time left: this case's model less its share done, then the cases after it.
                 let done = k as f64 / (warmup + frames) as f64;
-                let left_s = case_here_s * (1.0 - done) + left(self.scale, ns_per_pair, ci + 1);
+                let left_s = correction * case_here_s * (1.0 - done) + left(correction, ns_per_pair, ci + 1);
                 progress(Progress::Frame { case: ci, cases, frame: k, frames: warmup + frames, label: &label, left_s });
                 let t0 = Instant::now();
                 bench_scene.set_frame(frame_counter, case.moving);
@@ -478,11 +558,11 @@ impl<'a> Runner<'a> {
             rows.push(row);
             let took_s = case_start.elapsed().as_secs_f64();
             measured_s += took_s;
-            modelled_s += (frames + warmup) as f64 * model_frame + scene_build_s(case);
-            if modelled_s > 0.0 {
-                self.scale = measured_s / modelled_s;
+            predicted_s += case_here_s;
+            if predicted_s > 0.0 {
+                correction = measured_s / predicted_s;
             }
-            let left_s = left(self.scale, ns_per_pair, ci + 1);
+            let left_s = left(correction, ns_per_pair, ci + 1);
             progress(Progress::CaseDone { case: ci, cases, label: &label, took_s, left_s });
         }
         Ok(BenchRun { adapter, rows, elapsed: self.started.elapsed(), announced_s: self.announced_s, interrupted })

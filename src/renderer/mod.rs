@@ -353,6 +353,20 @@ impl Renderer {
         &self.queue
     }
 
+    /// Sizes the tiled path's lists for at least `coarse` coarse-list and
+    /// `fine` fine-list entries a batch from the next frame on (capacities
+    /// only grow; the device's binding limits still cap them). Without it a
+    /// frame whose lists outgrow the buffers is shaded exactly but through
+    /// the overflow path, every pixel walking its coarse tile's light mask:
+    /// on llvmpipe at 1280×720 that first frame took about 30 s more at 8,192
+    /// stress lights at fixed density (the next frames fit). A host that
+    /// knows its lists will be long (or the bench, from its model) reserves
+    /// them up front.
+    pub fn reserve_lists(&mut self, coarse: u32, fine: u32) {
+        self.plan.coarse_capacity = self.plan.coarse_capacity.max(coarse);
+        self.plan.fine_capacity = self.plan.fine_capacity.max(fine);
+    }
+
     /// Its counters so far.
     pub fn stats(&self) -> RendererStats {
         self.stats

@@ -36,12 +36,12 @@ pub struct BenchArgs {
     /// Also run every case with the lights moving every frame.
     #[arg(long)]
     moving: bool,
-    /// Timed frames per case (the median is reported).
-    #[arg(long, default_value_t = 5)]
-    frames: usize,
-    /// Untimed frames before them.
-    #[arg(long, default_value_t = 2)]
-    warmup: usize,
+    /// Timed frames per case (the median is reported). [default: 5; the default run: 2]
+    #[arg(long)]
+    frames: Option<usize>,
+    /// Untimed frames before them. [default: 2; the default run: 1]
+    #[arg(long)]
+    warmup: Option<usize>,
     /// Skip brute force where a frame is estimated to take longer (seconds; --full: at least 120).
     #[arg(long, default_value_t = 2.0)]
     brute_max_s: f64,
@@ -71,17 +71,19 @@ fn run_specialization(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     let ctx = GpuContext::new(request)?;
     eprintln!(
         "specialization: 6 scenes × 2 pipelines at {}×{}, {lights} lights, 2 + {} frames each",
-        a.width, a.height, a.frames
+        a.width,
+        a.height,
+        a.frames.unwrap_or(5)
     );
     let t0 = Instant::now();
-    let rows = specialization::run(&ctx, a.width, a.height, lights, a.frames, a.seed)?;
+    let rows = specialization::run(&ctx, a.width, a.height, lights, a.frames.unwrap_or(5), a.seed)?;
     println!(
         "adapter: {}; {}×{}; stress scene with {lights} point/spot lights; tiled, 16 px; median of {} frames; \
          each cell specialized / general",
         ctx.adapter_name(),
         a.width,
         a.height,
-        a.frames
+        a.frames.unwrap_or(5)
     );
     print!("{}", specialization::table(&rows));
     println!("took {:.0} s", t0.elapsed().as_secs_f64());
@@ -160,8 +162,12 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     if width == 0 || height == 0 {
         bail!("--width and --height must be > 0");
     }
-    let opts =
-        bench::BenchOptions { cases, width, height, frames: a.frames, warmup: a.warmup, brute_max_s, seed: a.seed };
+    // The default run answers in about a minute: fewer frames a case (its heaviest take seconds each on llvmpipe).
+    let (frames, warmup) = match default_run && !a.full {
+        true => (a.frames.unwrap_or(2), a.warmup.unwrap_or(1)),
+        false => (a.frames.unwrap_or(5), a.warmup.unwrap_or(2)),
+    };
+    let opts = bench::BenchOptions { cases, width, height, frames, warmup, brute_max_s, seed: a.seed };
     let ctx = GpuContext::new(request)?;
     let mut runner = bench::Runner::new(&ctx, &opts)?;
     eprintln!(
@@ -173,10 +179,10 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     );
     let announced = runner.calibrate()?;
     eprintln!(
-        "expected to take about {:.0} s on {} (the model × {:.2}, measured on a probe frame); Ctrl-C stops and writes the finished cases",
-        announced,
-        ctx.adapter_name(),
-        runner.scale()
+        "expected to take about {announced:.0} s here (probe frames: this machine's costs are the model's × {:.2} \
+         without lights, × {:.2} for the lights); Ctrl-C stops and writes the finished cases",
+        runner.scales().fixed,
+        runner.scales().lights
     );
     catch_ctrl_c();
     let run = {
@@ -211,11 +217,15 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     );
     print!("{}", bench::report::LEGEND);
     print!("{}", bench::report::table(&run.rows));
-    println!(
-        "took {secs:.0} s (announced {:.0} s: {:+.0} %)",
-        run.announced_s,
-        (secs / run.announced_s.max(1e-9) - 1.0) * 100.0
-    );
+    if run.interrupted {
+        println!("stopped after {secs:.0} s (the whole run was announced at {:.0} s)", run.announced_s);
+    } else {
+        println!(
+            "took {secs:.0} s (announced {:.0} s: {:+.0} %)",
+            run.announced_s,
+            (secs / run.announced_s.max(1e-9) - 1.0) * 100.0
+        );
+    }
     if let Some(p) = &a.json {
         let json = bench::report::to_json(&run.adapter, width, height, &run.rows);
         std::fs::write(p, serde_json::to_string_pretty(&json)?).with_context(|| format!("writing {}", p.display()))?;
