@@ -108,11 +108,7 @@ fn main() -> Result<()> {
     if let Some(dir) = std::path::Path::new(&out).parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
-    let bytes = tilelight::low_level::gpu::readback::read_texture(&device, &queue, &texture, 4)?;
-    let mut img = image::RgbaImage::from_raw(texture.width(), texture.height(), bytes).context("size")?;
-    for p in img.pixels_mut() {
-        p.0.swap(0, 2); // BGRA → RGBA
-    }
+    let img = tilelight::headless::read_rgba8(&device, &queue, &texture)?;
     img.save(&out)?;
     println!("wrote {out}");
     Ok(())

@@ -57,21 +57,28 @@ impl Offscreen {
         }
     }
 
-    /// Reads an 8-bit RGBA target back as an image.
+    /// Reads the target back as an image (8-bit RGBA or BGRA formats; waits for the GPU).
     pub fn read_rgba8(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<image::RgbaImage> {
-        use wgpu::TextureFormat as F;
-        let bgra = match self.format {
-            F::Rgba8Unorm | F::Rgba8UnormSrgb => false,
-            F::Bgra8Unorm | F::Bgra8UnormSrgb => true,
-            f => return Err(Error::Readback(format!("{f:?} is not an 8-bit RGBA/BGRA format"))),
-        };
-        let mut bytes = read_texture(device, queue, &self.texture, 4)?;
-        if bgra {
-            for px in bytes.chunks_exact_mut(4) {
-                px.swap(0, 2);
-            }
-        }
-        image::RgbaImage::from_raw(self.texture.width(), self.texture.height(), bytes)
-            .ok_or_else(|| Error::Readback("size mismatch".into()))
+        read_rgba8(device, queue, &self.texture)
     }
+}
+
+/// Reads any 8-bit RGBA or BGRA colour texture with COPY_SRC back as an RGBA
+/// image (BGRA swapped), for hosts and tests with targets of their own. Waits
+/// for the GPU.
+pub fn read_rgba8(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Result<image::RgbaImage> {
+    use wgpu::TextureFormat as F;
+    let bgra = match texture.format() {
+        F::Rgba8Unorm | F::Rgba8UnormSrgb => false,
+        F::Bgra8Unorm | F::Bgra8UnormSrgb => true,
+        f => return Err(Error::Readback(format!("{f:?} is not an 8-bit RGBA/BGRA format"))),
+    };
+    let mut bytes = read_texture(device, queue, texture, 4)?;
+    if bgra {
+        for px in bytes.chunks_exact_mut(4) {
+            px.swap(0, 2);
+        }
+    }
+    image::RgbaImage::from_raw(texture.width(), texture.height(), bytes)
+        .ok_or_else(|| Error::Readback("size mismatch".into()))
 }

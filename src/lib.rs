@@ -54,6 +54,7 @@
 
 pub mod builtin;
 mod clock;
+// The tile grid sits below both binning and the GPU buffers that hold its lists.
 pub mod error;
 pub mod export;
 pub mod gltf;
@@ -63,6 +64,7 @@ pub mod low_level;
 pub mod renderer;
 pub mod scene;
 pub mod settings;
+mod tile_grid;
 pub mod tonemap;
 
 // The low-level modules by their short paths, inside the crate only.

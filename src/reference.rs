@@ -118,14 +118,7 @@ pub fn view_vector(p: DVec3, ortho: bool) -> DVec3 {
     -p / len2.sqrt()
 }
 
-pub fn attenuation(c0: f64, c1: f64, c2: f64, d: f64) -> f64 {
-    let denom = c0 + d * (c1 + d * c2);
-    if denom > 1.0 {
-        1.0 / denom
-    } else {
-        1.0
-    }
-}
+pub use crate::view_lights::attenuation;
 
 /// 1/R for a range R, 0 for none (as uploaded).
 pub fn inv_range(range: Option<f64>) -> f64 {

@@ -309,7 +309,7 @@ pub struct GBufferKey {
     pub textured: bool,
     /// Some drawn material emits: the emissive pass runs (implies `textured`).
     pub emissive: bool,
-    /// Write the compact layout ([`crate::settings::GBufferPrecision::Compact`]).
+    /// Write the compact layout (`GBufferPrecision::Compact` of the settings).
     pub compact: bool,
 }
 

@@ -146,3 +146,14 @@ impl ViewLight {
         }
     }
 }
+
+/// Distance attenuation f(d) = min(1, 1/(c0 + c1·d + c2·d²)) in f64, written
+/// with the same Horner form and comparison as shaders/shared/lighting.wgsl.
+pub fn attenuation(c0: f64, c1: f64, c2: f64, d: f64) -> f64 {
+    let denom = c0 + d * (c1 + d * c2);
+    if denom > 1.0 {
+        1.0 / denom
+    } else {
+        1.0
+    }
+}

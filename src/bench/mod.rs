@@ -559,8 +559,10 @@ impl<'a> Runner<'a> {
             let took_s = case_start.elapsed().as_secs_f64();
             measured_s += took_s;
             predicted_s += case_here_s;
-            if predicted_s > 0.0 {
-                correction = measured_s / predicted_s;
+            // The calibration weighs as a quarter of the run, so that one short case does not swing the rest.
+            let prior = 0.25 * self.announced_s;
+            if predicted_s + prior > 0.0 {
+                correction = (measured_s + prior) / (predicted_s + prior);
             }
             let left_s = left(correction, ns_per_pair, ci + 1);
             progress(Progress::CaseDone { case: ci, cases, label: &label, took_s, left_s });

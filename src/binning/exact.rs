@@ -11,7 +11,7 @@ use serde_json::Value;
 
 use super::{influence_radius, TileGrid, TileLists};
 use crate::error::{Error, Result};
-use crate::reference::attenuation;
+use crate::view_lights::attenuation;
 use crate::view_lights::{ViewLight, ViewLightKind};
 
 /// One point or spot light as the exact test sees it.

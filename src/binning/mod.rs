@@ -19,12 +19,11 @@
 //! would pass the storage-binding limit are split into batches of lights.
 
 mod exact;
-mod grid;
 mod mirror;
 pub(crate) mod radius;
 
+pub use crate::tile_grid::{TileGrid, MASK_WORDS_BUDGET};
 pub use exact::{check_dump, exact_tile_sets, DumpCheck, ExactLight, ExactSets};
-pub use grid::{TileGrid, MASK_WORDS_BUDGET};
 pub use mirror::{cpu_binning, light_meets_tile, light_pixel_rect, CpuBinning};
 pub use radius::{cull_light, influence_radius, LightRadii};
 

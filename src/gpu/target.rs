@@ -2,9 +2,9 @@
 //! texture past the device's limits would otherwise fail inside wgpu (a
 //! panic in the uncaptured-error handler, or a 1-pixel image for a zero side).
 
-use crate::binning::TileGrid;
 use crate::error::{Error, Result};
 use crate::gpu::types::GpuTileBounds;
+use crate::tile_grid::TileGrid;
 
 /// Bytes per pixel of the largest per-pixel images the renderer holds: the
 /// two G-buffer targets, the emission target and the two HDR images (all rgba32uint).
@@ -39,7 +39,7 @@ pub fn check_target_size(limits: &wgpu::Limits, width: u32, height: u32, tile_si
         )));
     }
     let groups = limits.max_compute_workgroups_per_dimension as u64;
-    let wg = crate::passes::lighting::WORKGROUP as u64;
+    let wg = crate::gpu::types::LIGHTING_WORKGROUP as u64;
     if (width as u64).div_ceil(wg) > groups || (height as u64).div_ceil(wg) > groups {
         return Err(Error::Target(format!(
             "size {width}×{height} needs more than the device's {groups} workgroups per dimension"

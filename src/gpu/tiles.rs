@@ -6,8 +6,8 @@
 //! ([`ListLayout`]).
 
 use super::buffer::GrowBuffer;
-use crate::binning::TileGrid;
 use crate::gpu::types::*;
+use crate::tile_grid::TileGrid;
 
 /// Words of a fine tile's bounds (`GpuTileBounds`) and of a culling record (`GpuCullLight`).
 pub const BOUNDS_WORDS: u64 = 16;

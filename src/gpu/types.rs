@@ -9,6 +9,10 @@ pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
 /// Material index in the G-buffer where no geometry was drawn.
 pub const BACKGROUND: u32 = u32::MAX;
+/// The lighting pass's workgroup side (`@workgroup_size(8, 8, 1)` in
+/// shaders/lighting.wgsl): here so that the target check sizes dispatches
+/// without depending on the passes.
+pub const LIGHTING_WORKGROUP: u32 = 8;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

@@ -9,7 +9,7 @@ use crate::shader::LightingKey;
 /// pass of the sphere scene with one light at 1280×720 took 93–143 ms with
 /// `Rgba32Float` and 68–70 ms with `Rgba32Uint` (same session, 2026-12-14).
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
-pub const WORKGROUP: u32 = 8;
+pub use crate::gpu::types::LIGHTING_WORKGROUP as WORKGROUP;
 
 /// Point/spot lights one lighting pass may shade at a pixel. llvmpipe
 /// (lavapipe, Mesa 22.3) ends an invocation's loops after 65,535 iterations in
