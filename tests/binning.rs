@@ -50,6 +50,19 @@ struct Report {
 /// Checks a tiled frame's lists (conservative, ascending, mirror) and image
 /// (against brute force within the cutoff bound); returns the figures.
 fn check(name: &str, scene: &Scene, settings: RenderSettings, w: u32, h: u32) -> Report {
+    check_against(name, scene, settings, w, h, None)
+}
+
+/// [`check`] with the brute-force image already rendered (it does not depend
+/// on the tile size, and at thousands of lights it is most of the check's time).
+fn check_against(
+    name: &str,
+    scene: &Scene,
+    settings: RenderSettings,
+    w: u32,
+    h: u32,
+    brute_image: Option<&HdrImage>,
+) -> Report {
     let tiled = render(scene, settings, w, h);
     let lists = tiled.lists.as_ref().unwrap_or_else(|| panic!("{name}: not a single-batch tiled frame"));
     let grid = lists.grid;
@@ -91,10 +104,17 @@ fn check(name: &str, scene: &Scene, settings: RenderSettings, w: u32, h: u32) ->
         "{name}: {mirror_diffs} entries differ from the CPU mirror"
     );
     // The image: tiled = brute force, up to ε · K for every light a tile left out, plus f32 summation order.
-    let reference = render(scene, brute(settings), w, h);
+    let rendered;
+    let reference = match brute_image {
+        Some(image) => image,
+        None => {
+            rendered = render(scene, brute(settings), w, h).hdr;
+            &rendered
+        }
+    };
     let n_local = view.local.len();
     let mut worst = 0.0f64;
-    for (i, (a, b)) in tiled.hdr.pixels.iter().zip(&reference.hdr.pixels).enumerate() {
+    for (i, (a, b)) in tiled.hdr.pixels.iter().zip(&reference.pixels).enumerate() {
         assert!(a.iter().all(|c| c.is_finite()), "{name}: pixel {i} is not finite");
         let Some(mi) = gb.material(i) else {
             assert_eq!(a, b, "{name}: background pixel {i}");
@@ -229,13 +249,16 @@ fn lists_are_tight_on_stress_and_sphere_scenes() {
     let stress = builtin::stress(StressParams { lights: 1500, seed: 3, ..Default::default() });
     let sphere = builtin::sphere_lights(SphereParams { lights: 20_000, seed: 1, frame: 400, ..Default::default() });
     for (name, scene, w, h) in [("stress", &stress, 320, 180), ("sphere", &sphere, 320, 180)] {
+        // One brute-force image for both tile sizes (20,000 sphere lights take minutes on llvmpipe).
+        let brute_image = render(scene, brute(RenderSettings::default()), w, h).hdr;
         for tile in [8, 16] {
-            let r = check(
+            let r = check_against(
                 &format!("{name} tile {tile}"),
                 scene,
                 RenderSettings { tile_size: tile, ..Default::default() },
                 w,
                 h,
+                Some(&brute_image),
             );
             let ratio = r.entries as f64 / r.exact as f64;
             assert!(r.exact > 1000, "{name}: too few exact entries ({}) to measure tightness", r.exact);
