@@ -54,7 +54,6 @@
 
 pub mod builtin;
 mod clock;
-// The tile grid sits below both binning and the GPU buffers that hold its lists.
 pub mod error;
 pub mod export;
 pub mod gltf;
@@ -64,6 +63,7 @@ pub mod low_level;
 pub mod renderer;
 pub mod scene;
 pub mod settings;
+// The tile grid sits below both binning and the GPU buffers that hold its lists.
 mod tile_grid;
 pub mod tonemap;
 

@@ -314,10 +314,11 @@ pub fn case_label(case: &Case) -> String {
     )
 }
 
-/// The cases [`Runner::calibrate`] times: the sphere with one light (almost
-/// all of its cost is the part without lights) and 512 stress lights at fixed
-/// density (about 16 lights reaching each lit pixel), each about a second or
-/// less on llvmpipe at 1280×720.
+/// The cases [`Runner::calibrate`] times (at half the run's size): the sphere
+/// with one light (mostly the part without lights: the model gives the
+/// lights' fixed binning cost some 40 % of it at 640×360) and 512 stress
+/// lights at fixed density (about 16 lights reaching each lit pixel, mostly
+/// the lights' part).
 const PROBES: [Case; 2] = [
     Case {
         scene: BenchScene::Sphere,
@@ -407,6 +408,8 @@ impl<'a> Runner<'a> {
             self.renderer.load_scene(&built.scene)?;
             self.renderer.settings.lighting = probe.lighting;
             self.renderer.settings.tile_size = probe.tile;
+            let (coarse, fine) = reserve_for(probe, w, h);
+            self.renderer.reserve_lists(coarse, fine);
             let mut walls = Vec::new();
             for k in 0..3 {
                 built.set_frame(k, false);
@@ -442,7 +445,9 @@ impl<'a> Runner<'a> {
         let mut ns_per_pair = BRUTE_NS_PER_PAIR * self.scales.lights;
         let scales = self.scales;
         let px = opts.width as f64 * opts.height as f64;
-        let mut current: Option<(BenchScene, Density, usize, scenes::BenchFrameScene)> = None;
+        // The scene of the last case, kept while the next one has the same scene, density, count and motion
+        // (a still case after a moving one rebuilds: `set_frame` leaves moved lights where they are).
+        let mut current: Option<(BenchScene, Density, usize, bool, scenes::BenchFrameScene)> = None;
         let mut frame_counter = 0u64;
         // Measured and predicted seconds of the finished cases: their ratio corrects what is left.
         let (mut measured_s, mut predicted_s) = (0.0f64, 0.0f64);
@@ -475,14 +480,14 @@ impl<'a> Runner<'a> {
                 progress(Progress::CaseDone { case: ci, cases, label: &label, took_s: 0.0, left_s });
                 continue;
             }
-            let same =
-                matches!(&current, Some((s, d, n, _)) if *s == case.scene && *d == case.density && *n == case.lights);
+            let same = matches!(&current, Some((s, d, n, m, _))
+                if *s == case.scene && *d == case.density && *n == case.lights && *m == case.moving);
             if !same {
                 let built = scenes::build(case.scene, case.density, case.lights, opts.seed);
                 self.renderer.load_scene(&built.scene)?;
-                current = Some((case.scene, case.density, case.lights, built));
+                current = Some((case.scene, case.density, case.lights, case.moving, built));
             }
-            let bench_scene = &mut current.as_mut().expect("built").3;
+            let bench_scene = &mut current.as_mut().expect("built").4;
             let (frames, warmup) = frames_for(opts, case, scales.frame_s(case, opts.width, opts.height));
             row.frames = frames;
             let renderer = &mut self.renderer;

@@ -139,8 +139,8 @@ pub struct ListTotals {
     pub frame: u64,
     /// Batches of lights the frame ran.
     pub batches: u32,
-    /// Entries of the fine and coarse lists, summed over batches (u32::MAX
-    /// per batch where a cut coarse list made the fine total unknowable).
+    /// Entries of the fine lists, summed over batches (u32::MAX per batch
+    /// where a cut coarse list made the fine total unknowable).
     pub list_entries: u64,
     /// As `list_entries`, for the coarse tiles' lists.
     pub coarse_entries: u64,

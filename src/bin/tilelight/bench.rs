@@ -168,6 +168,8 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         false => (a.frames.unwrap_or(5), a.warmup.unwrap_or(2)),
     };
     let opts = bench::BenchOptions { cases, width, height, frames, warmup, brute_max_s, seed: a.seed };
+    // Before the device and the probes, so that a Ctrl-C anywhere in the run ends it cleanly.
+    catch_ctrl_c();
     let ctx = GpuContext::new(request)?;
     let mut runner = bench::Runner::new(&ctx, &opts)?;
     eprintln!(
@@ -184,7 +186,6 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         runner.scales().fixed,
         runner.scales().lights
     );
-    catch_ctrl_c();
     let run = {
         let tty = std::io::stderr().is_terminal();
         let bar = ProgressBar::new(opts.cases.len() as u64)
@@ -212,7 +213,8 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         );
     }
     println!(
-        "adapter: {}; {width}×{height}; median of {} frames after {} warm-up",
+        "adapter: {}; {width}×{height}; median of {} frames after {} warm-up (cases slower than 5 s a frame \
+         fewer: tiled 3 after 1, brute force 1; the JSON's `frames` says per row)",
         run.adapter, opts.frames, opts.warmup
     );
     print!("{}", bench::report::LEGEND);

@@ -27,7 +27,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Sweep light counts, tile sizes and lighting modes; report per-pass GPU, CPU and wall times.
+    /// The stress benchmark: per-pass GPU, CPU and wall times over light counts, tile sizes and
+    /// lighting modes (with no case option, the default run: about a minute on llvmpipe).
     Bench(bench::BenchArgs),
     /// List adapters; print the chosen one's backend, features and limits.
     /// With a FILE: list what the glTF file holds and what will be skipped.
