@@ -31,14 +31,11 @@ fn record_light_copies(
     }
 }
 
-/// Runs `f` for the part of the frame named `name`. Each pass is labelled
-/// "tilelight …" and wgpu wraps a labelled pass in a debug group of its label
-/// (what a GPU capture shows). Encoder-level groups (`push_debug_group`)
-/// around passes crash lavapipe (Mesa 22.3) inside `CommandEncoder::finish`
-/// (measured 2026-12-17), so the name here is only the code's.
-fn group<R>(encoder: &mut wgpu::CommandEncoder, _name: &str, f: impl FnOnce(&mut wgpu::CommandEncoder) -> R) -> R {
-    f(encoder)
-}
+// Each pass is labelled "tilelight …", and wgpu wraps a labelled pass in a
+// debug group of its label (what a GPU capture shows). Encoder-level groups
+// (`push_debug_group`) around the frame's parts crash lavapipe (Mesa 22.3)
+// inside `CommandEncoder::finish` (2026-12-17), so there are none; the
+// comments name the parts instead.
 
 impl Renderer {
     /// Records the frame [`Self::prepare`] made into the host's `encoder`,
@@ -59,7 +56,7 @@ impl Renderer {
         }
         self.check_target(target)?;
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        group(encoder, "tilelight", |encoder| self.record_frame(encoder, &p, target));
+        self.record_frame(encoder, &p, target);
         if let Some(e) = pollster::block_on(validation.pop()) {
             return Err(Error::Gpu { context: "Renderer::encode", message: e.to_string() });
         }
@@ -71,7 +68,8 @@ impl Renderer {
     }
 
     fn record_frame(&mut self, encoder: &mut wgpu::CommandEncoder, p: &Prepared, target: &RenderTarget) {
-        group(encoder, "tilelight uploads", |encoder| {
+        // The uploads.
+        {
             if let Some(src) = self.upload_staging.current() {
                 for c in &p.copies {
                     encoder.copy_buffer_to_buffer(src, c.src_offset, &c.dst, 0, c.size);
@@ -83,7 +81,7 @@ impl Renderer {
                 let culls = &self.tiles.cull.buffer;
                 record_light_copies(encoder, data, self.cull_staging.current(), culls, CULL_RECORD);
             }
-        });
+        }
         if let Some(t) = self.timer.as_mut() {
             t.begin_frame();
         }
@@ -96,10 +94,11 @@ impl Renderer {
         };
         let mut timer = self.timer.as_mut();
         let (out_key, hdr) = (p.out_key, self.last_hdr);
-        group(encoder, "tilelight output", |encoder| {
+        // The output.
+        {
             let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output));
             self.output_pass.record(encoder, out_key, hdr, target.view, writes);
-        });
+        }
         if let Some(t) = timer {
             t.resolve(encoder);
         }
@@ -117,7 +116,8 @@ impl Renderer {
         let geometry = self.geometry.as_ref().expect("loaded");
         let mut timer = self.timer.as_mut();
         // A Gouraud frame lights per vertex in place of the G-buffer pass (timed as it).
-        group(encoder, "tilelight G-buffer", |encoder| {
+        // The G-buffer.
+        {
             let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer));
             if key.gouraud {
                 self.gouraud_pass.record(encoder, key, &t.gbuffer, geometry, &self.instance_meshes, writes);
@@ -132,11 +132,12 @@ impl Renderer {
                     writes,
                 );
             }
-        });
-        group(encoder, "tilelight lighting", |encoder| {
+        }
+        // The lighting.
+        {
             let writes = timer.and_then(|t| t.compute_writes(PassKind::Lighting));
             self.lighting_pass.record(encoder, key, 0, 0, t.width, t.height, writes);
-        });
+        }
         self.last_hdr = 0;
     }
 
@@ -162,7 +163,8 @@ impl Renderer {
             let params_size = size_of::<GpuBinParams>() as u64;
             encoder.copy_buffer_to_buffer(staging, batch.params_offset, &tiles.params, 0, params_size);
             if b == 0 {
-                group(encoder, "tilelight G-buffer", |encoder| {
+                // The G-buffer.
+                {
                     let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer));
                     self.gbuffer_pass.record(
                         encoder,
@@ -173,13 +175,15 @@ impl Renderer {
                         &self.instance_groups,
                         writes,
                     );
-                });
-                group(encoder, "tilelight tile bounds", |encoder| {
+                }
+                // The tile bounds.
+                {
                     let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::TileBounds));
                     self.bounds_pass.record(encoder, &grid, self.gbuffer_key.compact, writes);
-                });
+                }
             }
-            group(encoder, "tilelight binning", |encoder| {
+            // The binning.
+            {
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Binning));
                 let cull_offset = batch.light_base * CULL_RECORD as u32;
                 self.binning_pass.record(encoder, plan.bin_key, tiles, batch.count, cull_offset, writes);
@@ -204,9 +208,10 @@ impl Renderer {
                         batch.count as u64 * CULL_RECORD,
                     );
                 }
-            });
+            }
             let out = b % 2;
-            group(encoder, "tilelight lighting", |encoder| {
+            // The lighting.
+            {
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
                 let key = if b == 0 { first } else { later };
                 let light_offset = batch.light_base * LIGHT_RECORD as u32;
@@ -214,7 +219,7 @@ impl Renderer {
                 // Timed as lighting: it is the lighting of a batch whose lists overflowed (else an early return).
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
                 self.lighting_pass.record_overflow(encoder, key, out, light_offset, &tiles.overflow_args, writes);
-            });
+            }
             // What the batch's lists needed (saturated at u32::MAX: "more than that"), read back later.
             let words = grid.n_coarse() as u64 * tiles.n_chunks as u64;
             encoder.copy_buffer_to_buffer(&tiles.mask_offsets.buffer, words * 4, totals, b as u64 * 8, 4);

@@ -358,8 +358,9 @@ impl Renderer {
     /// only grow; the device's binding limits still cap them). Without it a
     /// frame whose lists outgrow the buffers is shaded exactly but through
     /// the overflow path, every pixel walking its coarse tile's light mask:
-    /// on llvmpipe at 1280×720 that first frame took about 30 s more at 8,192
-    /// stress lights at fixed density (the next frames fit). A host that
+    /// on llvmpipe at 1280×720 it made the 8,192-light stress case (fixed
+    /// density, 1 + 2 frames) take 40.2 s against 18.4 s with its lists
+    /// reserved: the first frame overflows, the next ones fit. A host that
     /// knows its lists will be long (or the bench, from its model) reserves
     /// them up front.
     pub fn reserve_lists(&mut self, coarse: u32, fine: u32) {
