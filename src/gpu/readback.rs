@@ -10,7 +10,19 @@ pub fn read_texture(
     texture: &wgpu::Texture,
     bytes_per_pixel: u32,
 ) -> Result<Vec<u8>> {
-    let (w, h) = (texture.width(), texture.height());
+    read_texture_region(device, queue, texture, bytes_per_pixel, [texture.width(), texture.height()])
+}
+
+/// Reads the top-left `size` pixels of mip 0 of a 2D texture (the part of
+/// the renderer's images, made with headroom, that a frame used); rows tightly packed.
+pub fn read_texture_region(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    bytes_per_pixel: u32,
+    size: [u32; 2],
+) -> Result<Vec<u8>> {
+    let [w, h] = size;
     let unpadded = w * bytes_per_pixel;
     let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let padded = unpadded.div_ceil(align) * align;

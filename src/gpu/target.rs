@@ -58,3 +58,43 @@ pub fn check_target_size(limits: &wgpu::Limits, width: u32, height: u32, tile_si
     }
     Ok(())
 }
+
+/// The size the renderer's per-pixel images are allocated at for a
+/// `need`-sized frame, given what it holds (`held`), or None to keep them.
+///
+/// Dragging a window sends dozens of sizes a second; remaking five
+/// full-size images for each would thrash. So the images are made with a
+/// quarter of headroom on each side (rounded up to 64 pixels, as bevy rounds
+/// its view targets up) and a frame renders into their top-left `need`
+/// pixels. One rule decides both ways: they are remade when the frame does
+/// not fit, or when it uses less than a quarter of the pixels held (a window
+/// made much smaller gives its memory back). `max` is the device's
+/// `max_texture_dimension_2d`, which the headroom never passes.
+pub fn target_capacity(held: Option<[u32; 2]>, need: [u32; 2], max: u32) -> Option<[u32; 2]> {
+    if let Some([w, h]) = held {
+        let fits = need[0] <= w && need[1] <= h;
+        let used = need[0] as u64 * need[1] as u64 * 4 >= w as u64 * h as u64;
+        if fits && used {
+            return None;
+        }
+    }
+    let grow = |n: u32| (n as u64 + n as u64 / 4).next_multiple_of(64).min(max as u64).max(n as u64) as u32;
+    Some([grow(need[0]), grow(need[1])])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::target_capacity;
+
+    #[test]
+    fn headroom_grows_once_and_shrinks_past_a_quarter() {
+        let first = target_capacity(None, [640, 360], 8192).unwrap();
+        assert_eq!(first, [832, 512]);
+        assert_eq!(target_capacity(Some(first), [800, 450], 8192), None, "fits in the headroom");
+        let grown = target_capacity(Some(first), [1280, 720], 8192).unwrap();
+        assert_eq!(grown, [1600, 960]);
+        assert_eq!(target_capacity(Some(grown), [800, 500], 8192), None, "a quarter or more of the pixels used");
+        assert_eq!(target_capacity(Some(grown), [640, 360], 8192), Some(first), "less than a quarter: shrinks");
+        assert_eq!(target_capacity(None, [8000, 10], 8192), Some([8192, 64]), "never past the device's limit");
+    }
+}

@@ -34,8 +34,10 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// downlevel limits refuse rgba32float attachments).
 pub const EMISSIVE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 
-/// The G-buffer textures of one size.
+/// The G-buffer textures, made at a capacity (`gpu::target::target_capacity`)
+/// of which a frame uses the top-left `width`×`height` pixels.
 pub struct GBufferTargets {
+    /// The frame's size: every pass draws and reads only these pixels.
     pub width: u32,
     pub height: u32,
     /// The compact layout's formats ([`COMPACT_FORMAT`]) instead of the full ones.
@@ -77,7 +79,9 @@ fn emissive_target(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
 }
 
 impl GBufferTargets {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, compact: bool) -> Self {
+    /// Textures of `capacity` pixels, used at that size until [`Self::width`] and `height` are set.
+    pub fn new(device: &wgpu::Device, capacity: [u32; 2], compact: bool) -> Self {
+        let [width, height] = capacity;
         use wgpu::TextureUsages as U;
         let usage = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC;
         let (pf, nf) = if compact { (COMPACT_FORMAT, COMPACT_FORMAT) } else { (POSITION_FORMAT, NORMAL_FORMAT) };
@@ -99,17 +103,23 @@ impl GBufferTargets {
         }
     }
 
-    /// Whether the emission target has the render size.
-    pub fn has_emissive(&self) -> bool {
-        (self.emissive.width(), self.emissive.height()) == (self.width, self.height)
+    /// The textures' size (at least the frame's).
+    pub fn capacity(&self) -> [u32; 2] {
+        [self.position.width(), self.position.height()]
     }
 
-    /// Gives the emission target the render size; returns true when it was remade.
+    /// Whether the emission target has the other targets' size.
+    pub fn has_emissive(&self) -> bool {
+        [self.emissive.width(), self.emissive.height()] == self.capacity()
+    }
+
+    /// Gives the emission target the other targets' size; returns true when it was remade.
     pub fn ensure_emissive(&mut self, device: &wgpu::Device) -> bool {
         if self.has_emissive() {
             return false;
         }
-        self.emissive = emissive_target(device, self.width, self.height);
+        let [w, h] = self.capacity();
+        self.emissive = emissive_target(device, w, h);
         self.emissive_view = self.emissive.create_view(&Default::default());
         true
     }
@@ -366,6 +376,7 @@ impl GBufferPass {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
+            frame_viewport(&mut pass, targets);
             if let Some(p) = emissive {
                 self.draw(&mut pass, p, key, geometry, instance_meshes, instance_groups);
             }
@@ -422,7 +433,7 @@ pub(crate) fn begin_gbuffer_pass<'e>(
     keep_depth: bool,
     timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
 ) -> wgpu::RenderPass<'e> {
-    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
         color_attachments: &[
             Some(wgpu::RenderPassColorAttachment {
@@ -452,7 +463,16 @@ pub(crate) fn begin_gbuffer_pass<'e>(
         timestamp_writes,
         occlusion_query_set: None,
         multiview_mask: None,
-    })
+    });
+    frame_viewport(&mut pass, targets);
+    pass
+}
+
+/// Draws into the frame's top-left `width`×`height` pixels of the (larger) targets.
+fn frame_viewport(pass: &mut wgpu::RenderPass<'_>, targets: &GBufferTargets) {
+    let (w, h) = (targets.width, targets.height);
+    pass.set_viewport(0.0, 0.0, w as f32, h as f32, 0.0, 1.0);
+    pass.set_scissor_rect(0, 0, w, h);
 }
 
 /// Draws every instance's mesh from the plain vertex buffer (position, normal).

@@ -6,7 +6,7 @@ use super::targets::SizedTargets;
 use super::{FrameInfo, ListTotals, Renderer};
 use crate::binning::{TileGrid, TileLists};
 use crate::error::{Error, Result};
-use crate::gpu::readback::{read_buffer, read_buffer_range, read_texture};
+use crate::gpu::readback::{read_buffer, read_buffer_range, read_texture_region};
 use crate::gpu::timer::PassTimes;
 use crate::gpu::types::*;
 use crate::images::{CompactDecode, GBufferImage, HdrImage};
@@ -167,19 +167,21 @@ impl Renderer {
     /// The linear HDR image of the last frame (blocking readback).
     pub fn read_hdr(&self) -> Result<HdrImage> {
         let t = self.sized()?;
-        let bytes = read_texture(&self.device, &self.queue, &t.hdr[self.last_hdr], 16)?;
+        let size = [t.width, t.height];
+        let bytes = read_texture_region(&self.device, &self.queue, &t.hdr[self.last_hdr], 16, size)?;
         Ok(HdrImage { width: t.width, height: t.height, pixels: bytemuck::pod_collect_to_vec(&bytes) })
     }
 
     /// The G-buffer of the last frame (blocking readback).
     pub fn read_gbuffer(&self) -> Result<GBufferImage> {
         let t = self.sized()?;
+        let size = [t.width, t.height];
         let texel = if t.gbuffer.compact { 8 } else { 16 };
-        let pos = read_texture(&self.device, &self.queue, &t.gbuffer.position, texel)?;
-        let nm = read_texture(&self.device, &self.queue, &t.gbuffer.normal, texel)?;
+        let pos = read_texture_region(&self.device, &self.queue, &t.gbuffer.position, texel, size)?;
+        let nm = read_texture_region(&self.device, &self.queue, &t.gbuffer.normal, texel, size)?;
         let emissive = if self.gbuffer_key.emissive {
             let bits: Vec<[u32; 4]> =
-                bytemuck::pod_collect_to_vec(&read_texture(&self.device, &self.queue, &t.gbuffer.emissive, 16)?);
+                bytemuck::pod_collect_to_vec(&read_texture_region(&self.device, &self.queue, &t.gbuffer.emissive, 16, size)?);
             Some(bits.iter().map(|p| p.map(f32::from_bits)).collect())
         } else {
             None

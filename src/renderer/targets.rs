@@ -3,6 +3,7 @@
 
 use super::{RenderTarget, Renderer};
 use crate::error::{Error, Result};
+use crate::gpu::target::target_capacity;
 use crate::gpu::types::*;
 use crate::passes::gbuffer::GBufferTargets;
 use crate::passes::gouraud::GouraudResources;
@@ -10,10 +11,14 @@ use crate::passes::lighting::{LightingResources, HDR_FORMAT};
 use crate::passes::tile_bounds::TileBoundsResources;
 use crate::settings::GBufferPrecision;
 
-/// Textures that depend on the target size.
+/// Textures that depend on the target size, made with headroom
+/// ([`target_capacity`]): a frame uses their top-left `width`×`height` pixels.
 pub(super) struct SizedTargets {
+    /// The frame's size.
     pub width: u32,
     pub height: u32,
+    /// The textures' size.
+    pub capacity: [u32; 2],
     pub gbuffer: GBufferTargets,
     /// Two HDR images: batches of lights alternate, each adding to the other's result.
     pub hdr: [wgpu::Texture; 2],
@@ -51,17 +56,22 @@ impl Renderer {
         Ok(())
     }
 
-    /// Makes the sized targets for this size and G-buffer layout unless they exist.
+    /// Makes the sized targets for this size and G-buffer layout unless the
+    /// ones held fit it ([`target_capacity`]'s rule), and sets the size used.
     pub(super) fn ensure_size(&mut self, width: u32, height: u32) {
         let compact = self.settings.gbuffer == GBufferPrecision::Compact;
-        if self.targets.as_ref().is_some_and(|t| t.width == width && t.height == height && t.gbuffer.compact == compact)
-        {
+        let held = self.targets.as_ref().filter(|t| t.gbuffer.compact == compact).map(|t| t.capacity);
+        let max = self.device.limits().max_texture_dimension_2d;
+        let Some(capacity) = target_capacity(held, [width, height], max) else {
+            let t = self.targets.as_mut().expect("held");
+            (t.width, t.height, t.gbuffer.width, t.gbuffer.height) = (width, height, width, height);
             return;
-        }
+        };
+        let [cw, ch] = capacity;
         let hdr = |label| {
             self.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d { width: cw, height: ch, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -73,10 +83,13 @@ impl Renderer {
             })
         };
         let hdr = [hdr("hdr 0"), hdr("hdr 1")];
+        let mut gbuffer = GBufferTargets::new(&self.device, capacity, compact);
+        (gbuffer.width, gbuffer.height) = (width, height);
         self.targets = Some(SizedTargets {
             width,
             height,
-            gbuffer: GBufferTargets::new(&self.device, width, height, compact),
+            capacity,
+            gbuffer,
             hdr_views: [hdr[0].create_view(&Default::default()), hdr[1].create_view(&Default::default())],
             hdr,
         });
