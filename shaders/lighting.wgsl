@@ -216,7 +216,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let pos = textureLoad(gb_position, px, 0);
 #if COMPACT
     let scale = vec2<f32>(frame.proj[0][0], frame.proj[1][1]);
-    let p = compact_position(gid.xy, frame.size, scale, frame.ortho != 0u, bitcast<f32>(pos.x));
+    // NDC's offset: the w column of an orthographic matrix, minus the z column of a perspective one.
+    let offset = select(-frame.proj[2].xy, frame.proj[3].xy, frame.ortho != 0u);
+    let p = compact_position(gid.xy, frame.size, scale, offset, frame.ortho != 0u, bitcast<f32>(pos.x));
     let n = oct_decode(nm.x);
     let packed = pos.y;
 #else

@@ -31,7 +31,7 @@ const BIG: f32 = 3.0e38;
 fn surface_point(px: vec2<u32>) -> vec4<f32> {
     let g = textureLoad(gb_position, vec2<i32>(px), 0);
 #if COMPACT
-    let p = compact_position(px, params.size, params.proj_scale, params.ortho != 0u, bitcast<f32>(g.x));
+    let p = compact_position(px, params.size, params.proj_scale, params.proj_offset, params.ortho != 0u, bitcast<f32>(g.x));
     return vec4<f32>(p, select(0.0, 1.0, g.y != 0u));
 #else
     return vec4<f32>(bitcast<vec3<f32>>(g.xyz), select(0.0, 1.0, g.w != 0u));

@@ -233,6 +233,7 @@ pub fn lab() -> Scene {
             target: rgb(0.0, 0.3, 0.6),
             up: DVec3::Y,
             projection: Projection::Perspective { fovy: 45f64.to_radians(), near: 0.1, far: 100.0 },
+            view: None,
         },
     }
 }
@@ -332,6 +333,7 @@ pub fn stress(p: StressParams) -> Scene {
             target: rgb(0.0, 0.0, 1.0),
             up: DVec3::Y,
             projection: Projection::Perspective { fovy: 50f64.to_radians(), near: 0.1, far: 200.0 },
+            view: None,
         },
     }
 }
@@ -421,6 +423,7 @@ pub fn sphere_camera(frame: u64) -> Camera {
         target: rot * DVec3::new(0.0, 0.0, -1.0),
         up: rot * DVec3::Y,
         projection: Projection::Perspective { fovy: 45f64.to_radians(), near: 0.1, far: 200.0 },
+        view: None,
     }
 }
 

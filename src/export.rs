@@ -112,6 +112,13 @@ pub fn dump_json(
         Projection::Orthographic { height, near, far } => {
             json!({"type": "orthographic", "height": height, "near": near, "far": far})
         }
+        Projection::Matrix { matrix, depth } => {
+            let (near, far) = cam.depth_range();
+            let f = cam.frustum(aspect);
+            json!({"type": "matrix", "matrix": matrix.to_cols_array(), "depth": format!("{depth:?}").to_lowercase(),
+                   "orthographic": f.orthographic, "near": near, "far": if far.is_finite() { json!(far) } else { Value::Null },
+                   "scale": f.scale, "offset": f.offset})
+        }
     };
     let materials: Vec<Value> = scene
         .materials

@@ -38,11 +38,14 @@ pub struct GBufferImage {
     pub compact: Option<CompactDecode>,
 }
 
-/// What rebuilds a compact pixel's position: the projection's x and y scales as the GPU had them.
+/// What rebuilds a compact pixel's position: the projection's x and y scales
+/// and offsets as the GPU had them (NDC = scale·u + offset, u = x/−z or x).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompactDecode {
     /// `proj[0][0]` and `proj[1][1]` as f32.
     pub proj_scale: [f32; 2],
+    /// −`proj[2][0..2]` (perspective) or `proj[3][0..2]` (orthographic) as f32.
+    pub proj_offset: [f32; 2],
     /// An orthographic projection (x and y do not scale with depth).
     pub ortho: bool,
 }
@@ -113,7 +116,8 @@ impl GBufferImage {
         let ndc_y = 1.0 - (y + 0.5) / self.height as f64 * 2.0;
         let z = f32::from_bits(self.position[i][0]) as f64;
         let depth = if c.ortho { 1.0 } else { -z };
-        glam::DVec3::new(ndc_x * depth / c.proj_scale[0] as f64, ndc_y * depth / c.proj_scale[1] as f64, z)
+        let u = |ndc: f64, k: usize| (ndc - c.proj_offset[k] as f64) / c.proj_scale[k] as f64;
+        glam::DVec3::new(u(ndc_x, 0) * depth, u(ndc_y, 1) * depth, z)
     }
 
     /// How far the GPU's f32 decode of pixel i may be from [`Self::position_f64`]
@@ -124,7 +128,9 @@ impl GBufferImage {
         let p = self.position_f64(i);
         let depth = if c.ortho { 1.0 } else { p.z.abs() };
         let inv_scale = (1.0 / c.proj_scale[0] as f64).max(1.0 / c.proj_scale[1] as f64);
-        let p_err = COMPACT_POSITION_ROUNDINGS * u * (depth * inv_scale + p.x.abs() + p.y.abs());
+        // |NDC − offset| ≤ 1 + |offset|: an off-centre projection's larger u.
+        let reach = 1.0 + c.proj_offset.iter().fold(0.0f64, |a, o| a.max(o.abs() as f64));
+        let p_err = COMPACT_POSITION_ROUNDINGS * u * (depth * reach * inv_scale + p.x.abs() + p.y.abs());
         (p_err, COMPACT_NORMAL_ROUNDINGS * u)
     }
 

@@ -6,8 +6,10 @@
 //! world-to-view step, in the camera matrices or in reading DESIGN.md's model
 //! would pass it unseen. Here, in f64:
 //! 1. the camera basis is built from eye, target and up (not `view_matrix`),
-//!    and a ray goes from the eye through the pixel centre (a parallel ray for
-//!    an orthographic camera);
+//!    or read from the rows of the host's view matrix, and a ray goes from
+//!    the eye through the pixel centre (a parallel ray for an orthographic
+//!    camera); a host's projection matrix is inverted in f64 to find the
+//!    pixel's ray, not taken apart as the engine does;
 //! 2. the ray is intersected with every triangle of every instance, placed in
 //!    world space by the instance transform (Möller–Trumbore), nearest hit
 //!    between the near and far planes;
@@ -50,10 +52,32 @@ pub struct Ray {
 impl RayCamera {
     pub fn new(scene: &Scene, width: u32, height: u32) -> Self {
         let c = &scene.camera;
-        let forward = (c.target - c.eye).normalize();
-        let right = forward.cross(c.up).normalize();
-        let up = right.cross(forward);
-        RayCamera { eye: c.eye, right, up, forward, projection: c.projection, width, height }
+        let (eye, right, up, forward) = match c.view {
+            // The host's view matrix, a rotation R and translation t: its rows are the basis, the eye −Rᵀt.
+            Some(v) => {
+                let r = v.transpose();
+                let (right, up, back) = (r.x_axis.truncate(), r.y_axis.truncate(), r.z_axis.truncate());
+                let t = v.w_axis.truncate();
+                let eye = -(glam::DMat3::from_mat4(v).transpose() * t);
+                (eye, right, up, -back)
+            }
+            None => {
+                let forward = (c.target - c.eye).normalize();
+                let right = forward.cross(c.up).normalize();
+                (c.eye, right, right.cross(forward), forward)
+            }
+        };
+        RayCamera { eye, right, up, forward, projection: c.projection, width, height }
+    }
+
+    /// A view-space point → world space.
+    fn to_world(&self, p: DVec3) -> DVec3 {
+        self.eye + self.right * p.x + self.up * p.y - self.forward * p.z
+    }
+
+    /// The host's matrix unprojects NDC (x, y, depth in its convention) to view space, in f64.
+    fn unproject(matrix: &glam::DMat4, x: f64, y: f64, depth: f64) -> glam::DVec4 {
+        matrix.inverse() * glam::DVec4::new(x, y, depth, 1.0)
     }
 
     /// The ray through the centre of pixel (x, y), counted from the top-left.
@@ -72,12 +96,43 @@ impl RayCamera {
                 let origin = self.eye + self.right * (sx * half * aspect) + self.up * (sy * half);
                 Ray { origin, dir: self.forward }
             }
+            // Two points the pixel centre unprojects to (depths 1/4 and 3/4, inside the range
+            // in either convention) give the ray; it starts in the eye's plane.
+            Projection::Matrix { matrix, .. } => {
+                let point = |d: f64| {
+                    let q = Self::unproject(&matrix, sx, sy, d);
+                    self.to_world(q.truncate() / q.w)
+                };
+                let (q0, q1) = (point(0.25), point(0.75));
+                let mut dir = (q1 - q0).normalize();
+                if dir.dot(self.forward) < 0.0 {
+                    dir = -dir;
+                }
+                let origin = q0 - dir * ((q0 - self.eye).dot(self.forward) / dir.dot(self.forward));
+                Ray { origin, dir }
+            }
         }
     }
 
     fn depth_range(&self) -> (f64, f64) {
         match self.projection {
             Projection::Perspective { near, far, .. } | Projection::Orthographic { near, far, .. } => (near, far),
+            // Where the host's near and far depths unproject to (a far plane at infinity: w = 0).
+            Projection::Matrix { matrix, depth } => {
+                let (near_d, far_d) = match depth {
+                    crate::scene::DepthConvention::Standard => (0.0, 1.0),
+                    crate::scene::DepthConvention::Reversed => (1.0, 0.0),
+                };
+                let dist = |d: f64| {
+                    let q = Self::unproject(&matrix, 0.0, 0.0, d);
+                    if q.w.abs() < 1e-300 {
+                        f64::INFINITY
+                    } else {
+                        -q.z / q.w
+                    }
+                };
+                (dist(near_d), dist(far_d))
+            }
         }
     }
 
@@ -267,10 +322,8 @@ pub fn shade_world(scene: &Scene, hit: &Hit, model: SpecularModel) -> DVec3 {
     let (ka, kd, ks, shin) = (m.ambient.unwrap_or(m.diffuse), m.diffuse, m.specular, m.shininess);
     let p = hit.position;
     let n = hit.normal;
-    let v = match scene.camera.projection {
-        Projection::Orthographic { .. } => (scene.camera.eye - scene.camera.target).normalize(),
-        Projection::Perspective { .. } => (scene.camera.eye - p).normalize_or_zero(),
-    };
+    let cam = RayCamera::new(scene, 1, 1);
+    let v = if scene.camera.is_orthographic() { -cam.forward } else { (cam.eye - p).normalize_or_zero() };
     // max(N·H, 0)^n or max(R·V, 0)^n, 0 where N·L ≤ 0; H = N where L + V = 0; 0⁰ = 1.
     let spec = |l: DVec3| -> f64 {
         let nl = n.dot(l);

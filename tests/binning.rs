@@ -223,6 +223,7 @@ fn lights_on_tile_corners_leave_no_gaps() {
         target: DVec3::ZERO,
         up: DVec3::NEG_Z,
         projection: Projection::Orthographic { height: 12.0, near: 0.1, far: 100.0 },
+        view: None,
     };
     // Orthographic, looking down: pixel (x, y) sees world (x, z) linearly.
     let px_size = 12.0 / h as f64;
@@ -317,6 +318,7 @@ fn ten_thousand_lights_in_one_tile() {
         target: DVec3::ZERO,
         up: DVec3::NEG_Z,
         projection: Projection::Perspective { fovy: 0.8, near: 0.1, far: 50.0 },
+        view: None,
     };
     let mut rng = Rng::new(9);
     for i in 0..10_000 {

@@ -62,6 +62,7 @@ fn top_down(height: f64) -> Camera {
         target: DVec3::ZERO,
         up: DVec3::NEG_Z,
         projection: Projection::Orthographic { height, near: 0.1, far: 100.0 },
+        view: None,
     }
 }
 
@@ -357,6 +358,7 @@ fn zero_attenuation_at_zero_distance() {
         target: DVec3::NEG_Z,
         up: DVec3::Y,
         projection: Projection::Perspective { fovy: 1.0, near: 0.1, far: 100.0 },
+        view: None,
     };
     assert_eq!(scene.camera.view_matrix(), DMat4::IDENTITY);
     let (w, h) = (64, 36);

@@ -144,6 +144,7 @@ fn rust_layouts() -> Vec<Layout> {
             GpuBinParams,
             [
                 proj_scale,
+                proj_offset,
                 near,
                 ortho,
                 size,
@@ -160,9 +161,7 @@ fn rust_layouts() -> Vec<Layout> {
                 bounds_base,
                 mask_base,
                 cull_base,
-                _pad1,
-                _pad2,
-                _pad3
+                _pad1
             ]
         ),
         layout!("CullLight", GpuCullLight, [center, radius, axis, ambient_radius, cos_outer, sin_outer, kind, _pad0]),

@@ -14,6 +14,8 @@ const BIG_RADIUS: f32 = 1.0e30;
 struct BinParams {
     // proj[0][0] and proj[1][1]: NDC per view-space unit (orthographic) or per unit of x/−z (perspective).
     proj_scale: vec2<f32>,
+    // NDC where u = 0 (an off-centre projection: TAA jitter, a VR eye): NDC = proj_scale·u + proj_offset.
+    proj_offset: vec2<f32>,
     // Distance of the near plane along −Z.
     near: f32,
     ortho: u32,
@@ -44,8 +46,6 @@ struct BinParams {
     mask_base: u32,
     cull_base: u32,
     _pad1: u32,
-    _pad2: u32,
-    _pad3: u32,
 }
 
 // What binning knows of a point or spot light (the shading record is `Light`).
@@ -171,10 +171,10 @@ fn sphere_meets_frustum(c: vec3<f32>, r: f32, rect: vec4<f32>, params: BinParams
     let nx1 = (rect.z + 0.5) / size.x * 2.0 - 1.0;
     let ny0 = 1.0 - (rect.w + 0.5) / size.y * 2.0;
     let ny1 = 1.0 - (rect.y - 0.5) / size.y * 2.0;
-    let sx0 = nx0 / params.proj_scale.x;
-    let sx1 = nx1 / params.proj_scale.x;
-    let sy0 = ny0 / params.proj_scale.y;
-    let sy1 = ny1 / params.proj_scale.y;
+    let sx0 = (nx0 - params.proj_offset.x) / params.proj_scale.x;
+    let sx1 = (nx1 - params.proj_offset.x) / params.proj_scale.x;
+    let sy0 = (ny0 - params.proj_offset.y) / params.proj_scale.y;
+    let sy1 = (ny1 - params.proj_offset.y) / params.proj_scale.y;
     let rm = r * 1.00001 + 1e-6 * length(c);
     if (params.ortho != 0u) {
         return c.x + rm >= sx0 && c.x - rm <= sx1 && c.y + rm >= sy0 && c.y - rm <= sy1;
@@ -248,8 +248,8 @@ fn light_pixel_rect(c: vec3<f32>, r: f32, params: BinParams) -> vec4<f32> {
         }
     }
     let size = vec2<f32>(params.size);
-    let sx = clamp(ex * params.proj_scale.x, vec2<f32>(-4.0), vec2<f32>(4.0));
-    let sy = clamp(ey * params.proj_scale.y, vec2<f32>(-4.0), vec2<f32>(4.0));
+    let sx = clamp(ex * params.proj_scale.x + params.proj_offset.x, vec2<f32>(-4.0), vec2<f32>(4.0));
+    let sy = clamp(ey * params.proj_scale.y + params.proj_offset.y, vec2<f32>(-4.0), vec2<f32>(4.0));
     // NDC → pixels (y down), one pixel of margin for the rounding of the lines above.
     let x0 = (sx.x + 1.0) * 0.5 * size.x - 1.0;
     let x1 = (sx.y + 1.0) * 0.5 * size.x + 1.0;

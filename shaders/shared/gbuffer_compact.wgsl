@@ -32,10 +32,11 @@ fn oct_decode(bits: u32) -> vec3<f32> {
     return normalize(n);
 }
 
-// The view-space point at depth z seen through pixel px's centre; scale is
-// the projection's (proj[0][0], proj[1][1]).
-fn compact_position(px: vec2<u32>, size: vec2<u32>, scale: vec2<f32>, ortho: bool, z: f32) -> vec3<f32> {
+// The view-space point at depth z seen through pixel px's centre; scale and
+// offset are the projection's (NDC = scale·u + offset, u = x/−z or x).
+fn compact_position(px: vec2<u32>, size: vec2<u32>, scale: vec2<f32>, offset: vec2<f32>, ortho: bool, z: f32) -> vec3<f32> {
     let ndc = (vec2<f32>(px) + 0.5) / vec2<f32>(size) * vec2<f32>(2.0, -2.0) + vec2<f32>(-1.0, 1.0);
-    let xy = select(ndc * -z, ndc, ortho) / scale;
+    let u = (ndc - offset) / scale;
+    let xy = select(u * -z, u, ortho);
     return vec3<f32>(xy, z);
 }

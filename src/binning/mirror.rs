@@ -114,8 +114,9 @@ fn sphere_meets_frustum(c: [f32; 3], r: f32, rect: [f32; 4], p: &GpuBinParams) -
     let nx1 = (rect[2] + 0.5) / w * 2.0 - 1.0;
     let ny0 = 1.0 - (rect[3] + 0.5) / h * 2.0;
     let ny1 = 1.0 - (rect[1] - 0.5) / h * 2.0;
-    let (sx0, sx1) = (nx0 / p.proj_scale[0], nx1 / p.proj_scale[0]);
-    let (sy0, sy1) = (ny0 / p.proj_scale[1], ny1 / p.proj_scale[1]);
+    let (ox, oy) = (p.proj_offset[0], p.proj_offset[1]);
+    let (sx0, sx1) = ((nx0 - ox) / p.proj_scale[0], (nx1 - ox) / p.proj_scale[0]);
+    let (sy0, sy1) = ((ny0 - oy) / p.proj_scale[1], (ny1 - oy) / p.proj_scale[1]);
     let rm = r * 1.00001 + 1e-6 * v3(c).length();
     if p.ortho != 0 {
         return c[0] + rm >= sx0 && c[0] - rm <= sx1 && c[1] + rm >= sy0 && c[1] - rm <= sy1;
@@ -155,8 +156,9 @@ pub fn light_pixel_rect(c: [f32; 3], r: f32, p: &GpuBinParams) -> [f32; 4] {
         }
     }
     let (w, h) = (p.size[0] as f32, p.size[1] as f32);
-    let sx = [(ex[0] * p.proj_scale[0]).clamp(-4.0, 4.0), (ex[1] * p.proj_scale[0]).clamp(-4.0, 4.0)];
-    let sy = [(ey[0] * p.proj_scale[1]).clamp(-4.0, 4.0), (ey[1] * p.proj_scale[1]).clamp(-4.0, 4.0)];
+    let ndc = |e: f32, axis: usize| (e * p.proj_scale[axis] + p.proj_offset[axis]).clamp(-4.0, 4.0);
+    let sx = [ndc(ex[0], 0), ndc(ex[1], 0)];
+    let sy = [ndc(ey[0], 1), ndc(ey[1], 1)];
     [
         (sx[0] + 1.0) * 0.5 * w - 1.0,
         (1.0 - sy[1]) * 0.5 * h - 1.0,

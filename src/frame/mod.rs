@@ -89,10 +89,7 @@ impl FrameData {
         let view = scene.camera.view_matrix();
         let aspect = width as f64 / height as f64;
         let proj = scene.camera.projection_matrix(aspect);
-        self.near = match scene.camera.projection {
-            crate::scene::Projection::Perspective { near, .. }
-            | crate::scene::Projection::Orthographic { near, .. } => near as f32,
-        };
+        self.near = scene.camera.depth_range().0 as f32;
         self.materials.clear();
         self.materials.extend(scene.materials.iter().map(|m| GpuMaterial {
             ka: f3(m.ka()),

@@ -99,7 +99,7 @@ fn map_camera(cam: &gl::Camera, node_label: &str, world: DMat4) -> R<(Camera, St
             ),
         ),
     };
-    let camera = Camera { eye, target: eye + forward.normalize(), up: up.normalize(), projection };
+    let camera = Camera { eye, target: eye + forward.normalize(), up: up.normalize(), projection, view: None };
     camera.validate().map_err(|e| format!("{label}: {e}"))?;
     Ok((camera, format!("{label}: {note}")))
 }
@@ -182,5 +182,6 @@ pub fn frame_points(points: &[DVec3], aspect: f64) -> Camera {
         target: centre,
         up,
         projection: Projection::Perspective { fovy, near: (dist - radius) * 0.5, far: dist + 2.0 * radius },
+        view: None,
     }
 }

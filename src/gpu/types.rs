@@ -31,6 +31,24 @@ pub struct GpuFrame {
     pub tiles_y: u32,
 }
 
+impl GpuFrame {
+    /// NDC x and y where u = 0 (u = x/−z, or x orthographic), as the shaders
+    /// read it: the w column of an orthographic matrix, minus the z column of a perspective one.
+    pub fn proj_offset(&self) -> [f32; 2] {
+        let p = &self.proj;
+        if self.ortho != 0 {
+            [p[3][0], p[3][1]]
+        } else {
+            [-p[2][0], -p[2][1]]
+        }
+    }
+
+    /// `proj[0][0]`, `proj[1][1]`.
+    pub fn proj_scale(&self) -> [f32; 2] {
+        [self.proj[0][0], self.proj[1][1]]
+    }
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuMaterial {
@@ -102,7 +120,9 @@ pub struct GpuInstance {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuBinParams {
+    /// NDC = proj_scale·u + proj_offset per axis (u = x/−z, or x orthographic).
     pub proj_scale: [f32; 2],
+    pub proj_offset: [f32; 2],
     pub near: f32,
     pub ortho: u32,
     pub size: [u32; 2],
@@ -125,8 +145,6 @@ pub struct GpuBinParams {
     pub mask_base: u32,
     pub cull_base: u32,
     pub _pad1: u32,
-    pub _pad2: u32,
-    pub _pad3: u32,
 }
 
 /// What binning knows of a point or spot light: 48 bytes against the 96 of

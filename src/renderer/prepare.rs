@@ -391,11 +391,11 @@ impl Renderer {
         let mut tiled_prep = tiled_prep;
         if let Some(t) = tiled_prep.as_mut() {
             let grid = t.grid;
-            let proj = data.frame.proj;
             let layout = self.tiles.layout;
             for b in &mut t.batches {
                 let params = GpuBinParams {
-                    proj_scale: [proj[0][0], proj[1][1]],
+                    proj_scale: data.frame.proj_scale(),
+                    proj_offset: data.frame.proj_offset(),
                     near: data.near,
                     ortho: data.frame.ortho,
                     size: [grid.width, grid.height],

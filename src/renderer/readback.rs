@@ -92,9 +92,9 @@ impl Renderer {
             return None;
         }
         let grid = info.grid?;
-        let proj = self.data.frame.proj;
         let params = GpuBinParams {
-            proj_scale: [proj[0][0], proj[1][1]],
+            proj_scale: self.data.frame.proj_scale(),
+            proj_offset: self.data.frame.proj_offset(),
             near: self.data.near,
             ortho: self.data.frame.ortho,
             size: [grid.width, grid.height],
@@ -201,14 +201,17 @@ impl Renderer {
             let xy: Vec<[u32; 2]> = bytemuck::pod_collect_to_vec(bytes);
             xy.iter().map(|&[x, y]| [x, 0, 0, y]).collect()
         };
-        let proj = self.data.frame.proj;
         Ok(GBufferImage {
             width: t.width,
             height: t.height,
             position: spread(&pos),
             normal_material: spread(&nm),
             emissive,
-            compact: Some(CompactDecode { proj_scale: [proj[0][0], proj[1][1]], ortho: self.data.frame.ortho != 0 }),
+            compact: Some(CompactDecode {
+                proj_scale: self.data.frame.proj_scale(),
+                proj_offset: self.data.frame.proj_offset(),
+                ortho: self.data.frame.ortho != 0,
+            }),
         })
     }
 }

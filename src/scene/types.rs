@@ -391,10 +391,66 @@ pub enum Projection {
         /// Far plane distance, > near.
         far: f64,
     },
+    /// The host's own view → clip matrix (glam's column-major `DMat4`, clip
+    /// w = −z for a perspective, w = 1 for an orthographic projection), used
+    /// as given at every target size: off-centre frusta (a TAA sub-pixel
+    /// jitter, an asymmetric VR eye) included. x and y may each depend on
+    /// their own axis and on depth (a perspective's offsets, `m.z_axis.x`
+    /// and `.y`) or be translated (an orthographic's, `m.w_axis.x` and `.y`);
+    /// depth must come from z alone: an oblique near plane (a clip-plane
+    /// trick that puts x or y into depth) is refused, as are skewed and
+    /// mirrored projections. [`Camera::validate`] says which rule failed.
+    Matrix {
+        /// View → clip, in the host's depth convention.
+        matrix: DMat4,
+        /// How `matrix` maps depth into wgpu's [0, 1].
+        depth: DepthConvention,
+    },
 }
 
-/// A look-at camera, in f64 so that a scene far from the origin keeps its
-/// precision near the eye.
+/// How a projection maps depth into wgpu's clip-space depth range [0, 1].
+/// Inside, tilelight always works in reversed Z; the host's convention is
+/// read from its matrix and used for the depth it hands back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthConvention {
+    /// Near plane at 0, far plane at 1 (wgpu's and Direct3D's default).
+    Standard,
+    /// Near plane at 1, far plane at 0 (better f32 precision far away; the
+    /// far plane may be at infinity).
+    Reversed,
+}
+
+/// What the renderer needs of a projection: NDC = `scale`·u + `offset` per
+/// axis, u being x/(−z) (perspective) or x (orthographic) in view space,
+/// and the depth range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frustum {
+    /// `proj[0][0]`, `proj[1][1]`.
+    pub scale: [f64; 2],
+    /// The off-centre shift of NDC x and y (0 for a centred projection).
+    pub offset: [f64; 2],
+    /// Near plane distance along −Z.
+    pub near: f64,
+    /// Far plane distance along −Z (+∞ allowed for a perspective).
+    pub far: f64,
+    /// u is x, not x/(−z).
+    pub orthographic: bool,
+}
+
+impl Frustum {
+    /// The scale and offset of an internal (reversed-Z) projection matrix, as
+    /// the shaders read them: the offset of a perspective matrix is −z_axis,
+    /// of an orthographic one w_axis.
+    pub fn from_matrix(m: &DMat4, near: f64, far: f64) -> Frustum {
+        let orthographic = m.w_axis.w == 1.0;
+        let offset = if orthographic { [m.w_axis.x, m.w_axis.y] } else { [-m.z_axis.x, -m.z_axis.y] };
+        Frustum { scale: [m.x_axis.x, m.y_axis.y], offset, near, far, orthographic }
+    }
+}
+
+/// The camera, in f64 so that a scene far from the origin keeps its
+/// precision near the eye: a look-at (eye, target, up) or the host's own
+/// view matrix ([`Camera::from_matrices`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
     /// Where the camera is, world space.
@@ -403,13 +459,43 @@ pub struct Camera {
     pub target: DVec3,
     /// Which way is up (not parallel to `target − eye`).
     pub up: DVec3,
-    /// Perspective or orthographic; the aspect ratio is the target's.
+    /// Perspective or orthographic (the aspect ratio is the target's), or the host's matrix.
     pub projection: Projection,
+    /// The host's world → view matrix, rendered in place of eye/target/up
+    /// when set ([`Camera::from_matrices`] sets it and fills eye, target and
+    /// up with the same camera, for what needs a position). It must be a
+    /// rotation and a translation: lighting measures distances in view space.
+    pub view: Option<DMat4>,
 }
 
 impl Camera {
+    /// A look-at camera.
+    pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, projection: Projection) -> Camera {
+        Camera { eye, target, up, projection, view: None }
+    }
+
+    /// The host's camera as its world → view and view → clip matrices (f64,
+    /// glam's column-major layout), the projection in `depth`'s convention.
+    /// Nothing is checked here: [`Camera::validate`] (and every frame) does.
+    pub fn from_matrices(view: DMat4, projection: DMat4, depth: DepthConvention) -> Camera {
+        let world = view.inverse();
+        let eye = world.transform_point3(DVec3::ZERO);
+        let forward = world.transform_vector3(-DVec3::Z);
+        let up = world.transform_vector3(DVec3::Y);
+        Camera {
+            eye,
+            target: eye + forward,
+            up,
+            projection: Projection::Matrix { matrix: projection, depth },
+            view: Some(view),
+        }
+    }
+
     /// World → view (right-handed, camera looking down −Z), in f64.
     pub fn view_matrix(&self) -> DMat4 {
+        if let Some(v) = self.view {
+            return v;
+        }
         let f = (self.target - self.eye).normalize();
         let s = f.cross(self.up).normalize();
         let u = s.cross(f);
@@ -421,9 +507,17 @@ impl Camera {
         )
     }
 
-    /// View → clip with reversed Z (depth 1 at near, 0 at far), in f64.
+    /// View → clip with reversed Z (depth 1 at near, 0 at far), in f64: the
+    /// host's matrix keeps its x, y and w rows, its depth row turned to
+    /// reversed Z where it is standard (depth′ = w − depth, exact).
     pub fn projection_matrix(&self, aspect: f64) -> DMat4 {
         match self.projection {
+            Projection::Matrix { matrix, depth: DepthConvention::Reversed } => matrix,
+            Projection::Matrix { matrix, depth: DepthConvention::Standard } => {
+                let mut m = matrix.transpose();
+                m.z_axis = m.w_axis - m.z_axis;
+                m.transpose()
+            }
             Projection::Perspective { fovy, near, far } => {
                 let f = 1.0 / (fovy * 0.5).tan();
                 // The limits of both terms as far → ∞ (the finite formula gives ∞/∞ there).
@@ -465,7 +559,36 @@ impl Camera {
 
     /// Whether the projection is orthographic (the view vector is then constant).
     pub fn is_orthographic(&self) -> bool {
-        matches!(self.projection, Projection::Orthographic { .. })
+        match self.projection {
+            Projection::Orthographic { .. } => true,
+            Projection::Matrix { matrix, .. } => matrix.w_axis.w == 1.0,
+            Projection::Perspective { .. } => false,
+        }
+    }
+
+    /// The near and far plane distances along −Z (far may be +∞ for a
+    /// perspective), read from the host's matrix for [`Projection::Matrix`]
+    /// (meaningful once [`Camera::validate`] accepts it).
+    pub fn depth_range(&self) -> (f64, f64) {
+        match self.projection {
+            Projection::Perspective { near, far, .. } | Projection::Orthographic { near, far, .. } => (near, far),
+            Projection::Matrix { .. } => {
+                // Reversed Z: depth = (a·z + b)/w; near where it is 1, far where it is 0.
+                let m = self.projection_matrix(1.0).transpose();
+                let (a, b) = (m.z_axis.z, m.z_axis.w);
+                if self.is_orthographic() {
+                    ((b - 1.0) / a, b / a)
+                } else {
+                    (b / (1.0 + a), if a == 0.0 { f64::INFINITY } else { b / a })
+                }
+            }
+        }
+    }
+
+    /// Scale, offset and depth range of the projection at this aspect ratio.
+    pub fn frustum(&self, aspect: f64) -> Frustum {
+        let (near, far) = self.depth_range();
+        Frustum::from_matrix(&self.projection_matrix(aspect), near, far)
     }
 }
 

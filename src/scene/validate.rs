@@ -371,6 +371,36 @@ impl Camera {
     /// Checks the camera: a finite eye, a target apart from it, an up not along the view, a valid projection.
     pub fn validate(&self) -> Result<(), SceneError> {
         let object: &dyn std::fmt::Display = &"camera";
+        if let Some(view) = self.view {
+            check_view_matrix(view)?;
+        } else {
+            self.validate_look_at()?;
+        }
+        match self.projection {
+            Projection::Matrix { matrix, depth } => {
+                check_projection_matrix(&matrix)?;
+                let (near, far) = self.depth_range();
+                let ortho = self.is_orthographic();
+                let ok = near.is_finite() && (ortho || near > 0.0) && far > near && (far.is_finite() || !ortho);
+                if !ok {
+                    return Err(invalid(
+                        object,
+                        "projection",
+                        format!(
+                            "its depth row does not follow the stated {depth:?} convention (it puts the near plane \
+                             at {near} and the far plane at {far}; {})",
+                            if ortho { "need near < far, both finite" } else { "need 0 < near < far" }
+                        ),
+                    ));
+                }
+            }
+            _ => self.projection_range()?,
+        }
+        Ok(())
+    }
+
+    fn validate_look_at(&self) -> Result<(), SceneError> {
+        let object: &dyn std::fmt::Display = &"camera";
         check_position(object, "eye", self.eye)?;
         check_position(object, "target", self.target)?;
         check_direction(object, "up", self.up)?;
@@ -381,7 +411,14 @@ impl Camera {
         if forward.normalize().cross(self.up.normalize()).length_squared() < 1e-24 {
             return Err(invalid(object, "up", "must not be parallel to the view direction".into()));
         }
+        Ok(())
+    }
+
+    /// The built-in projections' own fields.
+    fn projection_range(&self) -> Result<(), SceneError> {
+        let object: &dyn std::fmt::Display = &"camera";
         let (near, far, far_may_be_infinite) = match self.projection {
+            Projection::Matrix { .. } => unreachable!("checked by validate"),
             Projection::Perspective { fovy, near, far } => {
                 if !(fovy.is_finite() && fovy > 0.0 && fovy < std::f64::consts::PI) {
                     return Err(invalid(object, "fovy", format!("must be in (0, π) radians, got {fovy}")));
@@ -411,6 +448,75 @@ impl Camera {
         }
         Ok(())
     }
+}
+
+/// The host's view matrix: finite, and a rotation and a translation (to
+/// 1e-9): a scaled or skewed view would change the distances lighting
+/// measures in view space.
+fn check_view_matrix(view: glam::DMat4) -> Result<(), SceneError> {
+    let object: &dyn std::fmt::Display = &"camera";
+    if !view.is_finite() {
+        return Err(invalid(object, "view", "must be finite".into()));
+    }
+    let r = view.transpose();
+    if r.w_axis != glam::DVec4::W {
+        return Err(invalid(object, "view", format!("its last row must be (0, 0, 0, 1), got {}", r.w_axis)));
+    }
+    let m = glam::DMat3::from_mat4(view);
+    let off = (m.transpose() * m - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if off > 1e-9 || m.determinant() < 0.0 {
+        return Err(invalid(
+            object,
+            "view",
+            format!(
+                "must be a rotation and a translation (lighting measures distances in view space): its 3×3 part is \
+                 {} orthonormal to {off:.1e}, determinant {:.6}",
+                if off > 1e-9 { "not" } else { "" },
+                m.determinant()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The host's projection matrix has a shape tilelight renders (see
+/// [`Projection::Matrix`]); its depth range is checked by the caller.
+fn check_projection_matrix(m: &glam::DMat4) -> Result<(), SceneError> {
+    let object: &dyn std::fmt::Display = &"camera";
+    let bad = |why: String| Err(invalid(object, "projection", why));
+    if !m.is_finite() {
+        return bad("must be finite".into());
+    }
+    // Rows: clip = row · (x, y, z, 1).
+    let r = m.transpose();
+    let (x, y, z, w) = (r.x_axis, r.y_axis, r.z_axis, r.w_axis);
+    let ortho = w == glam::DVec4::W;
+    if !(ortho || w == glam::DVec4::new(0.0, 0.0, -1.0, 0.0)) {
+        return bad(format!(
+            "clip w must be −z (perspective, row 3 = (0, 0, −1, 0)) or 1 (orthographic, (0, 0, 0, 1)), got row 3 = {w}"
+        ));
+    }
+    if z.x != 0.0 || z.y != 0.0 {
+        return bad(format!("an oblique near plane (depth row {z} reads x or y) is not supported"));
+    }
+    if x.y != 0.0 || y.x != 0.0 {
+        return bad(format!("a skewed projection (x row {x}, y row {y}: x reads y or y reads x) is not supported"));
+    }
+    if !(x.x > 0.0 && y.y > 0.0) {
+        return bad(format!(
+            "x and y scales must be > 0 (a mirrored projection flips the winding), got {} and {}",
+            x.x, y.y
+        ));
+    }
+    if ortho && (x.z != 0.0 || y.z != 0.0) {
+        return bad(format!("an orthographic projection whose x or y reads depth (x row {x}, y row {y}) is oblique"));
+    }
+    if !ortho && (x.w != 0.0 || y.w != 0.0) {
+        return bad(format!(
+            "a perspective whose x or y is translated (x row {x}, y row {y}) moves the eye: put that in the view matrix"
+        ));
+    }
+    Ok(())
 }
 
 impl Scene {
