@@ -79,7 +79,7 @@ pub use gpu::target::check_target_size;
 pub use renderer::{
     FrameInfo, FrameTiming, GBufferImage, HdrImage, ListTotals, PassTimes, RenderTarget, Renderer, RendererStats,
 };
-pub use scene::{Attenuation, Camera, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
+pub use scene::{Attenuation, Camera, DepthConvention, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
 pub use settings::RenderSettings;
 pub use shader::{LightingKey, SpecularModel};
 pub use tonemap::Tonemap;

@@ -115,6 +115,36 @@ fn lab_matches_the_ray_tracer() {
     check("lab orthographic", &ortho, SpecularModel::BlinnPhong, 96, 54, 2);
 }
 
+/// The host's matrices: an asymmetric, jittered perspective in standard depth
+/// and an off-centre orthographic view in reversed Z. The ray tracer inverts
+/// them in f64; the engine takes them apart into scales and offsets.
+#[test]
+fn off_centre_host_matrices_match_the_ray_tracer() {
+    use glam::{DMat4, DVec4};
+    let lab = builtin::lab();
+    let view = lab.camera.view_matrix();
+    let (n, f) = (0.1, 100.0);
+    let (l, r, b, t) = (-0.05, 0.11, -0.06, 0.05);
+    let frustum = DMat4::from_cols(
+        DVec4::new(2.0 * n / (r - l), 0.0, 0.0, 0.0),
+        DVec4::new(0.0, 2.0 * n / (t - b), 0.0, 0.0),
+        DVec4::new((r + l) / (r - l), (t + b) / (t - b), f / (n - f), -1.0),
+        DVec4::new(0.0, 0.0, n * f / (n - f), 0.0),
+    );
+    let jitter = DMat4::from_translation(DVec3::new(0.6 / 96.0, -0.8 / 54.0, 0.0));
+    let mut scene = lab.clone();
+    scene.camera = Camera::from_matrices(view, jitter * frustum, DepthConvention::Standard);
+    check("lab, asymmetric jittered perspective", &scene, SpecularModel::BlinnPhong, 96, 54, 2);
+    let ortho = DMat4::from_cols(
+        DVec4::new(2.0 / 11.0, 0.0, 0.0, 0.0),
+        DVec4::new(0.0, 2.0 / 7.0, 0.0, 0.0),
+        DVec4::new(0.0, 0.0, 1.0 / (f - n), 0.0),
+        DVec4::new(0.3, -0.2, f / (f - n), 1.0),
+    );
+    scene.camera = Camera::from_matrices(view, ortho, DepthConvention::Reversed);
+    check("lab, off-centre orthographic", &scene, SpecularModel::BlinnPhong, 96, 54, 2);
+}
+
 /// Random lights (every kind, ranges, cones, ambient), materials and cameras over the lab's geometry.
 pub fn random_scene(seed: u64) -> Scene {
     let mut rng = Rng::new(seed);

@@ -180,8 +180,13 @@ impl Renderer {
         let pos = read_texture_region(&self.device, &self.queue, &t.gbuffer.position, texel, size)?;
         let nm = read_texture_region(&self.device, &self.queue, &t.gbuffer.normal, texel, size)?;
         let emissive = if self.gbuffer_key.emissive {
-            let bits: Vec<[u32; 4]> =
-                bytemuck::pod_collect_to_vec(&read_texture_region(&self.device, &self.queue, &t.gbuffer.emissive, 16, size)?);
+            let bits: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&read_texture_region(
+                &self.device,
+                &self.queue,
+                &t.gbuffer.emissive,
+                16,
+                size,
+            )?);
             Some(bits.iter().map(|p| p.map(f32::from_bits)).collect())
         } else {
             None
