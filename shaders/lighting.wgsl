@@ -207,7 +207,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let material = nm.w;
 #endif
     if (material == BACKGROUND) {
-        textureStore(hdr_out, px, bitcast<vec4<u32>>(vec4<f32>(frame.background, 1.0)));
+        // Alpha 0: no geometry (the output pass's KEEP_BACKGROUND and the HDR handed back read it).
+        textureStore(hdr_out, px, bitcast<vec4<u32>>(vec4<f32>(frame.background, 0.0)));
         return;
     }
 #if GOURAUD

@@ -2,7 +2,10 @@
 //
 // Defines: ENCODE_SRGB — the target is a linear unorm format, so the shader
 // applies the sRGB transfer function itself (an *Srgb target does it in
-// hardware; a float target gets linear values). Mirror: src/tonemap.rs.
+// hardware; a float target gets linear values). KEEP_BACKGROUND — pixels no
+// geometry covers (HDR alpha 0) are left as the host drew them. The viewport
+// is the frame's rectangle of the target (its top-left at frame.origin).
+// Mirror: src/tonemap.rs.
 
 #include "shared/types.wgsl"
 
@@ -39,9 +42,15 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
 
 @fragment
 fn fs_main(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
-    let px = vec2<i32>(pos.xy);
+    let px = vec2<i32>(pos.xy) - vec2<i32>(frame.origin);
+    let texel = textureLoad(hdr, px, 0);
+#if KEEP_BACKGROUND
+    if (texel.a == 0u) {
+        discard;
+    }
+#endif
     // Capped at 1e18 (display white under every tonemap): the curves square c, which overflows f32 past 1.8e19.
-    let c = clamp(bitcast<vec3<f32>>(textureLoad(hdr, px, 0).rgb) * frame.exposure, vec3<f32>(0.0), vec3<f32>(1e18));
+    let c = clamp(bitcast<vec3<f32>>(texel.rgb) * frame.exposure, vec3<f32>(0.0), vec3<f32>(1e18));
     var out = tonemap(c);
 #if ENCODE_SRGB
     out = srgb_encode(out);

@@ -49,12 +49,7 @@ impl Offscreen {
 
     /// The target to hand to [`Renderer::prepare`](crate::Renderer::prepare) or [`render`](crate::Renderer::render).
     pub fn target(&self) -> RenderTarget<'_> {
-        RenderTarget {
-            view: &self.view,
-            format: self.format,
-            width: self.texture.width(),
-            height: self.texture.height(),
-        }
+        RenderTarget { format: self.format, ..RenderTarget::from_view(&self.view) }
     }
 
     /// Reads the target back as an image (8-bit RGBA or BGRA formats; waits for the GPU).

@@ -71,7 +71,7 @@ impl RayCamera {
     }
 
     /// A view-space point → world space.
-    fn to_world(&self, p: DVec3) -> DVec3 {
+    fn view_to_world(&self, p: DVec3) -> DVec3 {
         self.eye + self.right * p.x + self.up * p.y - self.forward * p.z
     }
 
@@ -101,7 +101,7 @@ impl RayCamera {
             Projection::Matrix { matrix, .. } => {
                 let point = |d: f64| {
                     let q = Self::unproject(&matrix, sx, sy, d);
-                    self.to_world(q.truncate() / q.w)
+                    self.view_to_world(q.truncate() / q.w)
                 };
                 let (q0, q1) = (point(0.25), point(0.75));
                 let mut dir = (q1 - q0).normalize();

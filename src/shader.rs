@@ -34,6 +34,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("gouraud.wgsl", include_str!("../shaders/gouraud.wgsl")),
     ("shared/gbuffer_compact.wgsl", include_str!("../shaders/shared/gbuffer_compact.wgsl")),
     ("shared/light_loops.wgsl", include_str!("../shaders/shared/light_loops.wgsl")),
+    ("handoff.wgsl", include_str!("../shaders/handoff.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -63,7 +64,8 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("scan.wgsl", &["POPCOUNT", "SUMS"]),
     ("bin_coarse.wgsl", &["HAS_SPOT"]),
     ("bin_fine.wgsl", &["HAS_SPOT"]),
-    ("output.wgsl", &["ENCODE_SRGB"]),
+    ("output.wgsl", &["ENCODE_SRGB", "KEEP_BACKGROUND"]),
+    ("handoff.wgsl", &["HDR_F16", "COMPACT"]),
     ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
     (
         "gouraud.wgsl",
@@ -346,10 +348,12 @@ impl BinningKey {
     }
 }
 
-/// What the output pass is specialized for: how the target wants its values.
+/// What the output pass is specialized for: how the target wants its
+/// values, and whether pixels without geometry keep what the host drew.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct OutputKey {
     pub format: wgpu::TextureFormat,
+    pub keep_background: bool,
 }
 
 impl OutputKey {
@@ -361,10 +365,41 @@ impl OutputKey {
     }
 
     pub fn defines(&self) -> Vec<&'static str> {
+        let mut d = Vec::new();
         if self.encode_srgb() {
-            vec!["ENCODE_SRGB"]
-        } else {
-            vec![]
+            d.push("ENCODE_SRGB");
         }
+        if self.keep_background {
+            d.push("KEEP_BACKGROUND");
+        }
+        d
+    }
+}
+
+/// What a handoff pass writes (shaders/handoff.wgsl): the HDR image or the
+/// depth, into a view of this format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct HandoffKey {
+    /// The host's view format (Rgba16Float or Rgba32Float for the HDR image; a depth format for depth).
+    pub format: wgpu::TextureFormat,
+    /// The frame's G-buffer is compact (only depth reads it).
+    pub compact: bool,
+}
+
+impl HandoffKey {
+    /// Depth, not the HDR image.
+    pub fn is_depth(&self) -> bool {
+        self.format.is_depth_stencil_format()
+    }
+
+    pub fn defines(&self) -> Vec<&'static str> {
+        let mut d = Vec::new();
+        if self.format == wgpu::TextureFormat::Rgba16Float {
+            d.push("HDR_F16");
+        }
+        if self.compact && self.is_depth() {
+            d.push("COMPACT");
+        }
+        d
     }
 }

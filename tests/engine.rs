@@ -288,7 +288,7 @@ fn errors_not_panics() {
     assert_eq!(r.stats().frames, 0);
     scene = builtin::lab();
     // A target whose size does not match its view.
-    let bad = RenderTarget { view: &t.view, format: t.format, width: 64, height: 64 };
+    let bad = RenderTarget { width: 64, height: 64, ..t.target() };
     let e = r.render(&scene, &bad).unwrap_err();
     assert!(matches!(e, Error::Target(_)), "{e}");
     // A view without RENDER_ATTACHMENT usage.
@@ -297,12 +297,12 @@ fn errors_not_panics() {
     let e = r
         .render(
             &scene,
-            &RenderTarget { view: &view, format: wgpu::TextureFormat::Rgba8UnormSrgb, width: 32, height: 18 },
+            &RenderTarget::from_view(&view),
         )
         .unwrap_err();
     assert!(matches!(e, Error::Gpu { .. }), "{e}");
     // Zero size and integer formats are refused before any GPU work.
-    let e = r.render(&scene, &RenderTarget { view: &t.view, format: t.format, width: 0, height: 18 }).unwrap_err();
+    let e = r.render(&scene, &RenderTarget { width: 0, height: 18, ..t.target() }).unwrap_err();
     assert!(matches!(e, Error::Target(_)), "{e}");
     let int_target = texture(wgpu::TextureFormat::R32Uint, wgpu::TextureUsages::RENDER_ATTACHMENT);
     let int_view = int_target.create_view(&Default::default());

@@ -110,7 +110,10 @@ fn rust_layouts() -> Vec<Layout> {
         layout!(
             "Frame",
             GpuFrame,
-            [proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, tile_size, tiles_x, tiles_y]
+            [
+                proj, ambient, ortho, background, n_dir, size, n_local, exposure, tonemap, tile_size, tiles_x, tiles_y,
+                origin, far_depth, _pad0, depth_rows
+            ]
         ),
         layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1, ks_tint, _pad2]),
         layout!(

@@ -22,6 +22,13 @@ struct Frame {
     tile_size: u32,
     tiles_x: u32,
     tiles_y: u32,
+    // Top-left of the frame's rectangle in the host's views (a viewport).
+    origin: vec2<u32>,
+    // The depth handed back where no geometry covers (the far plane's: 0 reversed, 1 standard).
+    far_depth: f32,
+    _pad0: u32,
+    // The camera's depth and w rows at z (a, b, c, d): depth = (a·z + b)/(c·z + d), in its own convention.
+    depth_rows: vec4<f32>,
 }
 
 // A Blinn-Phong material (K_a already defaulted to K_d on the CPU when absent).

@@ -153,6 +153,13 @@ impl FrameData {
             compact,
         });
         let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
+        // The depth handed back is in the camera's own convention: the host's matrix, else reversed Z.
+        let (depth_proj, far_depth) = match scene.camera.projection {
+            crate::scene::Projection::Matrix { matrix, depth: crate::scene::DepthConvention::Standard } => (matrix, 1.0),
+            _ => (proj, 0.0),
+        };
+        let depth_rows =
+            [depth_proj.z_axis.z, depth_proj.w_axis.z, depth_proj.z_axis.w, depth_proj.w_axis.w].map(|v| v as f32);
         self.frame = GpuFrame {
             proj: proj.as_mat4().to_cols_array_2d(),
             ambient: f3(scene.ambient),
@@ -166,6 +173,10 @@ impl FrameData {
             tile_size: grid.map_or(0, |g| g.tile_size),
             tiles_x: grid.map_or(0, |g| g.tiles_x),
             tiles_y: grid.map_or(0, |g| g.tiles_y),
+            origin: [0, 0],
+            far_depth,
+            _pad0: 0,
+            depth_rows,
         };
     }
 

@@ -29,6 +29,13 @@ pub struct GpuFrame {
     pub tile_size: u32,
     pub tiles_x: u32,
     pub tiles_y: u32,
+    /// Top-left of the frame's rectangle in the host's views.
+    pub origin: [u32; 2],
+    /// Depth handed back where no geometry covers.
+    pub far_depth: f32,
+    pub _pad0: u32,
+    /// The camera's depth and w rows at z: depth = (a·z + b)/(c·z + d).
+    pub depth_rows: [f32; 4],
 }
 
 impl GpuFrame {
@@ -205,7 +212,7 @@ pub struct GpuVertexExtra {
     pub color: [f32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 128);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 160);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 64);
 const _: () = assert!(std::mem::size_of::<GpuSurface>() == 96);
 const _: () = assert!(std::mem::size_of::<GpuVertexExtra>() == 32);

@@ -19,6 +19,7 @@
 pub mod binning;
 pub mod gbuffer;
 pub mod gouraud;
+pub mod handoff;
 pub mod lighting;
 pub mod output;
 pub mod scan;

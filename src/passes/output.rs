@@ -74,28 +74,37 @@ impl OutputPass {
         2
     }
 
-    /// Records the pass reading HDR image `hdr`.
+    /// Records the pass reading HDR image `hdr` into `rect` (x, y, width,
+    /// height) of `target`; `clear`: the rectangle is the whole target and
+    /// every pixel is written, so it is cleared rather than loaded.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         key: OutputKey,
         hdr: usize,
         target: &wgpu::TextureView,
+        rect: [u32; 4],
+        clear: bool,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
+        let load = if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("output pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: target,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: None,
             timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        let [x, y, w, h] = rect;
+        pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+        pass.set_scissor_rect(x, y, w, h);
         pass.set_pipeline(self.pipelines.get(&key));
         pass.set_bind_group(0, &self.bind_groups[hdr], &[]);
         pass.draw(0..3, 0..1);

@@ -48,10 +48,11 @@ impl Renderer {
         let Some(p) = self.prepared.take() else {
             return Err(Error::Target("encode needs a prepared frame: call Renderer::prepare first".into()));
         };
-        if (p.width, p.height, p.format) != (target.width, target.height, target.format) {
+        if p.shape != target.shape() {
             return Err(Error::Target(format!(
-                "encode got a {}×{} {:?} target, but the frame was prepared for {}×{} {:?}",
-                target.width, target.height, target.format, p.width, p.height, p.format
+                "encode got a target of {:?}, but the frame was prepared for {:?}",
+                target.shape(),
+                p.shape
             )));
         }
         self.check_target(target)?;
@@ -93,11 +94,21 @@ impl Renderer {
             Some(t) => Some(self.record_tiled(encoder, t, p.info.frame, p.first_key, p.later_key)),
         };
         let mut timer = self.timer.as_mut();
-        let (out_key, hdr) = (p.out_key, self.last_hdr);
+        let hdr = self.last_hdr;
+        let rect = [target.origin[0], target.origin[1], target.width, target.height];
         // The output.
-        {
+        if let (Some(key), Some(view)) = (p.out_key, target.view) {
             let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Output));
-            self.output_pass.record(encoder, out_key, hdr, target.view, writes);
+            let whole = (view.texture().width(), view.texture().height()) == (target.width, target.height);
+            // A frame over the whole view without a host-drawn background clears it (cheaper on tilers).
+            let clear = whole && !key.keep_background;
+            self.output_pass.record(encoder, key, hdr, view, rect, clear, writes);
+        }
+        // What the host asked to get back.
+        for (key, view) in [(p.hdr_key, target.hdr), (p.depth_key, target.depth)] {
+            if let (Some(key), Some(view)) = (key, view) {
+                self.handoff_pass.record(encoder, key, hdr, view, rect);
+            }
         }
         if let Some(t) = timer {
             t.resolve(encoder);

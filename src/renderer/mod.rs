@@ -6,7 +6,7 @@
 //! r.load_scene(&scene)?;                        // meshes and images → GPU, once
 //! loop {
 //!     scene.camera.eye = …; scene.lights[2].on = false;   // any per-frame change
-//!     let target = RenderTarget { view: &view, format, width, height };
+//!     let target = RenderTarget::from_view(&view);  // or a viewport, HDR and depth views
 //!     r.prepare(&scene, &target)?;              // CPU work and staging writes
 //!     r.encode(&mut encoder, &target)?;         // every pass, into the host's encoder
 //!     // … the host's own passes …
@@ -62,6 +62,8 @@ pub use crate::images::{oct_decode_f64, CompactDecode, GBufferImage, HdrImage};
 use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::GBufferPass;
 use crate::passes::gouraud::GouraudPass;
+use crate::passes::handoff::HandoffPass;
+pub use crate::passes::handoff::{DEPTH_FORMATS, HDR_FORMATS};
 use crate::passes::lighting::LightingPass;
 use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::TileBoundsPass;
@@ -73,24 +75,109 @@ use plan::TilePlan;
 use prepare::Prepared;
 use totals::Totals;
 
-/// The host's view and what it is.
+/// Where a frame goes: the host's colour view (tonemapped), and on request
+/// the linear HDR image and the depth in views of the host's, all at the
+/// frame's rectangle (a viewport) of their textures.
+///
+/// `hdr` takes [`HDR_FORMATS`]: `Rgba16Float` keeps 11 significant bits
+/// (relative error ≤ 2⁻¹¹ ≈ 4.9e-4, values clamped to ±65504), `Rgba32Float`
+/// the f32 values exactly. Its alpha is coverage: 1 where geometry, 0 where
+/// the background shows. `depth` takes [`DEPTH_FORMATS`] and is written in the
+/// camera's convention: reversed Z (near 1, far 0) for a look-at camera, the
+/// host's [`DepthConvention`](crate::scene::DepthConvention) for its own
+/// matrices; the far plane's depth where no geometry covers. It is computed
+/// from the G-buffer's f32 view-space z, so a host pass drawn after tilelight
+/// with depth testing is hidden behind the scene's surfaces (a host redrawing
+/// the same surfaces should test with a small bias).
+#[derive(Clone, Copy)]
 pub struct RenderTarget<'a> {
-    /// What the output pass draws into (mip 0, one layer).
-    pub view: &'a wgpu::TextureView,
+    /// What the output pass tonemaps into (mip 0, one layer); None skips the
+    /// output pass (a host that tonemaps `hdr` itself).
+    pub view: Option<&'a wgpu::TextureView>,
     /// The view's format: an sRGB, linear unorm or float colour format.
     pub format: wgpu::TextureFormat,
     /// Pixels; the frame is rendered at this size.
     pub width: u32,
     /// Pixels.
     pub height: u32,
+    /// Top-left of the frame's rectangle in `view`, `hdr` and `depth`; the
+    /// pixels outside it are left untouched.
+    pub origin: [u32; 2],
+    /// Leave the view's pixels where no geometry covers (a host-drawn sky)
+    /// instead of writing the scene's background there.
+    pub keep_background: bool,
+    /// A float colour view to receive the linear HDR image (before exposure and tonemapping).
+    pub hdr: Option<&'a wgpu::TextureView>,
+    /// A depth view to receive the frame's depth.
+    pub depth: Option<&'a wgpu::TextureView>,
 }
 
 impl<'a> RenderTarget<'a> {
     /// A target covering mip 0 of the view's texture, in the texture's format.
     pub fn from_view(view: &'a wgpu::TextureView) -> Self {
         let t = view.texture();
-        RenderTarget { view, format: t.format(), width: t.width(), height: t.height() }
+        RenderTarget { view: Some(view), format: t.format(), ..Self::without_view(t.width(), t.height()) }
     }
+
+    /// A `width`×`height` frame with no colour view: no output pass; give it
+    /// [`Self::with_hdr`] or [`Self::with_depth`] to get something back.
+    pub fn without_view(width: u32, height: u32) -> Self {
+        RenderTarget {
+            view: None,
+            format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            width,
+            height,
+            origin: [0, 0],
+            keep_background: false,
+            hdr: None,
+            depth: None,
+        }
+    }
+
+    /// Renders into the `width`×`height` rectangle at (x, y) of the views (a
+    /// split screen, an eye of a side-by-side stereo target).
+    pub fn viewport(self, x: u32, y: u32, width: u32, height: u32) -> Self {
+        RenderTarget { origin: [x, y], width, height, ..self }
+    }
+
+    /// Hands back the linear HDR image into `view` (see the type's docs).
+    pub fn with_hdr(self, view: &'a wgpu::TextureView) -> Self {
+        RenderTarget { hdr: Some(view), ..self }
+    }
+
+    /// Writes the frame's depth into `view` (see the type's docs).
+    pub fn with_depth(self, view: &'a wgpu::TextureView) -> Self {
+        RenderTarget { depth: Some(view), ..self }
+    }
+
+    /// Leaves the view's pixels where no geometry covers.
+    pub fn keeping_background(self) -> Self {
+        RenderTarget { keep_background: true, ..self }
+    }
+
+    /// What `prepare` specialized for and `encode` must be given again.
+    fn shape(&self) -> TargetShape {
+        let format = |v: Option<&wgpu::TextureView>| v.map(|v| v.texture().format());
+        TargetShape {
+            size: [self.width, self.height],
+            origin: self.origin,
+            view: self.view.map(|_| self.format),
+            keep_background: self.keep_background,
+            hdr: format(self.hdr),
+            depth: format(self.depth),
+        }
+    }
+}
+
+/// A target's sizes and formats, without its views.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct TargetShape {
+    size: [u32; 2],
+    origin: [u32; 2],
+    view: Option<wgpu::TextureFormat>,
+    keep_background: bool,
+    hdr: Option<wgpu::TextureFormat>,
+    depth: Option<wgpu::TextureFormat>,
 }
 
 /// Counters a host or test can watch (e.g. that frames create no pipelines).
@@ -207,6 +294,7 @@ pub struct Renderer {
     binning_pass: BinningPass,
     lighting_pass: LightingPass,
     output_pass: OutputPass,
+    handoff_pass: HandoffPass,
     frame_buf: wgpu::Buffer,
     materials: GrowBuffer,
     surfaces: GrowBuffer,
@@ -282,6 +370,7 @@ impl Renderer {
         let binning_pass = BinningPass::new(device)?;
         let lighting_pass = LightingPass::new(device);
         let output_pass = OutputPass::new(device);
+        let handoff_pass = HandoffPass::new(device);
         let storage = wgpu::BufferUsages::STORAGE;
         let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
@@ -316,6 +405,7 @@ impl Renderer {
             binning_pass,
             lighting_pass,
             output_pass,
+            handoff_pass,
             frame_buf,
             geometry: None,
             textures: None,

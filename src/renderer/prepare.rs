@@ -11,7 +11,7 @@ use std::mem::size_of;
 use std::time::{Duration, Instant};
 
 use super::plan::{self, BatchLimits, FrameCapacities};
-use super::{FrameInfo, FrameTiming, ListTotals, RenderTarget, Renderer};
+use super::{FrameInfo, FrameTiming, ListTotals, RenderTarget, Renderer, TargetShape};
 use crate::binning::{LightingMode, TileGrid};
 use crate::clock::thread_cpu_time;
 use crate::error::{Error, Result};
@@ -21,7 +21,7 @@ use crate::gpu::types::*;
 use crate::gpu::upload::UploadRing;
 use crate::passes::lighting::{MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS};
 use crate::scene::Scene;
-use crate::shader::{BinningKey, LightingKey, OutputKey};
+use crate::shader::{BinningKey, HandoffKey, LightingKey, OutputKey};
 
 /// A copy from the frame's upload staging into a buffer, recorded by `encode`.
 pub(super) struct UploadCopy {
@@ -50,12 +50,14 @@ pub(super) struct TiledPrep {
 /// What `prepare` leaves for `encode`.
 pub(super) struct Prepared {
     pub info: FrameInfo,
-    pub width: u32,
-    pub height: u32,
-    pub format: wgpu::TextureFormat,
+    pub shape: TargetShape,
     pub first_key: LightingKey,
     pub later_key: LightingKey,
-    pub out_key: OutputKey,
+    /// None: no colour view, no output pass.
+    pub out_key: Option<OutputKey>,
+    /// The HDR and depth handoffs asked for.
+    pub hdr_key: Option<HandoffKey>,
+    pub depth_key: Option<HandoffKey>,
     pub copies: Vec<UploadCopy>,
     pub tiled: Option<TiledPrep>,
 }
@@ -262,6 +264,7 @@ impl Renderer {
         let (w, h) = (target.width, target.height);
         self.ensure_size(w, h);
         self.data.rebuild(scene, &self.settings, w, h);
+        self.data.frame.origin = target.origin;
         let data = &self.data;
         let max_binding = self.device.limits().max_storage_buffer_binding_size;
         let light_bytes = data.n_local as u64 * size_of::<GpuLight>() as u64;
@@ -296,7 +299,11 @@ impl Renderer {
         };
         let (first_key, later_key) = (key(false), key(true));
         let bin_key = BinningKey { has_spot: self.settings.general_pipeline || base.has_spot };
-        let out_key = OutputKey { format: target.format };
+        let out_key = target.view.map(|_| OutputKey { format: target.format, keep_background: target.keep_background });
+        let handoff = |v: Option<&wgpu::TextureView>| {
+            v.map(|v| HandoffKey { format: v.texture().format(), compact: gbuffer_key.compact })
+        };
+        let (hdr_key, depth_key) = (handoff(target.hdr), handoff(target.depth));
         let n_local = data.n_local;
         let n_dir = data.dir_lights.len() as u32;
         if n_dir > MAX_DIRECTIONAL_LIGHTS || (!tiled && n_local > MAX_LIGHTS_PER_PASS) {
@@ -317,7 +324,12 @@ impl Renderer {
         }
         self.stats.pipelines_created += self.gbuffer_pass.prepare(&self.device, gbuffer_key)?;
         self.stats.pipelines_created += self.lighting_pass.prepare(&self.device, first_key)? as u64;
-        self.stats.pipelines_created += self.output_pass.prepare(&self.device, out_key)? as u64;
+        if let Some(k) = out_key {
+            self.stats.pipelines_created += self.output_pass.prepare(&self.device, k)? as u64;
+        }
+        for k in [hdr_key, depth_key].into_iter().flatten() {
+            self.stats.pipelines_created += self.handoff_pass.prepare(&self.device, k)? as u64;
+        }
         if base.gouraud {
             self.stats.pipelines_created += self.gouraud_pass.prepare(&self.device, first_key)? as u64;
         }
@@ -431,12 +443,12 @@ impl Renderer {
         self.upload_bytes = bytes;
         Ok(Prepared {
             info,
-            width: w,
-            height: h,
-            format: target.format,
+            shape: target.shape(),
             first_key,
             later_key,
             out_key,
+            hdr_key,
+            depth_key,
             copies,
             tiled: tiled_prep,
         })

@@ -7,6 +7,7 @@ use crate::gpu::target::target_capacity;
 use crate::gpu::types::*;
 use crate::passes::gbuffer::GBufferTargets;
 use crate::passes::gouraud::GouraudResources;
+use crate::passes::handoff::{DEPTH_FORMATS, HDR_FORMATS};
 use crate::passes::lighting::{LightingResources, HDR_FORMAT};
 use crate::passes::tile_bounds::TileBoundsResources;
 use crate::settings::GBufferPrecision;
@@ -29,29 +30,56 @@ impl Renderer {
     pub(super) fn check_target(&self, target: &RenderTarget) -> Result<()> {
         let limits = self.device.limits();
         crate::gpu::target::check_target_size(&limits, target.width, target.height, &[self.settings.tile_size])?;
-        let tex = target.view.texture();
-        if (tex.width(), tex.height()) != (target.width, target.height) {
-            return Err(Error::Target(format!(
-                "size {}×{} given, but the view's texture is {}×{}",
-                target.width,
-                target.height,
-                tex.width(),
-                tex.height()
-            )));
+        let [x, y] = target.origin;
+        let (w, h) = (target.width, target.height);
+        // The frame's rectangle lies within each view's texture.
+        let fits = |what: &str, view: &wgpu::TextureView| -> Result<()> {
+            let tex = view.texture();
+            let (tw, th) = (tex.width(), tex.height());
+            if x as u64 + w as u64 > tw as u64 || y as u64 + h as u64 > th as u64 {
+                return Err(Error::Target(format!(
+                    "the frame's {w}×{h} rectangle at ({x}, {y}) does not fit the {what} view's {tw}×{th} texture"
+                )));
+            }
+            Ok(())
+        };
+        if let Some(view) = target.view {
+            fits("colour", view)?;
+            let tex = view.texture();
+            if tex.format().remove_srgb_suffix() != target.format.remove_srgb_suffix() {
+                return Err(Error::Target(format!(
+                    "format {:?} given, but the view's texture is {:?}",
+                    target.format,
+                    tex.format()
+                )));
+            }
+            let float_color =
+                matches!(target.format.sample_type(None, None), Some(wgpu::TextureSampleType::Float { .. }));
+            if target.format.is_depth_stencil_format() || !float_color {
+                return Err(Error::Target(format!(
+                    "format {:?} is not a colour format tilelight can write",
+                    target.format
+                )));
+            }
         }
-        if tex.format().remove_srgb_suffix() != target.format.remove_srgb_suffix() {
-            return Err(Error::Target(format!(
-                "format {:?} given, but the view's texture is {:?}",
-                target.format,
-                tex.format()
-            )));
+        if let Some(view) = target.hdr {
+            fits("HDR", view)?;
+            let f = view.texture().format();
+            if !HDR_FORMATS.contains(&f) {
+                return Err(Error::Target(format!("the HDR view is {f:?}; it must be one of {HDR_FORMATS:?}")));
+            }
         }
-        let float_color = matches!(target.format.sample_type(None, None), Some(wgpu::TextureSampleType::Float { .. }));
-        if target.format.is_depth_stencil_format() || !float_color {
-            return Err(Error::Target(format!(
-                "format {:?} is not a colour format tilelight can write",
-                target.format
-            )));
+        if let Some(view) = target.depth {
+            fits("depth", view)?;
+            let f = view.texture().format();
+            if !DEPTH_FORMATS.contains(&f) {
+                return Err(Error::Target(format!("the depth view is {f:?}; it must be one of {DEPTH_FORMATS:?}")));
+            }
+        }
+        for (what, view) in [("HDR", target.hdr), ("depth", target.depth)] {
+            if view.is_some_and(|v| !v.texture().usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT)) {
+                return Err(Error::Target(format!("the {what} view's texture lacks RENDER_ATTACHMENT usage")));
+            }
         }
         Ok(())
     }
@@ -129,6 +157,7 @@ impl Renderer {
             },
         );
         n += self.output_pass.bind(&self.device, &self.frame_buf, hdr);
+        n += self.handoff_pass.bind(&self.device, &self.frame_buf, hdr, &t.gbuffer.position_view);
         n += self.bounds_pass.bind(
             &self.device,
             &TileBoundsResources {
