@@ -294,12 +294,7 @@ fn errors_not_panics() {
     // A view without RENDER_ATTACHMENT usage.
     let tex = texture(wgpu::TextureFormat::Rgba8UnormSrgb, wgpu::TextureUsages::TEXTURE_BINDING);
     let view = tex.create_view(&Default::default());
-    let e = r
-        .render(
-            &scene,
-            &RenderTarget::from_view(&view),
-        )
-        .unwrap_err();
+    let e = r.render(&scene, &RenderTarget::from_view(&view)).unwrap_err();
     assert!(matches!(e, Error::Gpu { .. }), "{e}");
     // Zero size and integer formats are refused before any GPU work.
     let e = r.render(&scene, &RenderTarget { width: 0, height: 18, ..t.target() }).unwrap_err();

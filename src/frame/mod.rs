@@ -155,7 +155,9 @@ impl FrameData {
         let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
         // The depth handed back is in the camera's own convention: the host's matrix, else reversed Z.
         let (depth_proj, far_depth) = match scene.camera.projection {
-            crate::scene::Projection::Matrix { matrix, depth: crate::scene::DepthConvention::Standard } => (matrix, 1.0),
+            crate::scene::Projection::Matrix { matrix, depth: crate::scene::DepthConvention::Standard } => {
+                (matrix, 1.0)
+            }
             _ => (proj, 0.0),
         };
         let depth_rows =

@@ -80,8 +80,9 @@ use totals::Totals;
 /// frame's rectangle (a viewport) of their textures.
 ///
 /// `hdr` takes [`HDR_FORMATS`]: `Rgba16Float` keeps 11 significant bits
-/// (relative error ≤ 2⁻¹¹ ≈ 4.9e-4, values clamped to ±65504), `Rgba32Float`
-/// the f32 values exactly. Its alpha is coverage: 1 where geometry, 0 where
+/// (relative error ≤ 2⁻¹¹ ≈ 4.9e-4 where the GPU rounds to nearest, 2⁻¹⁰ on
+/// llvmpipe, which truncates; values clamped to ±65504), `Rgba32Float` the
+/// f32 values exactly (tests/host_images.rs checks both). Its alpha is coverage: 1 where geometry, 0 where
 /// the background shows. `depth` takes [`DEPTH_FORMATS`] and is written in the
 /// camera's convention: reversed Z (near 1, far 0) for a look-at camera, the
 /// host's [`DepthConvention`](crate::scene::DepthConvention) for its own
