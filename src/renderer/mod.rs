@@ -190,8 +190,11 @@ pub struct RendererStats {
     pub pipelines_created: u64,
     /// Bind groups made so far (again only when a buffer grows or the size changes).
     pub bind_groups_created: u64,
-    /// Times the internal targets were reallocated for a new size.
+    /// Times the internal targets were reallocated for a new size (they are
+    /// made with headroom: see `gpu::target::target_capacity`).
     pub target_resizes: u64,
+    /// Textures made for the internal targets (G-buffer, depth, emission, HDR pair).
+    pub textures_created: u64,
     /// Tiled frames whose lists did not fit their buffers (shaded through the
     /// overflow path): counted when their totals come back, a frame or more
     /// after they were encoded (the next `prepare` after the GPU finished them).
@@ -567,6 +570,22 @@ impl Renderer {
         self.check_lost("Renderer::render")?;
         self.timing.mark_submitted(&mut self.last_timing);
         Ok(info)
+    }
+
+    /// Compiles the pipelines a frame of `scene` into `target` will use under
+    /// the current settings, and makes the internal targets, buffers and bind
+    /// groups it needs, so that the first frame of a new key (a new target
+    /// format, a spot light switched on, a settings change) does not stall
+    /// the host while llvmpipe or a driver compiles. Nothing is left to
+    /// encode and no frame is counted; returns how many pipelines it compiled.
+    /// Only the keys of this scene's current state are compiled: a later
+    /// change that needs another (the first spot light, say) compiles then.
+    pub fn prepare_pipelines(&mut self, scene: &Scene, target: &RenderTarget) -> Result<u64> {
+        let before = self.stats.pipelines_created;
+        self.prepare(scene, target)?;
+        self.prepared = None;
+        self.frame_counter -= 1;
+        Ok(self.stats.pipelines_created - before)
     }
 
     /// CPU time of the last frame up to the end of its encode (or render's

@@ -357,7 +357,9 @@ impl Renderer {
         self.stale |= grown || window != self.light_window;
         self.light_window = window;
         if gbuffer_key.emissive {
-            self.stale |= self.targets.as_mut().expect("sized").gbuffer.ensure_emissive(&self.device);
+            let made = self.targets.as_mut().expect("sized").gbuffer.ensure_emissive(&self.device);
+            self.stats.textures_created += made as u64;
+            self.stale |= made;
         }
         self.gbuffer_key = gbuffer_key;
         self.instance_meshes.clear();

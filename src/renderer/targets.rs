@@ -123,6 +123,8 @@ impl Renderer {
         });
         self.stale = true;
         self.stats.target_resizes += 1;
+        // Position, normal, depth, a 1×1 emission placeholder, and the HDR pair.
+        self.stats.textures_created += 6;
     }
 
     pub(super) fn make_bind_groups(&mut self) {
