@@ -88,3 +88,8 @@ pub use tonemap::Tonemap;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
+
+/// docs/engine.md's host loop (jitter, two eyes, depth, a host pass), compiled likewise.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/engine.md")]
+struct EngineDocDoctests;
