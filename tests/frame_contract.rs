@@ -289,9 +289,7 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
     let busy = busy_start.elapsed();
     println!("busy GPU work {busy:.2?}; prepare + encode {ours:.2?}");
     assert!(busy.as_secs_f64() > 0.5, "the busy work took only {busy:.2?}: not a test of waiting");
+    // No wall-clock bound on `ours` (one failed under load, 2026-12-17): that the busy work was
+    // still running when encode returned is what shows that nothing in prepare or encode waited.
     assert!(busy_when_we_returned, "the GPU was already idle when encode returned (did something wait?)");
-    assert!(
-        ours.as_secs_f64() < 0.3 && ours < busy / 3,
-        "prepare + encode took {ours:.2?} beside {busy:.2?} of GPU work"
-    );
 }

@@ -209,13 +209,9 @@ fn a_host_pass_after_tilelight_is_hidden_behind_the_scene_in_either_convention()
         // The depth written is the host projection's at the G-buffer's z, the far plane's elsewhere.
         let written = floats(&depth, 1, 4);
         let far = if convention == DepthConvention::Standard { 1.0 } else { 0.0 };
-        for i in 0..(W * H) as usize {
+        for (i, &d) in written.iter().enumerate() {
             let want = if gb.material(i).is_some() { ndc(gb.position(i)[2] as f64) } else { far };
-            assert!(
-                (written[i] as f64 - want).abs() < 1e-6,
-                "{convention:?}: pixel {i}: depth {} vs {want}",
-                written[i]
-            );
+            assert!((d as f64 - want).abs() < 1e-6, "{convention:?}: pixel {i}: depth {d} vs {want}");
         }
         // A wall at z = −9 in front of the far part of the scene: red where nothing of the scene is nearer.
         let wall = -9.0;
