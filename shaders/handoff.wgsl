@@ -9,7 +9,9 @@
 // fs_depth: depth in the camera's convention (reversed Z for a look-at camera,
 // the host's own for its matrices), from the G-buffer's view-space z through
 // the projection's depth and w rows; the far plane's depth where no geometry
-// covers. COMPACT: the G-buffer is depth + octahedral normal.
+// covers (the material slot, as the lighting pass reads it: a Gouraud frame's
+// position w is its instance, not coverage). COMPACT: the G-buffer is depth +
+// octahedral normal.
 
 #include "shared/types.wgsl"
 
@@ -17,6 +19,8 @@
 // The HDR image as f32 bits (rgba32uint: see src/passes/lighting.rs).
 @group(0) @binding(1) var hdr: texture_2d<u32>;
 @group(0) @binding(2) var gb_position: texture_2d<u32>;
+// Its material slot says whether geometry covers a pixel, in every layout and shading mode.
+@group(0) @binding(3) var gb_normal: texture_2d<u32>;
 
 @vertex
 fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -41,15 +45,17 @@ fn fs_hdr(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_depth(@builtin(position) pos: vec4<f32>) -> @builtin(frag_depth) f32 {
-    let g = textureLoad(gb_position, frame_pixel(pos), 0);
+    let px = frame_pixel(pos);
+    let g = textureLoad(gb_position, px, 0);
+    let nm = textureLoad(gb_normal, px, 0);
 #if COMPACT
-    let covered = g.y != 0u;
+    let material = nm.y;
     let z = bitcast<f32>(g.x);
 #else
-    let covered = g.w != 0u;
+    let material = nm.w;
     let z = bitcast<f32>(g.z);
 #endif
-    if (!covered) {
+    if (material == BACKGROUND) {
         return frame.far_depth;
     }
     // depth = (a·z + b) / (c·z + d): the projection's depth row over its w row (x and y play no part).

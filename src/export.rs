@@ -105,6 +105,15 @@ pub fn dump_json(
 ) -> Value {
     let cam = &scene.camera;
     let aspect = width as f64 / height as f64;
+    // A host's view matrix is what rendered: the pose is read from it (the fields may be stale).
+    let (eye, target, up) = match cam.view {
+        Some(v) => {
+            let w = v.inverse();
+            let eye = w.transform_point3(glam::DVec3::ZERO);
+            (eye, eye + w.transform_vector3(-glam::DVec3::Z), w.transform_vector3(glam::DVec3::Y))
+        }
+        None => (cam.eye, cam.target, cam.up),
+    };
     let projection = match cam.projection {
         Projection::Perspective { fovy, near, far } => {
             json!({"type": "perspective", "fovy": fovy, "near": near, "far": far})
@@ -149,9 +158,9 @@ pub fn dump_json(
         "height": height,
         "frame": "view space: right-handed, camera at the origin looking down -Z, +Y up; scene units",
         "camera": {
-            "eye": v3(cam.eye),
-            "target": v3(cam.target),
-            "up": v3(cam.up),
+            "eye": v3(eye),
+            "target": v3(target),
+            "up": v3(up),
             "aspect": aspect,
             "projection": projection,
             "view_matrix": cam.view_matrix().to_cols_array(),

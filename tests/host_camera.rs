@@ -11,7 +11,7 @@ use glam::{DMat4, DVec4};
 use tilelight::builtin;
 use tilelight::export::{write_dump, TiledDump};
 use tilelight::headless::Offscreen;
-use tilelight::low_level::binning::check_dump;
+use tilelight::low_level::binning::{check_dump, cpu_binning};
 use tilelight::settings::GBufferPrecision;
 use tilelight::{Attenuation, Camera, DepthConvention, Light, Projection, RenderSettings, Renderer, Scene};
 
@@ -100,6 +100,16 @@ fn off_centre_projections_match_the_reference_and_their_lists_pass_check_dump() 
             let dir = std::env::temp_dir().join(format!("tilelight-host-camera-{}", name.replace([' ', ','], "-")));
             let tiled = TiledDump { lists: &lists, radii: renderer.last_radii(), cutoff: settings.cutoff };
             write_dump(&dir, &scene, renderer.last_view_lights(), &renderer.settings, &gb, Some(&tiled)).unwrap();
+            // The CPU mirror repeats the binning in f32 from the same G-buffer, offsets included.
+            let (grid, params, cull) = renderer.last_binning_inputs().expect("binning inputs");
+            let mirror = cpu_binning(&grid, &params, cull, &gb);
+            let diffs: usize = (0..grid.n_tiles())
+                .map(|t| {
+                    let (g, c) = (lists.list(t), mirror.fine.list(t));
+                    g.iter().filter(|j| !c.contains(j)).count() + c.iter().filter(|j| !g.contains(j)).count()
+                })
+                .sum();
+            assert!(diffs <= 1 + lists.entries.len() / 1000, "{name}: {diffs} entries differ from the CPU mirror");
             let check = check_dump(&dir).unwrap();
             println!("{name}: check_dump {} entries vs {} exact", check.entries, check.exact_entries);
             assert!(check.missing.is_empty() && check.malformed.is_empty(), "{name}: {:?}", check.missing);
@@ -159,7 +169,17 @@ fn matrices_tilelight_cannot_render_are_refused_by_name() {
     assert!(refusal(affine_w, DepthConvention::Standard).contains("clip w"));
     // A standard-depth matrix said to be reversed puts the far plane before the near one.
     assert!(refusal(base, DepthConvention::Reversed).contains("Reversed convention"));
+    let mut tiny = base;
+    tiny.x_axis.x = 1e-50; // 0 in f32
+    assert!(refusal(tiny, DepthConvention::Standard).contains("does not fit in f32"));
     let mut scene = lab_with(base, DepthConvention::Standard);
+    // A view built in f32 (orthonormal to about 1e-7) is accepted; a mirrored one is not.
+    let lab = builtin::lab().camera;
+    let f32_view = lab.view_matrix().as_mat4().as_dmat4();
+    Camera { view: Some(f32_view), ..scene.camera }.validate().expect("a view built in f32");
+    let mirrored_view = DMat4::from_scale(glam::DVec3::new(-1.0, 1.0, 1.0)) * scene.camera.view_matrix();
+    let e = Camera { view: Some(mirrored_view), ..scene.camera }.validate().expect_err("mirrored").to_string();
+    assert!(e.contains("mirrored"), "{e}");
     scene.camera.view = Some(DMat4::from_scale(glam::DVec3::splat(2.0)) * scene.camera.view_matrix());
     let e = scene.camera.validate().expect_err("a scaled view").to_string();
     assert!(e.contains("rotation and a translation"), "{e}");

@@ -38,47 +38,49 @@ fn eye(shift: f64, aspect: f64) -> Camera {
 fn two_views_in_one_encoder_each_equal_their_frame_alone() {
     let ctx = gpu();
     let (w, h) = (96u32, 48u32);
-    let half = w / 2;
-    let aspect = half as f64 / h as f64;
+    // Two eyes of unequal size (the right one 40×36 at (48, 6)): the targets switch views within a frame.
+    let rects = [[0u32, 0, 48, 48], [48, 6, 40, 36]];
     let mut scene = builtin::lab();
-    let eyes = [eye(-0.3, aspect), eye(0.3, aspect)];
+    let eyes = [eye(-0.3, 1.0), eye(0.3, 40.0 / 36.0)];
     // Alone: each eye in its own renderer, into a target of the eye's size.
     let alone: Vec<_> = eyes
         .iter()
-        .map(|cam| {
+        .zip(rects)
+        .map(|(cam, [_, _, ew, eh])| {
             scene.camera = *cam;
             let mut r = renderer(&scene, RenderSettings::default());
-            let t = Offscreen::new(&ctx.device, half, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+            let t = Offscreen::new(&ctx.device, ew, eh, wgpu::TextureFormat::Rgba8UnormSrgb);
             r.render(&scene, &t.target()).unwrap();
             (t.read_rgba8(&ctx.device, &ctx.queue).unwrap(), r.read_hdr().unwrap())
         })
         .collect();
-    // Together: the two halves of one target and of one HDR image, one encoder, one submit.
+    // Together: two rectangles of one target and of one HDR image, one encoder, one submit, three frames.
     let mut r = renderer(&scene, RenderSettings::default());
     let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
     let hdr = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba32Float);
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    for (k, cam) in eyes.iter().enumerate() {
-        scene.camera = *cam;
-        let view = target.target().viewport(k as u32 * half, 0, half, h).with_hdr(&hdr.view);
-        r.prepare(&scene, &view).unwrap();
-        r.encode(&mut encoder, &view).unwrap();
+    for _ in 0..3 {
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        for (cam, [x, y, ew, eh]) in eyes.iter().zip(rects) {
+            scene.camera = *cam;
+            let view = target.target().viewport(x, y, ew, eh).with_hdr(&hdr.view);
+            r.prepare(&scene, &view).unwrap();
+            r.encode(&mut encoder, &view).unwrap();
+        }
+        ctx.queue.submit([encoder.finish()]);
     }
-    ctx.queue.submit([encoder.finish()]);
     let both = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
     let bytes = tilelight::low_level::gpu::readback::read_texture(&ctx.device, &ctx.queue, &hdr.texture, 16).unwrap();
     let both_hdr: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
-    for (k, (png, want_hdr)) in alone.iter().enumerate() {
+    for (k, ((png, want_hdr), [rx, ry, ew, _])) in alone.iter().zip(rects).enumerate() {
         for (x, y, p) in png.enumerate_pixels() {
-            let bx = x + k as u32 * half;
-            assert_eq!(both.get_pixel(bx, y), p, "eye {k}: pixel ({x}, {y})");
-            let got = both_hdr[(y * w + bx) as usize];
-            assert_eq!(got, want_hdr.pixels[(y * half + x) as usize], "eye {k}: HDR pixel ({x}, {y})");
+            assert_eq!(both.get_pixel(x + rx, y + ry), p, "eye {k}: pixel ({x}, {y})");
+            let got = both_hdr[((y + ry) * w + x + rx) as usize];
+            assert_eq!(got, want_hdr.pixels[(y * ew + x) as usize], "eye {k}: HDR pixel ({x}, {y})");
         }
     }
-    // The eyes see different things (the test would pass on two copies of one eye otherwise).
-    assert_ne!(alone[0].0, alone[1].0);
-    assert_eq!(r.stats().frames, 2);
+    assert_eq!(r.stats().frames, 6);
+    // Views of mixed sizes do not remake the targets frame after frame.
+    assert_eq!(r.stats().target_resizes, 1, "the targets were remade between views");
 }
 
 #[test]
@@ -123,12 +125,23 @@ fn ten_sizes_allocate_a_few_textures_and_each_frame_equals_a_fresh_renderers() {
             s.textures_created
         );
         assert!(
-            s.target_resizes <= 3,
+            s.target_resizes <= 2,
             "compact {compact}: {} reallocations for {} sizes",
             s.target_resizes,
             sizes.len()
         );
-        assert!(s.textures_created <= 18, "compact {compact}: {} textures", s.textures_created);
+        assert!(s.textures_created <= 12, "compact {compact}: {} textures", s.textures_created);
+    }
+    // A window made small for long gives its memory back: after 60 frames under a quarter of the pixels.
+    let r = &mut dragged[0];
+    let full = Offscreen::new(&ctx.device, 160, 90, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(&scene, &full.target()).unwrap(); // uses the targets: the count starts again
+    let before = r.stats().target_resizes;
+    let t = Offscreen::new(&ctx.device, 40, 24, wgpu::TextureFormat::Rgba8UnormSrgb);
+    for frame in 1..=60 {
+        r.render(&scene, &t.target()).unwrap();
+        let shrunk = r.stats().target_resizes - before;
+        assert_eq!(shrunk, (frame == 60) as u64, "frame {frame} under a quarter: {shrunk} reallocations");
     }
 }
 

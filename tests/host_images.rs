@@ -195,12 +195,25 @@ fn host_pass(colour: &Offscreen, depth: &Offscreen, z: f64, compare: wgpu::Compa
 #[test]
 fn a_host_pass_after_tilelight_is_hidden_behind_the_scene_in_either_convention() {
     let ctx = gpu();
-    for (convention, compare) in [
-        (DepthConvention::Standard, wgpu::CompareFunction::Less),
-        (DepthConvention::Reversed, wgpu::CompareFunction::Greater),
-    ] {
+    use tilelight::settings::{GBufferPrecision, Shading};
+    let layouts = [
+        ("full", RenderSettings::default()),
+        ("compact", RenderSettings { gbuffer: GBufferPrecision::Compact, ..Default::default() }),
+        // A Gouraud frame's position w holds the instance: coverage comes from the material slot.
+        ("gouraud", RenderSettings { shading: Shading::Gouraud, ..Default::default() }),
+    ];
+    let cases = [
+        (DepthConvention::Standard, wgpu::CompareFunction::Less, layouts[0]),
+        (DepthConvention::Reversed, wgpu::CompareFunction::Greater, layouts[0]),
+        (DepthConvention::Standard, wgpu::CompareFunction::Less, layouts[1]),
+        (DepthConvention::Reversed, wgpu::CompareFunction::Greater, layouts[2]),
+    ];
+    for (convention, compare, (layout, settings)) in cases {
         let (scene, ndc) = host_camera(convention);
-        let mut r = renderer(&scene);
+        let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+        r.load_scene(&scene).unwrap();
+        let convention = format!("{convention:?}, {layout}");
+        let far = if convention.starts_with("Standard") { 1.0 } else { 0.0 };
         let colour = Offscreen::new(&ctx.device, W, H, wgpu::TextureFormat::Rgba8UnormSrgb);
         let depth = Offscreen::new(&ctx.device, W, H, wgpu::TextureFormat::Depth32Float);
         r.render(&scene, &colour.target().with_depth(&depth.view)).unwrap();
@@ -208,7 +221,6 @@ fn a_host_pass_after_tilelight_is_hidden_behind_the_scene_in_either_convention()
         let gb = r.read_gbuffer().unwrap();
         // The depth written is the host projection's at the G-buffer's z, the far plane's elsewhere.
         let written = floats(&depth, 1, 4);
-        let far = if convention == DepthConvention::Standard { 1.0 } else { 0.0 };
         for (i, &d) in written.iter().enumerate() {
             let want = if gb.material(i).is_some() { ndc(gb.position(i)[2] as f64) } else { far };
             assert!((d as f64 - want).abs() < 1e-6, "{convention:?}: pixel {i}: depth {d} vs {want}");

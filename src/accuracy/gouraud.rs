@@ -83,11 +83,13 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
     let pixel_ray = |x: u32, y: u32| {
         let ndc_x = (x as f64 + 0.5) / w_px * 2.0 - 1.0;
         let ndc_y = 1.0 - (y as f64 + 0.5) / h_px * 2.0;
-        let (sx, sy) = (proj.x_axis.x, proj.y_axis.y);
+        // NDC = scale·u + offset (an off-centre host projection has an offset).
+        let f = scene.camera.frustum(w_px / h_px);
+        let (ux, uy) = ((ndc_x - f.offset[0]) / f.scale[0], (ndc_y - f.offset[1]) / f.scale[1]);
         if ortho {
-            (DVec3::new(ndc_x / sx, ndc_y / sy, 0.0), DVec3::NEG_Z)
+            (DVec3::new(ux, uy, 0.0), DVec3::NEG_Z)
         } else {
-            (DVec3::ZERO, DVec3::new(ndc_x / sx, ndc_y / sy, -1.0))
+            (DVec3::ZERO, DVec3::new(ux, uy, -1.0))
         }
     };
     let geometry_normals: Vec<Vec<[f32; 3]>> = scene.meshes.iter().map(crate::geometry::repaired_normals).collect();

@@ -59,6 +59,17 @@ pub fn check_target_size(limits: &wgpu::Limits, width: u32, height: u32, tile_si
     Ok(())
 }
 
+/// Frames in a row that use less than a quarter of the images held before
+/// they are made smaller: a host drawing views of different sizes (a main
+/// view and a minimap, two eyes of unequal size) alternates small and large
+/// frames, which must not remake the images twice a frame.
+pub const SHRINK_AFTER_FRAMES: u32 = 60;
+
+/// Whether a `need`-sized frame uses less than a quarter of the `held` pixels.
+pub fn uses_under_a_quarter(held: [u32; 2], need: [u32; 2]) -> bool {
+    (need[0] as u64 * need[1] as u64) * 4 < held[0] as u64 * held[1] as u64
+}
+
 /// The size the renderer's per-pixel images are allocated at for a
 /// `need`-sized frame, given what it holds (`held`), or None to keep them.
 ///
@@ -66,15 +77,16 @@ pub fn check_target_size(limits: &wgpu::Limits, width: u32, height: u32, tile_si
 /// full-size images for each would thrash. So the images are made with a
 /// quarter of headroom on each side (rounded up to 64 pixels, as bevy rounds
 /// its view targets up) and a frame renders into their top-left `need`
-/// pixels. One rule decides both ways: they are remade when the frame does
-/// not fit, or when it uses less than a quarter of the pixels held (a window
-/// made much smaller gives its memory back). `max` is the device's
-/// `max_texture_dimension_2d`, which the headroom never passes.
-pub fn target_capacity(held: Option<[u32; 2]>, need: [u32; 2], max: u32) -> Option<[u32; 2]> {
-    if let Some([w, h]) = held {
-        let fits = need[0] <= w && need[1] <= h;
-        let used = need[0] as u64 * need[1] as u64 * 4 >= w as u64 * h as u64;
-        if fits && used {
+/// pixels. One rule decides both ways: they are remade at once when a frame
+/// does not fit, and when `small_frames` frames in a row (this one included)
+/// used less than a quarter of the pixels held, [`SHRINK_AFTER_FRAMES`] or
+/// more (a window made much smaller gives its memory back, views of mixed
+/// sizes do not thrash). `max` is the device's `max_texture_dimension_2d`,
+/// which the headroom never passes.
+pub fn target_capacity(held: Option<[u32; 2]>, need: [u32; 2], max: u32, small_frames: u32) -> Option<[u32; 2]> {
+    if let Some(h) = held {
+        let fits = need[0] <= h[0] && need[1] <= h[1];
+        if fits && (!uses_under_a_quarter(h, need) || small_frames < SHRINK_AFTER_FRAMES) {
             return None;
         }
     }
@@ -87,14 +99,15 @@ mod tests {
     use super::target_capacity;
 
     #[test]
-    fn headroom_grows_once_and_shrinks_past_a_quarter() {
-        let first = target_capacity(None, [640, 360], 8192).unwrap();
+    fn headroom_grows_at_once_and_shrinks_after_frames_under_a_quarter() {
+        let first = target_capacity(None, [640, 360], 8192, 0).unwrap();
         assert_eq!(first, [832, 512]);
-        assert_eq!(target_capacity(Some(first), [800, 450], 8192), None, "fits in the headroom");
-        let grown = target_capacity(Some(first), [1280, 720], 8192).unwrap();
+        assert_eq!(target_capacity(Some(first), [800, 450], 8192, 0), None, "fits in the headroom");
+        let grown = target_capacity(Some(first), [1280, 720], 8192, 0).unwrap();
         assert_eq!(grown, [1600, 960]);
-        assert_eq!(target_capacity(Some(grown), [800, 500], 8192), None, "a quarter or more of the pixels used");
-        assert_eq!(target_capacity(Some(grown), [640, 360], 8192), Some(first), "less than a quarter: shrinks");
-        assert_eq!(target_capacity(None, [8000, 10], 8192), Some([8192, 64]), "never past the device's limit");
+        assert_eq!(target_capacity(Some(grown), [800, 500], 8192, 100), None, "a quarter or more of the pixels used");
+        assert_eq!(target_capacity(Some(grown), [640, 360], 8192, 59), None, "under a quarter, not for long enough");
+        assert_eq!(target_capacity(Some(grown), [640, 360], 8192, 60), Some(first), "under a quarter for 60 frames");
+        assert_eq!(target_capacity(None, [8000, 10], 8192, 0), Some([8192, 64]), "never past the device's limit");
     }
 }

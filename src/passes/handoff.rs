@@ -22,7 +22,7 @@ pub struct HandoffPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     pipelines: PipelineCache<HandoffKey, wgpu::RenderPipeline>,
-    /// bind_groups[k] reads HDR image k (and the G-buffer's positions).
+    /// bind_groups[k] reads HDR image k (and the G-buffer's positions and materials).
     bind_groups: Vec<wgpu::BindGroup>,
 }
 
@@ -32,7 +32,12 @@ impl HandoffPass {
         let uint = wgpu::TextureSampleType::Uint;
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("handoff bind group layout"),
-            entries: &[uniform_entry(0, f), texture_entry(1, f, uint), texture_entry(2, f, uint)],
+            entries: &[
+                uniform_entry(0, f),
+                texture_entry(1, f, uint),
+                texture_entry(2, f, uint),
+                texture_entry(3, f, uint),
+            ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("handoff pipeline layout"),
@@ -87,6 +92,7 @@ impl HandoffPass {
         frame: &wgpu::Buffer,
         hdr: [&wgpu::TextureView; 2],
         position: &wgpu::TextureView,
+        normal: &wgpu::TextureView,
     ) -> u64 {
         self.bind_groups = hdr
             .iter()
@@ -99,6 +105,7 @@ impl HandoffPass {
                         (0, frame.as_entire_binding()),
                         (1, wgpu::BindingResource::TextureView(view)),
                         (2, wgpu::BindingResource::TextureView(position)),
+                        (3, wgpu::BindingResource::TextureView(normal)),
                     ],
                 )
             })

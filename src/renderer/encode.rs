@@ -39,8 +39,9 @@ fn record_light_copies(
 
 impl Renderer {
     /// Records the frame [`Self::prepare`] made into the host's `encoder`,
-    /// ending with the output pass into `target` (the target `prepare` was
-    /// given, or one of the same size and format). Submits nothing and waits
+    /// ending with the output pass into `target` and the HDR and depth
+    /// handoffs it asks for (the target `prepare` was given, or one of the
+    /// same size, origin, formats and keep-background setting). Submits nothing and waits
     /// for nothing; the host submits when it likes. The frame's staging
     /// buffers are mapped again once that submission is done.
     pub fn encode(&mut self, encoder: &mut wgpu::CommandEncoder, target: &RenderTarget) -> Result<FrameInfo> {
@@ -63,6 +64,7 @@ impl Renderer {
         }
         self.stats.frames += 1;
         self.last_info = Some(p.info);
+        self.last_size = Some(p.shape.size);
         self.last_caps = p.tiled.as_ref().map(|t| t.caps);
         self.timing.mark_submitted(&mut self.last_timing);
         Ok(p.info)

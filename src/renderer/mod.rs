@@ -320,6 +320,10 @@ pub struct Renderer {
     geometry: Option<Geometry>,
     textures: Option<Textures>,
     targets: Option<targets::SizedTargets>,
+    /// Frames in a row that used under a quarter of the targets' pixels (they shrink after enough).
+    small_frames: u32,
+    /// The size of the last frame encoded: what the readbacks read of the targets.
+    last_size: Option<[u32; 2]>,
     /// Bind groups need remaking (a buffer was replaced or the size changed).
     stale: bool,
     timer: Option<Timer>,
@@ -414,6 +418,8 @@ impl Renderer {
             geometry: None,
             textures: None,
             targets: None,
+            small_frames: 0,
+            last_size: None,
             stale: true,
             instance_meshes: Vec::new(),
             instance_groups: Vec::new(),
@@ -580,6 +586,8 @@ impl Renderer {
     /// encode and no frame is counted; returns how many pipelines it compiled.
     /// Only the keys of this scene's current state are compiled: a later
     /// change that needs another (the first spot light, say) compiles then.
+    /// Like a `prepare`, it ends what the readbacks (`read_hdr`, …) can read
+    /// of the frame before it.
     pub fn prepare_pipelines(&mut self, scene: &Scene, target: &RenderTarget) -> Result<u64> {
         let before = self.stats.pipelines_created;
         self.prepare(scene, target)?;

@@ -114,6 +114,7 @@ impl Renderer {
         self.prepared = None;
         // A failed frame leaves nothing to read back as if it were the last one.
         self.last_info = None;
+        self.last_size = None;
         self.check_lost("Renderer::prepare")?;
         self.take_totals();
         self.settings.validate()?;

@@ -160,22 +160,24 @@ impl Renderer {
         }
     }
 
-    fn sized(&self) -> Result<&SizedTargets> {
-        self.targets.as_ref().ok_or_else(|| Error::Readback("nothing rendered yet".into()))
+    /// The targets and the size of the last frame encoded (a `prepare` since ends it).
+    fn sized(&self) -> Result<(&SizedTargets, [u32; 2])> {
+        match (self.targets.as_ref(), self.last_size) {
+            (Some(t), Some(size)) => Ok((t, size)),
+            _ => Err(Error::Readback("nothing rendered yet (or prepared since)".into())),
+        }
     }
 
     /// The linear HDR image of the last frame (blocking readback).
     pub fn read_hdr(&self) -> Result<HdrImage> {
-        let t = self.sized()?;
-        let size = [t.width, t.height];
+        let (t, size) = self.sized()?;
         let bytes = read_texture_region(&self.device, &self.queue, &t.hdr[self.last_hdr], 16, size)?;
-        Ok(HdrImage { width: t.width, height: t.height, pixels: bytemuck::pod_collect_to_vec(&bytes) })
+        Ok(HdrImage { width: size[0], height: size[1], pixels: bytemuck::pod_collect_to_vec(&bytes) })
     }
 
     /// The G-buffer of the last frame (blocking readback).
     pub fn read_gbuffer(&self) -> Result<GBufferImage> {
-        let t = self.sized()?;
-        let size = [t.width, t.height];
+        let (t, size) = self.sized()?;
         let texel = if t.gbuffer.compact { 8 } else { 16 };
         let pos = read_texture_region(&self.device, &self.queue, &t.gbuffer.position, texel, size)?;
         let nm = read_texture_region(&self.device, &self.queue, &t.gbuffer.normal, texel, size)?;
@@ -193,8 +195,8 @@ impl Renderer {
         };
         if !t.gbuffer.compact {
             return Ok(GBufferImage {
-                width: t.width,
-                height: t.height,
+                width: size[0],
+                height: size[1],
                 position: bytemuck::pod_collect_to_vec(&pos),
                 normal_material: bytemuck::pod_collect_to_vec(&nm),
                 emissive,
@@ -207,8 +209,8 @@ impl Renderer {
             xy.iter().map(|&[x, y]| [x, 0, 0, y]).collect()
         };
         Ok(GBufferImage {
-            width: t.width,
-            height: t.height,
+            width: size[0],
+            height: size[1],
             position: spread(&pos),
             normal_material: spread(&nm),
             emissive,

@@ -3,7 +3,7 @@
 
 use super::{RenderTarget, Renderer};
 use crate::error::{Error, Result};
-use crate::gpu::target::target_capacity;
+use crate::gpu::target::{target_capacity, uses_under_a_quarter};
 use crate::gpu::types::*;
 use crate::passes::gbuffer::GBufferTargets;
 use crate::passes::gouraud::GouraudResources;
@@ -35,6 +35,14 @@ impl Renderer {
         // The frame's rectangle lies within each view's texture.
         let fits = |what: &str, view: &wgpu::TextureView| -> Result<()> {
             let tex = view.texture();
+            // Caught here: a multisampled or non-2D view would fail only inside the host's `finish`.
+            if tex.sample_count() != 1 || tex.dimension() != wgpu::TextureDimension::D2 {
+                return Err(Error::Target(format!(
+                    "the {what} view's texture must be 2D with one sample, got {:?} with {} samples",
+                    tex.dimension(),
+                    tex.sample_count()
+                )));
+            }
             let (tw, th) = (tex.width(), tex.height());
             if x as u64 + w as u64 > tw as u64 || y as u64 + h as u64 > th as u64 {
                 return Err(Error::Target(format!(
@@ -90,7 +98,9 @@ impl Renderer {
         let compact = self.settings.gbuffer == GBufferPrecision::Compact;
         let held = self.targets.as_ref().filter(|t| t.gbuffer.compact == compact).map(|t| t.capacity);
         let max = self.device.limits().max_texture_dimension_2d;
-        let Some(capacity) = target_capacity(held, [width, height], max) else {
+        let small = held.is_some_and(|h| uses_under_a_quarter(h, [width, height]));
+        self.small_frames = if small { self.small_frames + 1 } else { 0 };
+        let Some(capacity) = target_capacity(held, [width, height], max, self.small_frames) else {
             let t = self.targets.as_mut().expect("held");
             (t.width, t.height, t.gbuffer.width, t.gbuffer.height) = (width, height, width, height);
             return;
@@ -122,6 +132,7 @@ impl Renderer {
             hdr,
         });
         self.stale = true;
+        self.small_frames = 0;
         self.stats.target_resizes += 1;
         // Position, normal, depth, a 1×1 emission placeholder, and the HDR pair.
         self.stats.textures_created += 6;
@@ -159,7 +170,13 @@ impl Renderer {
             },
         );
         n += self.output_pass.bind(&self.device, &self.frame_buf, hdr);
-        n += self.handoff_pass.bind(&self.device, &self.frame_buf, hdr, &t.gbuffer.position_view);
+        n += self.handoff_pass.bind(
+            &self.device,
+            &self.frame_buf,
+            hdr,
+            &t.gbuffer.position_view,
+            &t.gbuffer.normal_view,
+        );
         n += self.bounds_pass.bind(
             &self.device,
             &TileBoundsResources {

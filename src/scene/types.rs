@@ -509,7 +509,7 @@ impl Camera {
 
     /// View → clip with reversed Z (depth 1 at near, 0 at far), in f64: the
     /// host's matrix keeps its x, y and w rows, its depth row turned to
-    /// reversed Z where it is standard (depth′ = w − depth, exact).
+    /// reversed Z where it is standard (depth′ = w − depth: one f64 rounding).
     pub fn projection_matrix(&self, aspect: f64) -> DMat4 {
         match self.projection {
             Projection::Matrix { matrix, depth: DepthConvention::Reversed } => matrix,

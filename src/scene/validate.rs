@@ -7,6 +7,8 @@ use super::types::*;
 use crate::error::SceneError;
 
 const F32_MAX: f64 = f32::MAX as f64;
+/// The smallest normal f32: a projection entry below it would round to a subnormal or 0.
+const F32_MIN_NORMAL: f64 = f32::MIN_POSITIVE as f64;
 
 /// How far (scene units) a light may be from the camera: the shaders square
 /// view-space distances in f32, which overflow past about 1.8e19.
@@ -368,7 +370,10 @@ impl Mesh {
 }
 
 impl Camera {
-    /// Checks the camera: a finite eye, a target apart from it, an up not along the view, a valid projection.
+    /// Checks the camera: a look-at's finite eye, a target apart from it and an
+    /// up not along the view, or the host's view matrix (a rotation and a
+    /// translation); a valid projection (a host matrix of a shape
+    /// [`Projection::Matrix`] allows, whose depth follows its stated convention).
     pub fn validate(&self) -> Result<(), SceneError> {
         let object: &dyn std::fmt::Display = &"camera";
         if let Some(view) = self.view {
@@ -450,9 +455,10 @@ impl Camera {
     }
 }
 
-/// The host's view matrix: finite, and a rotation and a translation (to
-/// 1e-9): a scaled or skewed view would change the distances lighting
-/// measures in view space.
+/// The host's view matrix: finite, and a rotation and a translation (its
+/// 3×3 part orthonormal to 1e-5, so that a matrix built in f32 passes): a
+/// scaled or skewed view would change the distances lighting measures in
+/// view space, a mirrored one the winding.
 fn check_view_matrix(view: glam::DMat4) -> Result<(), SceneError> {
     let object: &dyn std::fmt::Display = &"camera";
     if !view.is_finite() {
@@ -464,17 +470,21 @@ fn check_view_matrix(view: glam::DMat4) -> Result<(), SceneError> {
     }
     let m = glam::DMat3::from_mat4(view);
     let off = (m.transpose() * m - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if off > 1e-9 || m.determinant() < 0.0 {
+    if off > 1e-5 {
         return Err(invalid(
             object,
             "view",
             format!(
-                "must be a rotation and a translation (lighting measures distances in view space): its 3×3 part is \
-                 {} orthonormal to {off:.1e}, determinant {:.6}",
-                if off > 1e-9 { "not" } else { "" },
-                m.determinant()
+                "must be a rotation and a translation (lighting measures distances in view space): its 3×3 part \
+                 is {off:.1e} from orthonormal"
             ),
         ));
+    }
+    if m.determinant() < 0.0 {
+        return Err(invalid(object, "view", "is mirrored (determinant < 0): mirror the scene, not the view".into()));
+    }
+    if view.w_axis.truncate().abs().max_element() > F32_MAX {
+        return Err(invalid(object, "view", "its translation does not fit in f32".into()));
     }
     Ok(())
 }
@@ -486,6 +496,11 @@ fn check_projection_matrix(m: &glam::DMat4) -> Result<(), SceneError> {
     let bad = |why: String| Err(invalid(object, "projection", why));
     if !m.is_finite() {
         return bad("must be finite".into());
+    }
+    // The GPU reads it in f32: every entry must survive the rounding (not become 0, a subnormal or ∞).
+    if let Some(v) = m.to_cols_array().into_iter().find(|v| *v != 0.0 && !(F32_MIN_NORMAL..=F32_MAX).contains(&v.abs()))
+    {
+        return bad(format!("its entry {v:e} does not fit in f32"));
     }
     // Rows: clip = row · (x, y, z, 1).
     let r = m.transpose();
