@@ -57,6 +57,8 @@ mod clock;
 pub mod error;
 pub mod export;
 pub mod gltf;
+#[cfg(feature = "golden")]
+pub mod golden;
 pub mod headless;
 pub mod images;
 pub mod low_level;
@@ -93,3 +95,8 @@ struct ReadmeDoctests;
 #[cfg(doctest)]
 #[doc = include_str!("../docs/engine.md")]
 struct EngineDocDoctests;
+
+/// docs/ci.md's golden test, compiled likewise.
+#[cfg(all(doctest, feature = "golden"))]
+#[doc = include_str!("../docs/ci.md")]
+struct CiDocDoctests;

@@ -348,6 +348,27 @@ impl BinningKey {
     }
 }
 
+/// Whether a define set of lighting.wgsl is one the renderer can build: the
+/// 3,456 of its 2¹⁵ that tests/shaders.rs validates with naga (the whole sweep
+/// took 100–135 s of the suite on 2 cores; `TILELIGHT_ALL_VARIANTS=1` runs it),
+/// each rule held by the code that makes the keys, and checked in debug builds
+/// for every pipeline the lighting pass compiles:
+/// - HAS_SPOT and TILED need HAS_LOCAL (spot lights are local lights; a frame
+///   bins only when it has point or spot lights; `general` sets both);
+/// - ACCUMULATE (later batches) and OVERFLOW (the fix-up) exist only on tiled keys;
+/// - GOURAUD frames are never tiled, textured or emissive;
+/// - EMISSIVE implies TEXTURED (the G-buffer key's rule);
+/// - PHONG is chosen only with a specular term (else one Blinn-Phong key serves).
+pub fn lighting_variant_reachable(set: &[&str]) -> bool {
+    let has = |d: &str| set.contains(&d);
+    !(has("HAS_SPOT") && !has("HAS_LOCAL")
+        || has("TILED") && !has("HAS_LOCAL")
+        || (has("ACCUMULATE") || has("OVERFLOW")) && !has("TILED")
+        || has("GOURAUD") && (has("TILED") || has("TEXTURED") || has("EMISSIVE"))
+        || has("EMISSIVE") && !has("TEXTURED")
+        || has("PHONG") && has("NO_SPECULAR"))
+}
+
 /// What the output pass is specialized for: how the target wants its
 /// values, and whether pixels without geometry keep what the host drew.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -19,8 +19,17 @@ fn parse_and_validate(label: &str, src: &str) -> naga::Module {
     module
 }
 
-/// Every combination of every entry file's defines (2¹⁵ of lighting.wgsl
-/// alone), split across the machine's threads.
+/// Every set of every file but lighting.wgsl, whose sets are cut to those a
+/// key can have (`shader::lighting_variant_reachable`, which the lighting pass
+/// asserts in debug builds), unless `TILELIGHT_ALL_VARIANTS=1`.
+fn reachable(file: &str, set: &[&str]) -> bool {
+    file != "lighting.wgsl"
+        || std::env::var("TILELIGHT_ALL_VARIANTS").is_ok_and(|v| v == "1")
+        || tilelight::low_level::shader::lighting_variant_reachable(set)
+}
+
+/// Every reachable combination of every entry file's defines, split across
+/// the machine's threads.
 #[test]
 fn every_variant_validates() {
     let jobs: Vec<(&str, Vec<&str>)> = ENTRY_FILES
@@ -28,9 +37,10 @@ fn every_variant_validates() {
         .flat_map(|(file, defines)| {
             (0..(1u32 << defines.len())).map(move |mask| {
                 let set = defines.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| *d);
-                (*file, set.collect())
+                (*file, set.collect::<Vec<_>>())
             })
         })
+        .filter(|(file, set)| reachable(file, set))
         .collect();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     std::thread::scope(|s| {
@@ -46,7 +56,9 @@ fn every_variant_validates() {
         }
     });
     println!("{} shader variants validated", jobs.len());
-    assert!(jobs.len() >= 8 + 32768 + 2 + 4 + 2 + 2 + 2 + 4 + 128);
+    let lighting = jobs.iter().filter(|(f, _)| *f == "lighting.wgsl").count();
+    assert!(lighting >= 3456, "{lighting} lighting variants");
+    assert!(jobs.len() >= lighting + 8 + 2 + 4 + 2 + 2 + 4 + 4 + 4 + 128);
 }
 
 #[test]

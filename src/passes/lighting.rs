@@ -100,6 +100,11 @@ impl LightingPass {
         let compile = |extra: Option<&'static str>| {
             let mut defines = key.defines();
             defines.extend(extra);
+            // tests/shaders.rs validates only the reachable variants: a key outside them is a bug here.
+            debug_assert!(
+                crate::shader::lighting_variant_reachable(&defines),
+                "{key:?} → {defines:?} is not a variant tests/shaders.rs validates"
+            );
             let module = shader_module(device, "lighting.wgsl", &defines)?;
             let constants = key.constants();
             Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

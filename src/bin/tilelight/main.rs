@@ -1,8 +1,9 @@
-//! `tilelight` command line: `info`, `render`, `bench` and `accuracy`, one module each;
-//! the scene options `render` and `accuracy` share live in `scene`.
+//! `tilelight` command line: `info`, `render`, `diff`, `bench` and `accuracy`, one module
+//! each; the scene options `render` and `accuracy` share live in `scene`.
 
 mod accuracy;
 mod bench;
+mod diff;
 mod info;
 mod render;
 mod scene;
@@ -33,8 +34,12 @@ enum Command {
     /// List adapters; print the chosen one's backend, features and limits.
     /// With a FILE: list what the glTF file holds and what will be skipped.
     Info(info::InfoArgs),
-    /// Render a built-in scene or a glTF file to PNG (and optionally EXR and a G-buffer dump).
+    /// Render a built-in scene or a glTF file to PNG (and optionally EXR and a G-buffer dump),
+    /// or against a golden image (--expect).
     Render(render::RenderArgs),
+    /// Compare two PNGs (FLIP) or two EXRs (absolute error, PSNR); exit 0 within the
+    /// tolerance, 1 outside it, 2 on unreadable or mismatched input.
+    Diff(diff::DiffArgs),
     /// Every approximation switch against the f64 exact model and its own
     /// model: errors beside GPU time per pass (markdown on stdout, JSON, a
     /// frontier plot and FLIP difference images under --out).
@@ -49,5 +54,6 @@ fn main() -> Result<()> {
         Command::Accuracy(args) => accuracy::run(&request, &args),
         Command::Bench(args) => bench::run(&request, &args),
         Command::Render(args) => render::run(&request, &args),
+        Command::Diff(args) => std::process::exit(diff::run(&args)),
     }
 }

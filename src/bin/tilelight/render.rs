@@ -58,9 +58,17 @@ pub struct RenderArgs {
     /// Lights per tile as a PNG heatmap with a colour scale (tiled frames).
     #[arg(long)]
     heatmap: Option<PathBuf>,
-    /// The tonemapped sRGB PNG.
+    /// The tonemapped sRGB PNG (needed unless --expect is given).
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
+    /// Compare the PNG with this golden image (FLIP mean ≤ 0.005, p99 ≤ 0.05, as the project's
+    /// goldens): exit 1 outside that or without the golden (writing NAME-actual.png and
+    /// NAME-difference.png beside it on a mismatch).
+    #[arg(long)]
+    expect: Option<PathBuf>,
+    /// With --expect: write the golden image from this render instead (also TILELIGHT_BLESS=1).
+    #[arg(long, requires = "expect")]
+    bless: bool,
     /// Linear HDR radiance as 32-bit float RGB OpenEXR.
     #[arg(long)]
     hdr: Option<PathBuf>,
@@ -91,13 +99,37 @@ pub fn run(request: &AdapterRequest, a: &RenderArgs) -> Result<()> {
     if let Some(s) = a.sphere_segments {
         builtin::set_sphere_segments(&mut scene, s);
     }
-    let files = Outputs { png: &a.out, hdr: a.hdr.as_deref(), dump: a.dump.as_deref(), heatmap: a.heatmap.as_deref() };
-    render(request, &scene, settings, a.width, a.height, &files)
+    if a.out.is_none() && a.expect.is_none() {
+        bail!("give --out FILE.png (or --expect GOLDEN.png to compare with a golden image)");
+    }
+    let files = Outputs {
+        png: a.out.as_deref(),
+        hdr: a.hdr.as_deref(),
+        dump: a.dump.as_deref(),
+        heatmap: a.heatmap.as_deref(),
+    };
+    let png = render(request, &scene, settings, a.width, a.height, &files)?;
+    if let Some(golden) = &a.expect {
+        let bless = a.bless || tilelight::golden::bless_from_env();
+        match tilelight::golden::check(golden, &png, Default::default(), bless) {
+            Ok(tilelight::golden::Outcome::Matched(s)) => {
+                println!("matches {}: FLIP mean {:.5}, p99 {:.5}", golden.display(), s.mean, s.p99)
+            }
+            Ok(tilelight::golden::Outcome::Blessed(p)) => {
+                println!("blessed {} (look at it, then commit it)", p.display())
+            }
+            Err(e) => {
+                eprintln!("tilelight render: {e}");
+                std::process::exit(1);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The files a render writes.
 struct Outputs<'a> {
-    png: &'a Path,
+    png: Option<&'a Path>,
     hdr: Option<&'a Path>,
     dump: Option<&'a Path>,
     heatmap: Option<&'a Path>,
@@ -110,10 +142,11 @@ fn render(
     width: u32,
     height: u32,
     files: &Outputs,
-) -> Result<()> {
+) -> Result<image::RgbaImage> {
     let (out, hdr, dump) = (files.png, files.hdr, files.dump);
     scene.validate().context("the scene is invalid")?;
-    let steps = 3 + hdr.is_some() as u64 + dump.is_some() as u64 + files.heatmap.is_some() as u64;
+    let steps =
+        2 + out.is_some() as u64 + hdr.is_some() as u64 + dump.is_some() as u64 + files.heatmap.is_some() as u64;
     let bar = ProgressBar::new(steps).with_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")?);
     bar.set_message("opening the GPU");
     let ctx = GpuContext::new(request)?;
@@ -133,9 +166,11 @@ fn render(
     let png = target.read_rgba8(&ctx.device, &ctx.queue)?;
     let wall = t0.elapsed();
     bar.inc(1);
-    bar.set_message(format!("writing {}", out.display()));
-    export::write_png(out, &png)?;
-    bar.inc(1);
+    if let Some(out) = out {
+        bar.set_message(format!("writing {}", out.display()));
+        export::write_png(out, &png)?;
+        bar.inc(1);
+    }
     if let Some(path) = hdr {
         bar.set_message(format!("writing {}", path.display()));
         export::write_hdr_exr(path, &renderer.read_hdr()?)?;
@@ -204,7 +239,9 @@ fn render(
         None => println!("GPU time: not measured (the adapter has no TIMESTAMP_QUERY)"),
     }
     println!("wall time for the first frame incl. pipeline creation and readback: {:.1} ms", wall.as_secs_f64() * 1e3);
-    println!("wrote {}", out.display());
+    if let Some(out) = out {
+        println!("wrote {}", out.display());
+    }
     if let Some(p) = hdr {
         println!("wrote {}", p.display());
     }
@@ -214,5 +251,5 @@ fn render(
     if let (Some(p), Some(_)) = (files.heatmap, &lists) {
         println!("wrote {}", p.display());
     }
-    Ok(())
+    Ok(png)
 }
