@@ -55,14 +55,24 @@ impl FlipStats {
 /// How two HDR images differ (linear RGB, alpha ignored).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HdrStats {
-    /// The largest |a − b| over pixels and channels.
+    /// The largest |a − b| over pixels and channels (finite values).
     pub max_abs: f64,
-    /// The largest |a − b| / max(|a|, |b|) where either is non-zero.
+    /// The largest |a − b| / (1 + |reference|): relative for bright values,
+    /// absolute near 0 (the measure tests/backends.rs holds Vulkan and GL to).
     pub max_rel: f64,
-    /// 10·log10(peak² / mean squared error), peak = the largest |b|; ∞ when identical.
+    /// 10·log10(peak² / mean squared error), peak = the largest |reference|; ∞ when identical.
     pub psnr: f64,
-    /// The pixel (x, y) of `max_abs`.
+    /// The first pixel (x, y) of the largest |a − b|, or of the first non-finite value.
     pub worst: (u32, u32),
+    /// Pixels where either image holds a NaN or an infinity: never within any tolerance.
+    pub non_finite: u64,
+}
+
+impl HdrStats {
+    /// Within an absolute and a relative (to 1 + |reference|) bound, and all finite.
+    pub fn within(&self, max_abs: f64, max_rel: f64) -> bool {
+        self.non_finite == 0 && self.max_abs <= max_abs && self.max_rel <= max_rel
+    }
 }
 
 /// What went wrong with a comparison.
@@ -72,7 +82,7 @@ pub enum GoldenError {
     /// A file could not be read or written.
     #[error("{path}: {reason}")]
     Unreadable { path: PathBuf, reason: String },
-    /// The two images differ in size.
+    /// The two images differ in size (`check` writes the actual image beside the golden).
     #[error("{a} is {}×{} but {b} is {}×{}", .a_size.0, .a_size.1, .b_size.0, .b_size.1)]
     SizeMismatch { a: PathBuf, a_size: (u32, u32), b: PathBuf, b_size: (u32, u32) },
     /// No reference, and no bless asked for.
@@ -118,38 +128,52 @@ pub fn flip(reference: &image::RgbaImage, actual: &image::RgbaImage) -> (FlipSta
 
 /// The error statistics of `actual` against `reference` (same size: the
 /// caller checks) and a difference image: |a − b| summed over the channels,
-/// black at 0 and white at the largest difference.
+/// black at 0 and white at the largest finite difference; red where either
+/// image is not finite.
 pub fn hdr_diff(reference: &image::Rgba32FImage, actual: &image::Rgba32FImage) -> (HdrStats, image::RgbImage) {
     assert_eq!(reference.dimensions(), actual.dimensions(), "hdr_diff: images of different sizes");
-    let (mut max_abs, mut max_rel, mut sq, mut peak, mut worst) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, (0, 0));
+    let (mut max_abs, mut max_rel, mut sq, mut peak) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut worst, mut non_finite) = (None, 0u64);
+    // Per pixel: the summed difference, or None where a value is not finite.
     let mut per_pixel = Vec::with_capacity((reference.width() * reference.height()) as usize);
     for ((x, y, b), a) in reference.enumerate_pixels().zip(actual.pixels()) {
+        if !(0..3).all(|c| a[c].is_finite() && b[c].is_finite()) {
+            non_finite += 1;
+            if non_finite == 1 {
+                worst = Some((x, y));
+            }
+            per_pixel.push(None);
+            continue;
+        }
         let mut sum = 0.0;
         for c in 0..3 {
             let (a, b) = (a[c] as f64, b[c] as f64);
-            let d = if a == b { 0.0 } else { (a - b).abs() };
-            if d > max_abs || d.is_nan() {
-                max_abs = if d.is_nan() { f64::INFINITY } else { d };
-                worst = (x, y);
+            let d = (a - b).abs();
+            if d > max_abs && non_finite == 0 {
+                max_abs = d;
+                worst = Some((x, y));
             }
-            if d > 0.0 {
-                max_rel = max_rel.max(d / a.abs().max(b.abs()));
-            }
+            max_abs = max_abs.max(d);
+            max_rel = max_rel.max(d / (1.0 + b.abs()));
             sq += d * d;
             peak = peak.max(b.abs());
             sum += d;
         }
-        per_pixel.push(sum);
+        per_pixel.push(Some(sum));
     }
     let n = (reference.width() as f64 * reference.height() as f64 * 3.0).max(1.0);
     let psnr = if sq == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / (sq / n)).log10() };
-    let top = per_pixel.iter().cloned().fold(0.0f64, f64::max);
+    let top = per_pixel.iter().flatten().cloned().fold(0.0f64, f64::max);
     let diff = image::RgbImage::from_fn(reference.width(), reference.height(), |x, y| {
-        let v = per_pixel[(y * reference.width() + x) as usize];
-        let g = if top > 0.0 && v.is_finite() { (v / top * 255.0).round() as u8 } else { 0 };
-        image::Rgb([g, g, g])
+        match per_pixel[(y * reference.width() + x) as usize] {
+            None => image::Rgb([255, 0, 0]),
+            Some(v) => {
+                let g = if top > 0.0 { (v / top * 255.0).round() as u8 } else { 0 };
+                image::Rgb([g, g, g])
+            }
+        }
     });
-    (HdrStats { max_abs, max_rel, psnr, worst }, diff)
+    (HdrStats { max_abs, max_rel, psnr, worst: worst.unwrap_or((0, 0)), non_finite }, diff)
 }
 
 /// Whether `TILELIGHT_BLESS=1` asks for references to be (re)written.
@@ -163,11 +187,19 @@ fn beside(golden: &Path, suffix: &str) -> PathBuf {
     golden.with_file_name(format!("{stem}-{suffix}.png"))
 }
 
+/// An earlier mismatch's images, gone once the golden matches or is blessed.
+fn remove_stale(golden: &Path) {
+    for suffix in ["actual", "difference"] {
+        let _ = std::fs::remove_file(beside(golden, suffix));
+    }
+}
+
 /// Compares `actual` with the PNG at `golden`. With `bless` the reference is
 /// written (its folder made) and the outcome is [`Outcome::Blessed`];
 /// without, a missing reference is [`GoldenError::Missing`], a mismatch
 /// writes `-actual.png` and `-difference.png` beside it and is
-/// [`GoldenError::Mismatch`].
+/// [`GoldenError::Mismatch`] (a size mismatch writes `-actual.png`); a match
+/// or a bless removes an earlier mismatch's two images.
 pub fn check(
     golden: &Path,
     actual: &image::RgbaImage,
@@ -181,13 +213,16 @@ pub fn check(
             std::fs::create_dir_all(dir).map_err(|e| io(dir, &e))?;
         }
         actual.save(golden).map_err(|e| io(golden, &e))?;
+        remove_stale(golden);
         return Ok(Outcome::Blessed(golden.into()));
     }
     if !golden.exists() {
         return Err(GoldenError::Missing { path: golden.into() });
     }
     let reference = image::open(golden).map_err(|e| io(golden, &e))?.to_rgba8();
+    let (a, d) = (beside(golden, "actual"), beside(golden, "difference"));
     if reference.dimensions() != actual.dimensions() {
+        actual.save(&a).map_err(|e| io(&a, &e))?;
         return Err(GoldenError::SizeMismatch {
             a: golden.into(),
             a_size: reference.dimensions(),
@@ -197,9 +232,9 @@ pub fn check(
     }
     let (stats, diff) = flip(&reference, actual);
     if stats.within(&tolerance) {
+        remove_stale(golden);
         return Ok(Outcome::Matched(stats));
     }
-    let (a, d) = (beside(golden, "actual"), beside(golden, "difference"));
     actual.save(&a).map_err(|e| io(&a, &e))?;
     diff.save(&d).map_err(|e| io(&d, &e))?;
     Err(GoldenError::Mismatch { golden: golden.into(), stats, tolerance, actual: a, difference: d })

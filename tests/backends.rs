@@ -30,7 +30,7 @@ fn open(backend: &str) -> GpuContext {
     })
 }
 
-fn render(ctx: &GpuContext, scene: &Scene, w: u32, h: u32, name: &str) -> (HdrImage, GBufferImage) {
+fn render(ctx: &GpuContext, scene: &Scene, w: u32, h: u32, name: &str) -> (HdrImage, GBufferImage, image::RgbaImage) {
     let settings = RenderSettings::default();
     let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
     r.load_scene(scene).unwrap();
@@ -38,6 +38,7 @@ fn render(ctx: &GpuContext, scene: &Scene, w: u32, h: u32, name: &str) -> (HdrIm
     r.render(scene, &target.target()).unwrap();
     let hdr = r.read_hdr().unwrap();
     let gb = r.read_gbuffer().unwrap();
+    let png = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
     let cutoff = match r.last_frame() {
         Some(i) if i.lighting == tilelight::LightingMode::Tiled => settings.cutoff,
         _ => 0.0,
@@ -52,7 +53,11 @@ fn render(ctx: &GpuContext, scene: &Scene, w: u32, h: u32, name: &str) -> (HdrIm
     );
     assert_eq!(s.non_finite, 0, "{name} on {}", ctx.adapter_name());
     assert!(s.max_bound_ratio <= 1.0, "{name} on {}: error/bound {:.3}", ctx.adapter_name(), s.max_bound_ratio);
-    (hdr, gb)
+    (hdr, gb, png)
+}
+
+fn rgba32f(hdr: &HdrImage) -> image::Rgba32FImage {
+    image::Rgba32FImage::from_raw(hdr.width, hdr.height, hdr.pixels.iter().flatten().copied().collect()).unwrap()
 }
 
 #[test]
@@ -70,8 +75,21 @@ fn vulkan_and_gl_draw_the_same_picture() {
         ("stress 300", stress, 160, 90),
         ("BoxTextured, emissive", textured, 160, 90),
     ] {
-        let (a, ga) = render(&vk, &scene, w, h, name);
-        let (b, gb) = render(&gl, &scene, w, h, name);
+        let (a, ga, pa) = render(&vk, &scene, w, h, name);
+        let (b, gb, pb) = render(&gl, &scene, w, h, name);
+        // The whole images as `tilelight diff` compares them (docs/ci.md quotes these).
+        let (hs, _) = tilelight::golden::hdr_diff(&rgba32f(&a), &rgba32f(&b));
+        let (fs, _) = tilelight::golden::flip(&pa, &pb);
+        println!(
+            "{name}: Vulkan vs GL, whole image: HDR max abs {:.2e}, max |a − b|/(1 + |a|) {:.2e}; PNG FLIP mean {:.5}, \
+             p99 {:.5}",
+            hs.max_abs, hs.max_rel, fs.mean, fs.p99
+        );
+        assert!(hs.within(f64::INFINITY, BACKEND_TOL), "{name}: `tilelight diff` would fail the HDR: {hs:?}");
+        assert!(
+            fs.within(&tilelight::golden::Tolerance::default()),
+            "{name}: `tilelight diff` would fail the PNG: {fs:?}"
+        );
         let (mut worst, mut compared, mut coverage) = (0.0f64, 0, 0);
         for i in 0..a.pixels.len() {
             if ga.material(i) != gb.material(i) {

@@ -97,7 +97,20 @@ fn diff_exits_by_tolerance_and_names_bad_input() {
     let (code, text) = diff(&exr, &hdr_path, &[]);
     assert_eq!(code, 1, "{text}");
     assert!(text.contains("at (10, 10)"), "{text}");
-    assert_eq!(diff(&exr, &hdr_path, &["--max-abs", "0.02"]).0, 0);
+    assert_eq!(diff(&exr, &hdr_path, &["--max-rel", "0.02"]).0, 0);
+    assert_eq!(diff(&exr, &hdr_path, &["--max-rel", "1", "--max-abs", "0.001"]).0, 1);
+    // A NaN is outside whatever the tolerance.
+    let mut nan = image::open(&exr).unwrap().to_rgb32f();
+    nan.get_pixel_mut(3, 4)[2] = f32::NAN;
+    let nan_path = d.join("nan.exr");
+    nan.save(&nan_path).unwrap();
+    let (code, text) = diff(&exr, &nan_path, &["--max-rel", "1e30"]);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("1 non-finite") && text.contains("at (3, 4)"), "{text}");
+    // A tolerance of the other kind, or not a number ≥ 0, is bad input.
+    assert_eq!(diff(&png, &png, &["--max-abs", "0"]).0, 2);
+    assert_eq!(diff(&exr, &exr, &["--flip-mean", "0.1"]).0, 2);
+    assert_eq!(diff(&exr, &exr, &["--max-rel", "NaN"]).0, 2);
 
     // Bad input: exit 2 with a message naming the file.
     let (code, text) = diff(&png, &exr, &[]);
@@ -123,6 +136,8 @@ fn render_expect_passes_fails_and_blesses() {
             .args(["render", "--scene", "lab", "--width", "160", "--height", "90", "--expect"])
             .arg(&golden)
             .args(extra)
+            // `TILELIGHT_BLESS=1 cargo test` blesses the project's goldens, not this test's cases.
+            .env_remove("TILELIGHT_BLESS")
             .output()
             .unwrap();
         let text = show(&out);
@@ -146,6 +161,17 @@ fn render_expect_passes_fails_and_blesses() {
     let (code, text) = expect(&[]);
     assert_eq!(code, 1, "{text}");
     assert!(d.join("lab-actual.png").exists() && d.join("lab-difference.png").exists(), "{text}");
+    // Blessed again: the mismatch's two images go.
+    assert_eq!(expect(&["--bless"]).0, 0);
+    assert!(!d.join("lab-actual.png").exists() && !d.join("lab-difference.png").exists());
+    // A failed render is 2, not a mismatch.
+    let out = tilelight()
+        .args(["render", "--scene", "lab", "--width", "0", "--height", "90", "--expect"])
+        .arg(&golden)
+        .output()
+        .unwrap();
+    show(&out);
+    assert_eq!(out.status.code(), Some(2));
 
     // The project's own golden: the CLI's lab at 320×180 matches it.
     let project = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/lab_320x180.png");
@@ -165,5 +191,6 @@ fn two_processes_render_the_same_bytes() {
     let (png_b, exr_b) = render_lab(&d, "b");
     assert_eq!(std::fs::read(&png_a).unwrap(), std::fs::read(&png_b).unwrap(), "PNGs differ between runs");
     let (a, b) = (image::open(&exr_a).unwrap().to_rgba32f(), image::open(&exr_b).unwrap().to_rgba32f());
+    assert_eq!((a.dimensions(), a.as_raw().len()), (b.dimensions(), b.as_raw().len()));
     assert!(a.as_raw().iter().zip(b.as_raw()).all(|(x, y)| x.to_bits() == y.to_bits()), "EXRs differ between runs");
 }

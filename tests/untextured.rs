@@ -6,12 +6,15 @@ mod common;
 use tilelight::gltf::{load, LoadOptions};
 use tilelight::{builtin, LightingMode, RenderSettings, Scene, SpecularModel};
 
-/// FNV-1a over the HDR image's f32 bits.
+/// FNV-1a over the HDR image's f32 bits. Alpha is hashed as 1, what every
+/// pixel held when the hashes were taken: since 2026-12-17 it is coverage (0
+/// where the background shows, for hosts), which leaves RGB, what this test
+/// guards, as it was.
 fn hash_hdr(scene: &Scene, settings: RenderSettings, w: u32, h: u32) -> u64 {
     let r = common::render(scene, settings, w, h);
     let mut hsh: u64 = 0xcbf29ce484222325;
     for px in &r.hdr.pixels {
-        for c in px {
+        for c in [px[0], px[1], px[2], 1.0] {
             for b in c.to_bits().to_le_bytes() {
                 hsh ^= b as u64;
                 hsh = hsh.wrapping_mul(0x100000001b3);

@@ -1,6 +1,8 @@
-//! `tilelight diff A B`: two PNGs by FLIP, or two EXRs by absolute error and
-//! PSNR, with a difference image; the exit code says within (0), outside (1)
-//! or unreadable / mismatched (2), for a CI step.
+//! `tilelight diff A B`: two PNGs by FLIP, or two EXRs by absolute and
+//! relative error and PSNR, with a difference image; the exit code says
+//! within (0), outside (1) or bad input (2: unreadable, mismatched, a
+//! tolerance of the other kind, an unwritable --out; clap's own errors exit 2
+//! too), for a CI step.
 
 use std::path::{Path, PathBuf};
 
@@ -12,16 +14,21 @@ pub struct DiffArgs {
     reference: PathBuf,
     /// The image to compare with it (the same kind and size).
     actual: PathBuf,
-    /// PNG: the largest mean FLIP allowed.
-    #[arg(long, default_value_t = Tolerance::default().flip_mean)]
-    flip_mean: f32,
-    /// PNG: the largest 99th-percentile FLIP allowed.
-    #[arg(long, default_value_t = Tolerance::default().flip_p99)]
-    flip_p99: f32,
-    /// EXR: the largest absolute difference allowed in any channel (1e-4 covers Vulkan against GL, measured).
-    #[arg(long, default_value_t = 1e-4)]
-    max_abs: f64,
-    /// Writes the difference image here (FLIP's map for PNGs, |a − b| scaled to white for EXRs).
+    /// PNG: the largest mean FLIP allowed (default 0.005, the project's goldens').
+    #[arg(long)]
+    flip_mean: Option<f32>,
+    /// PNG: the largest 99th-percentile FLIP allowed (default 0.05).
+    #[arg(long)]
+    flip_p99: Option<f32>,
+    /// EXR: the largest |a − b| allowed in any channel (default: no absolute bound).
+    #[arg(long)]
+    max_abs: Option<f64>,
+    /// EXR: the largest |a − b| / (1 + |reference|) allowed (default 1e-4: tests/backends.rs's
+    /// bound between Vulkan and GL).
+    #[arg(long)]
+    max_rel: Option<f64>,
+    /// Writes the difference image here (FLIP's map for PNGs; for EXRs |a − b| scaled to
+    /// white, red where a value is not finite).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -75,9 +82,18 @@ fn compare(a: &DiffArgs) -> Result<bool, String> {
             sb.1
         ));
     }
+    let limits = [a.flip_mean.map(f64::from), a.flip_p99.map(f64::from), a.max_abs, a.max_rel];
+    if let Some(v) = limits.into_iter().flatten().find(|v| v.is_nan() || *v < 0.0) {
+        return Err(format!("a tolerance must be a number ≥ 0, got {v}"));
+    }
     let (within, diff) = match (ka, kb) {
         (Kind::Png, Kind::Png) => {
-            let t = Tolerance { flip_mean: a.flip_mean, flip_p99: a.flip_p99 };
+            if a.max_abs.is_some() || a.max_rel.is_some() {
+                return Err("--max-abs and --max-rel are for EXRs; PNGs take --flip-mean and --flip-p99".into());
+            }
+            let d = Tolerance::default();
+            let t =
+                Tolerance { flip_mean: a.flip_mean.unwrap_or(d.flip_mean), flip_p99: a.flip_p99.unwrap_or(d.flip_p99) };
             let (s, diff) = golden::flip(&ia.to_rgba8(), &ib.to_rgba8());
             let within = s.within(&t);
             println!(
@@ -91,16 +107,24 @@ fn compare(a: &DiffArgs) -> Result<bool, String> {
             (within, diff)
         }
         (Kind::Exr, Kind::Exr) => {
+            if a.flip_mean.is_some() || a.flip_p99.is_some() {
+                return Err("--flip-mean and --flip-p99 are for PNGs; EXRs take --max-abs and --max-rel".into());
+            }
+            let (max_abs, max_rel) = (a.max_abs.unwrap_or(f64::INFINITY), a.max_rel.unwrap_or(1e-4));
             let (s, diff) = golden::hdr_diff(&ia.to_rgba32f(), &ib.to_rgba32f());
-            let within = s.max_abs <= a.max_abs;
+            let within = s.within(max_abs, max_rel);
+            let limit = |v: f64| if v.is_finite() { format!("{v:.3e}") } else { "none".into() };
             println!(
-                "max abs {:.3e} at ({}, {}) (limit {:.3e}), max relative {:.3e}, PSNR {:.1} dB: {}",
+                "max abs {:.3e} (limit {}), max |a − b|/(1 + |ref|) {:.3e} (limit {}), worst at ({}, {}), PSNR {:.1} dB, \
+                 {} non-finite pixels: {}",
                 s.max_abs,
+                limit(max_abs),
+                s.max_rel,
+                limit(max_rel),
                 s.worst.0,
                 s.worst.1,
-                a.max_abs,
-                s.max_rel,
                 s.psnr,
+                s.non_finite,
                 if within { "within" } else { "OUTSIDE" }
             );
             (within, diff)

@@ -59,11 +59,11 @@ pub struct RenderArgs {
     #[arg(long)]
     heatmap: Option<PathBuf>,
     /// The tonemapped sRGB PNG (needed unless --expect is given).
-    #[arg(long)]
+    #[arg(long, required_unless_present = "expect")]
     out: Option<PathBuf>,
     /// Compare the PNG with this golden image (FLIP mean ≤ 0.005, p99 ≤ 0.05, as the project's
     /// goldens): exit 1 outside that or without the golden (writing NAME-actual.png and
-    /// NAME-difference.png beside it on a mismatch).
+    /// NAME-difference.png beside it on a mismatch), 2 when the render itself fails.
     #[arg(long)]
     expect: Option<PathBuf>,
     /// With --expect: write the golden image from this render instead (also TILELIGHT_BLESS=1).
@@ -78,6 +78,36 @@ pub struct RenderArgs {
 }
 
 pub fn run(request: &AdapterRequest, a: &RenderArgs) -> Result<()> {
+    let png = match render_args(request, a) {
+        Ok(png) => png,
+        // With --expect, exit 1 means the lighting changed: a failed render is 2, as `diff`'s bad input.
+        Err(e) if a.expect.is_some() => {
+            eprintln!("tilelight render: {e:#}");
+            std::process::exit(2);
+        }
+        Err(e) => return Err(e),
+    };
+    let Some(golden) = &a.expect else { return Ok(()) };
+    let bless = a.bless || tilelight::golden::bless_from_env();
+    match tilelight::golden::check(golden, &png, Default::default(), bless) {
+        Ok(tilelight::golden::Outcome::Matched(s)) => {
+            println!("matches {}: FLIP mean {:.5}, p99 {:.5}", golden.display(), s.mean, s.p99)
+        }
+        Ok(tilelight::golden::Outcome::Blessed(p)) => println!("blessed {} (look at it, then commit it)", p.display()),
+        Err(e @ tilelight::golden::GoldenError::Unreadable { .. }) => {
+            eprintln!("tilelight render: {e}");
+            std::process::exit(2);
+        }
+        Err(e) => {
+            eprintln!("tilelight render: {e}");
+            std::process::exit(1);
+        }
+    }
+    Ok(())
+}
+
+/// The options checked, the scene loaded and rendered: the PNG's pixels.
+fn render_args(request: &AdapterRequest, a: &RenderArgs) -> Result<image::RgbaImage> {
     if !a.exposure.is_finite() {
         bail!("--exposure must be finite, got {}", a.exposure);
     }
@@ -99,32 +129,13 @@ pub fn run(request: &AdapterRequest, a: &RenderArgs) -> Result<()> {
     if let Some(s) = a.sphere_segments {
         builtin::set_sphere_segments(&mut scene, s);
     }
-    if a.out.is_none() && a.expect.is_none() {
-        bail!("give --out FILE.png (or --expect GOLDEN.png to compare with a golden image)");
-    }
     let files = Outputs {
         png: a.out.as_deref(),
         hdr: a.hdr.as_deref(),
         dump: a.dump.as_deref(),
         heatmap: a.heatmap.as_deref(),
     };
-    let png = render(request, &scene, settings, a.width, a.height, &files)?;
-    if let Some(golden) = &a.expect {
-        let bless = a.bless || tilelight::golden::bless_from_env();
-        match tilelight::golden::check(golden, &png, Default::default(), bless) {
-            Ok(tilelight::golden::Outcome::Matched(s)) => {
-                println!("matches {}: FLIP mean {:.5}, p99 {:.5}", golden.display(), s.mean, s.p99)
-            }
-            Ok(tilelight::golden::Outcome::Blessed(p)) => {
-                println!("blessed {} (look at it, then commit it)", p.display())
-            }
-            Err(e) => {
-                eprintln!("tilelight render: {e}");
-                std::process::exit(1);
-            }
-        }
-    }
-    Ok(())
+    render(request, &scene, settings, a.width, a.height, &files)
 }
 
 /// The files a render writes.
