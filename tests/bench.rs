@@ -277,3 +277,15 @@ fn no_case_option_is_the_default_run() {
     let sphere: Vec<_> = cases.iter().filter(|c| c.scene == BenchScene::Sphere).map(|c| c.lights).collect();
     assert_eq!(sphere, [1, 100_000]);
 }
+
+/// `--full` fixes its cases and size: a case or size option beside it is refused by
+/// name before anything runs, not silently ignored.
+#[test]
+fn full_refuses_case_and_size_options() {
+    for extra in [&["--width", "320"][..], &["--lights", "8"], &["--scene", "sphere"], &["--moving"]] {
+        let out = Command::new(env!("CARGO_BIN_EXE_tilelight")).args(["bench", "--full"]).args(extra).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--full {extra:?}: {err}");
+        assert!(err.contains("cannot be used with") && err.contains(extra[0]), "--full {extra:?}: {err}");
+    }
+}

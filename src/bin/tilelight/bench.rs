@@ -47,8 +47,9 @@ pub struct BenchArgs {
     brute_max_s: f64,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Run the cases BENCHMARKS.md's targets need instead of the lists (1280×720; long).
-    #[arg(long)]
+    /// Run the cases BENCHMARKS.md's targets need instead of the lists (1280×720; long). Its
+    /// cases and size are fixed: a case or size option beside it is an error, not ignored.
+    #[arg(long, conflicts_with_all = ["scene", "lights", "width", "height", "tile", "lighting", "density", "moving"])]
     full: bool,
     /// Instead of the sweep: each scene kind (only directional, only point, only spot, a mix,
     /// no specular, no light ambient) with its specialized and with the general pipelines, on
