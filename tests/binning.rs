@@ -212,6 +212,46 @@ fn awkward_lights_are_binned_conservatively() {
     }
 }
 
+/// The awkward lights through the host's own matrices: an asymmetric, jittered
+/// perspective (lights behind the eye and across the near plane meet the
+/// off-centre frusta) and an off-centre orthographic view.
+#[test]
+fn awkward_lights_under_off_centre_host_matrices() {
+    use glam::{DMat4, DVec4};
+    for (seed, ortho) in [(4, false), (5, true)] {
+        let mut scene = awkward_scene(seed, ortho);
+        let view = scene.camera.view_matrix();
+        let proj = if ortho {
+            let (l, r, b, t, n, f) = (-3.0, 9.0, -5.0, 2.0, 0.1, 100.0);
+            DMat4::from_cols(
+                DVec4::new(2.0 / (r - l), 0.0, 0.0, 0.0),
+                DVec4::new(0.0, 2.0 / (t - b), 0.0, 0.0),
+                DVec4::new(0.0, 0.0, 1.0 / (f - n), 0.0),
+                DVec4::new(-(r + l) / (r - l), -(t + b) / (t - b), f / (f - n), 1.0),
+            )
+        } else {
+            // Standard depth (near 0), the frustum leaning right and up, a sub-pixel jitter.
+            let (l, r, b, t, n, f) = (-0.04, 0.12, -0.05, 0.07, 0.1, 100.0);
+            let frustum = DMat4::from_cols(
+                DVec4::new(2.0 * n / (r - l), 0.0, 0.0, 0.0),
+                DVec4::new(0.0, 2.0 * n / (t - b), 0.0, 0.0),
+                DVec4::new((r + l) / (r - l), (t + b) / (t - b), f / (n - f), -1.0),
+                DVec4::new(0.0, 0.0, n * f / (n - f), 0.0),
+            );
+            DMat4::from_translation(DVec3::new(0.7 / 160.0, -0.4 / 96.0, 0.0)) * frustum
+        };
+        let depth = if ortho { DepthConvention::Reversed } else { DepthConvention::Standard };
+        scene.camera = Camera::from_matrices(view, proj, depth);
+        check(
+            &format!("awkward seed {seed}, host matrices, ortho {ortho}"),
+            &scene,
+            RenderSettings::default(),
+            160,
+            96,
+        );
+    }
+}
+
 /// Lights whose centres project onto tile corners and edges of a top-down view.
 #[test]
 fn lights_on_tile_corners_leave_no_gaps() {
