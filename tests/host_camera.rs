@@ -172,6 +172,9 @@ fn matrices_tilelight_cannot_render_are_refused_by_name() {
     let mut tiny = base;
     tiny.x_axis.x = 1e-50; // 0 in f32
     assert!(refusal(tiny, DepthConvention::Standard).contains("does not fit in f32"));
+    let mut huge = base;
+    huge.y_axis.y = 1e300; // ∞ in f32
+    assert!(refusal(huge, DepthConvention::Standard).contains("does not fit in f32"));
     let mut scene = lab_with(base, DepthConvention::Standard);
     // A view built in f32 (orthonormal to about 1e-7) is accepted; a mirrored one is not.
     let lab = builtin::lab().camera;
