@@ -14,6 +14,7 @@
 // octahedral normal.
 
 #include "shared/types.wgsl"
+#include "shared/fullscreen.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 // The HDR image as f32 bits (rgba32uint: see src/passes/lighting.rs).
@@ -21,12 +22,6 @@
 @group(0) @binding(2) var gb_position: texture_2d<u32>;
 // Its material slot says whether geometry covers a pixel, in every layout and shading mode.
 @group(0) @binding(3) var gb_normal: texture_2d<u32>;
-
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
 
 // The frame's pixel under a fragment of the host's view.
 fn frame_pixel(pos: vec4<f32>) -> vec2<i32> {

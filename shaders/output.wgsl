@@ -8,16 +8,11 @@
 // Mirror: src/tonemap.rs.
 
 #include "shared/types.wgsl"
+#include "shared/fullscreen.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 // The HDR image as f32 bits (rgba32uint: see src/passes/lighting.rs).
 @group(0) @binding(1) var hdr: texture_2d<u32>;
-
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
 
 fn tonemap(c: vec3<f32>) -> vec3<f32> {
     switch frame.tonemap {

@@ -35,6 +35,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shared/gbuffer_compact.wgsl", include_str!("../shaders/shared/gbuffer_compact.wgsl")),
     ("shared/light_loops.wgsl", include_str!("../shaders/shared/light_loops.wgsl")),
     ("handoff.wgsl", include_str!("../shaders/handoff.wgsl")),
+    ("shared/fullscreen.wgsl", include_str!("../shaders/shared/fullscreen.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.

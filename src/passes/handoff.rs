@@ -6,7 +6,7 @@
 //! its depth view takes depth only as a depth attachment, in the camera's own
 //! convention rather than the G-buffer pass's internal reversed Z.
 
-use super::{shader_module, texture_entry, uniform_entry, PipelineCache};
+use super::{fullscreen_pipeline, shader_module, texture_entry, uniform_entry, PipelineCache};
 use crate::error::Result;
 use crate::shader::HandoffKey;
 
@@ -39,11 +39,7 @@ impl HandoffPass {
                 texture_entry(3, f, uint),
             ],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("handoff pipeline layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
+        let layout = super::pipeline_layout(device, "handoff pipeline layout", &bind_group_layout);
         HandoffPass { bind_group_layout, layout, pipelines: PipelineCache::default(), bind_groups: Vec::new() }
     }
 
@@ -55,33 +51,15 @@ impl HandoffPass {
             let label = format!("handoff pipeline {key:?}");
             let depth = key.is_depth();
             let colour = [Some(wgpu::ColorTargetState::from(key.format))];
-            Ok(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(&label),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: depth.then(|| wgpu::DepthStencilState {
-                    format: key.format,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Always),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(if depth { "fs_depth" } else { "fs_hdr" }),
-                    compilation_options: Default::default(),
-                    targets: if depth { &[] } else { &colour },
-                }),
-                multiview_mask: None,
-                cache: None,
-            }))
+            let depth_state = depth.then(|| wgpu::DepthStencilState {
+                format: key.format,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            });
+            let (fs, targets) = if depth { ("fs_depth", &[][..]) } else { ("fs_hdr", &colour[..]) };
+            Ok(fullscreen_pipeline(device, &label, layout, &module, fs, targets, depth_state))
         })
     }
 

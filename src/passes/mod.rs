@@ -158,6 +158,41 @@ pub(crate) fn texture_entry(
     }
 }
 
+/// A pipeline drawing shaders/shared/fullscreen.wgsl's triangle (`vs_main`)
+/// with fragment entry `fs` into `targets` (and `depth`): the output and
+/// handoff passes over the frame's rectangle.
+pub(crate) fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    fs: &str,
+    targets: &[Option<wgpu::ColorTargetState>],
+    depth: Option<wgpu::DepthStencilState>,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: depth,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fs),
+            compilation_options: Default::default(),
+            targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 /// Composes a shader file with defines and hands it to the device.
 pub(crate) fn shader_module(device: &wgpu::Device, file: &str, defines: &[&str]) -> Result<wgpu::ShaderModule> {
     let source = crate::shader::compose(file, defines)?;

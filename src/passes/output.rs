@@ -1,7 +1,7 @@
 //! Output pass (raster): exposure + tonemap into the host's view; see shaders/output.wgsl.
 //! A raster pass because an sRGB view cannot be a storage texture.
 
-use super::{shader_module, texture_entry, uniform_entry, PipelineCache};
+use super::{fullscreen_pipeline, shader_module, texture_entry, uniform_entry, PipelineCache};
 use crate::error::Result;
 use crate::shader::OutputKey;
 
@@ -20,11 +20,7 @@ impl OutputPass {
             label: Some("output bind group layout"),
             entries: &[uniform_entry(0, f), texture_entry(1, f, wgpu::TextureSampleType::Uint)],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("output pipeline layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
+        let layout = super::pipeline_layout(device, "output pipeline layout", &bind_group_layout);
         OutputPass { bind_group_layout, layout, pipelines: PipelineCache::default(), bind_groups: Vec::new() }
     }
 
@@ -34,27 +30,8 @@ impl OutputPass {
         self.pipelines.prepare(device, "output pipeline", key, || {
             let module = shader_module(device, "output.wgsl", &key.defines())?;
             let label = format!("output pipeline {:?}", key.format);
-            Ok(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(&label),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(key.format.into())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            }))
+            let targets = [Some(key.format.into())];
+            Ok(fullscreen_pipeline(device, &label, layout, &module, "fs_main", &targets, None))
         })
     }
 
