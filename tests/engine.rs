@@ -53,8 +53,8 @@ fn resize_and_formats() {
         assert_eq!((hdr.width, hdr.height), (w, h));
         assert!(hdr.pixels.iter().all(|p| p.iter().all(|c| c.is_finite())));
     }
-    // Made with headroom (gpu::target::target_capacity): 1×1 gets 64×64, which every later size fits.
-    assert_eq!(r.stats().target_resizes, 1);
+    // gpu::target::target_capacity: 1×1 exactly, then 17×9 gets 64×64 (headroom), which every later size fits.
+    assert_eq!(r.stats().target_resizes, 2);
 
     // The same frame in an sRGB, a linear unorm (shader-encoded sRGB) and a
     // BGRA target gives the same 8-bit values, ±1 for rounding.
@@ -384,7 +384,7 @@ fn pipeline_count_stays_flat_across_frames_and_resizes() {
     }
     let s = r.stats();
     assert_eq!(s.pipelines_created, after_warm_up.unwrap(), "frames or resizes created pipelines");
-    // Made with headroom: 64×36 gets 128×64, 128×72 outgrows it once (160×128); no frame runs
-    // under a quarter of the pixels for 60 frames in a row, so nothing shrinks.
+    // gpu::target::target_capacity: 64×36 exactly, 128×72 outgrows it once (with headroom, 192×128);
+    // no frame runs under a quarter of the pixels for 60 frames in a row, so nothing shrinks.
     assert_eq!(s.target_resizes, 2);
 }

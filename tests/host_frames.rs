@@ -125,12 +125,12 @@ fn ten_sizes_allocate_a_few_textures_and_each_frame_equals_a_fresh_renderers() {
             s.textures_created
         );
         assert!(
-            s.target_resizes <= 2,
+            s.target_resizes <= 3,
             "compact {compact}: {} reallocations for {} sizes",
             s.target_resizes,
             sizes.len()
         );
-        assert!(s.textures_created <= 12, "compact {compact}: {} textures", s.textures_created);
+        assert!(s.textures_created <= 18, "compact {compact}: {} textures", s.textures_created);
     }
     // A window made small for long gives its memory back: after 60 frames under a quarter of the pixels.
     let r = &mut dragged[0];

@@ -74,21 +74,23 @@ pub fn uses_under_a_quarter(held: [u32; 2], need: [u32; 2]) -> bool {
 /// `need`-sized frame, given what it holds (`held`), or None to keep them.
 ///
 /// Dragging a window sends dozens of sizes a second; remaking five
-/// full-size images for each would thrash. So the images are made with a
-/// quarter of headroom on each side (rounded up to 64 pixels, as bevy rounds
-/// its view targets up) and a frame renders into their top-left `need`
-/// pixels. One rule decides both ways: they are remade at once when a frame
-/// does not fit, and when `small_frames` frames in a row (this one included)
-/// used less than a quarter of the pixels held, [`SHRINK_AFTER_FRAMES`] or
-/// more (a window made much smaller gives its memory back, views of mixed
-/// sizes do not thrash). `max` is the device's `max_texture_dimension_2d`,
-/// which the headroom never passes.
+/// full-size images for each would thrash. So once the size has changed, the
+/// images are made with a quarter of headroom on each side (rounded up to 64
+/// pixels, as bevy rounds its view targets up) and a frame renders into
+/// their top-left `need` pixels. The first images are made at the frame's
+/// size exactly: a host whose size never changes would otherwise clear and
+/// hold up to 1.56× the pixels every frame for nothing. One rule decides both
+/// ways: the images are remade at once when a frame does not fit, and when
+/// `small_frames` frames in a row (this one included) used less than a
+/// quarter of the pixels held, [`SHRINK_AFTER_FRAMES`] or more (a window made
+/// much smaller gives its memory back, views of mixed sizes do not thrash).
+/// `max` is the device's `max_texture_dimension_2d`, which the headroom never
+/// passes.
 pub fn target_capacity(held: Option<[u32; 2]>, need: [u32; 2], max: u32, small_frames: u32) -> Option<[u32; 2]> {
-    if let Some(h) = held {
-        let fits = need[0] <= h[0] && need[1] <= h[1];
-        if fits && (!uses_under_a_quarter(h, need) || small_frames < SHRINK_AFTER_FRAMES) {
-            return None;
-        }
+    let Some(h) = held else { return Some(need) };
+    let fits = need[0] <= h[0] && need[1] <= h[1];
+    if fits && (!uses_under_a_quarter(h, need) || small_frames < SHRINK_AFTER_FRAMES) {
+        return None;
     }
     let grow = |n: u32| (n as u64 + n as u64 / 4).next_multiple_of(64).min(max as u64).max(n as u64) as u32;
     Some([grow(need[0]), grow(need[1])])
@@ -99,15 +101,17 @@ mod tests {
     use super::target_capacity;
 
     #[test]
-    fn headroom_grows_at_once_and_shrinks_after_frames_under_a_quarter() {
-        let first = target_capacity(None, [640, 360], 8192, 0).unwrap();
-        assert_eq!(first, [832, 512]);
+    fn exact_first_then_headroom_grows_at_once_and_shrinks_after_frames_under_a_quarter() {
+        assert_eq!(target_capacity(None, [640, 360], 8192, 0), Some([640, 360]), "the first images: exact");
+        assert_eq!(target_capacity(Some([640, 360]), [640, 360], 8192, 0), None);
+        let first = target_capacity(Some([640, 360]), [641, 360], 8192, 0).unwrap();
+        assert_eq!(first, [832, 512], "a size change: headroom");
         assert_eq!(target_capacity(Some(first), [800, 450], 8192, 0), None, "fits in the headroom");
         let grown = target_capacity(Some(first), [1280, 720], 8192, 0).unwrap();
         assert_eq!(grown, [1600, 960]);
         assert_eq!(target_capacity(Some(grown), [800, 500], 8192, 100), None, "a quarter or more of the pixels used");
         assert_eq!(target_capacity(Some(grown), [640, 360], 8192, 59), None, "under a quarter, not for long enough");
         assert_eq!(target_capacity(Some(grown), [640, 360], 8192, 60), Some(first), "under a quarter for 60 frames");
-        assert_eq!(target_capacity(None, [8000, 10], 8192, 0), Some([8192, 64]), "never past the device's limit");
+        assert_eq!(target_capacity(Some([64, 64]), [8000, 10], 8192, 0), Some([8192, 64]), "never past the limit");
     }
 }

@@ -33,10 +33,10 @@
 //! renderer gives, bit for bit (tests/binning.rs).
 //!
 //! Pipelines are compiled on first use of a key and cached; buffers grow only
-//! when a frame needs more room; G-buffer and HDR textures are made with
-//! headroom and remade only when a frame outgrows it or 60 frames in a row use
-//! under a quarter of them (`gpu::target::target_capacity`), not
-//! whenever the target size changes. Every wgpu call runs inside error scopes, so
+//! when a frame needs more room; G-buffer and HDR textures are made at the
+//! first frame's size, with headroom once the size changes, and remade only
+//! when a frame outgrows them or 60 frames in a row use under a quarter of
+//! them (`gpu::target::target_capacity`), not whenever the size changes. Every wgpu call runs inside error scopes, so
 //! a validation failure comes back as [`Error::Gpu`] rather than a panic in
 //! the host, and a lost device as [`Error::DeviceLost`].
 

@@ -12,7 +12,7 @@ use crate::passes::lighting::{LightingResources, HDR_FORMAT};
 use crate::passes::tile_bounds::TileBoundsResources;
 use crate::settings::GBufferPrecision;
 
-/// Textures that depend on the target size, made with headroom
+/// Textures that depend on the target size, made with headroom once it changes
 /// ([`target_capacity`]): a frame uses their top-left `width`×`height` pixels.
 pub(super) struct SizedTargets {
     /// The frame's size.
