@@ -105,15 +105,8 @@ pub fn dump_json(
 ) -> Value {
     let cam = &scene.camera;
     let aspect = width as f64 / height as f64;
-    // A host's view matrix is what rendered: the pose is read from it (the fields may be stale).
-    let (eye, target, up) = match cam.view {
-        Some(v) => {
-            let w = v.inverse();
-            let eye = w.transform_point3(glam::DVec3::ZERO);
-            (eye, eye + w.transform_vector3(-glam::DVec3::Z), w.transform_vector3(glam::DVec3::Y))
-        }
-        None => (cam.eye, cam.target, cam.up),
-    };
+    // A host's view matrix is what rendered: the pose is read from it.
+    let (eye, target, up) = cam.pose();
     let projection = match cam.projection {
         Projection::Perspective { fovy, near, far } => {
             json!({"type": "perspective", "fovy": fovy, "near": near, "far": far})

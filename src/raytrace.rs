@@ -40,6 +40,8 @@ pub struct RayCamera {
     pub projection: Projection,
     pub width: u32,
     pub height: u32,
+    /// The inverse of a host's projection matrix (clip → view), inverted once in f64.
+    clip_to_view: Option<glam::DMat4>,
 }
 
 /// A ray: origin and unit direction.
@@ -52,7 +54,18 @@ pub struct Ray {
 impl RayCamera {
     pub fn new(scene: &Scene, width: u32, height: u32) -> Self {
         let c = &scene.camera;
-        let (eye, right, up, forward) = match c.view {
+        let (eye, right, up, forward) = Self::pose(scene);
+        let clip_to_view = match c.projection {
+            Projection::Matrix { matrix, .. } => Some(matrix.inverse()),
+            _ => None,
+        };
+        RayCamera { eye, right, up, forward, projection: c.projection, width, height, clip_to_view }
+    }
+
+    /// Eye, right, up and forward in world space.
+    fn pose(scene: &Scene) -> (DVec3, DVec3, DVec3, DVec3) {
+        let c = &scene.camera;
+        match c.view {
             // The host's view matrix, a rotation R and translation t: its rows are the basis, the eye −Rᵀt.
             Some(v) => {
                 let r = v.transpose();
@@ -66,8 +79,7 @@ impl RayCamera {
                 let right = forward.cross(c.up).normalize();
                 (c.eye, right, right.cross(forward), forward)
             }
-        };
-        RayCamera { eye, right, up, forward, projection: c.projection, width, height }
+        }
     }
 
     /// A view-space point → world space.
@@ -76,8 +88,8 @@ impl RayCamera {
     }
 
     /// The host's matrix unprojects NDC (x, y, depth in its convention) to view space, in f64.
-    fn unproject(matrix: &glam::DMat4, x: f64, y: f64, depth: f64) -> glam::DVec4 {
-        matrix.inverse() * glam::DVec4::new(x, y, depth, 1.0)
+    fn unproject(&self, x: f64, y: f64, depth: f64) -> glam::DVec4 {
+        self.clip_to_view.expect("a host projection") * glam::DVec4::new(x, y, depth, 1.0)
     }
 
     /// The ray through the centre of pixel (x, y), counted from the top-left.
@@ -98,9 +110,9 @@ impl RayCamera {
             }
             // Two points the pixel centre unprojects to (depths 1/4 and 3/4, inside the range
             // in either convention) give the ray; it starts in the eye's plane.
-            Projection::Matrix { matrix, .. } => {
+            Projection::Matrix { .. } => {
                 let point = |d: f64| {
-                    let q = Self::unproject(&matrix, sx, sy, d);
+                    let q = self.unproject(sx, sy, d);
                     self.view_to_world(q.truncate() / q.w)
                 };
                 let (q0, q1) = (point(0.25), point(0.75));
@@ -118,13 +130,13 @@ impl RayCamera {
         match self.projection {
             Projection::Perspective { near, far, .. } | Projection::Orthographic { near, far, .. } => (near, far),
             // Where the host's near and far depths unproject to (a far plane at infinity: w = 0).
-            Projection::Matrix { matrix, depth } => {
+            Projection::Matrix { depth, .. } => {
                 let (near_d, far_d) = match depth {
                     crate::scene::DepthConvention::Standard => (0.0, 1.0),
                     crate::scene::DepthConvention::Reversed => (1.0, 0.0),
                 };
                 let dist = |d: f64| {
-                    let q = Self::unproject(&matrix, 0.0, 0.0, d);
+                    let q = self.unproject(0.0, 0.0, d);
                     if q.w.abs() < 1e-300 {
                         f64::INFINITY
                     } else {
@@ -322,8 +334,8 @@ pub fn shade_world(scene: &Scene, hit: &Hit, model: SpecularModel) -> DVec3 {
     let (ka, kd, ks, shin) = (m.ambient.unwrap_or(m.diffuse), m.diffuse, m.specular, m.shininess);
     let p = hit.position;
     let n = hit.normal;
-    let cam = RayCamera::new(scene, 1, 1);
-    let v = if scene.camera.is_orthographic() { -cam.forward } else { (cam.eye - p).normalize_or_zero() };
+    let (eye, _, _, forward) = RayCamera::pose(scene);
+    let v = if scene.camera.is_orthographic() { -forward } else { (eye - p).normalize_or_zero() };
     // max(N·H, 0)^n or max(R·V, 0)^n, 0 where N·L ≤ 0; H = N where L + V = 0; 0⁰ = 1.
     let spec = |l: DVec3| -> f64 {
         let nl = n.dot(l);

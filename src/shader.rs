@@ -404,7 +404,7 @@ impl OutputKey {
 pub struct HandoffKey {
     /// The host's view format (Rgba16Float or Rgba32Float for the HDR image; a depth format for depth).
     pub format: wgpu::TextureFormat,
-    /// The frame's G-buffer is compact (only depth reads it).
+    /// The frame's G-buffer is compact (depth keys only: the HDR handoff does not read it).
     pub compact: bool,
 }
 

@@ -79,12 +79,12 @@ pub fn shade_gouraud(scene: &Scene, lights: &ViewLights, model: &Model, gbuffer:
         glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w_px, (1.0 - c.y / c.w) * 0.5 * h_px)
     };
     let ortho = scene.camera.is_orthographic();
+    // NDC = scale·u + offset (an off-centre host projection has an offset).
+    let f = scene.camera.frustum(w_px / h_px);
     // The view-space ray through a pixel's centre: origin, direction.
     let pixel_ray = |x: u32, y: u32| {
         let ndc_x = (x as f64 + 0.5) / w_px * 2.0 - 1.0;
         let ndc_y = 1.0 - (y as f64 + 0.5) / h_px * 2.0;
-        // NDC = scale·u + offset (an off-centre host projection has an offset).
-        let f = scene.camera.frustum(w_px / h_px);
         let (ux, uy) = ((ndc_x - f.offset[0]) / f.scale[0], (ndc_y - f.offset[1]) / f.scale[1]);
         if ortho {
             (DVec3::new(ux, uy, 0.0), DVec3::NEG_Z)

@@ -164,18 +164,10 @@ fn srgb8(reference: &ReferenceImage, fallback: &image::RgbaImage, s: &RenderSett
     img
 }
 
-fn rgb8(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
-    let rgb: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
-    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &rgb)
-}
-
-/// Mean FLIP of `actual` against `reference`, and the error map (magma).
+/// Mean FLIP of `actual` against `reference`, and the error map (magma): `golden::flip`'s.
 pub fn flip(reference: &image::RgbaImage, actual: &image::RgbaImage) -> (f64, image::RgbImage) {
-    let map = nv_flip::flip(rgb8(reference), rgb8(actual), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    let pool = nv_flip::FlipPool::from_image(&map);
-    let diff = map.apply_color_lut(&nv_flip::magma_lut());
-    let diff = image::RgbImage::from_raw(diff.width(), diff.height(), diff.to_vec()).expect("flip map size");
-    (pool.mean() as f64, diff)
+    let (stats, diff) = crate::golden::flip(reference, actual);
+    (stats.mean as f64, diff)
 }
 
 /// Max abs, RMSE, PSNR and the share over 1/255 of `hdr` against `reference`.

@@ -64,7 +64,6 @@ impl Renderer {
         }
         self.stats.frames += 1;
         self.last_info = Some(p.info);
-        self.last_size = Some(p.shape.size);
         self.last_caps = p.tiled.as_ref().map(|t| t.caps);
         self.timing.mark_submitted(&mut self.last_timing);
         Ok(p.info)
@@ -149,7 +148,7 @@ impl Renderer {
         // The lighting.
         {
             let writes = timer.and_then(|t| t.compute_writes(PassKind::Lighting));
-            self.lighting_pass.record(encoder, key, 0, 0, t.width, t.height, writes);
+            self.lighting_pass.record(encoder, key, 0, 0, t.gbuffer.width, t.gbuffer.height, writes);
         }
         self.last_hdr = 0;
     }
@@ -228,7 +227,7 @@ impl Renderer {
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
                 let key = if b == 0 { first } else { later };
                 let light_offset = batch.light_base * LIGHT_RECORD as u32;
-                self.lighting_pass.record(encoder, key, out, light_offset, t.width, t.height, writes);
+                self.lighting_pass.record(encoder, key, out, light_offset, t.gbuffer.width, t.gbuffer.height, writes);
                 // Timed as lighting: it is the lighting of a batch whose lists overflowed (else an early return).
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
                 self.lighting_pass.record_overflow(encoder, key, out, light_offset, &tiles.overflow_args, writes);

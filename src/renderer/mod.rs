@@ -324,8 +324,6 @@ pub struct Renderer {
     targets: Option<targets::SizedTargets>,
     /// Frames in a row that used under a quarter of the targets' pixels (they shrink after enough).
     small_frames: u32,
-    /// The size of the last frame encoded: what the readbacks read of the targets.
-    last_size: Option<[u32; 2]>,
     /// Bind groups need remaking (a buffer was replaced or the size changed).
     stale: bool,
     timer: Option<Timer>,
@@ -421,7 +419,6 @@ impl Renderer {
             textures: None,
             targets: None,
             small_frames: 0,
-            last_size: None,
             stale: true,
             instance_meshes: Vec::new(),
             instance_groups: Vec::new(),

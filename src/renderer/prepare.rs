@@ -114,7 +114,6 @@ impl Renderer {
         self.prepared = None;
         // A failed frame leaves nothing to read back as if it were the last one.
         self.last_info = None;
-        self.last_size = None;
         self.check_lost("Renderer::prepare")?;
         self.take_totals();
         self.settings.validate()?;
@@ -301,8 +300,10 @@ impl Renderer {
         let (first_key, later_key) = (key(false), key(true));
         let bin_key = BinningKey { has_spot: self.settings.general_pipeline || base.has_spot };
         let out_key = target.view.map(|_| OutputKey { format: target.format, keep_background: target.keep_background });
+        // Only depth reads the G-buffer's layout: an HDR key without it is one pipeline for both.
         let handoff = |v: Option<&wgpu::TextureView>| {
-            v.map(|v| HandoffKey { format: v.texture().format(), compact: gbuffer_key.compact })
+            let format = v?.texture().format();
+            Some(HandoffKey { format, compact: gbuffer_key.compact && format.is_depth_stencil_format() })
         };
         let (hdr_key, depth_key) = (handoff(target.hdr), handoff(target.depth));
         let n_local = data.n_local;

@@ -160,10 +160,12 @@ impl Renderer {
         }
     }
 
-    /// The targets and the size of the last frame encoded (a `prepare` since ends it).
+    /// The targets and the size of the last frame encoded: `last_info` says
+    /// there is one (a `prepare` since ends it), and nothing but a `prepare`
+    /// changes the G-buffer's size.
     fn sized(&self) -> Result<(&SizedTargets, [u32; 2])> {
-        match (self.targets.as_ref(), self.last_size) {
-            (Some(t), Some(size)) => Ok((t, size)),
+        match (self.targets.as_ref(), self.last_info) {
+            (Some(t), Some(_)) => Ok((t, [t.gbuffer.width, t.gbuffer.height])),
             _ => Err(Error::Readback("nothing rendered yet (or prepared since)".into())),
         }
     }

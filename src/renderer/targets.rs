@@ -13,13 +13,9 @@ use crate::passes::tile_bounds::TileBoundsResources;
 use crate::settings::GBufferPrecision;
 
 /// Textures that depend on the target size, made with headroom once it changes
-/// ([`target_capacity`]): a frame uses their top-left `width`×`height` pixels.
+/// ([`target_capacity`]): a frame uses their top-left pixels, the G-buffer's
+/// `width`×`height`; all share the G-buffer's `capacity()`.
 pub(super) struct SizedTargets {
-    /// The frame's size.
-    pub width: u32,
-    pub height: u32,
-    /// The textures' size.
-    pub capacity: [u32; 2],
     pub gbuffer: GBufferTargets,
     /// Two HDR images: batches of lights alternate, each adding to the other's result.
     pub hdr: [wgpu::Texture; 2],
@@ -96,13 +92,13 @@ impl Renderer {
     /// ones held fit it ([`target_capacity`]'s rule), and sets the size used.
     pub(super) fn ensure_size(&mut self, width: u32, height: u32) {
         let compact = self.settings.gbuffer == GBufferPrecision::Compact;
-        let held = self.targets.as_ref().filter(|t| t.gbuffer.compact == compact).map(|t| t.capacity);
+        let held = self.targets.as_ref().filter(|t| t.gbuffer.compact == compact).map(|t| t.gbuffer.capacity());
         let max = self.device.limits().max_texture_dimension_2d;
         let small = held.is_some_and(|h| uses_under_a_quarter(h, [width, height]));
         self.small_frames = if small { self.small_frames + 1 } else { 0 };
         let Some(capacity) = target_capacity(held, [width, height], max, self.small_frames) else {
-            let t = self.targets.as_mut().expect("held");
-            (t.width, t.height, t.gbuffer.width, t.gbuffer.height) = (width, height, width, height);
+            let g = &mut self.targets.as_mut().expect("held").gbuffer;
+            (g.width, g.height) = (width, height);
             return;
         };
         let [cw, ch] = capacity;
@@ -124,9 +120,6 @@ impl Renderer {
         let mut gbuffer = GBufferTargets::new(&self.device, capacity, compact);
         (gbuffer.width, gbuffer.height) = (width, height);
         self.targets = Some(SizedTargets {
-            width,
-            height,
-            capacity,
             gbuffer,
             hdr_views: [hdr[0].create_view(&Default::default()), hdr[1].create_view(&Default::default())],
             hdr,

@@ -478,17 +478,14 @@ impl Camera {
     /// glam's column-major layout), the projection in `depth`'s convention.
     /// Nothing is checked here: [`Camera::validate`] (and every frame) does.
     pub fn from_matrices(view: DMat4, projection: DMat4, depth: DepthConvention) -> Camera {
-        let world = view.inverse();
-        let eye = world.transform_point3(DVec3::ZERO);
-        let forward = world.transform_vector3(-DVec3::Z);
-        let up = world.transform_vector3(DVec3::Y);
-        Camera {
-            eye,
-            target: eye + forward,
-            up,
-            projection: Projection::Matrix { matrix: projection, depth },
-            view: Some(view),
-        }
+        let (eye, target, up) = pose_of(view);
+        Camera { eye, target, up, projection: Projection::Matrix { matrix: projection, depth }, view: Some(view) }
+    }
+
+    /// Eye, a target one unit ahead, and up, world space: read from the host's
+    /// view matrix when set (the fields may be stale then), else the fields.
+    pub fn pose(&self) -> (DVec3, DVec3, DVec3) {
+        self.view.map_or((self.eye, self.target, self.up), pose_of)
     }
 
     /// World → view (right-handed, camera looking down −Z), in f64.
@@ -590,6 +587,13 @@ impl Camera {
         let (near, far) = self.depth_range();
         Frustum::from_matrix(&self.projection_matrix(aspect), near, far)
     }
+}
+
+/// Eye, target one unit ahead and up of a world → view matrix.
+fn pose_of(view: DMat4) -> (DVec3, DVec3, DVec3) {
+    let world = view.inverse();
+    let eye = world.transform_point3(DVec3::ZERO);
+    (eye, eye + world.transform_vector3(-DVec3::Z), world.transform_vector3(DVec3::Y))
 }
 
 /// Everything a frame needs.
