@@ -61,6 +61,7 @@ pub mod gltf;
 pub mod golden;
 pub mod headless;
 pub mod images;
+pub mod light_set;
 pub mod low_level;
 pub mod renderer;
 pub mod scene;
@@ -78,6 +79,7 @@ pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
 pub use gpu::target::check_target_size;
+pub use light_set::{LightHandle, LightSet};
 pub use renderer::{
     FrameInfo, FrameTiming, GBufferImage, HdrImage, ListTotals, PassTimes, RenderTarget, Renderer, RendererStats,
 };

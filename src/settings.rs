@@ -45,6 +45,23 @@ pub struct RenderSettings {
     pub max_light_bytes: Option<u64>,
     /// What the G-buffer stores per pixel: f32 position and normal, or depth and an octahedral normal.
     pub gbuffer: GBufferPrecision,
+    /// How the GPU turns the lights into view space (see [`LightTransform`]).
+    pub light_transform: LightTransform,
+}
+
+/// The light transform's arithmetic (shaders/light_transform.wgsl). f64 on
+/// the GPU gives the records the f64 CPU path gives, bit for bit where the
+/// device does not fuse multiply-adds; f32 pairs ("relative to eye") keep a
+/// light far from the origin but near the camera within a few f32 ulps of
+/// its view-space position, on every device.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum LightTransform {
+    /// f64 where the device has `SHADER_F64`, else f32 pairs.
+    #[default]
+    Auto,
+    /// f32 pairs everywhere (how a device without f64 runs it).
+    F32Pairs,
 }
 
 /// The view vector V. The seed lists the viewer at infinity among the
@@ -130,6 +147,7 @@ impl Default for RenderSettings {
             arithmetic: Arithmetic::F32,
             max_light_bytes: None,
             gbuffer: GBufferPrecision::Full,
+            light_transform: LightTransform::Auto,
         }
     }
 }

@@ -36,6 +36,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shared/light_loops.wgsl", include_str!("../shaders/shared/light_loops.wgsl")),
     ("handoff.wgsl", include_str!("../shaders/handoff.wgsl")),
     ("shared/fullscreen.wgsl", include_str!("../shaders/shared/fullscreen.wgsl")),
+    ("light_transform.wgsl", include_str!("../shaders/light_transform.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -68,6 +69,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("output.wgsl", &["ENCODE_SRGB", "KEEP_BACKGROUND"]),
     ("handoff.wgsl", &["HDR_F16", "COMPACT"]),
     ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
+    ("light_transform.wgsl", &["F64"]),
     (
         "gouraud.wgsl",
         &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER"],

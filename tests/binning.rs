@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::gpu;
+use common::{assert_records_match, gpu};
 use glam::DVec3;
 use tilelight::builtin::{self, Rng, SphereParams, StressParams};
 use tilelight::headless::Offscreen;
@@ -63,7 +63,10 @@ fn check_against(
     h: u32,
     brute_image: Option<&HdrImage>,
 ) -> Report {
-    let tiled = render(scene, settings, w, h);
+    let mut tiled = render(scene, settings, w, h);
+    // What the light transform made on the GPU, and the CPU twin's records from the f64 lights.
+    let (mgrid, params, cull) = tiled.renderer.read_binning_inputs().unwrap().expect("binning inputs");
+    assert_records_match(name, &cull, tiled.renderer.last_cpu_culling(), tiled.renderer.lights_are_f64());
     let lists = tiled.lists.as_ref().unwrap_or_else(|| panic!("{name}: not a single-batch tiled frame"));
     let grid = lists.grid;
     let gb = &tiled.gbuffer;
@@ -86,9 +89,8 @@ fn check_against(
         }
     }
     // The CPU mirror repeats the binning in f32 from the same G-buffer.
-    let (mgrid, params, cull) = tiled.renderer.last_binning_inputs().expect("binning inputs");
     assert_eq!(mgrid, grid);
-    let mirror = cpu_binning(&grid, &params, cull, gb);
+    let mirror = cpu_binning(&grid, &params, &cull, gb);
     let mut mirror_diffs = 0;
     for t in 0..grid.n_tiles() {
         let (g, c) = (lists.list(t), mirror.fine.list(t));

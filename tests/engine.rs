@@ -208,13 +208,13 @@ fn switched_off_light_equals_removed_light() {
     assert_eq!(out[0], out[1]);
 }
 
-/// Enough lights for the light pass to split them over threads, with
-/// directional and switched-off lights in every chunk: the records copied
-/// from staging must land where a compact scene (the off lights removed, the
-/// directional ones last) puts them, with or without the f64 lights kept,
-/// and the first bad light must be named as `Scene::validate_frame` names it.
+/// Directional and switched-off lights among 40,000: the frame must equal a
+/// compact scene's (the off lights removed, the directional ones last), with
+/// or without the f64 lights kept, and with the same lights fed by handles
+/// (empty slots where the gaps are); the first bad light must be named as
+/// `Scene::validate_frame` names it, and the renderer keep what it had.
 #[test]
-fn chunked_light_pass_equals_a_compact_scene() {
+fn gaps_and_handles_equal_a_compact_scene() {
     let ctx = gpu();
     let mut gaps = builtin::stress(builtin::StressParams { lights: 40_000, radius: 0.6, ..Default::default() });
     for (i, l) in gaps.lights.iter_mut().enumerate() {
@@ -237,22 +237,38 @@ fn chunked_light_pass_equals_a_compact_scene() {
     compact.lights = local.into_iter().chain(directional).collect();
     let t = Offscreen::new(&ctx.device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
     let mut frames = Vec::new();
-    for (scene, threads, keep) in [(&compact, 1, true), (&gaps, 1, true), (&gaps, 2, false), (&gaps, 3, true)] {
+    for (scene, handles, keep) in
+        [(&compact, false, true), (&gaps, false, true), (&gaps, false, false), (&gaps, true, true)]
+    {
         let mut r = renderer();
-        r.light_threads = threads;
         r.keep_lights = keep;
         r.load_scene(scene).unwrap();
-        let info = r.render(scene, &t.target()).unwrap();
+        let mut fed = scene.clone();
+        let mut ids = Vec::new();
+        if handles {
+            // The same lights by handles, in slot order: the scene's order with its gaps left empty.
+            ids = fed.lights.drain(..).map(|l| r.lights_mut().add(l).unwrap()).collect();
+        }
+        let info = r.render(&fed, &t.target()).unwrap();
         assert_eq!(info.local_lights, 32_000);
         assert_eq!(info.directional_lights, 4);
-        assert_eq!(r.last_view_lights().local.len(), if keep { 32_000 } else { 0 });
+        // One f64 light per place: with handles the switched-off lights' and the suns' slots stay, empty.
+        let places = if handles { scene.lights.len() } else { 32_000 };
+        assert_eq!(r.last_view_lights().local.len(), if keep { places } else { 0 });
         frames.push(r.read_hdr().unwrap().pixels);
-        // A bad light after good frames: the same error as validation alone, and nothing rendered.
+        // A bad light after good frames: the same error as validation alone, and nothing changed.
         let mut bad = scene.clone();
         bad.lights[30_123].diffuse.y = f64::NAN;
-        let e = r.render(&bad, &t.target()).unwrap_err();
-        assert_eq!(e.to_string(), Error::from(bad.validate_frame().unwrap_err()).to_string());
-        assert!(r.last_frame().is_none());
+        let want = Error::from(bad.validate_frame().unwrap_err()).to_string();
+        if handles {
+            let e = r.lights_mut().update(ids[30_123], bad.lights[30_123].clone()).unwrap_err();
+            assert_eq!(Error::from(e).to_string(), want);
+            assert_eq!(r.lights().get(ids[30_123]), Some(&scene.lights[30_123]));
+        } else {
+            let e = r.render(&bad, &t.target()).unwrap_err();
+            assert_eq!(e.to_string(), want);
+            assert!(r.last_frame().is_none());
+        }
     }
     for (k, f) in frames.iter().enumerate().skip(1) {
         assert!(f == &frames[0], "frame {k} differs from the compact scene's");
@@ -341,8 +357,10 @@ fn minimal_host_device_works() {
     assert!(!device.features().contains(wgpu::Features::TIMESTAMP_QUERY));
     let scene = builtin::lab();
     let mut images = Vec::new();
+    // A device without SHADER_F64 runs the light transform in f32 pairs: the full device, told to, gives the same.
+    let pairs = RenderSettings { light_transform: tilelight::settings::LightTransform::F32Pairs, ..Default::default() };
     for (device, queue) in [(&device, &queue), (&ctx.device, &ctx.queue)] {
-        let mut r = Renderer::new(device, queue, RenderSettings::default()).unwrap();
+        let mut r = Renderer::new(device, queue, pairs).unwrap();
         r.load_scene(&scene).unwrap();
         let t = Offscreen::new(device, 64, 36, wgpu::TextureFormat::Rgba8UnormSrgb);
         r.render(&scene, &t.target()).unwrap();

@@ -101,8 +101,8 @@ fn off_centre_projections_match_the_reference_and_their_lists_pass_check_dump() 
             let tiled = TiledDump { lists: &lists, radii: renderer.last_radii(), cutoff: settings.cutoff };
             write_dump(&dir, &scene, renderer.last_view_lights(), &renderer.settings, &gb, Some(&tiled)).unwrap();
             // The CPU mirror repeats the binning in f32 from the same G-buffer, offsets included.
-            let (grid, params, cull) = renderer.last_binning_inputs().expect("binning inputs");
-            let mirror = cpu_binning(&grid, &params, cull, &gb);
+            let (grid, params, cull) = renderer.read_binning_inputs().unwrap().expect("binning inputs");
+            let mirror = cpu_binning(&grid, &params, &cull, &gb);
             let diffs: usize = (0..grid.n_tiles())
                 .map(|t| {
                     let (g, c) = (lists.list(t), mirror.fine.list(t));

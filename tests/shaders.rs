@@ -11,7 +11,9 @@ use tilelight::low_level::shader::{compose, ENTRY_FILES, SOURCES};
 fn parse_and_validate(label: &str, src: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(src)));
     // F16 variants need what SHADER_F16 devices have.
-    let caps = naga::valid::Capabilities::default() | naga::valid::Capabilities::SHADER_FLOAT16;
+    let caps = naga::valid::Capabilities::default()
+        | naga::valid::Capabilities::SHADER_FLOAT16
+        | naga::valid::Capabilities::FLOAT64;
     let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps);
     if let Err(e) = validator.validate(&module) {
         panic!("{label}: {}", e.emit_to_string(src));
@@ -186,22 +188,48 @@ fn rust_layouts() -> Vec<Layout> {
             [lo, covered, hi, slab_lo, axis, slab_hi, depth_mask, _pad0, _pad1, _pad2]
         ),
         layout!("ScanParams", GpuScanParams, [n, in_offset, out_offset, sum_offset]),
+        layout!(
+            "WorldLight",
+            GpuWorldLight,
+            [
+                ambient,
+                c0,
+                diffuse,
+                c1,
+                specular,
+                c2,
+                cos_inner,
+                cos_outer,
+                inv_range,
+                kind,
+                cull_cos_outer,
+                cull_sin_outer,
+                source,
+                slot
+            ]
+        ),
+        layout!(
+            "TransformParams",
+            GpuTransformParams,
+            [rot_x, rot_y, rot_z, eye_hi, count, eye_lo, write_cull, updates, _pad0, _pad1, _pad2]
+        ),
     ]
 }
 
 #[test]
 fn wgsl_structs_match_rust_mirrors() {
     // Every struct appears in at least one of these modules.
-    let modules: Vec<(naga::Module, naga::proc::Layouter)> = ["probe.wgsl", "bin_fine.wgsl", "scan.wgsl"]
-        .iter()
-        .map(|file| {
-            let src = compose(file, &["HAS_SPOT"]).unwrap();
-            let module = parse_and_validate(file, &src);
-            let mut layouter = naga::proc::Layouter::default();
-            layouter.update(module.to_ctx()).unwrap();
-            (module, layouter)
-        })
-        .collect();
+    let modules: Vec<(naga::Module, naga::proc::Layouter)> =
+        ["probe.wgsl", "bin_fine.wgsl", "scan.wgsl", "light_transform.wgsl"]
+            .iter()
+            .map(|file| {
+                let src = compose(file, &["HAS_SPOT"]).unwrap();
+                let module = parse_and_validate(file, &src);
+                let mut layouter = naga::proc::Layouter::default();
+                layouter.update(module.to_ctx()).unwrap();
+                (module, layouter)
+            })
+            .collect();
     for (name, rust_size, rust_members) in rust_layouts() {
         let (module, layouter) = modules
             .iter()

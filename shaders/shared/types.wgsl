@@ -86,6 +86,22 @@ struct Light {
     _pad0: u32,
 }
 
+// What binning knows of a point or spot light (the shading record is `Light`).
+struct CullLight {
+    // View-space centre.
+    center: vec3<f32>,
+    // Influence radius, inflated for f32 rounding; < 0: reaches nothing.
+    radius: f32,
+    // Unit cone axis (the direction the spot shines), spot lights only.
+    axis: vec3<f32>,
+    // Radius within which the spot's ambient can exceed ε (< 0: nowhere); inside it the cone does not cull.
+    ambient_radius: f32,
+    cos_outer: f32,
+    sin_outer: f32,
+    kind: u32,
+    _pad0: u32,
+}
+
 // One placed mesh.
 struct Instance {
     // Model → view, built in f64 on the CPU and rounded once.

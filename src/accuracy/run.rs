@@ -230,6 +230,7 @@ fn render_frames(r: &mut Renderer, scene: &Scene, opts: &Options, frames: usize)
         }
     }
     let times = (!all.is_empty()).then(|| PassTimes {
+        transform_ms: median(all.iter().map(|t| t.transform_ms).collect()),
         gbuffer_ms: median(all.iter().map(|t| t.gbuffer_ms).collect()),
         bounds_ms: median(all.iter().map(|t| t.bounds_ms).collect()),
         binning_ms: median(all.iter().map(|t| t.binning_ms).collect()),

@@ -500,7 +500,7 @@ impl<'a> Runner<'a> {
             }
             let (mut passes, mut cpu, mut wall, mut render) =
                 (vec![Vec::new(); report::PASSES.len()], Vec::new(), Vec::new(), Vec::new());
-            let (mut lights, mut helpers) = (Vec::new(), Vec::new());
+            let (mut lights, mut uploads) = (Vec::new(), Vec::new());
             let mut info = None;
             for k in 0..warmup + frames {
                 if stop.load(Ordering::Relaxed) {
@@ -525,7 +525,7 @@ impl<'a> Runner<'a> {
                 let timing = renderer.last_timing();
                 cpu.push(timing.cpu.as_secs_f64() * 1e3);
                 lights.push(timing.lights.as_secs_f64() * 1e3);
-                helpers.push(timing.helpers.as_secs_f64() * 1e3);
+                uploads.push(timing.upload_bytes as f64);
                 render.push(timing.to_submit.as_secs_f64() * 1e3);
                 wall.push(w.as_secs_f64() * 1e3);
                 for (v, ms) in passes.iter_mut().zip([
@@ -545,7 +545,7 @@ impl<'a> Runner<'a> {
             }
             row.cpu_ms = report::median(&mut cpu);
             row.lights_ms = report::median(&mut lights);
-            row.helpers_ms = report::median(&mut helpers);
+            row.upload_bytes = report::median(&mut uploads) as u64;
             row.wall_ms = report::median(&mut wall);
             row.render_ms = report::median(&mut render);
             if info.grid.is_some() {

@@ -29,8 +29,8 @@ pub struct Row {
     pub cpu_ms: f64,
     /// Of it, the light pass's wall time (median; [`crate::FrameTiming::lights`]).
     pub lights_ms: f64,
-    /// CPU time of the light pass's helper threads, beside `cpu_ms` (median).
-    pub helpers_ms: f64,
+    /// Bytes the CPU wrote for the GPU in a frame (median; [`crate::FrameTiming::upload_bytes`]).
+    pub upload_bytes: u64,
     /// From the scene change to finished GPU work (median).
     pub wall_ms: f64,
     /// Wall time the calling thread spends in `render` (prepare + encode +
@@ -82,7 +82,7 @@ impl Row {
             "gpu_ms": self.gpu_ms(),
             "cpu_ms": self.cpu_ms,
             "lights_ms": self.lights_ms,
-            "helpers_ms": self.helpers_ms,
+            "upload_bytes": self.upload_bytes,
             "wall_ms": self.wall_ms,
             "render_ms": self.render_ms,
             "passes": passes,
@@ -118,7 +118,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,lights_ms,helpers_ms,wall_ms,\
+        "scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
          render_ms",
     );
     for p in PASSES {
@@ -131,7 +131,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
@@ -144,7 +144,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.gpu_ms(),
             r.cpu_ms,
             r.lights_ms,
-            r.helpers_ms,
+            r.upload_bytes,
             r.wall_ms,
             r.render_ms
         );

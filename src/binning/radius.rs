@@ -94,30 +94,59 @@ fn gpu_radius(r: f64, c: DVec3) -> f32 {
     }
 }
 
-/// The culling record the binning passes read (of a point light, `radii.ambient` is not read).
+/// The part of the GPU radius that the camera does not change, for the light
+/// transform's f32 path: r(1 + 2ε) + 2⁻¹⁰²², rounded up to f32 (−1: reaches
+/// nothing). The shader adds the distance term (see shaders/light_transform.wgsl).
 #[inline]
-pub fn cull_light(light: &ViewLight, radii: LightRadii) -> GpuCullLight {
-    let spot = light.kind == ViewLightKind::Spot;
-    let axis = -light.to_light;
+pub(crate) fn gpu_radius_part(r: f64) -> f32 {
+    if r < 0.0 {
+        return -1.0;
+    }
+    let inflated = r * (1.0 + 2.0 * 2f64.powi(-20)) + f64::MIN_POSITIVE;
+    if inflated >= 1e30 {
+        return 3.0e38;
+    }
+    let f = inflated as f32;
+    if (f as f64) < inflated {
+        f.next_up()
+    } else {
+        f
+    }
+}
+
+/// The culling cone of a spot light with outer cosine `cos_outer`, as the
+/// record holds it: (cos, sin) of the widened angle, rounded outwards; (0, 0)
+/// rounded outwards for a point light. The camera does not change it.
+#[inline]
+pub(crate) fn cull_cone(spot: bool, cos_outer: f64) -> (f32, f32) {
     // The cone is widened before rounding by more than the shading's f32 error in
     // cos θ (a few ulp: 8·2⁻²⁴ in cos, so 8·2⁻²⁴/sin φ in angle, and about
     // √(16·2⁻²⁴) ≈ 1e-3 near φ = 0), so binning never cuts a pixel the shader lights.
-    let (cos_outer, sin_outer) = if spot {
-        let phi = light.cos_outer.clamp(-1.0, 1.0).acos();
+    let (c, s) = if spot {
+        let phi = cos_outer.clamp(-1.0, 1.0).acos();
         let margin = (8.0 * 2f64.powi(-24) / phi.sin().max(1e-12)).clamp(1e-5, 1e-3);
         let widened = (phi + margin).min(std::f64::consts::FRAC_PI_2);
         (widened.cos(), widened.sin())
     } else {
         (0.0, 0.0)
     };
+    // Rounded outwards so the f32 cone is never narrower than the f64 one.
+    ((c as f32).next_down().max(-1.0), (s as f32).next_up().min(1.0))
+}
+
+/// The culling record the binning passes read (of a point light, `radii.ambient` is not read).
+#[inline]
+pub fn cull_light(light: &ViewLight, radii: LightRadii) -> GpuCullLight {
+    let spot = light.kind == ViewLightKind::Spot;
+    let axis = -light.to_light;
+    let (cos_outer, sin_outer) = cull_cone(spot, light.cos_outer);
     GpuCullLight {
         center: light.position.as_vec3().to_array(),
         radius: gpu_radius(radii.radius, light.position),
         axis: axis.as_vec3().to_array(),
         ambient_radius: if spot { gpu_radius(radii.ambient, light.position) } else { 0.0 },
-        // Rounded outwards so the f32 cone is never narrower than the f64 one.
-        cos_outer: (cos_outer as f32).next_down().max(-1.0),
-        sin_outer: (sin_outer as f32).next_up().min(1.0),
+        cos_outer,
+        sin_outer,
         kind: if spot { LIGHT_SPOT } else { LIGHT_POINT },
         _pad0: 0,
     }

@@ -1,13 +1,11 @@
-//! From a [`Scene`] to what one frame uploads: everything is made
-//! camera-relative (view space) in f64 and only then rounded to f32, so a
-//! scene far from the origin keeps its precision near the camera.
-//!
-//! The lights are the bulk of it (a million lights are 208 MB of 208-byte
-//! [`Light`](crate::scene::Light)s to read and 144 MB of records to write), so they go through
-//! a pass of their own (`lights.rs`), whose stores into staging memory sit in
-//! `staging.rs`; this file refills the rest (materials, instances, the frame's
-//! constants and lighting key) and holds [`FrameData`], which the renderer keeps
-//! between frames for its allocations.
+//! From a [`Scene`] to what one frame uploads besides its point and spot
+//! lights: everything is made camera-relative (view space) in f64 and only
+//! then rounded to f32, so a scene far from the origin keeps its precision
+//! near the camera. The point and spot lights stay on the GPU in world space
+//! (`crate::light_set`) and a compute pass turns them into view space;
+//! [`FrameData`] holds what the frame knows of them (their count, what the
+//! lighting key needs, and — kept for the reference and the dump — their f64
+//! view-space model), and the renderer keeps it between frames for its allocations.
 
 use glam::{DMat3, DVec3};
 
@@ -17,14 +15,9 @@ use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::shader::{GBufferKey, LightingKey};
 
-mod lights;
-mod staging;
-#[cfg(test)]
-mod tests;
-
+use crate::binning::{cull_light, influence_radius};
 use crate::view_lights::f3;
 pub use crate::view_lights::{ViewLight, ViewLightKind, ViewLights};
-pub use lights::{light_threads, LightOutput, LightRun, LightScan};
 
 /// A texture's UV transform as the two rows the shader dots with (u, v, 1).
 fn uv_rows(t: Option<&crate::scene::TextureRef>) -> ([f32; 4], [f32; 4]) {
@@ -63,14 +56,16 @@ pub struct FrameData {
     pub surfaces: Vec<GpuSurface>,
     pub instances: Vec<GpuInstance>,
     pub dir_lights: Vec<GpuLight>,
-    /// Point and spot lights this frame; their records are in staging memory, placed by `light_runs`.
+    /// Places of the point and spot light arrays this frame (switched-on
+    /// lights, and with handles the empty slots between them).
     pub n_local: u32,
-    pub light_runs: Vec<LightRun>,
+    /// Switched-on point and spot lights.
+    pub local_on: u32,
     pub key: Option<LightingKey>,
     pub gbuffer_key: GBufferKey,
-    /// The lights in f64 view space, influence radii and culling records:
-    /// filled only when `rebuild_lights` was asked to keep them (radii and
-    /// culling records on tiled frames only).
+    /// The lights in f64 view space (`local` one per place), influence radii
+    /// and the CPU's culling records: filled only when the renderer keeps
+    /// lights (radii and culling records on tiled frames only).
     pub view_lights: ViewLights,
     pub radii: Vec<LightRadii>,
     pub cull_lights: Vec<GpuCullLight>,
@@ -79,12 +74,41 @@ pub struct FrameData {
     has_spot: bool,
     has_specular_light: bool,
     has_light_ambient: bool,
-    chunks: Vec<lights::LightChunk>,
 }
 
 impl FrameData {
+    /// What the frame's point and spot lights are (from the light set's totals).
+    pub fn set_lights(&mut self, places: u32, on: u32, has_spot: bool, has_specular: bool, has_ambient: bool) {
+        self.n_local = places;
+        self.local_on = on;
+        self.has_spot = has_spot;
+        self.has_specular_light = has_specular;
+        self.has_light_ambient = has_ambient;
+    }
+
+    /// The CPU twin of the transform's culling records and the f64 radii,
+    /// from `view_lights.local` (empty places: radius −1 and the empty record);
+    /// cleared unless `tiled`.
+    pub fn keep_culling(&mut self, tiled: bool, cutoff: f64) {
+        self.radii.clear();
+        self.cull_lights.clear();
+        if !tiled {
+            return;
+        }
+        for v in &self.view_lights.local {
+            if v.source == usize::MAX {
+                self.radii.push(LightRadii { radius: -1.0, ambient: -1.0 });
+                self.cull_lights.push(crate::light_set::record::empty_cull());
+            } else {
+                let r = influence_radius(v, cutoff);
+                self.radii.push(r);
+                self.cull_lights.push(cull_light(v, r));
+            }
+        }
+    }
+
     /// Refills everything but the lights for this frame, reusing the
-    /// allocations; `rebuild_lights` must have run on the validated scene.
+    /// allocations; the light set must have been synced for the validated scene.
     pub fn rebuild(&mut self, scene: &Scene, settings: &RenderSettings, width: u32, height: u32) {
         let view = scene.camera.view_matrix();
         let aspect = width as f64 / height as f64;
@@ -183,7 +207,7 @@ impl FrameData {
     }
 
     /// Whether frames under `settings` bin their point and spot lights (when
-    /// they have any), so the light pass writes culling records.
+    /// they have any), so the light transform writes culling records.
     pub fn culls(settings: &RenderSettings) -> bool {
         settings.lighting == LightingMode::Tiled && settings.shading != crate::settings::Shading::Gouraud
     }

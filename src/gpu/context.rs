@@ -24,7 +24,10 @@ pub fn required_features() -> wgpu::Features {
 /// Features tilelight uses when the device has them: GPU timestamps for the
 /// per-pass timings, f16 for the f16-arithmetic approximation.
 pub fn optional_features() -> wgpu::Features {
-    wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS | wgpu::Features::SHADER_F16
+    wgpu::Features::TIMESTAMP_QUERY
+        | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
+        | wgpu::Features::SHADER_F16
+        | wgpu::Features::SHADER_F64
 }
 
 /// The limits tilelight needs: WebGPU's downlevel defaults. Every pass stays

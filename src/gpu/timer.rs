@@ -8,6 +8,7 @@ use crate::gpu::readback::map_read;
 /// Which sum a timed pass adds to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PassKind {
+    LightTransform,
     GBuffer,
     TileBounds,
     Binning,
@@ -19,6 +20,8 @@ pub enum PassKind {
 /// queries; passes that did not run are 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PassTimes {
+    /// The light transform (changed lights scattered in, every light to view space).
+    pub transform_ms: f64,
     /// The G-buffer pass (or the Gouraud pass, which lights the vertices).
     pub gbuffer_ms: f64,
     /// The tile bounds pass.
@@ -34,11 +37,12 @@ pub struct PassTimes {
 impl PassTimes {
     /// The sum of the passes.
     pub fn total_ms(&self) -> f64 {
-        self.gbuffer_ms + self.bounds_ms + self.binning_ms + self.lighting_ms + self.output_ms
+        self.transform_ms + self.gbuffer_ms + self.bounds_ms + self.binning_ms + self.lighting_ms + self.output_ms
     }
 
     fn add(&mut self, kind: PassKind, ms: f64) {
         *match kind {
+            PassKind::LightTransform => &mut self.transform_ms,
             PassKind::GBuffer => &mut self.gbuffer_ms,
             PassKind::TileBounds => &mut self.bounds_ms,
             PassKind::Binning => &mut self.binning_ms,

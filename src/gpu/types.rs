@@ -7,6 +7,8 @@ use bytemuck::{Pod, Zeroable};
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
+/// An empty slot of the world-space light array (shaders/light_transform.wgsl).
+pub const LIGHT_NONE: u32 = 3;
 /// Material index in the G-buffer where no geometry was drawn.
 pub const BACKGROUND: u32 = u32::MAX;
 /// The lighting pass's workgroup side (`@workgroup_size(8, 8, 1)` in
@@ -167,6 +169,46 @@ pub struct GpuCullLight {
     pub sin_outer: f32,
     pub kind: u32,
     pub _pad0: u32,
+}
+
+/// A light as the GPU keeps it between frames (shaders/light_transform.wgsl):
+/// everything of its shading and culling records that the camera does not
+/// change. Its position, direction and radii are in the light's precise part
+/// (`light_set::record`), in f64 or as f32 pairs.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuWorldLight {
+    pub ambient: [f32; 3],
+    pub c0: f32,
+    pub diffuse: [f32; 3],
+    pub c1: f32,
+    pub specular: [f32; 3],
+    pub c2: f32,
+    pub cos_inner: f32,
+    pub cos_outer: f32,
+    pub inv_range: f32,
+    pub kind: u32,
+    pub cull_cos_outer: f32,
+    pub cull_sin_outer: f32,
+    pub source: u32,
+    pub slot: u32,
+}
+
+/// The light transform's constants: the camera in the f32 path's form, counts.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTransformParams {
+    pub rot_x: [f32; 4],
+    pub rot_y: [f32; 4],
+    pub rot_z: [f32; 4],
+    pub eye_hi: [f32; 3],
+    pub count: u32,
+    pub eye_lo: [f32; 3],
+    pub write_cull: u32,
+    pub updates: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// View-space box of a tile's covered pixels, their slab along one normal, and their depth slices.

@@ -119,7 +119,8 @@ impl UploadRing {
 
     /// Ends the frame's writing: unmaps its buffer, which its copies then read.
     pub fn unmap(&mut self) {
-        if let Some(i) = self.current {
+        // A frame that acquired nothing leaves an earlier, unmapped buffer current: nothing to do.
+        if let Some(i) = self.current.filter(|&i| self.slots[i].state() == READY) {
             self.slots[i].buffer.unmap();
             self.slots[i].state.store(IDLE, Ordering::Release);
         }

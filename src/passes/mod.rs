@@ -20,6 +20,7 @@ pub mod binning;
 pub mod gbuffer;
 pub mod gouraud;
 pub mod handoff;
+pub mod light_transform;
 pub mod lighting;
 pub mod output;
 pub mod scan;

@@ -8,28 +8,13 @@ use std::mem::size_of;
 use super::prepare::{Prepared, TiledPrep};
 use super::{FrameInfo, RenderTarget, Renderer};
 use crate::error::{Error, Result};
-use crate::frame::FrameData;
 use crate::gpu::timer::PassKind;
 use crate::gpu::types::*;
+use crate::light_set::record::PRECISE_BYTES;
 use crate::shader::LightingKey;
 
 const LIGHT_RECORD: u64 = size_of::<GpuLight>() as u64;
 const CULL_RECORD: u64 = size_of::<GpuCullLight>() as u64;
-
-/// Copies this frame's staged light records of `record` bytes each from
-/// `staging` into `dst`, closing the gaps between the light pass's runs.
-fn record_light_copies(
-    encoder: &mut wgpu::CommandEncoder,
-    data: &FrameData,
-    staging: Option<&wgpu::Buffer>,
-    dst: &wgpu::Buffer,
-    record: u64,
-) {
-    let Some(src) = staging else { return };
-    for (first, dest, count) in data.light_copies() {
-        encoder.copy_buffer_to_buffer(src, first as u64 * record, dst, dest as u64 * record, count as u64 * record);
-    }
-}
 
 // Each pass is labelled "tilelight …", and wgpu wraps a labelled pass in a
 // debug group of its label (what a GPU capture shows). Encoder-level groups
@@ -77,15 +62,26 @@ impl Renderer {
                     encoder.copy_buffer_to_buffer(src, c.src_offset, &c.dst, 0, c.size);
                 }
             }
-            let (data, lights) = (&self.data, &self.local_lights.buffer);
-            record_light_copies(encoder, data, self.light_staging.current(), lights, LIGHT_RECORD);
-            if p.tiled.is_some() {
-                let culls = &self.tiles.cull.buffer;
-                record_light_copies(encoder, data, self.cull_staging.current(), culls, CULL_RECORD);
+            // The changed lights, for the scatter.
+            let t = self.transform;
+            self.transform_staged = false;
+            let world = t.updates as u64 * size_of::<GpuWorldLight>() as u64;
+            let precise = t.updates as u64 * PRECISE_BYTES as u64;
+            if let (Some(src), true) = (self.light_staging.current(), world > 0) {
+                encoder.copy_buffer_to_buffer(src, 0, &self.updates.buffer, 0, world);
+            }
+            if let (Some(src), true) = (self.cull_staging.current(), precise > 0) {
+                encoder.copy_buffer_to_buffer(src, 0, &self.update_precise.buffer, 0, precise);
             }
         }
         if let Some(t) = self.timer.as_mut() {
             t.begin_frame();
+        }
+        // World-space lights → this frame's view-space records.
+        {
+            let t = self.transform;
+            let writes = self.timer.as_mut().and_then(|t| t.compute_writes(PassKind::LightTransform));
+            self.transform_pass.record(encoder, t.precision, t.updates, t.places, writes);
         }
         let totals_slot = match &p.tiled {
             None => {

@@ -61,11 +61,14 @@ use crate::gpu::timer::Timer;
 use crate::gpu::types::*;
 use crate::gpu::upload::UploadRing;
 pub use crate::images::{oct_decode_f64, CompactDecode, GBufferImage, HdrImage};
+use crate::light_set::record::TransformPrecision;
+use crate::light_set::LightSet;
 use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::GBufferPass;
 use crate::passes::gouraud::GouraudPass;
 use crate::passes::handoff::HandoffPass;
 pub use crate::passes::handoff::{DEPTH_FORMATS, HDR_FORMATS};
+use crate::passes::light_transform::LightTransformPass;
 use crate::passes::lighting::LightingPass;
 use crate::passes::output::OutputPass;
 use crate::passes::tile_bounds::TileBoundsPass;
@@ -242,30 +245,29 @@ pub struct ListTotals {
 }
 
 /// Where the time of the last [`Renderer::prepare`] + [`Renderer::encode`]
-/// (and, through [`Renderer::render`], its submit) went.
+/// (and, through [`Renderer::render`], its submit) went, and what it uploaded.
 ///
-/// The light pass splits a frame's lights over the machine's cores: `cpu`
-/// counts the calling thread's own CPU time plus the time it waited for its
-/// helper threads after finishing its share (their work is on the frame's
-/// path); `helpers` is the helpers' own CPU time, so
-/// `cpu − (wait for helpers) + helpers` is all the CPU work of the frame.
-/// `lights` is the wall time of the light pass (validation of the lights and
-/// their records written into staging memory), part of `cpu`. `cpu` is the
-/// thread's own clock on Unix (`CLOCK_THREAD_CPUTIME_ID`), so time the
-/// thread sleeps — inside a `queue.submit` the driver holds back, say — is
-/// not in it; elsewhere, the wall time. `to_submit` is the wall time from the
-/// start of `prepare` to the end of `encode` (and `render`'s submit): what
-/// the host's thread spends in tilelight. Nothing in it waits for the GPU.
+/// `cpu` is the calling thread's own clock on Unix
+/// (`CLOCK_THREAD_CPUTIME_ID`), so time the thread sleeps — inside a
+/// `queue.submit` the driver holds back, say — is not in it; elsewhere, the
+/// wall time. `lights` is the wall time of the frame's light work (the scene's
+/// lights compared with the renderer's, the changed ones validated and
+/// staged, the checks, the directional lights), part of `cpu`. `to_submit`
+/// is the wall time from the start of `prepare` to the end of `encode` (and
+/// `render`'s submit): what the host's thread spends in tilelight. Nothing in
+/// it waits for the GPU.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameTiming {
-    /// The calling thread's CPU time, with its waits for the helpers.
+    /// The calling thread's CPU time.
     pub cpu: Duration,
     /// Wall time in tilelight on the host's thread, up to the submit.
     pub to_submit: Duration,
-    /// The light pass's helper threads' own CPU time.
-    pub helpers: Duration,
-    /// Wall time of the light pass.
+    /// Wall time of the frame's light work.
     pub lights: Duration,
+    /// Bytes the CPU wrote for the GPU this frame (staging memory): the
+    /// changed lights' records, the frame's constants, materials, instances,
+    /// directional lights, binning constants.
+    pub upload_bytes: u64,
 }
 
 /// The engine module: made once on the host's device, fed a scene each frame.
@@ -278,12 +280,14 @@ pub struct Renderer {
     /// a pipeline on that frame).
     pub settings: RenderSettings,
     /// Keep the last frame's lights on the CPU in f64 view space, with their
-    /// influence radii and culling records, for [`Self::last_view_lights`],
-    /// [`Self::last_radii`] and [`Self::last_binning_inputs`] (the reference,
-    /// the dump, the binning mirror). On by default. Off, a frame keeps
-    /// nothing per light but what it uploads; on, it writes 256 bytes more a
-    /// light (a 192-byte `ViewLight`, 16 bytes of radii, the 48-byte record),
-    /// 256 MB a frame at a million lights (its cost: BENCHMARKS.md).
+    /// influence radii and the CPU twin's culling records, for
+    /// [`Self::last_view_lights`], [`Self::last_radii`] and
+    /// [`Self::last_cpu_culling`] (the reference, the dump, the tests). On by
+    /// default. On, every frame turns every light into view space on the CPU
+    /// (256 bytes a light: a 192-byte `ViewLight`, 16 bytes of radii, the
+    /// 48-byte record; its cost: BENCHMARKS.md); off, a frame's CPU work on
+    /// lights is in proportion to the lights that changed. A host that
+    /// renders many lights turns it off.
     pub keep_lights: bool,
     /// Opt-in, off by default: [`Self::render`] waits for a tiled frame's list
     /// totals and, where its lists overflowed, renders it again with grown
@@ -291,9 +295,6 @@ pub struct Renderer {
     /// CLI's heatmap and dump, the binning tests). The image needs no redo:
     /// an overflowing frame is shaded exactly by the overflow path.
     pub redo_overflow: bool,
-    /// Threads the light pass may split a frame's lights over (a thread per
-    /// 16,384 lights at most): the machine's cores (at most 8) by default.
-    pub light_threads: usize,
     gbuffer_pass: GBufferPass,
     gouraud_pass: GouraudPass,
     bounds_pass: TileBoundsPass,
@@ -301,13 +302,30 @@ pub struct Renderer {
     lighting_pass: LightingPass,
     output_pass: OutputPass,
     handoff_pass: HandoffPass,
+    transform_pass: LightTransformPass,
     frame_buf: wgpu::Buffer,
+    transform_params: wgpu::Buffer,
+    /// The lights, and the CPU's account of what the GPU holds of them.
+    light_set: LightSet,
+    /// World-space records and their precise parts, kept between frames.
+    world: GrowBuffer,
+    precise: GrowBuffer,
+    /// This frame's changed records, scattered into `world` and `precise`.
+    updates: GrowBuffer,
+    update_precise: GrowBuffer,
+    /// The cutoff (bits) and precision the GPU's records were made for.
+    uploaded_for: Option<(u64, TransformPrecision)>,
+    transform: prepare::TransformPrep,
+    /// A frame's changed records sit in staging and no encoder has copied
+    /// them yet (a frame that failed after its light work, or was prepared
+    /// and never encoded): the next frame uploads every record.
+    transform_staged: bool,
     materials: GrowBuffer,
     surfaces: GrowBuffer,
     instances: GrowBuffer,
     dir_lights: GrowBuffer,
     local_lights: GrowBuffer,
-    /// Staging for the point and spot lights' shading and culling records, and
+    /// Staging for the changed lights' world records and precise parts, and
     /// for everything else a frame uploads (see `gpu::upload`).
     light_staging: UploadRing,
     cull_staging: UploadRing,
@@ -392,8 +410,23 @@ impl Renderer {
             instances: GrowBuffer::new(device, "instances", storage, 256),
             dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
             local_lights: GrowBuffer::new(device, "point and spot lights", storage, 256),
-            light_staging: UploadRing::new("point and spot lights' shading records"),
-            cull_staging: UploadRing::new("point and spot lights' culling records"),
+            light_staging: UploadRing::new("changed lights' world records"),
+            cull_staging: UploadRing::new("changed lights' positions and radii"),
+            world: GrowBuffer::new(device, "world-space lights", storage, 256),
+            precise: GrowBuffer::new(device, "world-space lights' positions and radii", storage, 256),
+            updates: GrowBuffer::new(device, "changed lights", storage, 256),
+            update_precise: GrowBuffer::new(device, "changed lights' positions and radii", storage, 256),
+            uploaded_for: None,
+            transform: Default::default(),
+            transform_staged: false,
+            light_set: LightSet::default(),
+            transform_params: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("light transform uniforms"),
+                size: std::mem::size_of::<GpuTransformParams>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            transform_pass: LightTransformPass::new(device),
             upload_staging: UploadRing::new("frame uploads"),
             upload_bytes: Vec::new(),
             tiles: TileBuffers::new(device),
@@ -406,7 +439,6 @@ impl Renderer {
             settings,
             keep_lights: true,
             redo_overflow: false,
-            light_threads: crate::frame::light_threads(),
             gbuffer_pass,
             gouraud_pass,
             bounds_pass,
@@ -599,5 +631,24 @@ impl Renderer {
     /// submit), and where it went (see [`FrameTiming`]).
     pub fn last_timing(&self) -> FrameTiming {
         self.last_timing
+    }
+
+    /// Whether the last frame's light transform ran in f64 (see [`crate::settings::LightTransform`]).
+    pub fn lights_are_f64(&self) -> bool {
+        self.transform.precision == TransformPrecision::F64
+    }
+
+    /// The renderer's lights: the scene's as of the last frame, or those fed by handles.
+    pub fn lights(&self) -> &LightSet {
+        &self.light_set
+    }
+
+    /// The light set, for lights fed by handles ([`LightSet::add`] and the
+    /// rest; see `crate::light_set`). The first call turns the renderer over
+    /// to handles: the scene's lights it held are dropped, and from then on
+    /// a frame's `scene.lights` must be empty.
+    pub fn lights_mut(&mut self) -> &mut LightSet {
+        self.light_set.use_handles();
+        &mut self.light_set
     }
 }

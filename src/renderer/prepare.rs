@@ -15,12 +15,16 @@ use super::{FrameInfo, FrameTiming, ListTotals, RenderTarget, Renderer, TargetSh
 use crate::binning::{LightingMode, TileGrid};
 use crate::clock::thread_cpu_time;
 use crate::error::{Error, Result};
-use crate::frame::{FrameData, LightOutput};
+use crate::frame::FrameData;
 use crate::gpu::tiles::TileNeeds;
 use crate::gpu::types::*;
 use crate::gpu::upload::UploadRing;
+use crate::light_set::record::{self, TransformPrecision, CAMERA_BYTES, PRECISE_BYTES};
+use crate::light_set::Layout;
 use crate::passes::lighting::{MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS};
 use crate::scene::Scene;
+use crate::scene::{light_distance_ok, light_too_far, LightKind, MAX_PIXEL_SUM};
+use crate::settings::LightTransform;
 use crate::shader::{BinningKey, HandoffKey, LightingKey, OutputKey};
 
 /// A copy from the frame's upload staging into a buffer, recorded by `encode`.
@@ -47,6 +51,23 @@ pub(super) struct TiledPrep {
     pub caps: FrameCapacities,
 }
 
+/// The light transform of the frame being prepared.
+#[derive(Clone, Copy)]
+pub(super) struct TransformPrep {
+    pub precision: TransformPrecision,
+    /// Records staged for the scatter.
+    pub updates: u32,
+    /// Places to transform.
+    pub places: u32,
+    pub view: glam::DMat4,
+}
+
+impl Default for TransformPrep {
+    fn default() -> Self {
+        TransformPrep { precision: TransformPrecision::F32Pairs, updates: 0, places: 0, view: glam::DMat4::IDENTITY }
+    }
+}
+
 /// What `prepare` leaves for `encode`.
 pub(super) struct Prepared {
     pub info: FrameInfo,
@@ -67,9 +88,9 @@ pub(super) struct Prepared {
 pub(super) struct TimingState {
     start: Option<Instant>,
     start_cpu: Option<Duration>,
-    helper_wait: Duration,
-    helper_cpu: Duration,
     lights: Duration,
+    /// Bytes written into staging memory this frame.
+    pub(super) uploaded: u64,
 }
 
 impl TimingState {
@@ -82,10 +103,10 @@ impl TimingState {
         let Some(start) = self.start else { return };
         let to_submit = start.elapsed();
         let cpu = match (self.start_cpu, thread_cpu_time()) {
-            (Some(a), Some(b)) => b.saturating_sub(a) + self.helper_wait,
+            (Some(a), Some(b)) => b.saturating_sub(a),
             _ => to_submit,
         };
-        *out = FrameTiming { cpu, to_submit, helpers: self.helper_cpu, lights: self.lights };
+        *out = FrameTiming { cpu, to_submit, lights: self.lights, upload_bytes: self.uploaded };
     }
 }
 
@@ -127,6 +148,7 @@ impl Renderer {
         scene.validate_globals()?;
         let lights_start = Instant::now();
         self.build_lights(scene)?;
+        self.stats.pipelines_created += self.transform_pass.prepare(&self.device, self.transform.precision)?;
         self.timing.lights = lights_start.elapsed();
         scene.validate_instances()?;
         self.check_target(target)?;
@@ -178,15 +200,97 @@ impl Renderer {
         }
     }
 
-    /// The light pass (`FrameData::rebuild_lights`) into this frame's staging
-    /// memory, and the rest of [`Scene::validate_frame`] but the instances'
-    /// own checks: the error a scene gets is the one `validate_frame` gives.
+    /// The frame's lights: the scene's synced into the light set (or the
+    /// set's own, fed by handles), the rest of [`Scene::validate_frame`]'s
+    /// light checks from the set's totals, the directional lights turned on
+    /// the CPU, and the changed point/spot records written into staging for
+    /// the light transform. The error a scene gets is the one `validate_frame` gives.
     fn build_lights(&mut self, scene: &Scene) -> Result<()> {
+        let view = scene.camera.view_matrix();
+        if self.transform_staged {
+            // The last prepared frame's changed records never reached an encoder: upload everything again.
+            self.light_set.mark_all();
+        }
+        match self.light_set.layout() {
+            Layout::Scene => {
+                if let Err(e) = self.light_set.sync_scene(&scene.lights) {
+                    scene.validate_frame()?;
+                    return Err(e.into());
+                }
+            }
+            Layout::Handles if !scene.lights.is_empty() => {
+                return Err(Error::Scene(crate::error::SceneError::invalid(
+                    "scene",
+                    "lights",
+                    format!(
+                        "has {} lights, but this renderer's lights come from handles (Renderer::lights_mut): \
+                         leave scene.lights empty, or add them to the light set",
+                        scene.lights.len()
+                    ),
+                )));
+            }
+            Layout::Handles => {}
+        }
+        // Every point and spot light (on or off) within reach of f32 from the camera: the box around them
+        // answers, unless it reaches that far; then the lights one by one, in slot order.
+        if !self.light_set.totals().surely_near(&view) {
+            for (i, l) in self.light_set.positioned() {
+                if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &l.kind {
+                    light_distance_ok(view.transform_point3(*position)).map_err(|d| light_too_far(i, l, d))?;
+                }
+            }
+            // A box grown by lights since moved or removed shrinks to the lights' own.
+            self.light_set.recount();
+        }
+        scene.validate_instance_ranges()?;
+        let k = scene.max_coefficients();
+        if !(self.light_set.totals().sum_bound(scene.ambient.max_element() * k[0], k) <= MAX_PIXEL_SUM) {
+            // Near the limit: the exact sequential check, then exact sums for the next frames.
+            match self.light_set.layout() {
+                Layout::Scene => scene.validate_pixel_sum()?,
+                Layout::Handles => self.equivalent_scene(scene).validate_pixel_sum()?,
+            }
+            self.light_set.recount();
+        }
+
+        let totals = self.light_set.totals();
+        self.data.dir_lights.clear();
+        self.data.dir_lights.extend(self.light_set.directional_view(&view).map(|v| v.to_gpu()));
+        let places = self.light_set.places();
+        self.data.set_lights(places, totals.local, totals.spot > 0, totals.specular > 0, totals.ambient > 0);
         let culls = FrameData::culls(&self.settings);
-        let (light_bytes, cull_bytes) = LightOutput::sizes(scene.lights.len(), culls);
+        if self.keep_lights {
+            self.light_set.view_lights(&view, &mut self.data.view_lights);
+            self.data.keep_culling(culls && places > 0, self.settings.cutoff);
+        } else {
+            self.data.view_lights.directional.clear();
+            self.data.view_lights.local.clear();
+            self.data.keep_culling(false, self.settings.cutoff);
+        }
+
+        // The records that changed, into staging; the camera and counts for the transform.
+        let precision = self.transform_precision();
+        let cutoff = self.settings.cutoff;
+        if self.uploaded_for != Some((cutoff.to_bits(), precision)) {
+            self.light_set.mark_all();
+        }
+        let n = places as u64;
+        let mut grown = self.world.reserve(&self.device, n * size_of::<GpuWorldLight>() as u64);
+        grown |= self.precise.reserve(&self.device, (CAMERA_BYTES + PRECISE_BYTES) as u64 + n * PRECISE_BYTES as u64);
+        if grown {
+            // A replaced buffer starts empty: every record again.
+            self.light_set.mark_all();
+            self.stale = true;
+        }
+        let pending = self.light_set.pending() as u64;
+        let world_bytes = pending * size_of::<GpuWorldLight>() as u64;
+        let precise_bytes = pending * PRECISE_BYTES as u64;
+        let mut grown = self.updates.reserve(&self.device, world_bytes);
+        grown |= self.update_precise.reserve(&self.device, precise_bytes);
+        self.stale |= grown;
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let mut scan = {
+        let written = {
             let device = &self.device;
             let acquire = |ring: &mut UploadRing, bytes: u64| -> Result<Option<wgpu::BufferViewMut>> {
                 if bytes == 0 {
@@ -199,23 +303,20 @@ impl Renderer {
                     .map_err(|e| Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() })?;
                 Ok(Some(view))
             };
-            let staged = acquire(&mut self.light_staging, light_bytes)
-                .and_then(|l| Ok((l, acquire(&mut self.cull_staging, cull_bytes)?)));
-            let (mut light_view, mut cull_view) = match staged {
-                Ok(views) => views,
-                Err(e) => {
-                    // A bad scene is reported as such before any limit of the device.
-                    scene.validate_frame()?;
-                    return Err(e);
+            let mut world_view = acquire(&mut self.light_staging, world_bytes)?;
+            let mut precise_view = acquire(&mut self.cull_staging, precise_bytes)?;
+            let (mut w, mut p) = (0usize, 0usize);
+            const W: usize = size_of::<GpuWorldLight>();
+            let count = self.light_set.drain_records(cutoff, precision, |r| {
+                if let (Some(wv), Some(pv)) = (world_view.as_mut(), precise_view.as_mut()) {
+                    wv.slice(w..w + W).copy_from_slice(bytemuck::bytes_of(&r.world));
+                    pv.slice(p..p + PRECISE_BYTES).copy_from_slice(&r.precise);
                 }
-            };
-            let mut none: [u8; 0] = [];
-            let shading = match light_view.as_mut() {
-                Some(v) => v.slice(..),
-                None => wgpu::WriteOnly::from_mut(&mut none[..]),
-            };
-            let out = LightOutput { shading, cull: cull_view.as_mut().map(|v| v.slice(..)) };
-            self.data.rebuild_lights(scene, &self.settings, self.keep_lights, self.light_threads, out)
+                w += W;
+                p += PRECISE_BYTES;
+            });
+            debug_assert_eq!(count as u64, pending);
+            count as u32
         };
         self.light_staging.unmap();
         self.cull_staging.unmap();
@@ -223,9 +324,35 @@ impl Renderer {
         if let Some(e) = pollster::block_on(validation.pop()).or(oom) {
             return Err(Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() });
         }
-        self.timing.helper_wait += scan.helper_wait;
-        self.timing.helper_cpu += scan.helper_cpu;
-        Ok(FrameData::finish_validation(scene, &mut scan)?)
+        self.uploaded_for = Some((cutoff.to_bits(), precision));
+        self.transform_staged = true;
+        self.transform = TransformPrep { precision, updates: written, places, view };
+        self.timing.uploaded += world_bytes + precise_bytes;
+        Ok(())
+    }
+
+    /// The arithmetic of this frame's light transform.
+    pub(super) fn transform_precision(&self) -> TransformPrecision {
+        let f64_ok = self.device.features().contains(wgpu::Features::SHADER_F64);
+        match self.settings.light_transform {
+            LightTransform::Auto if f64_ok => TransformPrecision::F64,
+            _ => TransformPrecision::F32Pairs,
+        }
+    }
+
+    /// A scene with the light set's lights in their slots (empty slots as
+    /// switched-off directional lights), for the error `validate_frame` gives.
+    fn equivalent_scene(&self, scene: &Scene) -> Scene {
+        Scene {
+            meshes: Vec::new(),
+            materials: scene.materials.clone(),
+            instances: Vec::new(),
+            lights: self.light_set.as_scene_lights(),
+            images: Vec::new(),
+            ambient: scene.ambient,
+            background: scene.background,
+            camera: scene.camera.clone(),
+        }
     }
 
     /// Lights per window (a multiple of [`Self::light_step`]) when the
@@ -381,7 +508,7 @@ impl Renderer {
             frame: self.frame_counter,
             key: first_key,
             directional_lights: self.data.frame.n_dir,
-            local_lights: n_local,
+            local_lights: self.data.local_on,
             lighting: if tiled { LightingMode::Tiled } else { LightingMode::BruteForce },
             grid: None,
             batches: 1,
@@ -404,6 +531,24 @@ impl Renderer {
         push_upload(&mut bytes, &mut copies, &self.surfaces.buffer, bytemuck::cast_slice(&data.surfaces));
         push_upload(&mut bytes, &mut copies, &self.instances.buffer, bytemuck::cast_slice(&data.instances));
         push_upload(&mut bytes, &mut copies, &self.dir_lights.buffer, bytemuck::cast_slice(&data.dir_lights));
+        // The light transform's constants, and in its f64 form the camera ahead of the precise records.
+        let t = &self.transform;
+        let (rot, eye_hi, eye_lo) = record::camera_f32(&t.view);
+        let params = GpuTransformParams {
+            rot_x: rot[0],
+            rot_y: rot[1],
+            rot_z: rot[2],
+            eye_hi,
+            count: t.places,
+            eye_lo,
+            write_cull: tiled as u32,
+            updates: t.updates,
+            ..Default::default()
+        };
+        push_upload(&mut bytes, &mut copies, &self.transform_params, bytemuck::bytes_of(&params));
+        if t.precision == TransformPrecision::F64 {
+            push_upload(&mut bytes, &mut copies, &self.precise.buffer, &record::camera_f64(&t.view));
+        }
         let mut tiled_prep = tiled_prep;
         if let Some(t) = tiled_prep.as_mut() {
             let grid = t.grid;
@@ -434,6 +579,7 @@ impl Renderer {
                 bytes.extend_from_slice(bytemuck::bytes_of(&params));
             }
         }
+        self.timing.uploaded += bytes.len() as u64;
         if !bytes.is_empty() {
             let buffer = self.upload_staging.acquire(&self.device, bytes.len() as u64)?;
             let mut view = buffer

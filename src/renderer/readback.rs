@@ -83,15 +83,44 @@ impl Renderer {
         &self.data.radii
     }
 
-    /// The culling records and binning constants of the last tiled frame's
-    /// single batch (what the CPU mirror needs to repeat the binning); None
-    /// unless [`Self::keep_lights`] was on for it.
-    pub fn last_binning_inputs(&self) -> Option<(TileGrid, GpuBinParams, &[GpuCullLight])> {
-        let info = self.last_info.filter(|i| i.batches == 1)?;
-        if self.data.cull_lights.len() != self.data.n_local as usize {
-            return None;
-        }
-        let grid = info.grid?;
+    /// The CPU twin's culling records of the last tiled frame (one per place,
+    /// made in f64 from the lights as binning/radius.rs says); empty unless
+    /// [`Self::keep_lights`] was on for it. The GPU's own are
+    /// [`Self::read_light_records`]'s; tests hold one to the other.
+    pub fn last_cpu_culling(&self) -> &[GpuCullLight] {
+        &self.data.cull_lights
+    }
+
+    /// The view-space shading records (one per place of the light arrays)
+    /// and, on a tiled frame, the culling records the light transform wrote
+    /// for the last frame, read back from the GPU (waits for it).
+    pub fn read_light_records(&mut self) -> Result<(Vec<GpuLight>, Vec<GpuCullLight>)> {
+        self.check_lost("Renderer::read_light_records")?;
+        let info = self.last_info.ok_or_else(|| Error::Readback("nothing rendered yet".into()))?;
+        let n = self.data.n_local as u64;
+        let read = |buffer: &wgpu::Buffer, record: u64| -> Result<Vec<u8>> {
+            if n == 0 {
+                return Ok(Vec::new());
+            }
+            read_buffer(&self.device, &self.queue, buffer, n * record)
+        };
+        let lights = read(&self.local_lights.buffer, std::mem::size_of::<GpuLight>() as u64)?;
+        let cull = if info.grid.is_some() {
+            read(&self.tiles.cull.buffer, std::mem::size_of::<GpuCullLight>() as u64)?
+        } else {
+            Vec::new()
+        };
+        Ok((bytemuck::pod_collect_to_vec(&lights), bytemuck::pod_collect_to_vec(&cull)))
+    }
+
+    /// The culling records the GPU made and the binning constants of the last
+    /// tiled frame's single batch: what the CPU mirror needs to repeat the
+    /// binning (reads back from the GPU, so it waits for it). None for a
+    /// frame not tiled or of several batches.
+    pub fn read_binning_inputs(&mut self) -> Result<Option<(TileGrid, GpuBinParams, Vec<GpuCullLight>)>> {
+        let Some(info) = self.last_info.filter(|i| i.batches == 1) else { return Ok(None) };
+        let Some(grid) = info.grid else { return Ok(None) };
+        let (_, cull) = self.read_light_records()?;
         let params = GpuBinParams {
             proj_scale: self.data.frame.proj_scale(),
             proj_offset: self.data.frame.proj_offset(),
@@ -103,7 +132,7 @@ impl Renderer {
             tiles: [grid.tiles_x, grid.tiles_y],
             coarse: [grid.coarse_x, grid.coarse_y],
             light_begin: 0,
-            light_count: self.data.cull_lights.len() as u32,
+            light_count: cull.len() as u32,
             n_chunks: self.tiles.n_chunks,
             coarse_capacity: self.tiles.coarse_capacity,
             fine_capacity: self.tiles.fine_capacity,
@@ -112,7 +141,7 @@ impl Renderer {
             cull_base: self.tiles.layout.cull_base,
             ..Default::default()
         };
-        Some((grid, params, &self.data.cull_lights))
+        Ok(Some((grid, params, cull)))
     }
 
     /// The fine tile lists of the last frame (blocking readback), indices into

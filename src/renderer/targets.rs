@@ -8,6 +8,7 @@ use crate::gpu::types::*;
 use crate::passes::gbuffer::GBufferTargets;
 use crate::passes::gouraud::GouraudResources;
 use crate::passes::handoff::{DEPTH_FORMATS, HDR_FORMATS};
+use crate::passes::light_transform::LightTransformResources;
 use crate::passes::lighting::{LightingResources, HDR_FORMAT};
 use crate::passes::tile_bounds::TileBoundsResources;
 use crate::settings::GBufferPrecision;
@@ -178,6 +179,18 @@ impl Renderer {
                 normal: &t.gbuffer.normal_view,
                 fine_bounds: &self.tiles.fine_bounds.buffer,
                 coarse_bounds: &self.tiles.coarse_bounds.buffer,
+            },
+        );
+        n += self.transform_pass.bind(
+            &self.device,
+            &LightTransformResources {
+                params: &self.transform_params,
+                world: &self.world.buffer,
+                precise: &self.precise.buffer,
+                updates: &self.updates.buffer,
+                update_precise: &self.update_precise.buffer,
+                lights: &self.local_lights.buffer,
+                cull: &self.tiles.cull.buffer,
             },
         );
         self.tiles.cull_window = self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuCullLight>() as u64);

@@ -260,7 +260,7 @@ impl Attenuation {
 }
 
 /// What kind of light, with its geometry.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum LightKind {
     /// A light at infinity shining along `direction` (no attenuation, never binned).
     Directional {
@@ -294,7 +294,7 @@ pub enum LightKind {
 }
 
 /// A light with the seed's three per-light intensities.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     /// For error messages and the dump.
     pub name: String,

@@ -81,3 +81,33 @@ pub fn samples_dir() -> std::path::PathBuf {
         None => std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples"),
     }
 }
+
+/// The culling records the light transform made on the GPU against the CPU
+/// twin's (f64, binning/radius.rs): bit for bit where the transform ran in
+/// f64; in f32 pairs, the centre within 2⁻²¹ of its distance, the radius
+/// never smaller (it must cover the centre's extra rounding), the cone equal.
+pub fn assert_records_match(
+    name: &str,
+    gpu: &[tilelight::low_level::gpu::types::GpuCullLight],
+    cpu: &[tilelight::low_level::gpu::types::GpuCullLight],
+    f64_transform: bool,
+) {
+    assert_eq!(gpu.len(), cpu.len(), "{name}: record count");
+    let bits = |c: &tilelight::low_level::gpu::types::GpuCullLight| -> Vec<u32> {
+        bytemuck::cast_slice::<_, u32>(std::slice::from_ref(c)).to_vec()
+    };
+    for (i, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        if f64_transform || c.radius < 0.0 {
+            assert_eq!(bits(g), bits(c), "{name}: culling record {i}: GPU {g:?}, CPU {c:?}");
+            continue;
+        }
+        let (gc, cc) = (glam::Vec3::from(g.center).as_dvec3(), glam::Vec3::from(c.center).as_dvec3());
+        let d = (gc - cc).length();
+        assert!(d <= cc.length() * 2f64.powi(-21) + 1e-30, "{name}: record {i}'s centre {gc} vs {cc}");
+        assert!(g.radius >= c.radius, "{name}: record {i}'s radius {} < the CPU's {}", g.radius, c.radius);
+        assert!(g.ambient_radius >= c.ambient_radius, "{name}: record {i}'s ambient radius");
+        let axis = (glam::Vec3::from(g.axis) - glam::Vec3::from(c.axis)).length();
+        assert!(axis <= 2e-6, "{name}: record {i}'s axis {:?} vs {:?}", g.axis, c.axis);
+        assert_eq!((g.cos_outer, g.sin_outer, g.kind), (c.cos_outer, c.sin_outer, c.kind), "{name}: record {i}");
+    }
+}
