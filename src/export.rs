@@ -52,10 +52,12 @@ fn light_json(l: &ViewLight, scene: &Scene) -> Value {
         ViewLightKind::Point => "point",
         ViewLightKind::Spot => "spot",
     };
-    let src = &scene.lights[l.source];
+    // An empty place of a light set (a removed or switched-off light's slot) has no source.
+    let name = scene.lights.get(l.source).map_or("", |s| s.name.as_str());
+    let index = if l.source == usize::MAX { Value::Null } else { json!(l.source) };
     let mut o = json!({
-        "name": src.name,
-        "index": l.source,
+        "name": name,
+        "index": index,
         "kind": kind,
         "ambient": v3(l.ambient),
         "diffuse": v3(l.diffuse),
@@ -74,7 +76,9 @@ fn light_json(l: &ViewLight, scene: &Scene) -> Value {
                 m.insert("to_light".into(), v3(l.to_light));
                 m.insert("cos_inner".into(), json!(l.cos_inner));
                 m.insert("cos_outer".into(), json!(l.cos_outer));
-                if let crate::scene::LightKind::Spot { inner, outer, .. } = src.kind {
+                if let Some(crate::scene::LightKind::Spot { inner, outer, .. }) =
+                    scene.lights.get(l.source).map(|s| &s.kind)
+                {
                     m.insert("inner".into(), json!(inner));
                     m.insert("outer".into(), json!(outer));
                 }

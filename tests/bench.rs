@@ -8,7 +8,7 @@ use std::process::Command;
 
 use serde_json::Value;
 use tilelight::low_level::bench::report::{to_csv, to_json, Row, PASSES};
-use tilelight::low_level::bench::scenes::{build, light_range, BenchScene, Density};
+use tilelight::low_level::bench::scenes::{build, light_range, BenchScene, Density, Motion};
 use tilelight::scene::LightKind;
 
 /// (height above the floor, range) of a point or spot light.
@@ -50,15 +50,25 @@ fn moving_lights_move_and_the_sphere_camera_turns() {
         s.scene.lights.iter().map(light_position).collect()
     };
     let before = positions(&s);
-    s.set_frame(7, false);
+    let eye = s.scene.camera.eye;
+    s.set_frame(7, Motion::None, None);
     assert_eq!(positions(&s), before, "still lights moved");
-    s.set_frame(7, true);
+    assert_eq!(s.scene.camera.eye, eye, "the stress camera stays without camera motion");
+    s.set_frame(7, Motion::Camera, None);
+    assert_eq!(positions(&s), before, "camera motion moved lights");
+    assert_ne!(s.scene.camera.eye, eye, "the camera orbits");
+    s.set_frame(7, Motion::All, None);
     let moved = positions(&s).iter().zip(&before).filter(|(a, b)| a != b).count();
     assert_eq!(moved, 100, "every light moves");
     s.scene.validate().expect("a moved scene stays valid");
+    let mut many = build(BenchScene::Stress, Density::Fixed, 5000, 1);
+    let before = positions(&many);
+    many.set_frame(3, Motion::Some, None);
+    let moved = positions(&many).iter().zip(&before).filter(|(a, b)| a != b).count();
+    assert_eq!(moved, 1000, "some: 1,000 lights move");
     let mut sphere = build(BenchScene::Sphere, Density::Radius, 10, 1);
     let cam = sphere.scene.camera;
-    sphere.set_frame(60, false);
+    sphere.set_frame(60, Motion::None, None);
     assert_ne!(sphere.scene.camera.target, cam.target, "the sphere's camera turns");
 }
 
@@ -71,7 +81,7 @@ fn json_and_csv_carry_every_field() {
         tile: Some(16),
         density: "fixed".into(),
         frames: 3,
-        passes: [1.0, 2.0, 3.0, 4.0, 5.0],
+        passes: [0.5, 1.0, 2.0, 3.0, 4.0, 5.0],
         cpu_ms: 0.5,
         wall_ms: 20.0,
         list_entries: 99,
@@ -89,7 +99,8 @@ fn json_and_csv_carry_every_field() {
         "lighting",
         "tile",
         "density",
-        "moving",
+        "motion",
+        "upload_bytes",
         "frames",
         "gpu_ms",
         "cpu_ms",
@@ -269,7 +280,7 @@ fn no_case_option_is_the_default_run() {
     assert!(line.contains(&format!("{} cases at 32×18, 1 + 2 frames each", cases.len())), "{line}");
     assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stdout));
     let stress: Vec<_> = cases.iter().filter(|c| c.scene == BenchScene::Stress).collect();
-    assert!(stress.iter().all(|c| c.density == Density::Fixed && !c.moving));
+    assert!(stress.iter().all(|c| c.density == Density::Fixed && c.motion == Motion::None));
     let counts = |l: LightingMode| stress.iter().filter(|c| c.lighting == l).map(|c| c.lights).collect::<Vec<_>>();
     assert!(counts(LightingMode::BruteForce).contains(&8), "brute force beside tiled where it fits");
     assert_eq!(counts(LightingMode::Tiled).first(), Some(&8));
@@ -282,7 +293,9 @@ fn no_case_option_is_the_default_run() {
 /// name before anything runs, not silently ignored.
 #[test]
 fn full_refuses_case_and_size_options() {
-    for extra in [&["--width", "320"][..], &["--lights", "8"], &["--scene", "sphere"], &["--moving"]] {
+    for extra in
+        [&["--width", "320"][..], &["--lights", "8"], &["--scene", "sphere"], &["--moving"], &["--motion", "camera"]]
+    {
         let out = Command::new(env!("CARGO_BIN_EXE_tilelight")).args(["bench", "--full"]).args(extra).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "--full {extra:?}: {err}");

@@ -15,6 +15,7 @@ use tilelight::builtin::{self, Rng};
 use tilelight::headless::Offscreen;
 use tilelight::low_level::reference::{compare, shade_gbuffer};
 use tilelight::scene::*;
+use tilelight::settings::LightTransform;
 use tilelight::{Error, LightingMode, RenderSettings, Renderer};
 
 fn settings() -> RenderSettings {
@@ -84,16 +85,22 @@ fn set_shininess(scene: &mut Scene, n: f64) {
 // ---- position and depth precision ----
 
 /// Bound: reference; and the HDR image within 1e-5 of the lab at the origin
-/// (camera-relative f64 upload: the f32 view-space values barely change).
+/// (the lights turned into view space on the GPU relative to the camera —
+/// in f64, or in f32 pairs as a device without SHADER_F64 does — and the
+/// instances in f64 on the CPU: the f32 view-space values barely change).
 #[test]
 fn scene_a_million_units_from_the_origin() {
     let (w, h) = (160, 90);
-    let near = case("lab at the origin", &builtin::lab(), settings(), w, h, w as usize * h as usize / 2);
-    for o in [DVec3::new(1e6, 0.0, 0.0), DVec3::new(-6e5, 3e5, 7.4e5), DVec3::splat(1e7)] {
-        let far = case(&format!("lab moved by {o:?}"), &translated(builtin::lab(), o), settings(), w, h, 7000);
-        let diff = max_abs_diff(&far.hdr, &near.hdr);
-        println!("hard case: lab moved by {o:?}: max |far − origin| = {diff:.2e}");
-        assert!(diff <= 1e-5, "moved by {o:?}: differs from the lab at the origin by {diff:.2e}");
+    let pairs = RenderSettings { light_transform: LightTransform::F32Pairs, ..settings() };
+    for s in [settings(), pairs] {
+        let near = case("lab at the origin", &builtin::lab(), s, w, h, w as usize * h as usize / 2);
+        for o in [DVec3::new(1e6, 0.0, 0.0), DVec3::new(-6e5, 3e5, 7.4e5), DVec3::splat(1e7)] {
+            let name = format!("lab moved by {o:?}, {:?} transform", s.light_transform);
+            let far = case(&name, &translated(builtin::lab(), o), s, w, h, 7000);
+            let diff = max_abs_diff(&far.hdr, &near.hdr);
+            println!("hard case: {name}: max |far − origin| = {diff:.2e}");
+            assert!(diff <= 1e-5, "{name}: differs from the lab at the origin by {diff:.2e}");
+        }
     }
 }
 

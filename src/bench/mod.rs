@@ -1,6 +1,6 @@
 //! `tilelight bench`: the stress benchmark. Sweeps light counts, tile sizes,
 //! tiled against brute-force lighting, fixed light range against fixed light
-//! density, and lights still against lights moving every frame, on the
+//! density, and what moves between frames (nothing, the camera, 1,000 lights, every light), on the
 //! `stress` or `sphere` scene; reports per case the median over K frames
 //! (after warm-up) of each pass's GPU time (timestamp queries), of the CPU
 //! time of the frame (the calling thread's CPU clock from `Renderer::render`'s
@@ -29,7 +29,7 @@ use crate::binning::{ExactLight, LightingMode};
 use crate::headless::Offscreen;
 use crate::{GpuContext, RenderSettings, Renderer};
 pub use report::Row;
-pub use scenes::{BenchScene, Density};
+pub use scenes::{BenchScene, Density, Motion};
 
 /// One case of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +40,7 @@ pub struct Case {
     /// Fine tile side (ignored by brute force, which is run once per tile list).
     pub tile: u32,
     pub density: Density,
-    pub moving: bool,
+    pub motion: Motion,
 }
 
 /// What a run measures.
@@ -67,22 +67,22 @@ pub fn product(
     tiles: &[u32],
     lighting: &[LightingMode],
     densities: &[Density],
-    moving: &[bool],
+    motions: &[Motion],
 ) -> Vec<Case> {
     let mut cases = Vec::new();
     for &scene in scenes {
         for &density in densities {
-            for &m in moving {
+            for &m in motions {
                 for &n in lights {
                     if lighting.contains(&LightingMode::Tiled) {
                         for &tile in tiles {
                             let lighting = LightingMode::Tiled;
-                            cases.push(Case { scene, lights: n, lighting, tile, density, moving: m });
+                            cases.push(Case { scene, lights: n, lighting, tile, density, motion: m });
                         }
                     }
                     if lighting.contains(&LightingMode::BruteForce) {
                         let lighting = LightingMode::BruteForce;
-                        cases.push(Case { scene, lights: n, lighting, tile: tiles[0], density, moving: m });
+                        cases.push(Case { scene, lights: n, lighting, tile: tiles[0], density, motion: m });
                     }
                 }
             }
@@ -94,24 +94,46 @@ pub fn product(
 /// What the targets of BENCHMARKS.md need, at 1280×720: the sphere scene at
 /// 1, 10,000, 100,000 and 1,000,000 lights; the stress scene at fixed density
 /// at 1,024, 4,096 and 65,536 lights on every tile size, brute force at 1,024
-/// and 4,096, lights moving at 1,024, 65,536 and 1,000,000.
+/// and 4,096, every light moving at 1,024, 65,536 and 1,000,000, and at
+/// 1,000,000 the camera moving and 1,000 of the lights moving.
 pub fn full_cases() -> Vec<Case> {
     let t = LightingMode::Tiled;
     let b = LightingMode::BruteForce;
-    let mut cases =
-        product(&[BenchScene::Sphere], &[1, 10_000, 100_000, 1_000_000], &[16], &[t], &[Density::Radius], &[false]);
-    cases.extend(product(&[BenchScene::Sphere], &[100_000], &[8, 32], &[t], &[Density::Radius], &[false]));
+    let mut cases = product(
+        &[BenchScene::Sphere],
+        &[1, 10_000, 100_000, 1_000_000],
+        &[16],
+        &[t],
+        &[Density::Radius],
+        &[Motion::None],
+    );
+    cases.extend(product(&[BenchScene::Sphere], &[100_000], &[8, 32], &[t], &[Density::Radius], &[Motion::None]));
     cases.extend(product(
         &[BenchScene::Stress],
         &[1024, 4096, 65_536],
         &[8, 16, 32],
         &[t],
         &[Density::Fixed],
-        &[false],
+        &[Motion::None],
     ));
-    cases.extend(product(&[BenchScene::Stress], &[1024, 4096], &[16], &[b], &[Density::Fixed], &[false]));
-    cases.extend(product(&[BenchScene::Stress], &[1_000_000], &[16], &[t], &[Density::Fixed], &[false]));
-    cases.extend(product(&[BenchScene::Stress], &[1024, 65_536, 1_000_000], &[16], &[t], &[Density::Fixed], &[true]));
+    cases.extend(product(&[BenchScene::Stress], &[1024, 4096], &[16], &[b], &[Density::Fixed], &[Motion::None]));
+    cases.extend(product(&[BenchScene::Stress], &[1_000_000], &[16], &[t], &[Density::Fixed], &[Motion::None]));
+    cases.extend(product(
+        &[BenchScene::Stress],
+        &[1024, 65_536, 1_000_000],
+        &[16],
+        &[t],
+        &[Density::Fixed],
+        &[Motion::All],
+    ));
+    cases.extend(product(
+        &[BenchScene::Stress],
+        &[1_000_000],
+        &[16],
+        &[t],
+        &[Density::Fixed],
+        &[Motion::Camera, Motion::Some],
+    ));
     cases
 }
 
@@ -124,8 +146,9 @@ pub fn full_cases() -> Vec<Case> {
 /// lights cost, the figure BENCHMARKS.md holds against Bevy's).
 pub fn default_cases() -> Vec<Case> {
     let (t, b) = (LightingMode::Tiled, LightingMode::BruteForce);
-    let mut cases = product(&[BenchScene::Stress], &[8, 1024, 100_000], &[16], &[t, b], &[Density::Fixed], &[false]);
-    cases.extend(product(&[BenchScene::Sphere], &[1, 100_000], &[16], &[t], &[Density::Radius], &[false]));
+    let mut cases =
+        product(&[BenchScene::Stress], &[8, 1024, 100_000], &[16], &[t, b], &[Density::Fixed], &[Motion::None]);
+    cases.extend(product(&[BenchScene::Sphere], &[1, 100_000], &[16], &[t], &[Density::Radius], &[Motion::None]));
     cases
 }
 
@@ -310,7 +333,7 @@ pub fn case_label(case: &Case) -> String {
         case.lighting.name(),
         if case.lighting == LightingMode::Tiled { format!(" tile {}", case.tile) } else { String::new() },
         case.density.name(),
-        if case.moving { "moving" } else { "still" }
+        format!("motion {}", case.motion.name())
     )
 }
 
@@ -326,7 +349,7 @@ const PROBES: [Case; 2] = [
         lighting: LightingMode::Tiled,
         tile: 16,
         density: Density::Radius,
-        moving: false,
+        motion: Motion::None,
     },
     Case {
         scene: BenchScene::Stress,
@@ -334,7 +357,7 @@ const PROBES: [Case; 2] = [
         lighting: LightingMode::Tiled,
         tile: 16,
         density: Density::Fixed,
-        moving: false,
+        motion: Motion::None,
     },
 ];
 
@@ -412,7 +435,7 @@ impl<'a> Runner<'a> {
             self.renderer.reserve_lists(coarse, fine);
             let mut walls = Vec::new();
             for k in 0..3 {
-                built.set_frame(k, false);
+                built.set_frame(k, Motion::None, None);
                 let t0 = Instant::now();
                 self.renderer.render(&built.scene, &probe_target.target())?;
                 self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
@@ -447,7 +470,7 @@ impl<'a> Runner<'a> {
         let px = opts.width as f64 * opts.height as f64;
         // The scene of the last case, kept while the next one has the same scene, density, count and motion
         // (a still case after a moving one rebuilds: `set_frame` leaves moved lights where they are).
-        let mut current: Option<(BenchScene, Density, usize, bool, scenes::BenchFrameScene)> = None;
+        let mut current: Option<(BenchScene, Density, usize, Motion, scenes::BenchFrameScene)> = None;
         let mut frame_counter = 0u64;
         // Measured and predicted seconds of the finished cases: their ratio corrects what is left.
         let (mut measured_s, mut predicted_s) = (0.0f64, 0.0f64);
@@ -469,7 +492,7 @@ impl<'a> Runner<'a> {
                 tile: (case.lighting == LightingMode::Tiled).then_some(case.tile),
                 density: case.density.name().into(),
                 range,
-                moving: case.moving,
+                motion: case.motion.name().into(),
                 frames: opts.frames,
                 ..Default::default()
             };
@@ -481,11 +504,12 @@ impl<'a> Runner<'a> {
                 continue;
             }
             let same = matches!(&current, Some((s, d, n, m, _))
-                if *s == case.scene && *d == case.density && *n == case.lights && *m == case.moving);
+                if *s == case.scene && *d == case.density && *n == case.lights && *m == case.motion);
             if !same {
-                let built = scenes::build(case.scene, case.density, case.lights, opts.seed);
+                let mut built = scenes::build(case.scene, case.density, case.lights, opts.seed);
                 self.renderer.load_scene(&built.scene)?;
-                current = Some((case.scene, case.density, case.lights, case.moving, built));
+                built.attach(&mut self.renderer)?;
+                current = Some((case.scene, case.density, case.lights, case.motion, built));
             }
             let bench_scene = &mut current.as_mut().expect("built").4;
             let (frames, warmup) = frames_for(opts, case, scales.frame_s(case, opts.width, opts.height));
@@ -512,10 +536,17 @@ impl<'a> Runner<'a> {
                 let left_s = correction * case_here_s * (1.0 - done) + left(correction, ns_per_pair, ci + 1);
                 progress(Progress::Frame { case: ci, cases, frame: k, frames: warmup + frames, label: &label, left_s });
                 let t0 = Instant::now();
-                bench_scene.set_frame(frame_counter, case.moving);
+                // The host's light-set calls (what moves) are CPU time in tilelight too.
+                let update_start = crate::clock::thread_cpu_time();
+                bench_scene.set_frame(frame_counter, case.motion, Some(&mut *renderer));
+                let update = match (update_start, crate::clock::thread_cpu_time()) {
+                    (Some(a), Some(b)) => b.saturating_sub(a),
+                    _ => t0.elapsed(),
+                };
                 frame_counter += 1;
-                let i =
-                    renderer.render(&bench_scene.scene, &self.target.target()).with_context(|| format!("{case:?}"))?;
+                let i = renderer
+                    .render(bench_scene.frame_scene(), &self.target.target())
+                    .with_context(|| format!("{case:?}"))?;
                 ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
                 let w = t0.elapsed();
                 let times = renderer.read_pass_times()?.context("timestamps")?;
@@ -523,12 +554,13 @@ impl<'a> Runner<'a> {
                     continue;
                 }
                 let timing = renderer.last_timing();
-                cpu.push(timing.cpu.as_secs_f64() * 1e3);
+                cpu.push((timing.cpu + update).as_secs_f64() * 1e3);
                 lights.push(timing.lights.as_secs_f64() * 1e3);
                 uploads.push(timing.upload_bytes as f64);
                 render.push(timing.to_submit.as_secs_f64() * 1e3);
                 wall.push(w.as_secs_f64() * 1e3);
                 for (v, ms) in passes.iter_mut().zip([
+                    times.transform_ms,
                     times.gbuffer_ms,
                     times.bounds_ms,
                     times.binning_ms,

@@ -168,11 +168,11 @@ pub fn write_plots(dir: &Path, adapter: &str, width: u32, height: u32, rows: &[R
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let measured: Vec<&Row> = rows.iter().filter(|r| r.skipped.is_none()).collect();
     let mut written = Vec::new();
-    let motion = |m: bool| if m { "moving" } else { "still" };
+    let motion = |m: &str| format!("motion-{m}");
     // Time per pass against lights: one chart per scene, density, motion and tile size.
-    let mut groups: BTreeMap<(String, String, bool, u32), Vec<&Row>> = BTreeMap::new();
+    let mut groups: BTreeMap<(String, String, String, u32), Vec<&Row>> = BTreeMap::new();
     for r in measured.iter().filter(|r| r.tile.is_some()) {
-        groups.entry((r.scene.clone(), r.density.clone(), r.moving, r.tile.unwrap_or(0))).or_default().push(r);
+        groups.entry((r.scene.clone(), r.density.clone(), r.motion.clone(), r.tile.unwrap_or(0))).or_default().push(r);
     }
     for ((scene, density, moving, tile), mut g) in groups {
         g.sort_by_key(|r| r.lights);
@@ -194,15 +194,15 @@ pub fn write_plots(dir: &Path, adapter: &str, width: u32, height: u32, rows: &[R
             points: g.iter().map(|r| (r.lights as f64, r.cpu_ms)).filter(|p| p.1 > 0.0).collect(),
             dashed: true,
         });
-        let path = dir.join(format!("passes_{scene}_{density}_t{tile}_{}.png", motion(moving)));
-        let title = format!("{scene}, {density} density, tile {tile}, lights {}: {width}×{height}", motion(moving));
+        let path = dir.join(format!("passes_{scene}_{density}_t{tile}_{}.png", motion(&moving)));
+        let title = format!("{scene}, {density} density, tile {tile}, lights {}: {width}×{height}", motion(&moving));
         log_chart(&path, &title, &format!("point/spot lights — {adapter}"), "median ms", &series)?;
         written.push(path);
     }
     // Speed-up of tiled over brute force (wall time), one line per tile size.
-    let mut cases: BTreeMap<(String, String, bool), Vec<&Row>> = BTreeMap::new();
+    let mut cases: BTreeMap<(String, String, String), Vec<&Row>> = BTreeMap::new();
     for r in &measured {
-        cases.entry((r.scene.clone(), r.density.clone(), r.moving)).or_default().push(r);
+        cases.entry((r.scene.clone(), r.density.clone(), r.motion.clone())).or_default().push(r);
     }
     for ((scene, density, moving), g) in cases {
         let brute: BTreeMap<usize, f64> =
@@ -228,7 +228,7 @@ pub fn write_plots(dir: &Path, adapter: &str, width: u32, height: u32, rows: &[R
         if series.iter().all(|s| s.points.is_empty()) {
             continue;
         }
-        let path = dir.join(format!("speedup_{scene}_{density}_{}.png", motion(moving)));
+        let path = dir.join(format!("speedup_{scene}_{density}_{}.png", motion(&moving)));
         let title = format!("tiled over brute force (wall), {scene}, {density} density, {width}×{height}");
         log_chart(&path, &title, &format!("point/spot lights — {adapter}"), "speed-up ×", &series)?;
         written.push(path);

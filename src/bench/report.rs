@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use serde_json::{json, Value};
 
 /// Pass names, in frame order, as the JSON's `passes` keys and the CSV's columns.
-pub const PASSES: [&str; 5] = ["gbuffer", "bounds", "binning", "lighting", "output"];
+pub const PASSES: [&str; 6] = ["transform", "gbuffer", "bounds", "binning", "lighting", "output"];
 
 /// One measured (or skipped) case: medians over `frames` frames after warm-up.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -19,13 +19,15 @@ pub struct Row {
     pub density: String,
     /// The light range the case used (scene units).
     pub range: f64,
-    pub moving: bool,
+    /// What moved between frames ([`super::Motion`]'s name).
+    pub motion: String,
     pub frames: usize,
     /// Why the case was not run (then every time is 0).
     pub skipped: Option<String>,
     /// Median GPU time of each pass, in [`PASSES`] order.
-    pub passes: [f64; 5],
-    /// CPU time of the frame up to its last submit (median; [`crate::FrameTiming::cpu`]).
+    pub passes: [f64; 6],
+    /// CPU time of the frame in tilelight: the light-set calls that moved
+    /// lights plus `render` up to its submit (median; [`crate::FrameTiming::cpu`] and the calls' thread time).
     pub cpu_ms: f64,
     /// Of it, the light pass's wall time (median; [`crate::FrameTiming::lights`]).
     pub lights_ms: f64,
@@ -76,7 +78,7 @@ impl Row {
             "tile": self.tile,
             "density": self.density,
             "range": self.range,
-            "moving": self.moving,
+            "motion": self.motion,
             "frames": self.frames,
             "skipped": self.skipped,
             "gpu_ms": self.gpu_ms(),
@@ -118,7 +120,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,lights,lighting,tile,density,range,moving,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
+        "scene,lights,lighting,tile,density,range,motion,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
          render_ms",
     );
     for p in PASSES {
@@ -138,7 +140,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             opt(r.tile),
             r.density,
             r.range,
-            r.moving,
+            r.motion,
             r.frames,
             skipped,
             r.gpu_ms(),
@@ -169,8 +171,10 @@ pub fn to_csv(rows: &[Row]) -> String {
 /// The Markdown table printed on stdout.
 /// What the table's columns mean, printed above it (docs/benchmark.md says more).
 pub const LEGEND: &str = "\
-Columns: G-buffer … output: each pass's GPU time (timestamp queries), ms; GPU ms: their sum; \
-CPU ms: the calling thread's CPU time in prepare + encode (validation and the light pass); \
+Columns: motion: what moved between frames (none, camera, some = 1,000 lights, all); \
+transform … output: each pass's GPU time (timestamp queries), ms; GPU ms: their sum; \
+CPU ms: the calling thread's CPU time in tilelight (the light-set calls that moved lights, prepare, encode); \
+upload KB: what the CPU wrote for the GPU that frame (changed lights' records, constants, instances); \
 render ms: wall time the thread spends in Renderer::render (it never waits for the GPU); \
 wall ms: from the scene change to finished GPU work; list entries: the fine lists' total; \
 visited/px: list entries a lit pixel loops over; contributing/px: of them, the lights that \
@@ -180,10 +184,13 @@ really reach it (f64 test). Medians over the timed frames. See docs/benchmark.md
 /// The rows as a Markdown table (columns: [`LEGEND`]).
 pub fn table(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| scene | lights | lighting | tile | density | moving | G-buffer | bounds | binning | lighting | output | \
-         GPU ms | CPU ms | render ms | wall ms | list entries | lights/tile mean (max) | visited/px | contributing/px |\n",
+        "| scene | lights | lighting | tile | density | motion | transform | G-buffer | bounds | binning | lighting | \
+         output | GPU ms | CPU ms | upload KB | render ms | wall ms | list entries | lights/tile mean (max) | visited/px | \
+         contributing/px |\n",
     );
-    s.push_str("|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str(
+        "|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
     for r in rows {
         let _ = write!(
             s,
@@ -193,10 +200,10 @@ pub fn table(rows: &[Row]) -> String {
             r.lighting,
             r.tile.map_or("–".into(), |t| t.to_string()),
             r.density,
-            if r.moving { "moving" } else { "still" }
+            r.motion
         );
         if let Some(why) = &r.skipped {
-            let _ = writeln!(s, " skipped: {why} |||||||||||||");
+            let _ = writeln!(s, " skipped: {why} |||||||||||||||");
             continue;
         }
         for ms in r.passes {
@@ -208,9 +215,10 @@ pub fn table(rows: &[Row]) -> String {
         };
         let _ = writeln!(
             s,
-            " {:.2} | {:.2} | {:.2} | {:.2} | {}{} | {} | {} | {} |",
+            " {:.2} | {:.2} | {:.1} | {:.2} | {:.2} | {}{} | {} | {} | {} |",
             r.gpu_ms(),
             r.cpu_ms,
+            r.upload_bytes as f64 / 1024.0,
             r.render_ms,
             r.wall_ms,
             r.list_entries,

@@ -1,11 +1,13 @@
 //! The benchmark's scenes: the stress scene and Bevy's `many_lights` sphere,
-//! at a fixed light range or at a fixed light density, with lights still or
-//! moving every frame.
+//! at a fixed light range or at a fixed light density, and what moves from
+//! frame to frame ([`Motion`]). The lights are fed to the renderer by handles
+//! (`Renderer::lights_mut`), as an engine with many lights would.
 
 use glam::{DQuat, DVec3};
 
 use crate::builtin::{self, SphereParams, StressParams};
 use crate::scene::{LightKind, Scene};
+use crate::{LightHandle, Renderer};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum BenchScene {
@@ -23,6 +25,33 @@ impl BenchScene {
         }
     }
 }
+
+/// What moves between frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum Motion {
+    /// Nothing (the sphere scene's camera turns all the same: Bevy's `many_lights` does).
+    None,
+    /// The camera orbits; the lights stay.
+    Camera,
+    /// 1,000 of the lights move (all of them below 1,000).
+    Some,
+    /// Every light moves.
+    All,
+}
+
+impl Motion {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Motion::None => "none",
+            Motion::Camera => "camera",
+            Motion::Some => "some",
+            Motion::All => "all",
+        }
+    }
+}
+
+/// Lights that move under [`Motion::Some`].
+pub const SOME_LIGHTS: usize = 1000;
 
 /// How a light's range follows the light count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
@@ -69,10 +98,16 @@ pub fn light_range(scene: BenchScene, density: Density, lights: usize) -> f64 {
 
 /// A scene of a benchmark case, and the light positions its animation starts from.
 pub struct BenchFrameScene {
+    /// The scene with its lights, as they are this frame (the list statistics read them).
     pub scene: Scene,
     pub kind: BenchScene,
     base: Vec<DVec3>,
     range: f64,
+    eye: DVec3,
+    /// The lights' handles once [`Self::attach`] gave them to a renderer.
+    handles: Vec<LightHandle>,
+    /// `scene` without its lights: what the renderer is given once the lights are in its set.
+    frame: Option<Scene>,
 }
 
 pub fn build(kind: BenchScene, density: Density, lights: usize, seed: u64) -> BenchFrameScene {
@@ -82,7 +117,8 @@ pub fn build(kind: BenchScene, density: Density, lights: usize, seed: u64) -> Be
         BenchScene::Sphere => builtin::sphere_lights(SphereParams { lights, seed, frame: 0, range }),
     };
     let base = scene.lights.iter().map(position).collect();
-    BenchFrameScene { scene, kind, base, range }
+    let eye = scene.camera.eye;
+    BenchFrameScene { scene, kind, base, range, eye, handles: Vec::new(), frame: None }
 }
 
 fn position(l: &crate::scene::Light) -> DVec3 {
@@ -93,31 +129,67 @@ fn position(l: &crate::scene::Light) -> DVec3 {
 }
 
 impl BenchFrameScene {
-    /// Sets the scene to frame `frame`: the sphere's camera turns as Bevy's
-    /// does; with `moving`, every light moves too (stress: on a circle of a
-    /// fifth of its range, so it still reaches the floor; sphere: the lights
-    /// turn about the vertical axis, staying on the sphere).
-    pub fn set_frame(&mut self, frame: u64, moving: bool) {
-        if self.kind == BenchScene::Sphere {
-            self.scene.camera = builtin::sphere_camera(frame);
+    /// Gives the scene's lights to `renderer`'s light set (emptied first) and
+    /// keeps their handles: from then on [`Self::frame_scene`] is what to render.
+    pub fn attach(&mut self, renderer: &mut Renderer) -> Result<(), crate::error::SceneError> {
+        let set = renderer.lights_mut();
+        let old: Vec<LightHandle> = set.iter().map(|(h, _)| h).collect();
+        for h in old {
+            set.remove(h)?;
         }
-        if !moving {
-            return;
-        }
+        self.handles = self.scene.lights.iter().map(|l| set.add(l.clone())).collect::<Result<_, _>>()?;
+        self.frame = Some(Scene { lights: Vec::new(), ..self.scene.clone() });
+        Ok(())
+    }
+
+    /// What to hand the renderer: the scene without its lights once attached (they are in its set), else the scene.
+    pub fn frame_scene(&self) -> &Scene {
+        self.frame.as_ref().unwrap_or(&self.scene)
+    }
+
+    /// Sets the scene to frame `frame` (the sphere's camera turns as Bevy's
+    /// does, whatever the motion): the stress camera orbits the floor's
+    /// centre under [`Motion::Camera`]; under `Some`/`All` lights move (stress:
+    /// on a circle of a fifth of their range, so they still reach the floor;
+    /// sphere: about the vertical axis, staying on the sphere), by their
+    /// handles when attached (`renderer`), and in `scene` either way.
+    pub fn set_frame(&mut self, frame: u64, motion: Motion, renderer: Option<&mut Renderer>) {
         let t = frame as f64;
+        match self.kind {
+            BenchScene::Sphere => self.scene.camera = builtin::sphere_camera(frame),
+            BenchScene::Stress if motion == Motion::Camera => {
+                let target = self.scene.camera.target;
+                self.scene.camera.eye = target + DQuat::from_rotation_y(0.01 * t) * (self.eye - target);
+            }
+            BenchScene::Stress => {}
+        }
+        if let Some(f) = self.frame.as_mut() {
+            f.camera = self.scene.camera;
+        }
+        let n = self.scene.lights.len();
+        let step = match motion {
+            Motion::None | Motion::Camera => return,
+            Motion::Some => (n / SOME_LIGHTS).max(1),
+            Motion::All => 1,
+        };
         let turn = DQuat::from_rotation_y(0.002 * t);
         let r = 0.2 * self.range;
-        for (i, (l, base)) in self.scene.lights.iter_mut().zip(&self.base).enumerate() {
+        let mut set = renderer.filter(|_| !self.handles.is_empty()).map(|r| r.lights_mut());
+        for i in (0..n).step_by(step).take(if motion == Motion::Some { SOME_LIGHTS } else { n }) {
+            let base = self.base[i];
             let p = match self.kind {
                 BenchScene::Stress => {
                     let a = 2.399 * i as f64 + 0.3 * t;
-                    *base + DVec3::new(r * a.cos(), 0.0, r * a.sin())
+                    base + DVec3::new(r * a.cos(), 0.0, r * a.sin())
                 }
-                BenchScene::Sphere => turn * *base,
+                BenchScene::Sphere => turn * base,
             };
-            match &mut l.kind {
+            match &mut self.scene.lights[i].kind {
                 LightKind::Point { position, .. } | LightKind::Spot { position, .. } => *position = p,
-                LightKind::Directional { .. } => {}
+                LightKind::Directional { .. } => continue,
+            }
+            if let Some(set) = set.as_mut() {
+                set.set_position(self.handles[i], p).expect("a bench light moves within range");
             }
         }
     }

@@ -134,6 +134,35 @@ impl LightSet {
         Ok(())
     }
 
+    /// Moves a point or spot light (the common change of a light that
+    /// follows something): cheaper than [`Self::update`], which clones and
+    /// recounts the whole light. A directional light has no position: refused.
+    pub fn set_position(&mut self, handle: LightHandle, to: glam::DVec3) -> Result<(), SceneError> {
+        self.check(handle)?;
+        let slot = handle.slot as usize;
+        let light = self.slots[slot].as_mut().expect("checked");
+        let (LightKind::Point { position, .. } | LightKind::Spot { position, .. }) = &mut light.kind else {
+            return Err(SceneError::invalid(
+                &format!("light {slot}"),
+                "position",
+                "a directional light has no position".into(),
+            ));
+        };
+        let was = std::mem::replace(position, to);
+        if let Err(e) = light.validate(slot) {
+            if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &mut light.kind {
+                *position = was;
+            }
+            return Err(e);
+        }
+        // Only the box around the lights changes of the totals.
+        self.totals.grow_bounds(to);
+        if self.gpu_source.get(slot).is_some_and(|&s| s != EMPTY) {
+            self.mark(handle.slot);
+        }
+        Ok(())
+    }
+
     /// Switches a light on or off (an off light keeps its slot and is validated still).
     pub fn set_on(&mut self, handle: LightHandle, on: bool) -> Result<(), SceneError> {
         self.check(handle)?;

@@ -39,10 +39,7 @@ impl Totals {
     pub fn account(&mut self, l: &Light, sign: i32) {
         if sign > 0 {
             if let Some(p) = position(l) {
-                self.bounds = Some(match self.bounds {
-                    None => (p, p),
-                    Some((lo, hi)) => (lo.min(p), hi.max(p)),
-                });
+                self.grow_bounds(p);
             }
         }
         if !l.on {
@@ -66,6 +63,14 @@ impl Totals {
             self.peak[k] = self.peak[k].max(self.sums[k]).max(terms[k]);
         }
         self.ops += 1;
+    }
+
+    /// Grows the box around the point and spot lights to hold `p`.
+    pub fn grow_bounds(&mut self, p: DVec3) {
+        self.bounds = Some(match self.bounds {
+            None => (p, p),
+            Some((lo, hi)) => (lo.min(p), hi.max(p)),
+        });
     }
 
     /// Recounts from every light (when the running sums have taken many steps).

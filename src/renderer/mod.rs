@@ -409,7 +409,7 @@ impl Renderer {
             surfaces: GrowBuffer::new(device, "material surfaces", storage, 256),
             instances: GrowBuffer::new(device, "instances", storage, 256),
             dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
-            local_lights: GrowBuffer::new(device, "point and spot lights", storage, 256),
+            local_lights: GrowBuffer::new(device, "point and spot lights", storage | wgpu::BufferUsages::COPY_SRC, 256),
             light_staging: UploadRing::new("changed lights' world records"),
             cull_staging: UploadRing::new("changed lights' positions and radii"),
             world: GrowBuffer::new(device, "world-space lights", storage, 256),
@@ -631,6 +631,21 @@ impl Renderer {
     /// submit), and where it went (see [`FrameTiming`]).
     pub fn last_timing(&self) -> FrameTiming {
         self.last_timing
+    }
+
+    /// Test hook: writes `light`'s world-space record straight into place
+    /// `place` of the GPU's arrays, behind the light set's back (so a test can
+    /// tell which places a later frame uploads: any it uploads again loses
+    /// this). Needs a frame before it (the arrays and their precision).
+    #[doc(hidden)]
+    pub fn overwrite_gpu_light(&mut self, place: u32, light: &crate::scene::Light) {
+        let Some((cutoff, precision)) = self.uploaded_for else { return };
+        let r = crate::light_set::record::record(light, place, place, f64::from_bits(cutoff), precision);
+        let world = place as u64 * std::mem::size_of::<GpuWorldLight>() as u64;
+        let camera = if precision == TransformPrecision::F64 { crate::light_set::record::CAMERA_BYTES } else { 0 };
+        let precise = (camera + place as usize * crate::light_set::record::PRECISE_BYTES) as u64;
+        self.queue.write_buffer(&self.world.buffer, world, bytemuck::bytes_of(&r.world));
+        self.queue.write_buffer(&self.precise.buffer, precise, &r.precise);
     }
 
     /// Whether the last frame's light transform ran in f64 (see [`crate::settings::LightTransform`]).

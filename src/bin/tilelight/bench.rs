@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use tilelight::low_level::bench::{self, specialization, BenchScene, Density};
+use tilelight::low_level::bench::{self, specialization, BenchScene, Density, Motion};
 use tilelight::{AdapterRequest, GpuContext, LightingMode};
 
 #[derive(clap::Args)]
@@ -33,8 +33,12 @@ pub struct BenchArgs {
     /// Fixed light density, fixed light radius, or both (comma list). [default: radius, with any other case option]
     #[arg(long, value_enum, value_delimiter = ',')]
     density: Option<Vec<Density>>,
-    /// Also run every case with the lights moving every frame.
-    #[arg(long)]
+    /// What moves between frames (comma list): none, camera (it orbits; lights still), some
+    /// (1,000 lights move), all (every light moves). [default: none]
+    #[arg(long, value_enum, value_delimiter = ',')]
+    motion: Option<Vec<Motion>>,
+    /// Shorthand for --motion none,all.
+    #[arg(long, conflicts_with = "motion")]
     moving: bool,
     /// Timed frames per case (the median is reported). [default: 5; the default run: 2]
     #[arg(long)]
@@ -49,7 +53,7 @@ pub struct BenchArgs {
     seed: u64,
     /// Run the cases BENCHMARKS.md's targets need instead of the lists (1280×720; long). Its
     /// cases and size are fixed: a case or size option beside it is an error, not ignored.
-    #[arg(long, conflicts_with_all = ["scene", "lights", "width", "height", "tile", "lighting", "density", "moving"])]
+    #[arg(long, conflicts_with_all = ["scene", "lights", "width", "height", "tile", "lighting", "density", "motion", "moving"])]
     full: bool,
     /// Instead of the sweep: each scene kind (only directional, only point, only spot, a mix,
     /// no specular, no light ambient) with its specialized and with the general pipelines, on
@@ -138,12 +142,18 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     if !(a.brute_max_s.is_finite() && a.brute_max_s >= 0.0) {
         bail!("--brute-max-s must be finite and ≥ 0, got {}", a.brute_max_s);
     }
-    let moving: &[bool] = if a.moving { &[false, true] } else { &[false] };
+    let motions: Vec<Motion> = match (&a.motion, a.moving) {
+        (Some(m), _) if m.is_empty() => bail!("--motion needs at least one value"),
+        (Some(m), _) => m.clone(),
+        (None, true) => vec![Motion::None, Motion::All],
+        (None, false) => vec![Motion::None],
+    };
     let default_run = a.scene.is_none()
         && a.lights.is_none()
         && a.tile.is_none()
         && a.lighting.is_none()
         && a.density.is_none()
+        && a.motion.is_none()
         && !a.moving;
     let (cases, width, height, brute_max_s, what) = if a.full {
         (bench::full_cases(), 1280, 720, a.brute_max_s.max(120.0), "the full run (BENCHMARKS.md's targets)")
@@ -156,7 +166,7 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
             &tiles,
             a.lighting.as_deref().unwrap_or(&[LightingMode::Tiled]),
             a.density.as_deref().unwrap_or(&[Density::Radius]),
-            moving,
+            &motions,
         );
         (cases, a.width, a.height, a.brute_max_s, "the cases asked for")
     };
