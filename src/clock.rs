@@ -1,4 +1,4 @@
-//! The calling thread's CPU clock (FrameTiming's `cpu`, the light pass's helpers).
+//! The calling thread's CPU clock (FrameTiming's `cpu`, the bench's light-set calls).
 
 use std::time::Duration;
 

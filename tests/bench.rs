@@ -110,7 +110,7 @@ fn json_and_csv_carry_every_field() {
     ] {
         assert!(r.get(key).is_some(), "row lacks {key}");
     }
-    assert_eq!(r["gpu_ms"].as_f64(), Some(15.0), "gpu_ms is the sum of the passes");
+    assert_eq!(r["gpu_ms"].as_f64(), Some(15.5), "gpu_ms is the sum of the passes");
     for p in PASSES {
         assert!(r["passes"][p].is_number(), "passes lacks {p}");
     }
@@ -121,8 +121,9 @@ fn json_and_csv_carry_every_field() {
     let values: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header.len(), values.len(), "CSV header and row differ in columns");
     let col = |name: &str| values[header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"))];
-    assert_eq!(col("gpu_ms"), "15.0000");
+    assert_eq!(col("gpu_ms"), "15.5000");
     assert_eq!(col("lighting_ms"), "4.0000");
+    assert_eq!(col("transform_ms"), "0.5000");
     assert_eq!(col("tile"), "16");
 }
 
@@ -163,9 +164,11 @@ fn bench_command_writes_table_json_csv_and_plots() {
     }
     assert_eq!(std::fs::read_to_string(dir.join("b.csv")).unwrap().lines().count(), 7);
     let plots: Vec<_> = std::fs::read_dir(dir.join("plots")).unwrap().flatten().map(|e| e.file_name()).collect();
-    for name in
-        ["passes_stress_radius_t8_still.png", "passes_stress_radius_t16_still.png", "speedup_stress_radius_still.png"]
-    {
+    for name in [
+        "passes_stress_radius_t8_motion-none.png",
+        "passes_stress_radius_t16_motion-none.png",
+        "speedup_stress_radius_motion-none.png",
+    ] {
         assert!(plots.iter().any(|p| p == name), "missing plot {name}: {plots:?}");
         let img = image::open(dir.join("plots").join(name)).unwrap();
         assert_eq!((img.width(), img.height()), (960, 600));

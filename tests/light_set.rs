@@ -170,12 +170,16 @@ fn removing_and_re_adding_lights_restores_the_frame() {
     }
     assert!(without == frame(&mut renderer(RenderSettings::default(), &fewer), &fewer), "removed = never there");
     assert!(without != whole);
+    // The last slot was trimmed off the end: its old handle must stay stale once the slot is back.
+    let old_last = ids[299];
     for &i in &gone {
         let h = r.lights_mut().add(scene.lights[i].clone()).unwrap();
         assert_eq!(h.slot() as usize, i, "the lowest free slot");
         ids[i] = h;
     }
     assert!(frame(&mut r, &empty) == whole, "the same lights in the same slots: the same frame");
+    assert!(r.lights().get(old_last).is_none(), "a trimmed slot's old handle is stale");
+    assert!(r.lights_mut().update(old_last, scene.lights[299].clone()).is_err());
     // Off and on again; a stale handle is refused with a named error.
     r.lights_mut().set_on(ids[10], false).unwrap();
     assert!(frame(&mut r, &empty) != whole);
@@ -185,8 +189,15 @@ fn removing_and_re_adding_lights_restores_the_frame() {
     r.lights_mut().remove(stale).unwrap();
     let e = r.lights_mut().update(stale, scene.lights[3].clone()).unwrap_err();
     assert!(e.to_string().contains("light 3") && e.to_string().contains("handle"), "{e}");
-    // The scene path renders what the set renders.
+    // The scene path renders what the set renders, with a light added switched off and a
+    // directional light after it in new slots (each new place is written, whatever it held).
     r.lights_mut().add(scene.lights[3].clone()).unwrap();
+    let last = r.lights_mut().remove(ids[299]).unwrap();
+    frame(&mut r, &empty);
+    r.lights_mut().add(Light { on: false, ..last }).unwrap();
+    let sun = Light::directional("sun", DVec3::new(0.3, -1.0, 0.2), DVec3::splat(0.02), DVec3::splat(0.2), DVec3::ZERO);
+    r.lights_mut().add(sun).unwrap();
+    let whole = frame(&mut r, &empty);
     let as_scene = Scene { lights: r.lights().scene_lights(), ..scene.clone() };
     assert!(frame(&mut renderer(RenderSettings::default(), &as_scene), &as_scene) == whole);
     // A scene's lights beside handles are refused, not mixed.

@@ -29,7 +29,7 @@ pub struct Row {
     /// CPU time of the frame in tilelight: the light-set calls that moved
     /// lights plus `render` up to its submit (median; [`crate::FrameTiming::cpu`] and the calls' thread time).
     pub cpu_ms: f64,
-    /// Of it, the light pass's wall time (median; [`crate::FrameTiming::lights`]).
+    /// Of it, the wall time of the frame's light work (median; [`crate::FrameTiming::lights`]).
     pub lights_ms: f64,
     /// Bytes the CPU wrote for the GPU in a frame (median; [`crate::FrameTiming::upload_bytes`]).
     pub upload_bytes: u64,

@@ -120,7 +120,10 @@ impl LightSet {
         light.validate(slot as usize)?;
         if !self.free.remove(&slot) {
             self.slots.push(None);
-            self.generations.push(0);
+            // A slot trimmed off the end keeps its generation: its old handles stay stale.
+            if self.generations.len() < self.slots.len() {
+                self.generations.push(0);
+            }
         }
         self.put(slot, Some(light));
         Ok(LightHandle { slot, generation: self.generations[slot as usize] })
@@ -187,7 +190,6 @@ impl LightSet {
             let last = self.slots.len() as u32 - 1;
             self.free.remove(&last);
             self.slots.pop();
-            self.generations.pop();
         }
         self.gpu_source.truncate(self.slots.len());
         Ok(light)
@@ -261,11 +263,13 @@ impl LightSet {
             _ => EMPTY,
         };
         self.slots[i] = light;
-        if self.gpu_source.len() <= i {
+        // A new place holds whatever an earlier light left there: it is always uploaded.
+        let new_place = self.gpu_source.len() <= i;
+        if new_place {
             self.gpu_source.resize(i + 1, EMPTY);
         }
         // An empty place made empty again needs no upload.
-        if !(self.gpu_source[i] == EMPTY && source == EMPTY) {
+        if new_place || !(self.gpu_source[i] == EMPTY && source == EMPTY) {
             self.mark(slot);
         }
         self.gpu_source[i] = source;

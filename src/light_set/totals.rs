@@ -79,7 +79,7 @@ impl Totals {
         for l in lights {
             self.account(l, 1);
         }
-        self.ops = 0;
+        // The recount's own additions are `ops` rounded steps (left as counted).
     }
 
     /// Steps since the last recount.

@@ -35,6 +35,8 @@ pub struct LightTransformResources<'a> {
     pub updates: &'a wgpu::Buffer,
     pub update_precise: &'a wgpu::Buffer,
     pub lights: &'a wgpu::Buffer,
+    /// Bytes of `lights` to bind (at most the buffer).
+    pub lights_bytes: u64,
     pub cull: &'a wgpu::Buffer,
 }
 
@@ -108,7 +110,7 @@ impl LightTransformPass {
                 (0, r.params.as_entire_binding()),
                 (1, r.world.as_entire_binding()),
                 (2, r.precise.as_entire_binding()),
-                (3, r.lights.as_entire_binding()),
+                (3, super::window(r.lights, Some(r.lights_bytes))),
                 (4, r.cull.as_entire_binding()),
             ],
         ));

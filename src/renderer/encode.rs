@@ -47,6 +47,8 @@ impl Renderer {
         if let Some(e) = pollster::block_on(validation.pop()) {
             return Err(Error::Gpu { context: "Renderer::encode", message: e.to_string() });
         }
+        // The changed lights' copies are recorded: nothing staged is left behind.
+        self.transform_staged = false;
         self.stats.frames += 1;
         self.last_info = Some(p.info);
         self.last_caps = p.tiled.as_ref().map(|t| t.caps);
@@ -64,7 +66,6 @@ impl Renderer {
             }
             // The changed lights, for the scatter.
             let t = self.transform;
-            self.transform_staged = false;
             let world = t.updates as u64 * size_of::<GpuWorldLight>() as u64;
             let precise = t.updates as u64 * PRECISE_BYTES as u64;
             if let (Some(src), true) = (self.light_staging.current(), world > 0) {

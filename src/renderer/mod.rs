@@ -653,6 +653,12 @@ impl Renderer {
         self.transform.precision == TransformPrecision::F64
     }
 
+    /// Uploads every light again at the next frame: for a host that dropped
+    /// an encoder unsubmitted, whose frame's light changes never reached the GPU.
+    pub fn resend_lights(&mut self) {
+        self.light_set.mark_all();
+    }
+
     /// The renderer's lights: the scene's as of the last frame, or those fed by handles.
     pub fn lights(&self) -> &LightSet {
         &self.light_set

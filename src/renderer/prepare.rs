@@ -1,6 +1,6 @@
 //! `prepare`: everything a frame does on the CPU before anything is recorded.
 //! The scene is validated (its error is the one `Scene::validate_frame`
-//! gives), the lights go through the light pass into staging memory, every
+//! gives), the lights that changed are staged for the light transform, every
 //! other upload is gathered into one staging buffer, pipelines are compiled
 //! for the frame's keys, buffers grow where the plan asks, and the batches of
 //! a tiled frame are planned. List totals that have come back from earlier
@@ -122,7 +122,7 @@ fn push_upload(bytes: &mut Vec<u8>, copies: &mut Vec<UploadCopy>, dst: &wgpu::Bu
 }
 
 impl Renderer {
-    /// Prepares one frame of `scene` for `target`: validation, the light pass,
+    /// Prepares one frame of `scene` for `target`: validation, the changed lights,
     /// staging writes, pipelines, buffer growth. The scene is validated first;
     /// on an error nothing is left to encode. [`Self::encode`] records it.
     pub fn prepare(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
@@ -144,7 +144,7 @@ impl Renderer {
             ));
         }
         // Mesh contents were validated by load_scene; the sizes are checked below.
-        // Scene::validate_frame's checks in its order, the lights' in the light pass.
+        // Scene::validate_frame's checks in its order, the lights' from the light set.
         scene.validate_globals()?;
         let lights_start = Instant::now();
         self.build_lights(scene)?;
@@ -275,6 +275,15 @@ impl Renderer {
             self.light_set.mark_all();
         }
         let n = places as u64;
+        // The transform binds its arrays whole (the view-space records are the largest, 96 bytes a light).
+        let max_binding = self.device.limits().max_storage_buffer_binding_size;
+        if n * size_of::<GpuLight>() as u64 > max_binding {
+            return Err(Error::Unsupported(format!(
+                "{places} point/spot light places: the light transform binds every light's view-space record at \
+                 once, at most {} on this device (max_storage_buffer_binding_size {max_binding} bytes)",
+                max_binding / size_of::<GpuLight>() as u64
+            )));
+        }
         let mut grown = self.world.reserve(&self.device, n * size_of::<GpuWorldLight>() as u64);
         grown |= self.precise.reserve(&self.device, (CAMERA_BYTES + PRECISE_BYTES) as u64 + n * PRECISE_BYTES as u64);
         if grown {

@@ -189,7 +189,9 @@ impl Renderer {
                 precise: &self.precise.buffer,
                 updates: &self.updates.buffer,
                 update_precise: &self.update_precise.buffer,
+                // Bound up to the binding limit: with windows the buffer holds a window more than the places.
                 lights: &self.local_lights.buffer,
+                lights_bytes: self.device.limits().max_storage_buffer_binding_size,
                 cull: &self.tiles.cull.buffer,
             },
         );

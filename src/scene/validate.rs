@@ -562,8 +562,8 @@ impl Scene {
 
     /// The first checks of [`Self::validate_frame`]: ambient, background,
     /// camera, materials. The renderer runs the pieces of `validate_frame` in
-    /// its order, with the per-light checks fused into the pass that builds
-    /// the light records (`FrameData::rebuild_lights` in `frame/lights.rs`), so a frame reads its lights once.
+    /// its order, with the per-light checks made where a light comes in (the
+    /// light set validates the lights that changed: `crate::light_set`).
     pub(crate) fn validate_globals(&self) -> Result<(), SceneError> {
         check_rgb(&"scene", "ambient", self.ambient)?;
         check_rgb(&"scene", "background", self.background)?;
