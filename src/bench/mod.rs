@@ -327,13 +327,13 @@ pub enum Progress<'a> {
 /// The case as the progress and the report name it.
 pub fn case_label(case: &Case) -> String {
     format!(
-        "{} {} lights, {}{}, {} density, {}",
+        "{} {} lights, {}{}, {} density, motion {}",
         case.scene.name(),
         case.lights,
         case.lighting.name(),
         if case.lighting == LightingMode::Tiled { format!(" tile {}", case.tile) } else { String::new() },
         case.density.name(),
-        format!("motion {}", case.motion.name())
+        case.motion.name()
     )
 }
 

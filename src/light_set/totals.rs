@@ -58,9 +58,9 @@ impl Totals {
         add(&mut self.specular, l.specular.max_element() > 0.0);
         add(&mut self.ambient, l.ambient.max_element() > 0.0);
         let terms = [l.ambient.max_element(), l.diffuse.max_element(), l.specular.max_element()];
-        for k in 0..3 {
-            self.sums[k] += sign as f64 * terms[k];
-            self.peak[k] = self.peak[k].max(self.sums[k]).max(terms[k]);
+        for ((sum, peak), term) in self.sums.iter_mut().zip(&mut self.peak).zip(terms) {
+            *sum += sign as f64 * term;
+            *peak = peak.max(*sum).max(term);
         }
         self.ops += 1;
     }

@@ -244,7 +244,9 @@ impl Renderer {
         }
         scene.validate_instance_ranges()?;
         let k = scene.max_coefficients();
-        if !(self.light_set.totals().sum_bound(scene.ambient.max_element() * k[0], k) <= MAX_PIXEL_SUM) {
+        let bound = self.light_set.totals().sum_bound(scene.ambient.max_element() * k[0], k);
+        // NaN (it cannot be, the intensities are validated) would take the exact check too.
+        if bound.is_nan() || bound > MAX_PIXEL_SUM {
             // Near the limit: the exact sequential check, then exact sums for the next frames.
             match self.light_set.layout() {
                 Layout::Scene => scene.validate_pixel_sum()?,
@@ -360,7 +362,7 @@ impl Renderer {
             images: Vec::new(),
             ambient: scene.ambient,
             background: scene.background,
-            camera: scene.camera.clone(),
+            camera: scene.camera,
         }
     }
 
