@@ -188,6 +188,7 @@ fn removing_and_re_adding_lights_restores_the_frame() {
     let stale = ids[3];
     r.lights_mut().remove(stale).unwrap();
     let e = r.lights_mut().update(stale, scene.lights[3].clone()).unwrap_err();
+    assert!(r.lights_mut().set_position(stale, DVec3::ZERO).is_err());
     assert!(e.to_string().contains("light 3") && e.to_string().contains("handle"), "{e}");
     // The scene path renders what the set renders, with a light added switched off and a
     // directional light after it in new slots (each new place is written, whatever it held).
@@ -232,4 +233,44 @@ fn bad_lights_are_refused_where_they_come_in() {
     assert_eq!(e.to_string(), tilelight::Error::from(far_scene.validate_frame().unwrap_err()).to_string());
     r.lights_mut().update(ids[4], scene.lights[4].clone()).unwrap();
     assert!(frame(&mut r, &empty) == frame(&mut renderer(RenderSettings::default(), &scene), &scene));
+}
+
+/// Lights moved by `set_position` (their records patched, not rebuilt) over
+/// several frames: each frame equals a fresh renderer's frame of the scene
+/// with the lights where they are, and uploads exactly the moved lights.
+#[test]
+fn moved_lights_equal_a_fresh_renderer() {
+    for settings in transforms() {
+        let mut scene = builtin::stress(StressParams { lights: 2_000, radius: 2.0, ..Default::default() });
+        let mut r = renderer(settings, &scene);
+        r.keep_lights = false;
+        let ids: Vec<LightHandle> = scene.lights.iter().map(|l| r.lights_mut().add(l.clone()).unwrap()).collect();
+        let mut empty = scene.clone();
+        empty.lights.clear();
+        frame(&mut r, &empty);
+        frame(&mut r, &empty);
+        let base = r.last_timing().upload_bytes;
+        for k in 1..4 {
+            let mut moved = 0;
+            for i in (k..scene.lights.len()).step_by(7) {
+                scene.lights[i] = moved_light(&scene.lights[i], k);
+                if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &scene.lights[i].kind {
+                    r.lights_mut().set_position(ids[i], *position).unwrap();
+                }
+                moved += 1;
+            }
+            let got = frame(&mut r, &empty);
+            assert_eq!(r.last_timing().upload_bytes - base, moved * bytes_per_light(), "frame {k}: the moved lights");
+            let want = frame(&mut renderer(settings, &scene), &scene);
+            assert!(
+                got == want,
+                "{:?}, frame {k}: moved lights differ from a fresh renderer's",
+                settings.light_transform
+            );
+        }
+    }
+}
+
+fn moved_light(l: &Light, k: usize) -> Light {
+    moved(l, DVec3::new(0.13 * k as f64, 0.02, -0.07 * k as f64))
 }

@@ -29,7 +29,7 @@ use crate::binning::{ExactLight, LightingMode};
 use crate::headless::Offscreen;
 use crate::{GpuContext, RenderSettings, Renderer};
 pub use report::Row;
-pub use scenes::{BenchScene, Density, Motion};
+pub use scenes::{BenchScene, Density, Feed, Motion};
 
 /// One case of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,6 +56,8 @@ pub struct BenchOptions {
     /// Brute force is skipped where its estimated frame would take longer (seconds).
     pub brute_max_s: f64,
     pub seed: u64,
+    /// How the lights reach the renderer.
+    pub feed: Feed,
 }
 
 /// The cartesian product of the lists: brute force once per (scene, lights,
@@ -493,6 +495,7 @@ impl<'a> Runner<'a> {
                 density: case.density.name().into(),
                 range,
                 motion: case.motion.name().into(),
+                feed: opts.feed.name().into(),
                 frames: opts.frames,
                 ..Default::default()
             };
@@ -508,7 +511,9 @@ impl<'a> Runner<'a> {
             if !same {
                 let mut built = scenes::build(case.scene, case.density, case.lights, opts.seed);
                 self.renderer.load_scene(&built.scene)?;
-                built.attach(&mut self.renderer)?;
+                if opts.feed == Feed::Handles {
+                    built.attach(&mut self.renderer)?;
+                }
                 current = Some((case.scene, case.density, case.lights, case.motion, built));
             }
             let bench_scene = &mut current.as_mut().expect("built").4;
@@ -537,12 +542,7 @@ impl<'a> Runner<'a> {
                 progress(Progress::Frame { case: ci, cases, frame: k, frames: warmup + frames, label: &label, left_s });
                 let t0 = Instant::now();
                 // The host's light-set calls (what moves) are CPU time in tilelight too.
-                let update_start = crate::clock::thread_cpu_time();
-                bench_scene.set_frame(frame_counter, case.motion, Some(&mut *renderer));
-                let update = match (update_start, crate::clock::thread_cpu_time()) {
-                    (Some(a), Some(b)) => b.saturating_sub(a),
-                    _ => t0.elapsed(),
-                };
+                let update = bench_scene.set_frame(frame_counter, case.motion, Some(&mut *renderer));
                 frame_counter += 1;
                 let i = renderer
                     .render(bench_scene.frame_scene(), &self.target.target())

@@ -21,6 +21,8 @@ pub struct Row {
     pub range: f64,
     /// What moved between frames ([`super::Motion`]'s name).
     pub motion: String,
+    /// How the lights were fed ([`super::Feed`]'s name).
+    pub feed: String,
     pub frames: usize,
     /// Why the case was not run (then every time is 0).
     pub skipped: Option<String>,
@@ -79,6 +81,7 @@ impl Row {
             "density": self.density,
             "range": self.range,
             "motion": self.motion,
+            "feed": self.feed,
             "frames": self.frames,
             "skipped": self.skipped,
             "gpu_ms": self.gpu_ms(),
@@ -120,7 +123,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,lights,lighting,tile,density,range,motion,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
+        "scene,lights,lighting,tile,density,range,motion,feed,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
          render_ms",
     );
     for p in PASSES {
@@ -133,7 +136,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
@@ -141,6 +144,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.density,
             r.range,
             r.motion,
+            r.feed,
             r.frames,
             skipped,
             r.gpu_ms(),
@@ -200,7 +204,7 @@ pub fn table(rows: &[Row]) -> String {
             r.lighting,
             r.tile.map_or("–".into(), |t| t.to_string()),
             r.density,
-            r.motion
+            if r.feed == "scene" { format!("{} (scene-fed)", r.motion) } else { r.motion.clone() }
         );
         if let Some(why) = &r.skipped {
             let _ = writeln!(s, " skipped: {why} |||||||||||||||");

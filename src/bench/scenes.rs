@@ -50,6 +50,25 @@ impl Motion {
     }
 }
 
+/// How the bench hands its lights to the renderer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum Feed {
+    /// By handles (`Renderer::lights_mut`): the calls change what moved, nothing else is read.
+    #[default]
+    Handles,
+    /// In `scene.lights`: each frame the renderer compares every light with the one it holds.
+    Scene,
+}
+
+impl Feed {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Feed::Handles => "handles",
+            Feed::Scene => "scene",
+        }
+    }
+}
+
 /// Lights that move under [`Motion::Some`].
 pub const SOME_LIGHTS: usize = 1000;
 
@@ -152,8 +171,10 @@ impl BenchFrameScene {
     /// centre under [`Motion::Camera`]; under `Some`/`All` lights move (stress:
     /// on a circle of a fifth of their range, so they still reach the floor;
     /// sphere: about the vertical axis, staying on the sphere), by their
-    /// handles when attached (`renderer`), and in `scene` either way.
-    pub fn set_frame(&mut self, frame: u64, motion: Motion, renderer: Option<&mut Renderer>) {
+    /// handles when attached (`renderer`), and in `scene` either way. Returns
+    /// the CPU time spent in the light-set calls (the animation's own
+    /// arithmetic is the host's, not counted).
+    pub fn set_frame(&mut self, frame: u64, motion: Motion, renderer: Option<&mut Renderer>) -> std::time::Duration {
         let t = frame as f64;
         match self.kind {
             BenchScene::Sphere => self.scene.camera = builtin::sphere_camera(frame),
@@ -168,13 +189,14 @@ impl BenchFrameScene {
         }
         let n = self.scene.lights.len();
         let step = match motion {
-            Motion::None | Motion::Camera => return,
+            Motion::None | Motion::Camera => return std::time::Duration::ZERO,
             Motion::Some => (n / SOME_LIGHTS).max(1),
             Motion::All => 1,
         };
         let turn = DQuat::from_rotation_y(0.002 * t);
         let r = 0.2 * self.range;
-        let mut set = renderer.filter(|_| !self.handles.is_empty()).map(|r| r.lights_mut());
+        let set = renderer.filter(|_| !self.handles.is_empty()).map(|r| r.lights_mut());
+        let mut moved = Vec::new();
         for i in (0..n).step_by(step).take(if motion == Motion::Some { SOME_LIGHTS } else { n }) {
             let base = self.base[i];
             let p = match self.kind {
@@ -188,9 +210,17 @@ impl BenchFrameScene {
                 LightKind::Point { position, .. } | LightKind::Spot { position, .. } => *position = p,
                 LightKind::Directional { .. } => continue,
             }
-            if let Some(set) = set.as_mut() {
-                set.set_position(self.handles[i], p).expect("a bench light moves within range");
-            }
+            moved.push((self.handles.get(i).copied(), p));
+        }
+        let Some(set) = set else { return std::time::Duration::ZERO };
+        let start = crate::clock::thread_cpu_time();
+        let wall = std::time::Instant::now();
+        for (h, p) in moved {
+            set.set_position(h.expect("attached"), p).expect("a bench light moves within range");
+        }
+        match (start, crate::clock::thread_cpu_time()) {
+            (Some(a), Some(b)) => b.saturating_sub(a),
+            _ => wall.elapsed(),
         }
     }
 }

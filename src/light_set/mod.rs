@@ -45,6 +45,10 @@ pub(crate) use totals::Totals;
 
 /// No light at this place of the GPU's array.
 const EMPTY: u32 = u32::MAX;
+/// What changed at a place since its last upload.
+const CLEAN: u8 = 0;
+const MOVED: u8 = 1;
+const CHANGED: u8 = 2;
 
 /// A light in a [`LightSet`]. Stale once the light is removed: a handle to a
 /// removed light is refused even after its slot is reused.
@@ -81,7 +85,13 @@ pub struct LightSet {
     /// Per place of the GPU's array: the slot of the light there, or EMPTY.
     gpu_source: Vec<u32>,
     dirty: Vec<u32>,
-    marked: Vec<bool>,
+    /// Per place: CLEAN, MOVED (only the position changed) or CHANGED.
+    marked: Vec<u8>,
+    /// Each place's record as last uploaded (valid for `cache_for`): a moved
+    /// light patches its position in, the rest (radii, cone, the world
+    /// record) is not worked out again. 144 bytes a place.
+    cache: Vec<Record>,
+    cache_for: Option<(u64, TransformPrecision)>,
     /// Every place must be uploaded (a buffer was replaced, the cutoff or precision changed).
     all_dirty: bool,
     /// Slots of switched-on directional lights, ascending.
@@ -101,6 +111,8 @@ impl Default for LightSet {
             gpu_source: Vec::new(),
             dirty: Vec::new(),
             marked: Vec::new(),
+            cache: Vec::new(),
+            cache_for: None,
             all_dirty: true,
             directional: Vec::new(),
             totals: Totals::default(),
@@ -161,7 +173,7 @@ impl LightSet {
         // Only the box around the lights changes of the totals.
         self.totals.grow_bounds(to);
         if self.gpu_source.get(slot).is_some_and(|&s| s != EMPTY) {
-            self.mark(handle.slot);
+            self.mark(handle.slot, MOVED);
         }
         Ok(())
     }
@@ -270,21 +282,21 @@ impl LightSet {
         }
         // An empty place made empty again needs no upload.
         if new_place || !(self.gpu_source[i] == EMPTY && source == EMPTY) {
-            self.mark(slot);
+            self.mark(slot, CHANGED);
         }
         self.gpu_source[i] = source;
         self.maybe_recount();
     }
 
-    fn mark(&mut self, place: u32) {
+    fn mark(&mut self, place: u32, what: u8) {
         let i = place as usize;
         if self.marked.len() <= i {
-            self.marked.resize(i + 1, false);
+            self.marked.resize(i + 1, CLEAN);
         }
-        if !self.marked[i] {
-            self.marked[i] = true;
+        if self.marked[i] == CLEAN {
             self.dirty.push(place);
         }
+        self.marked[i] = self.marked[i].max(what);
     }
 
     fn maybe_recount(&mut self) {
@@ -351,8 +363,8 @@ impl LightSet {
         // Places: the switched-on point and spot lights in scene order.
         self.directional.clear();
         let mut place = 0usize;
-        for (i, l) in self.slots.iter().enumerate() {
-            let l = l.as_ref().expect("a scene has no empty slots");
+        for i in 0..self.slots.len() {
+            let l = self.slots[i].as_ref().expect("a scene has no empty slots");
             if !l.on {
                 continue;
             }
@@ -365,13 +377,7 @@ impl LightSet {
             }
             if fresh[i] || self.gpu_source[place] != i as u32 {
                 self.gpu_source[place] = i as u32;
-                if self.marked.len() <= place {
-                    self.marked.resize(place + 1, false);
-                }
-                if !self.marked[place] {
-                    self.marked[place] = true;
-                    self.dirty.push(place as u32);
-                }
+                self.mark(place as u32, CHANGED);
             }
             place += 1;
         }
@@ -390,10 +396,15 @@ impl LightSet {
         &self.totals
     }
 
+    /// Whether the next drain for (`cutoff`, `precision`) uploads every place.
+    fn uploads_all(&self, cutoff: f64, precision: TransformPrecision) -> bool {
+        self.all_dirty || self.cache_for != Some((cutoff.to_bits(), precision))
+    }
+
     /// Records the next [`Self::drain_records`] gives.
-    pub(crate) fn pending(&self) -> usize {
+    pub(crate) fn pending(&self, cutoff: f64, precision: TransformPrecision) -> usize {
         let n = self.gpu_source.len();
-        if self.all_dirty {
+        if self.uploads_all(cutoff, precision) {
             n
         } else {
             self.dirty.iter().filter(|&&p| (p as usize) < n).count()
@@ -414,31 +425,44 @@ impl LightSet {
         mut f: impl FnMut(&Record),
     ) -> usize {
         let n = self.gpu_source.len();
-        let make = |place: u32| {
-            let s = self.gpu_source[place as usize];
-            match self.slots.get(s as usize).and_then(|l| l.as_ref()) {
-                Some(l) if s != EMPTY => record::record(l, s, place, cutoff, precision),
-                _ => record::empty(place),
-            }
+        let all = self.uploads_all(cutoff, precision);
+        let LightSet { slots, gpu_source, dirty, marked, cache, .. } = self;
+        cache.resize(n, record::empty(0));
+        let light_at = |place: usize| {
+            let s = gpu_source[place];
+            slots.get(s as usize).and_then(|l| l.as_ref()).filter(|_| s != EMPTY).map(|l| (s, l))
         };
-        let count = if self.all_dirty {
-            (0..n as u32).for_each(|p| f(&make(p)));
-            n
+        let build = |place: usize| match light_at(place) {
+            Some((s, l)) => record::record(l, s, place as u32, cutoff, precision),
+            None => record::empty(place as u32),
+        };
+        let mut count = 0;
+        if all {
+            for (p, c) in cache.iter_mut().enumerate() {
+                *c = build(p);
+                f(c);
+            }
+            count = n;
         } else {
-            let mut count = 0;
-            for &p in self.dirty.iter().filter(|&&p| (p as usize) < n) {
-                f(&make(p));
+            for &p in dirty.iter().filter(|&&p| (p as usize) < n) {
+                let p = p as usize;
+                match (marked.get(p).copied(), light_at(p)) {
+                    // Only the position moved: patched into the record last uploaded.
+                    (Some(MOVED), Some((_, l))) => record::move_to(&mut cache[p], l, precision),
+                    _ => cache[p] = build(p),
+                }
+                f(&cache[p]);
                 count += 1;
             }
-            count
-        };
-        for &p in &self.dirty {
-            if let Some(m) = self.marked.get_mut(p as usize) {
-                *m = false;
+        }
+        for &p in dirty.iter() {
+            if let Some(m) = marked.get_mut(p as usize) {
+                *m = CLEAN;
             }
         }
-        self.dirty.clear();
+        dirty.clear();
         self.all_dirty = false;
+        self.cache_for = Some((cutoff.to_bits(), precision));
         count
     }
 

@@ -42,7 +42,7 @@ pub enum TransformPrecision {
 }
 
 /// A light's two GPU parts.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 pub struct Record {
     pub world: GpuWorldLight,
     pub precise: [u8; PRECISE_BYTES],
@@ -120,6 +120,22 @@ pub fn record(l: &Light, source: u32, slot: u32, cutoff: f64, precision: Transfo
         }
     }
     Record { world, precise }
+}
+
+/// Patches `r` (the record of `l` before it moved) with `l`'s position: the
+/// rest of a record does not depend on where the light is.
+pub fn move_to(r: &mut Record, l: &Light, precision: TransformPrecision) {
+    let (LightKind::Point { position, .. } | LightKind::Spot { position, .. }) = &l.kind else { return };
+    match precision {
+        TransformPrecision::F64 => {
+            r.precise[..24].copy_from_slice(bytemuck::cast_slice(&position.to_array()));
+        }
+        TransformPrecision::F32Pairs => {
+            let (x, y, z) = (split(position.x), split(position.y), split(position.z));
+            r.precise[..12].copy_from_slice(bytemuck::cast_slice(&[x.0, y.0, z.0]));
+            r.precise[16..28].copy_from_slice(bytemuck::cast_slice(&[x.1, y.1, z.1]));
+        }
+    }
 }
 
 /// The camera as the f64 form's first 128 bytes: the view matrix, column by column.

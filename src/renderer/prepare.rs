@@ -293,7 +293,7 @@ impl Renderer {
             self.light_set.mark_all();
             self.stale = true;
         }
-        let pending = self.light_set.pending() as u64;
+        let pending = self.light_set.pending(cutoff, precision) as u64;
         let world_bytes = pending * size_of::<GpuWorldLight>() as u64;
         let precise_bytes = pending * PRECISE_BYTES as u64;
         let mut grown = self.updates.reserve(&self.device, world_bytes);

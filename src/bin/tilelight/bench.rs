@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use tilelight::low_level::bench::{self, specialization, BenchScene, Density, Motion};
+use tilelight::low_level::bench::{self, specialization, BenchScene, Density, Feed, Motion};
 use tilelight::{AdapterRequest, GpuContext, LightingMode};
 
 #[derive(clap::Args)]
@@ -37,6 +37,10 @@ pub struct BenchArgs {
     /// (1,000 lights move), all (every light moves). [default: none]
     #[arg(long, value_enum, value_delimiter = ',')]
     motion: Option<Vec<Motion>>,
+    /// How the lights reach the renderer: handles (Renderer::lights_mut, what moved is
+    /// changed) or scene (scene.lights, which the renderer compares light by light each frame).
+    #[arg(long, value_enum, default_value_t = Feed::Handles)]
+    feed: Feed,
     /// Shorthand for --motion none,all.
     #[arg(long, conflicts_with = "motion")]
     moving: bool,
@@ -178,7 +182,7 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         true => (a.frames.unwrap_or(2), a.warmup.unwrap_or(1)),
         false => (a.frames.unwrap_or(5), a.warmup.unwrap_or(2)),
     };
-    let opts = bench::BenchOptions { cases, width, height, frames, warmup, brute_max_s, seed: a.seed };
+    let opts = bench::BenchOptions { cases, width, height, frames, warmup, brute_max_s, seed: a.seed, feed: a.feed };
     // Before the device and the probes, so that a Ctrl-C anywhere in the run ends it cleanly.
     catch_ctrl_c();
     let ctx = GpuContext::new(request)?;
