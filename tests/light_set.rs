@@ -221,6 +221,16 @@ fn bad_lights_are_refused_where_they_come_in() {
     bad_scene.lights[2] = bad;
     assert_eq!(e.to_string(), bad_scene.validate_frame().unwrap_err().to_string());
     assert_eq!(r.lights().get(ids[2]), Some(&scene.lights[2]));
+    // A move to a non-finite position: the message validation gives, the light where it was.
+    let nan = DVec3::new(f64::NAN, 1.0, 0.0);
+    let e = r.lights_mut().set_position(ids[3], nan).unwrap_err();
+    let mut nan_scene = scene.clone();
+    if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &mut nan_scene.lights[3].kind {
+        *position = nan;
+    }
+    assert_eq!(e.to_string(), nan_scene.validate_frame().unwrap_err().to_string());
+    assert_eq!(r.lights().get(ids[3]), Some(&scene.lights[3]));
+    assert!(r.lights_mut().set_position(ids[0], DVec3::ZERO).is_err(), "the lab's light 0 is directional");
     // Too far from the camera: found at the frame, named by its slot.
     let far = moved(&scene.lights[4], DVec3::new(2e18, 0.0, 0.0));
     r.lights_mut().update(ids[4], far.clone()).unwrap();

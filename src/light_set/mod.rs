@@ -156,6 +156,8 @@ impl LightSet {
         self.check(handle)?;
         let slot = handle.slot as usize;
         let light = self.slots[slot].as_mut().expect("checked");
+        // The rest of the light was validated when it came in: the position is all that changes.
+        light.validate_position(slot, to)?;
         let (LightKind::Point { position, .. } | LightKind::Spot { position, .. }) = &mut light.kind else {
             return Err(SceneError::invalid(
                 &format!("light {slot}"),
@@ -163,17 +165,17 @@ impl LightSet {
                 "a directional light has no position".into(),
             ));
         };
-        let was = std::mem::replace(position, to);
-        if let Err(e) = light.validate(slot) {
-            if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &mut light.kind {
-                *position = was;
-            }
-            return Err(e);
-        }
+        *position = to;
         // Only the box around the lights changes of the totals.
         self.totals.grow_bounds(to);
         if self.gpu_source.get(slot).is_some_and(|&s| s != EMPTY) {
             self.mark(handle.slot, MOVED);
+            // Patched now, while at hand: the frame then copies the record as it is.
+            if let (Some((_, precision)), Some(r)) = (self.cache_for, self.cache.get_mut(slot)) {
+                if self.marked[slot] == MOVED {
+                    record::move_to(r, to, precision);
+                }
+            }
         }
         Ok(())
     }
@@ -446,10 +448,9 @@ impl LightSet {
         } else {
             for &p in dirty.iter().filter(|&&p| (p as usize) < n) {
                 let p = p as usize;
-                match (marked.get(p).copied(), light_at(p)) {
-                    // Only the position moved: patched into the record last uploaded.
-                    (Some(MOVED), Some((_, l))) => record::move_to(&mut cache[p], l, precision),
-                    _ => cache[p] = build(p),
+                // MOVED: `set_position` patched the cached record already.
+                if marked.get(p).copied() != Some(MOVED) {
+                    cache[p] = build(p);
                 }
                 f(&cache[p]);
                 count += 1;

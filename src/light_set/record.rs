@@ -122,10 +122,9 @@ pub fn record(l: &Light, source: u32, slot: u32, cutoff: f64, precision: Transfo
     Record { world, precise }
 }
 
-/// Patches `r` (the record of `l` before it moved) with `l`'s position: the
-/// rest of a record does not depend on where the light is.
-pub fn move_to(r: &mut Record, l: &Light, precision: TransformPrecision) {
-    let (LightKind::Point { position, .. } | LightKind::Spot { position, .. }) = &l.kind else { return };
+/// Patches `r` (a point or spot light's record) with the light's new
+/// position: the rest of a record does not depend on where the light is.
+pub fn move_to(r: &mut Record, position: DVec3, precision: TransformPrecision) {
     match precision {
         TransformPrecision::F64 => {
             r.precise[..24].copy_from_slice(bytemuck::cast_slice(&position.to_array()));

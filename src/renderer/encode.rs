@@ -71,8 +71,8 @@ impl Renderer {
             if let (Some(src), true) = (self.light_staging.current(), world > 0) {
                 encoder.copy_buffer_to_buffer(src, 0, &self.updates.buffer, 0, world);
             }
-            if let (Some(src), true) = (self.cull_staging.current(), precise > 0) {
-                encoder.copy_buffer_to_buffer(src, 0, &self.update_precise.buffer, 0, precise);
+            if let (Some(src), true) = (self.light_staging.current(), precise > 0) {
+                encoder.copy_buffer_to_buffer(src, world, &self.update_precise.buffer, 0, precise);
             }
         }
         if let Some(t) = self.timer.as_mut() {
@@ -113,7 +113,6 @@ impl Renderer {
         }
         // The staging buffers go back to be mapped once the host's submission is done.
         self.light_staging.recall_on_submit(encoder);
-        self.cull_staging.recall_on_submit(encoder);
         self.upload_staging.recall_on_submit(encoder);
         if let Some(slot) = totals_slot {
             self.totals.map_on_submit(slot, encoder);

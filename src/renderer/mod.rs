@@ -328,7 +328,6 @@ pub struct Renderer {
     /// Staging for the changed lights' world records and precise parts, and
     /// for everything else a frame uploads (see `gpu::upload`).
     light_staging: UploadRing,
-    cull_staging: UploadRing,
     upload_staging: UploadRing,
     /// This frame's small uploads, gathered before they go into `upload_staging`.
     upload_bytes: Vec<u8>,
@@ -410,8 +409,7 @@ impl Renderer {
             instances: GrowBuffer::new(device, "instances", storage, 256),
             dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
             local_lights: GrowBuffer::new(device, "point and spot lights", storage | wgpu::BufferUsages::COPY_SRC, 256),
-            light_staging: UploadRing::new("changed lights' world records"),
-            cull_staging: UploadRing::new("changed lights' positions and radii"),
+            light_staging: UploadRing::new("changed lights' records"),
             world: GrowBuffer::new(device, "world-space lights", storage, 256),
             precise: GrowBuffer::new(device, "world-space lights' positions and radii", storage, 256),
             updates: GrowBuffer::new(device, "changed lights", storage, 256),

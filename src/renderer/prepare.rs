@@ -18,7 +18,6 @@ use crate::error::{Error, Result};
 use crate::frame::FrameData;
 use crate::gpu::tiles::TileNeeds;
 use crate::gpu::types::*;
-use crate::gpu::upload::UploadRing;
 use crate::light_set::record::{self, TransformPrecision, CAMERA_BYTES, PRECISE_BYTES};
 use crate::light_set::Layout;
 use crate::passes::lighting::{MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS};
@@ -299,42 +298,39 @@ impl Renderer {
         let mut grown = self.updates.reserve(&self.device, world_bytes);
         grown |= self.update_precise.reserve(&self.device, precise_bytes);
         self.stale |= grown;
-        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let written = {
-            let device = &self.device;
-            let acquire = |ring: &mut UploadRing, bytes: u64| -> Result<Option<wgpu::BufferViewMut>> {
-                if bytes == 0 {
-                    return Ok(None);
-                }
-                let buffer = ring.acquire(device, bytes)?;
-                let view = buffer
+        // One staging buffer: the world records, then the precise parts (the copies split it).
+        let written = if pending == 0 {
+            self.light_set.drain_records(cutoff, precision, |_| {});
+            0
+        } else {
+            let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+            let bytes = world_bytes + precise_bytes;
+            let count = {
+                let buffer = self.light_staging.acquire(&self.device, bytes)?;
+                let mut view = buffer
                     .slice(..bytes)
                     .get_mapped_range_mut()
                     .map_err(|e| Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() })?;
-                Ok(Some(view))
+                let out = view.slice(..);
+                let (worlds, precise) = out.split_at(world_bytes as usize);
+                let (mut worlds, _) = worlds.into_chunks::<{ size_of::<GpuWorldLight>() }>();
+                let (mut precise, _) = precise.into_chunks::<PRECISE_BYTES>();
+                self.light_set.drain_records(cutoff, precision, |r| {
+                    if let (Some(w), Some(p)) = (worlds.split_off_first(), precise.split_off_first()) {
+                        w.write(bytemuck::cast(r.world));
+                        p.write(r.precise);
+                    }
+                })
             };
-            let mut world_view = acquire(&mut self.light_staging, world_bytes)?;
-            let mut precise_view = acquire(&mut self.cull_staging, precise_bytes)?;
-            let (mut w, mut p) = (0usize, 0usize);
-            const W: usize = size_of::<GpuWorldLight>();
-            let count = self.light_set.drain_records(cutoff, precision, |r| {
-                if let (Some(wv), Some(pv)) = (world_view.as_mut(), precise_view.as_mut()) {
-                    wv.slice(w..w + W).copy_from_slice(bytemuck::bytes_of(&r.world));
-                    pv.slice(p..p + PRECISE_BYTES).copy_from_slice(&r.precise);
-                }
-                w += W;
-                p += PRECISE_BYTES;
-            });
+            self.light_staging.unmap();
+            let oom = pollster::block_on(oom.pop());
+            if let Some(e) = pollster::block_on(validation.pop()).or(oom) {
+                return Err(Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() });
+            }
             debug_assert_eq!(count as u64, pending);
             count as u32
         };
-        self.light_staging.unmap();
-        self.cull_staging.unmap();
-        let oom = pollster::block_on(oom.pop());
-        if let Some(e) = pollster::block_on(validation.pop()).or(oom) {
-            return Err(Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() });
-        }
         self.uploaded_for = Some((cutoff.to_bits(), precision));
         self.transform_staged = true;
         self.transform = TransformPrep { precision, updates: written, places, view };

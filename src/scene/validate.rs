@@ -150,6 +150,11 @@ impl Light {
         self.ambient.max_element() * ka + self.diffuse.max_element() * kd + self.specular.max_element() * ks
     }
 
+    /// The check [`Self::validate`] makes of a position, for a light moved to `p`.
+    pub(crate) fn validate_position(&self, index: usize, p: DVec3) -> Result<(), SceneError> {
+        check_position(&label("light", index, &self.name), "position", p)
+    }
+
     /// Checks every field of this light; `index` only names it in the error.
     #[inline]
     pub fn validate(&self, index: usize) -> Result<(), SceneError> {
