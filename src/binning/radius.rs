@@ -81,11 +81,15 @@ fn gpu_radius(r: f64, c: DVec3) -> f32 {
         return -1.0;
     }
     let eps = 2f64.powi(-20);
-    let inflated = r * (1.0 + eps) + (c.length() + r) * eps + f64::MIN_POSITIVE;
+    round_up(r * (1.0 + eps) + (c.length() + r) * eps + f64::MIN_POSITIVE)
+}
+
+/// An inflated radius as f32, rounded up (not to nearest); 3e38 from 1e30 on.
+#[inline]
+fn round_up(inflated: f64) -> f32 {
     if inflated >= 1e30 {
         return 3.0e38;
     }
-    // Round up, not to nearest.
     let f = inflated as f32;
     if (f as f64) < inflated {
         f.next_up()
@@ -102,16 +106,7 @@ pub(crate) fn gpu_radius_part(r: f64) -> f32 {
     if r < 0.0 {
         return -1.0;
     }
-    let inflated = r * (1.0 + 2.0 * 2f64.powi(-20)) + f64::MIN_POSITIVE;
-    if inflated >= 1e30 {
-        return 3.0e38;
-    }
-    let f = inflated as f32;
-    if (f as f64) < inflated {
-        f.next_up()
-    } else {
-        f
-    }
+    round_up(r * (1.0 + 2.0 * 2f64.powi(-20)) + f64::MIN_POSITIVE)
 }
 
 /// The culling cone of a spot light with outer cosine `cos_outer`, as the

@@ -291,14 +291,7 @@ impl LightSet {
     }
 
     fn mark(&mut self, place: u32, what: u8) {
-        let i = place as usize;
-        if self.marked.len() <= i {
-            self.marked.resize(i + 1, CLEAN);
-        }
-        if self.marked[i] == CLEAN {
-            self.dirty.push(place);
-        }
-        self.marked[i] = self.marked[i].max(what);
+        mark(&mut self.dirty, &mut self.marked, place, what);
     }
 
     fn maybe_recount(&mut self) {
@@ -365,21 +358,22 @@ impl LightSet {
         // Places: the switched-on point and spot lights in scene order.
         self.directional.clear();
         let mut place = 0usize;
-        for i in 0..self.slots.len() {
-            let l = self.slots[i].as_ref().expect("a scene has no empty slots");
+        let LightSet { slots, gpu_source, directional, dirty, marked, .. } = self;
+        for (i, (l, &fresh)) in slots.iter().zip(&fresh).enumerate() {
+            let l = l.as_ref().expect("a scene has no empty slots");
             if !l.on {
                 continue;
             }
             if !is_local(l) {
-                self.directional.push(i as u32);
+                directional.push(i as u32);
                 continue;
             }
-            if place == self.gpu_source.len() {
-                self.gpu_source.push(EMPTY);
+            if place == gpu_source.len() {
+                gpu_source.push(EMPTY);
             }
-            if fresh[i] || self.gpu_source[place] != i as u32 {
-                self.gpu_source[place] = i as u32;
-                self.mark(place as u32, CHANGED);
+            if fresh || gpu_source[place] != i as u32 {
+                gpu_source[place] = i as u32;
+                mark(dirty, marked, place as u32, CHANGED);
             }
             place += 1;
         }
@@ -510,6 +504,18 @@ impl LightSet {
     pub(crate) fn recount(&mut self) {
         self.totals.recount(self.slots.iter().flatten());
     }
+}
+
+/// Marks `place` as `what` changed (the larger change wins), listing it once.
+fn mark(dirty: &mut Vec<u32>, marked: &mut Vec<u8>, place: u32, what: u8) {
+    let i = place as usize;
+    if marked.len() <= i {
+        marked.resize(i + 1, CLEAN);
+    }
+    if marked[i] == CLEAN {
+        dirty.push(place);
+    }
+    marked[i] = marked[i].max(what);
 }
 
 /// An empty place in f64 view space: a point light with no intensity.
