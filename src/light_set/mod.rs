@@ -156,16 +156,18 @@ impl LightSet {
         self.check(handle)?;
         let slot = handle.slot as usize;
         let light = self.slots[slot].as_mut().expect("checked");
-        // The rest of the light was validated when it came in: the position is all that changes.
-        light.validate_position(slot, to)?;
-        let (LightKind::Point { position, .. } | LightKind::Spot { position, .. }) = &mut light.kind else {
+        if !is_local(light) {
             return Err(SceneError::invalid(
                 &format!("light {slot}"),
                 "position",
                 "a directional light has no position".into(),
             ));
-        };
-        *position = to;
+        }
+        // The rest of the light was validated when it came in: the position is all that changes.
+        light.validate_position(slot, to)?;
+        if let LightKind::Point { position, .. } | LightKind::Spot { position, .. } = &mut light.kind {
+            *position = to;
+        }
         // Only the box around the lights changes of the totals.
         self.totals.grow_bounds(to);
         if self.gpu_source.get(slot).is_some_and(|&s| s != EMPTY) {

@@ -298,6 +298,9 @@ impl Renderer {
         let mut grown = self.updates.reserve(&self.device, world_bytes);
         grown |= self.update_precise.reserve(&self.device, precise_bytes);
         self.stale |= grown;
+        // From here the changed records leave the set: until an encoder copies them, a failure
+        // means the next frame sends every record again.
+        self.transform_staged = true;
         // One staging buffer: the world records, then the precise parts (the copies split it).
         let written = if pending == 0 {
             self.light_set.drain_records(cutoff, precision, |_| {});
@@ -306,7 +309,7 @@ impl Renderer {
             let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
             let bytes = world_bytes + precise_bytes;
-            let count = {
+            let staged = (|| -> Result<usize> {
                 let buffer = self.light_staging.acquire(&self.device, bytes)?;
                 let mut view = buffer
                     .slice(..bytes)
@@ -316,23 +319,25 @@ impl Renderer {
                 let (worlds, precise) = out.split_at(world_bytes as usize);
                 let (mut worlds, _) = worlds.into_chunks::<{ size_of::<GpuWorldLight>() }>();
                 let (mut precise, _) = precise.into_chunks::<PRECISE_BYTES>();
-                self.light_set.drain_records(cutoff, precision, |r| {
+                Ok(self.light_set.drain_records(cutoff, precision, |r| {
                     if let (Some(w), Some(p)) = (worlds.split_off_first(), precise.split_off_first()) {
                         w.write(bytemuck::cast(r.world));
                         p.write(r.precise);
                     }
-                })
-            };
+                }))
+            })();
             self.light_staging.unmap();
+            // The scopes are popped whatever happened, so none is left open on the host's device.
             let oom = pollster::block_on(oom.pop());
-            if let Some(e) = pollster::block_on(validation.pop()).or(oom) {
+            let validation = pollster::block_on(validation.pop());
+            let count = staged?;
+            if let Some(e) = validation.or(oom) {
                 return Err(Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() });
             }
             debug_assert_eq!(count as u64, pending);
             count as u32
         };
         self.uploaded_for = Some((cutoff.to_bits(), precision));
-        self.transform_staged = true;
         self.transform = TransformPrep { precision, updates: written, places, view };
         self.timing.uploaded += world_bytes + precise_bytes;
         Ok(())
