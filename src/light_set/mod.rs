@@ -343,8 +343,6 @@ impl LightSet {
         }
         self.slots.truncate(lights.len());
         self.generations.resize(lights.len(), 0);
-        let mut fresh = vec![false; 0];
-        fresh.resize(lights.len(), false);
         for &i in &changed {
             let i = i as usize;
             if i >= self.slots.len() {
@@ -355,13 +353,15 @@ impl LightSet {
             }
             self.totals.account(&lights[i], 1);
             self.slots[i] = Some(lights[i].clone());
-            fresh[i] = true;
         }
         // Places: the switched-on point and spot lights in scene order.
         self.directional.clear();
         let mut place = 0usize;
         let LightSet { slots, gpu_source, directional, dirty, marked, .. } = self;
-        for (i, (l, &fresh)) in slots.iter().zip(&fresh).enumerate() {
+        // `changed` is ascending (found in scene order): walked beside the slots.
+        let mut changed_at = changed.iter().peekable();
+        for (i, l) in slots.iter().enumerate() {
+            let fresh = changed_at.next_if_eq(&&(i as u32)).is_some();
             let l = l.as_ref().expect("a scene has no empty slots");
             if !l.on {
                 continue;
@@ -383,6 +383,11 @@ impl LightSet {
         self.changed = changed;
         self.maybe_recount();
         Ok(())
+    }
+
+    /// The cutoff (bits) and precision the GPU's records were last made for (None before the first frame).
+    pub(crate) fn uploaded_for(&self) -> Option<(u64, TransformPrecision)> {
+        self.cache_for
     }
 
     /// Places of the GPU's array this frame transforms (empty ones included).

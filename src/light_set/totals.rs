@@ -12,8 +12,6 @@ pub(crate) struct Totals {
     /// Switched-on point and spot lights; of them, spot lights.
     pub local: u32,
     pub spot: u32,
-    /// Switched-on directional lights.
-    pub directional: u32,
     /// Switched-on lights with a specular or an ambient intensity.
     pub specular: u32,
     pub ambient: u32,
@@ -54,7 +52,6 @@ impl Totals {
         let local = position(l).is_some();
         add(&mut self.local, local);
         add(&mut self.spot, matches!(l.kind, LightKind::Spot { .. }));
-        add(&mut self.directional, !local);
         add(&mut self.specular, l.specular.max_element() > 0.0);
         add(&mut self.ambient, l.ambient.max_element() > 0.0);
         let terms = [l.ambient.max_element(), l.diffuse.max_element(), l.specular.max_element()];

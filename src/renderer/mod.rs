@@ -313,8 +313,6 @@ pub struct Renderer {
     /// This frame's changed records, scattered into `world` and `precise`.
     updates: GrowBuffer,
     update_precise: GrowBuffer,
-    /// The cutoff (bits) and precision the GPU's records were made for.
-    uploaded_for: Option<(u64, TransformPrecision)>,
     transform: prepare::TransformPrep,
     /// A frame's changed records sit in staging and no encoder has copied
     /// them yet (a frame that failed after its light work, or was prepared
@@ -414,7 +412,6 @@ impl Renderer {
             precise: GrowBuffer::new(device, "world-space lights' positions and radii", storage, 256),
             updates: GrowBuffer::new(device, "changed lights", storage, 256),
             update_precise: GrowBuffer::new(device, "changed lights' positions and radii", storage, 256),
-            uploaded_for: None,
             transform: Default::default(),
             transform_staged: false,
             light_set: LightSet::default(),
@@ -637,7 +634,7 @@ impl Renderer {
     /// this). Needs a frame before it (the arrays and their precision).
     #[doc(hidden)]
     pub fn overwrite_gpu_light(&mut self, place: u32, light: &crate::scene::Light) {
-        let Some((cutoff, precision)) = self.uploaded_for else { return };
+        let Some((cutoff, precision)) = self.light_set.uploaded_for() else { return };
         let r = crate::light_set::record::record(light, place, place, f64::from_bits(cutoff), precision);
         let world = place as u64 * std::mem::size_of::<GpuWorldLight>() as u64;
         let camera = if precision == TransformPrecision::F64 { crate::light_set::record::CAMERA_BYTES } else { 0 };

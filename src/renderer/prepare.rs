@@ -272,9 +272,6 @@ impl Renderer {
         // The records that changed, into staging; the camera and counts for the transform.
         let precision = self.transform_precision();
         let cutoff = self.settings.cutoff;
-        if self.uploaded_for != Some((cutoff.to_bits(), precision)) {
-            self.light_set.mark_all();
-        }
         let n = places as u64;
         // The transform binds its arrays whole (the view-space records are the largest, 96 bytes a light).
         let max_binding = self.device.limits().max_storage_buffer_binding_size;
@@ -337,7 +334,6 @@ impl Renderer {
             debug_assert_eq!(count as u64, pending);
             count as u32
         };
-        self.uploaded_for = Some((cutoff.to_bits(), precision));
         self.transform = TransformPrep { precision, updates: written, places, view };
         self.timing.uploaded += world_bytes + precise_bytes;
         Ok(())
