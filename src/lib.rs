@@ -79,6 +79,8 @@ pub use binning::{LightingMode, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
 pub use gpu::target::check_target_size;
+pub use gpu::types::GpuLightRecord;
+pub use light_set::gpu::{GpuLightReport, SkipReason, GPU_LIGHT_HEADER_BYTES, GPU_LIGHT_RECORD_BYTES, GPU_LIGHT_WGSL};
 pub use light_set::{LightHandle, LightSet};
 pub use renderer::{
     FrameInfo, FrameTiming, GBufferImage, HdrImage, ListTotals, PassTimes, RenderTarget, Renderer, RendererStats,

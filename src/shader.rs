@@ -37,6 +37,9 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("handoff.wgsl", include_str!("../shaders/handoff.wgsl")),
     ("shared/fullscreen.wgsl", include_str!("../shaders/shared/fullscreen.wgsl")),
     ("light_transform.wgsl", include_str!("../shaders/light_transform.wgsl")),
+    ("shared/world_light.wgsl", include_str!("../shaders/shared/world_light.wgsl")),
+    ("gpu_lights.wgsl", include_str!("../shaders/gpu_lights.wgsl")),
+    ("shared/gpu_light_record.wgsl", include_str!("../shaders/shared/gpu_light_record.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -70,6 +73,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("handoff.wgsl", &["HDR_F16", "COMPACT"]),
     ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
     ("light_transform.wgsl", &["F64"]),
+    ("gpu_lights.wgsl", &["F64"]),
     (
         "gouraud.wgsl",
         &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER"],

@@ -213,6 +213,19 @@ fn rust_layouts() -> Vec<Layout> {
             GpuTransformParams,
             [rot_x, rot_y, rot_z, eye_hi, count, eye_lo, write_cull, updates, _pad0, _pad1, _pad2]
         ),
+        layout!(
+            "TilelightLight",
+            GpuLightRecord,
+            [
+                position, kind, direction, range, ambient, c0, diffuse, c1, specular, c2, cos_inner, cos_outer, _pad0,
+                _pad1
+            ]
+        ),
+        layout!(
+            "GpuLightParams",
+            GpuLightParams,
+            [eye_hi, capacity, eye_lo, base, cutoff, cap, source_base, _pad1, cutoff64, _pad0]
+        ),
     ]
 }
 
@@ -220,7 +233,7 @@ fn rust_layouts() -> Vec<Layout> {
 fn wgsl_structs_match_rust_mirrors() {
     // Every struct appears in at least one of these modules.
     let modules: Vec<(naga::Module, naga::proc::Layouter)> =
-        ["probe.wgsl", "bin_fine.wgsl", "scan.wgsl", "light_transform.wgsl"]
+        ["probe.wgsl", "bin_fine.wgsl", "scan.wgsl", "light_transform.wgsl", "gpu_lights.wgsl"]
             .iter()
             .map(|file| {
                 let src = compose(file, &["HAS_SPOT"]).unwrap();

@@ -230,6 +230,7 @@ fn render_frames(r: &mut Renderer, scene: &Scene, opts: &Options, frames: usize)
         }
     }
     let times = (!all.is_empty()).then(|| PassTimes {
+        gpu_lights_ms: median(all.iter().map(|t| t.gpu_lights_ms).collect()),
         transform_ms: median(all.iter().map(|t| t.transform_ms).collect()),
         gbuffer_ms: median(all.iter().map(|t| t.gbuffer_ms).collect()),
         bounds_ms: median(all.iter().map(|t| t.bounds_ms).collect()),

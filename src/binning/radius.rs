@@ -114,19 +114,29 @@ pub(crate) fn gpu_radius_part(r: f64) -> f32 {
 /// rounded outwards for a point light. The camera does not change it.
 #[inline]
 pub(crate) fn cull_cone(spot: bool, cos_outer: f64) -> (f32, f32) {
+    if !spot {
+        return (0f32.next_down(), 0f32.next_up());
+    }
     // The cone is widened before rounding by more than the shading's f32 error in
     // cos θ (a few ulp: 8·2⁻²⁴ in cos, so 8·2⁻²⁴/sin φ in angle, and about
     // √(16·2⁻²⁴) ≈ 1e-3 near φ = 0), so binning never cuts a pixel the shader lights.
-    let (c, s) = if spot {
-        let phi = cos_outer.clamp(-1.0, 1.0).acos();
-        let margin = (8.0 * 2f64.powi(-24) / phi.sin().max(1e-12)).clamp(1e-5, 1e-3);
-        let widened = (phi + margin).min(std::f64::consts::FRAC_PI_2);
-        (widened.cos(), widened.sin())
-    } else {
-        (0.0, 0.0)
-    };
+    // Written with + − × / √ only (cos(φ + m) from cos φ, sin φ and the series of
+    // the small m), so that the GPU-written lights' validation repeats it bit for bit in f64
+    // (shaders/gpu_lights.wgsl): WGSL has no f64 trigonometry.
+    let c = cos_outer.clamp(-1.0, 1.0);
+    let s = ((1.0 - c) * (1.0 + c)).sqrt();
+    let m = (8.0 * 2f64.powi(-24) / s.max(1e-12)).clamp(1e-5, 1e-3);
+    let m2 = m * m;
+    let cos_m = 1.0 - m2 * (0.5 - m2 / 24.0);
+    let sin_m = m * (1.0 - m2 * (1.0 / 6.0 - m2 / 120.0));
+    let wc = c * cos_m - s * sin_m;
+    if wc <= 0.0 {
+        // Widened to a half-space (or past it: capped there, as the shading's cone ends at π/2).
+        return (0.0, 1.0);
+    }
+    let ws = s * cos_m + c * sin_m;
     // Rounded outwards so the f32 cone is never narrower than the f64 one.
-    ((c as f32).next_down().max(-1.0), (s as f32).next_up().min(1.0))
+    ((wc as f32).next_down().max(-1.0), (ws as f32).next_up().min(1.0))
 }
 
 /// The culling record the binning passes read (of a point light, `radii.ambient` is not read).

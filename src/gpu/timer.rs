@@ -8,6 +8,7 @@ use crate::gpu::readback::map_read;
 /// Which sum a timed pass adds to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PassKind {
+    GpuLights,
     LightTransform,
     GBuffer,
     TileBounds,
@@ -20,6 +21,8 @@ pub enum PassKind {
 /// queries; passes that did not run are 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PassTimes {
+    /// The GPU-written lights' validation (0 without them).
+    pub gpu_lights_ms: f64,
     /// The light transform (changed lights scattered in, every light to view space).
     pub transform_ms: f64,
     /// The G-buffer pass (or the Gouraud pass, which lights the vertices).
@@ -37,11 +40,18 @@ pub struct PassTimes {
 impl PassTimes {
     /// The sum of the passes.
     pub fn total_ms(&self) -> f64 {
-        self.transform_ms + self.gbuffer_ms + self.bounds_ms + self.binning_ms + self.lighting_ms + self.output_ms
+        self.gpu_lights_ms
+            + self.transform_ms
+            + self.gbuffer_ms
+            + self.bounds_ms
+            + self.binning_ms
+            + self.lighting_ms
+            + self.output_ms
     }
 
     fn add(&mut self, kind: PassKind, ms: f64) {
         *match kind {
+            PassKind::GpuLights => &mut self.gpu_lights_ms,
             PassKind::LightTransform => &mut self.transform_ms,
             PassKind::GBuffer => &mut self.gbuffer_ms,
             PassKind::TileBounds => &mut self.bounds_ms,

@@ -265,3 +265,42 @@ const _: () = assert!(std::mem::size_of::<GpuBinParams>() == 96);
 const _: () = assert!(std::mem::size_of::<GpuCullLight>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuTileBounds>() == 64);
 const _: () = assert!(std::mem::size_of::<GpuScanParams>() == 16);
+
+/// A light written on the GPU by a host's shader (shaders/shared/gpu_light_record.wgsl
+/// documents each field and `light_set::gpu` the rules it is validated by).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLightRecord {
+    pub position: [f32; 3],
+    /// 0 off, [`LIGHT_POINT`] or [`LIGHT_SPOT`].
+    pub kind: u32,
+    pub direction: [f32; 3],
+    /// 0: infinite.
+    pub range: f32,
+    pub ambient: [f32; 3],
+    pub c0: f32,
+    pub diffuse: [f32; 3],
+    pub c1: f32,
+    pub specular: [f32; 3],
+    pub c2: f32,
+    pub cos_inner: f32,
+    pub cos_outer: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// The GPU-written lights' validation constants (shaders/gpu_lights.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLightParams {
+    pub eye_hi: [f32; 3],
+    pub capacity: u32,
+    pub eye_lo: [f32; 3],
+    pub base: u32,
+    pub cutoff: f32,
+    pub cap: f32,
+    pub source_base: u32,
+    pub _pad1: u32,
+    pub cutoff64: f64,
+    pub _pad0: f64,
+}

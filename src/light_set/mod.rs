@@ -30,6 +30,7 @@
 //! alone) restores the frame bit for bit; re-added in another order, two
 //! lights may swap slots and the pixels they share may change by a rounding.
 
+pub mod gpu;
 pub(crate) mod record;
 mod totals;
 

@@ -19,6 +19,7 @@
 pub mod binning;
 pub mod gbuffer;
 pub mod gouraud;
+pub mod gpu_lights;
 pub mod handoff;
 pub mod light_transform;
 pub mod lighting;

@@ -78,19 +78,46 @@ impl Renderer {
         if let Some(t) = self.timer.as_mut() {
             t.begin_frame();
         }
+        // The GPU-written lights, validated into their places.
+        if let (Some(g), Some(_)) = (self.gpu_lights.as_ref(), self.transform.gpu) {
+            encoder.clear_buffer(&g.report, 0, None);
+            let writes = self.timer.as_mut().and_then(|t| t.compute_writes(PassKind::GpuLights));
+            self.gpu_lights_pass.record(encoder, self.transform.precision, g.capacity, writes);
+        }
         // World-space lights → this frame's view-space records.
         {
             let t = self.transform;
             let writes = self.timer.as_mut().and_then(|t| t.compute_writes(PassKind::LightTransform));
             self.transform_pass.record(encoder, t.precision, t.updates, t.places, writes);
         }
-        let totals_slot = match &p.tiled {
-            None => {
-                self.record_brute(encoder, p.first_key);
-                None
-            }
-            Some(t) => Some(self.record_tiled(encoder, t, p.info.frame, p.first_key, p.later_key)),
-        };
+        // The frame's readback: the batches' list totals, then the GPU-written lights' report.
+        let report = self.gpu_lights.as_ref().filter(|_| self.transform.gpu.is_some()).map(|g| g.capacity);
+        let caps = p.tiled.as_ref().map(|t| t.caps);
+        let totals_slot = (caps.is_some() || report.is_some()).then(|| {
+            let none = super::plan::FrameCapacities {
+                batches: 0,
+                coarse_capacity: 0,
+                fine_capacity: 0,
+                max_coarse: 0,
+                max_fine: 0,
+            };
+            self.totals.slot(&self.device, p.info.frame, caps.unwrap_or(none), report)
+        });
+        if let (Some(g), Some(slot)) = (self.gpu_lights.as_ref().filter(|_| report.is_some()), totals_slot) {
+            let batches = caps.map_or(0, |c| c.batches) as u64;
+            let size = crate::light_set::gpu::REPORT_WORDS as u64 * 4;
+            encoder.copy_buffer_to_buffer(&g.report, 0, self.totals.buffer(slot), batches * 8, size);
+        }
+        match &p.tiled {
+            None => self.record_brute(encoder, p.first_key),
+            Some(t) => self.record_tiled(
+                encoder,
+                t,
+                totals_slot.expect("a tiled frame reads its totals back"),
+                p.first_key,
+                p.later_key,
+            ),
+        }
         let mut timer = self.timer.as_mut();
         let hdr = self.last_hdr;
         let rect = [target.origin[0], target.origin[1], target.width, target.height];
@@ -149,16 +176,15 @@ impl Renderer {
         self.last_hdr = 0;
     }
 
-    /// Records the batches; returns the slot of the frame's list totals.
+    /// Records the batches, their list totals into readback slot `slot`.
     fn record_tiled(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
         plan: &TiledPrep,
-        frame: u64,
+        slot: usize,
         first: LightingKey,
         later: LightingKey,
-    ) -> usize {
-        let slot = self.totals.slot(&self.device, frame, plan.caps);
+    ) {
         let t = self.targets.as_ref().expect("sized");
         let geometry = self.geometry.as_ref().expect("loaded");
         let grid = plan.grid;
@@ -240,6 +266,5 @@ impl Renderer {
             );
             self.last_hdr = out;
         }
-        slot
     }
 }

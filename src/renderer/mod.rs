@@ -41,6 +41,7 @@
 //! the host, and a lost device as [`Error::DeviceLost`].
 
 mod encode;
+mod gpu_lights;
 pub(crate) mod plan;
 mod prepare;
 mod readback;
@@ -66,6 +67,7 @@ use crate::light_set::LightSet;
 use crate::passes::binning::BinningPass;
 use crate::passes::gbuffer::GBufferPass;
 use crate::passes::gouraud::GouraudPass;
+use crate::passes::gpu_lights::GpuLightsPass;
 use crate::passes::handoff::HandoffPass;
 pub use crate::passes::handoff::{DEPTH_FORMATS, HDR_FORMATS};
 use crate::passes::light_transform::LightTransformPass;
@@ -303,6 +305,11 @@ pub struct Renderer {
     output_pass: OutputPass,
     handoff_pass: HandoffPass,
     transform_pass: LightTransformPass,
+    gpu_lights_pass: GpuLightsPass,
+    /// The buffer a host's shaders write lights into, when enabled.
+    gpu_lights: Option<gpu_lights::GpuLightBuffers>,
+    /// The newest validation report that came back.
+    latest_gpu_report: Option<crate::light_set::gpu::GpuLightReport>,
     frame_buf: wgpu::Buffer,
     transform_params: wgpu::Buffer,
     /// The lights, and the CPU's account of what the GPU holds of them.
@@ -422,6 +429,9 @@ impl Renderer {
                 mapped_at_creation: false,
             }),
             transform_pass: LightTransformPass::new(device),
+            gpu_lights_pass: GpuLightsPass::new(device),
+            gpu_lights: None,
+            latest_gpu_report: None,
             upload_staging: UploadRing::new("frame uploads"),
             upload_bytes: Vec::new(),
             tiles: TileBuffers::new(device),

@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::frame::FrameData;
 use crate::gpu::tiles::TileNeeds;
 use crate::gpu::types::*;
+use crate::light_set::gpu::{cutoff_down, intensity_cap};
 use crate::light_set::record::{self, TransformPrecision, CAMERA_BYTES, PRECISE_BYTES};
 use crate::light_set::Layout;
 use crate::passes::lighting::{MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS};
@@ -59,11 +60,19 @@ pub(super) struct TransformPrep {
     /// Places to transform.
     pub places: u32,
     pub view: glam::DMat4,
+    /// The GPU-written lights' validation constants (None: none this frame).
+    pub gpu: Option<GpuLightParams>,
 }
 
 impl Default for TransformPrep {
     fn default() -> Self {
-        TransformPrep { precision: TransformPrecision::F32Pairs, updates: 0, places: 0, view: glam::DMat4::IDENTITY }
+        TransformPrep {
+            precision: TransformPrecision::F32Pairs,
+            updates: 0,
+            places: 0,
+            view: glam::DMat4::IDENTITY,
+            gpu: None,
+        }
     }
 }
 
@@ -148,6 +157,9 @@ impl Renderer {
         let lights_start = Instant::now();
         self.build_lights(scene)?;
         self.stats.pipelines_created += self.transform_pass.prepare(&self.device, self.transform.precision)?;
+        if self.transform.gpu.is_some() {
+            self.stats.pipelines_created += self.gpu_lights_pass.prepare(&self.device, self.transform.precision)?;
+        }
         self.timing.lights = lights_start.elapsed();
         scene.validate_instances()?;
         self.check_target(target)?;
@@ -183,6 +195,13 @@ impl Renderer {
     /// them, and overflowing frames are counted.
     pub(super) fn take_totals(&mut self) {
         for t in self.totals.collect(&self.device) {
+            if let Some(r) = t.report.filter(|r| self.latest_gpu_report.is_none_or(|l| l.frame < r.frame)) {
+                self.latest_gpu_report = Some(r);
+            }
+            // A brute-force frame's slot carries only the GPU-written lights' report.
+            if t.caps.batches == 0 {
+                continue;
+            }
             let overflowed = plan::overflowed(&t.caps, &t.batches);
             if overflowed {
                 self.stats.list_overflows += 1;
@@ -257,8 +276,38 @@ impl Renderer {
         let totals = self.light_set.totals();
         self.data.dir_lights.clear();
         self.data.dir_lights.extend(self.light_set.directional_view(&view).map(|v| v.to_gpu()));
-        let places = self.light_set.places();
-        self.data.set_lights(places, totals.local, totals.spot > 0, totals.specular > 0, totals.ambient > 0);
+        let cpu_places = self.light_set.places();
+        // GPU-written lights take the places after the CPU's; what they are is not known here, so
+        // the frame is planned for the capacity and for every kind and term.
+        let gpu = self.gpu_lights.as_ref().map(|g| {
+            let (_, eye_hi, eye_lo) = record::camera_f32(&view);
+            let source_base = match self.light_set.layout() {
+                Layout::Scene => scene.lights.len() as u32,
+                Layout::Handles => cpu_places,
+            };
+            GpuLightParams {
+                eye_hi,
+                capacity: g.capacity,
+                eye_lo,
+                base: cpu_places,
+                cutoff: cutoff_down(self.settings.cutoff),
+                cap: intensity_cap(bound, g.capacity, k),
+                source_base,
+                cutoff64: self.settings.cutoff,
+                ..Default::default()
+            }
+        });
+        let places = cpu_places
+            .checked_add(gpu.map_or(0, |g| g.capacity))
+            .ok_or_else(|| Error::Unsupported("the CPU's and the GPU-written lights' places pass u32::MAX".into()))?;
+        let any = gpu.is_some();
+        self.data.set_lights(
+            places,
+            totals.local,
+            any || totals.spot > 0,
+            any || totals.specular > 0,
+            any || totals.ambient > 0,
+        );
         let culls = FrameData::culls(&self.settings);
         if self.keep_lights {
             self.light_set.view_lights(&view, &mut self.data.view_lights);
@@ -334,7 +383,7 @@ impl Renderer {
             debug_assert_eq!(count as u64, pending);
             count as u32
         };
-        self.transform = TransformPrep { precision, updates: written, places, view };
+        self.transform = TransformPrep { precision, updates: written, places, view, gpu };
         self.timing.uploaded += world_bytes + precise_bytes;
         Ok(())
     }
@@ -556,6 +605,9 @@ impl Renderer {
         push_upload(&mut bytes, &mut copies, &self.transform_params, bytemuck::bytes_of(&params));
         if t.precision == TransformPrecision::F64 {
             push_upload(&mut bytes, &mut copies, &self.precise.buffer, &record::camera_f64(&t.view));
+        }
+        if let (Some(g), Some(params)) = (self.gpu_lights.as_ref(), t.gpu) {
+            push_upload(&mut bytes, &mut copies, &g.params, bytemuck::bytes_of(&params));
         }
         let mut tiled_prep = tiled_prep;
         if let Some(t) = tiled_prep.as_mut() {

@@ -7,6 +7,7 @@ use crate::gpu::target::{target_capacity, uses_under_a_quarter};
 use crate::gpu::types::*;
 use crate::passes::gbuffer::GBufferTargets;
 use crate::passes::gouraud::GouraudResources;
+use crate::passes::gpu_lights::GpuLightsResources;
 use crate::passes::handoff::{DEPTH_FORMATS, HDR_FORMATS};
 use crate::passes::light_transform::LightTransformResources;
 use crate::passes::lighting::{LightingResources, HDR_FORMAT};
@@ -195,6 +196,18 @@ impl Renderer {
                 cull: &self.tiles.cull.buffer,
             },
         );
+        if let Some(g) = self.gpu_lights.as_ref() {
+            n += self.gpu_lights_pass.bind(
+                &self.device,
+                &GpuLightsResources {
+                    params: &g.params,
+                    host: &g.host,
+                    world: &self.world.buffer,
+                    precise: &self.precise.buffer,
+                    report: &g.report,
+                },
+            );
+        }
         self.tiles.cull_window = self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuCullLight>() as u64);
         n += self.binning_pass.bind(&self.device, &self.queue, &self.tiles);
         self.stats.bind_groups_created += n;

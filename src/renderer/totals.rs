@@ -6,12 +6,15 @@
 //! or more after the frame that needed them (that frame is still exact: the
 //! lighting pass's overflow path), and nothing ever waits for the GPU except
 //! an explicit [`Totals::wait_for`] (the host's request, like a readback).
+//! A frame with GPU-written lights appends their validation report to its
+//! slot (after the batches; a brute-force frame has no batches, only it).
 
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 
 use super::plan::{BatchTotals, FrameCapacities};
 use crate::error::{Error, Result};
+use crate::light_set::gpu::{GpuLightReport, REPORT_WORDS};
 
 const FREE: u8 = 0;
 const PENDING: u8 = 1;
@@ -27,14 +30,22 @@ struct Slot {
     state: Arc<AtomicU8>,
     frame: u64,
     caps: FrameCapacities,
+    /// The GPU-written lights' capacity, when the slot carries their report.
+    report: Option<u32>,
+}
+
+/// Bytes a slot reads back.
+fn slot_bytes(caps: &FrameCapacities, report: Option<u32>) -> u64 {
+    (caps.batches as u64 * 8 + if report.is_some() { REPORT_WORDS as u64 * 4 } else { 0 }).max(8)
 }
 
 /// One frame's totals as they came back.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ArrivedTotals {
     pub frame: u64,
     pub caps: FrameCapacities,
     pub batches: Vec<BatchTotals>,
+    pub report: Option<GpuLightReport>,
 }
 
 #[derive(Default)]
@@ -44,10 +55,11 @@ pub struct Totals {
 
 impl Totals {
     /// A readback buffer for frame `frame`'s totals (8 bytes a batch: coarse,
-    /// fine), which the frame's commands copy into; [`Self::map_on_submit`]
+    /// fine; then the GPU-written lights' report when `report` gives their
+    /// capacity), which the frame's commands copy into; [`Self::map_on_submit`]
     /// then schedules its mapping.
-    pub fn slot(&mut self, device: &wgpu::Device, frame: u64, caps: FrameCapacities) -> usize {
-        let size = (caps.batches as u64 * 8).max(8);
+    pub fn slot(&mut self, device: &wgpu::Device, frame: u64, caps: FrameCapacities, report: Option<u32>) -> usize {
+        let size = slot_bytes(&caps, report);
         let free = self.slots.iter().position(|s| s.state.load(Ordering::Acquire) == FREE && s.buffer.size() >= size);
         let index = match free {
             Some(i) => i,
@@ -58,7 +70,7 @@ impl Totals {
                     usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                     mapped_at_creation: false,
                 });
-                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(FREE)), frame, caps };
+                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(FREE)), frame, caps, report };
                 if self.slots.len() < MAX_SLOTS {
                     self.slots.push(slot);
                     self.slots.len() - 1
@@ -75,6 +87,7 @@ impl Totals {
         let slot = &mut self.slots[index];
         slot.frame = frame;
         slot.caps = caps;
+        slot.report = report;
         // Taken: not FREE until its mapping comes back.
         slot.state.store(PENDING, Ordering::Release);
         index
@@ -87,7 +100,7 @@ impl Totals {
     /// The slot is mapped once the host submits `encoder` and the GPU is done.
     pub fn map_on_submit(&self, slot: usize, encoder: &wgpu::CommandEncoder) {
         let s = &self.slots[slot];
-        let size = (s.caps.batches as u64 * 8).max(8);
+        let size = slot_bytes(&s.caps, s.report);
         let state = s.state.clone();
         encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, ..size, move |r| {
             state.store(if r.is_ok() { READY } else { FAILED }, Ordering::Release);
@@ -104,7 +117,7 @@ impl Totals {
             match s.state.load(Ordering::Acquire) {
                 READY => {
                     let n = s.caps.batches as usize;
-                    let words: Vec<u32> = match s.buffer.slice(..(n as u64 * 8).max(8)).get_mapped_range() {
+                    let words: Vec<u32> = match s.buffer.slice(..slot_bytes(&s.caps, s.report)).get_mapped_range() {
                         Ok(view) => bytemuck::pod_collect_to_vec(&view),
                         Err(_) => Vec::new(),
                     };
@@ -114,7 +127,11 @@ impl Totals {
                         let batches = (0..n)
                             .map(|b| BatchTotals { coarse: words[2 * b] as u64, fine: words[2 * b + 1] as u64 })
                             .collect();
-                        out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches });
+                        let report = s.report.and_then(|capacity| {
+                            let w = words.get(2 * n..2 * n + REPORT_WORDS)?;
+                            Some(GpuLightReport::from_words(s.frame, capacity, w))
+                        });
+                        out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report });
                     }
                 }
                 FAILED => s.state.store(FREE, Ordering::Release),
