@@ -29,7 +29,7 @@ use crate::binning::{ExactLight, LightingMode};
 use crate::headless::Offscreen;
 use crate::{GpuContext, RenderSettings, Renderer};
 pub use report::Row;
-pub use scenes::{BenchScene, Density, Feed, Motion};
+pub use scenes::{BenchScene, Density, Feed, LightSource, Motion};
 
 /// One case of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,6 +58,8 @@ pub struct BenchOptions {
     pub seed: u64,
     /// How the lights reach the renderer.
     pub feed: Feed,
+    /// Whose lights they are: the CPU's light set, or records in the GPU-written buffer.
+    pub light_source: LightSource,
 }
 
 /// The cartesian product of the lists: brute force once per (scene, lights,
@@ -496,10 +498,17 @@ impl<'a> Runner<'a> {
                 range,
                 motion: case.motion.name().into(),
                 feed: opts.feed.name().into(),
+                light_source: opts.light_source.name().into(),
                 frames: opts.frames,
                 ..Default::default()
             };
-            if let Some(why) = brute_skip(case, opts, ns_per_pair) {
+            let gpu_moving = opts.light_source == LightSource::Gpu && matches!(case.motion, Motion::Some | Motion::All);
+            let skip = if gpu_moving {
+                Some("GPU-written lights move only by the host's shaders (use --motion none or camera)".to_string())
+            } else {
+                brute_skip(case, opts, ns_per_pair)
+            };
+            if let Some(why) = skip {
                 row.skipped = Some(why);
                 rows.push(row);
                 let left_s = left(correction, ns_per_pair, ci + 1);
@@ -511,7 +520,9 @@ impl<'a> Runner<'a> {
             if !same {
                 let mut built = scenes::build(case.scene, case.density, case.lights, opts.seed);
                 self.renderer.load_scene(&built.scene)?;
-                if opts.feed == Feed::Handles {
+                if opts.light_source == LightSource::Gpu {
+                    built.attach_gpu(&mut self.renderer)?;
+                } else if opts.feed == Feed::Handles {
                     built.attach(&mut self.renderer)?;
                 }
                 current = Some((case.scene, case.density, case.lights, case.motion, built));
@@ -560,6 +571,7 @@ impl<'a> Runner<'a> {
                 render.push(timing.to_submit.as_secs_f64() * 1e3);
                 wall.push(w.as_secs_f64() * 1e3);
                 for (v, ms) in passes.iter_mut().zip([
+                    times.gpu_lights_ms,
                     times.transform_ms,
                     times.gbuffer_ms,
                     times.bounds_ms,

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use serde_json::{json, Value};
 
 /// Pass names, in frame order, as the JSON's `passes` keys and the CSV's columns.
-pub const PASSES: [&str; 6] = ["transform", "gbuffer", "bounds", "binning", "lighting", "output"];
+pub const PASSES: [&str; 7] = ["gpu_lights", "transform", "gbuffer", "bounds", "binning", "lighting", "output"];
 
 /// One measured (or skipped) case: medians over `frames` frames after warm-up.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -23,11 +23,13 @@ pub struct Row {
     pub motion: String,
     /// How the lights were fed ([`super::Feed`]'s name).
     pub feed: String,
+    /// Where the point and spot lights come from: "cpu" (the light set) or "gpu" (records in the GPU-written buffer).
+    pub light_source: String,
     pub frames: usize,
     /// Why the case was not run (then every time is 0).
     pub skipped: Option<String>,
     /// Median GPU time of each pass, in [`PASSES`] order.
-    pub passes: [f64; 6],
+    pub passes: [f64; 7],
     /// CPU time of the frame in tilelight: the light-set calls that moved
     /// lights plus `render` up to its submit (median; [`crate::FrameTiming::cpu`] and the calls' thread time).
     pub cpu_ms: f64,
@@ -82,6 +84,7 @@ impl Row {
             "range": self.range,
             "motion": self.motion,
             "feed": self.feed,
+            "light_source": self.light_source,
             "frames": self.frames,
             "skipped": self.skipped,
             "gpu_ms": self.gpu_ms(),
@@ -123,7 +126,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,lights,lighting,tile,density,range,motion,feed,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
+        "scene,lights,lighting,tile,density,range,motion,feed,light_source,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
          render_ms",
     );
     for p in PASSES {
@@ -136,7 +139,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
@@ -145,6 +148,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.range,
             r.motion,
             r.feed,
+            r.light_source,
             r.frames,
             skipped,
             r.gpu_ms(),
@@ -175,8 +179,9 @@ pub fn to_csv(rows: &[Row]) -> String {
 /// The Markdown table printed on stdout.
 /// What the table's columns mean, printed above it (docs/benchmark.md says more).
 pub const LEGEND: &str = "\
-Columns: motion: what moved between frames (none, camera, some = 1,000 lights, all); \
-transform … output: each pass's GPU time (timestamp queries), ms; GPU ms: their sum; \
+Columns: motion: what moved between frames (none, camera, some = 1,000 lights, all), \
+(GPU-written) where the lights were records a host's shader wrote; \
+GPU lights: the GPU-written lights' validation; transform … output: each pass's GPU time (timestamp queries), ms; GPU ms: their sum; \
 CPU ms: the calling thread's CPU time in tilelight (the light-set calls that moved lights, prepare, encode); \
 upload KB: what the CPU wrote for the GPU that frame (changed lights' records, constants, instances); \
 render ms: wall time the thread spends in Renderer::render (it never waits for the GPU); \
@@ -188,12 +193,12 @@ really reach it (f64 test). Medians over the timed frames. See docs/benchmark.md
 /// The rows as a Markdown table (columns: [`LEGEND`]).
 pub fn table(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| scene | lights | lighting | tile | density | motion | transform | G-buffer | bounds | binning | lighting | \
+        "| scene | lights | lighting | tile | density | motion | GPU lights | transform | G-buffer | bounds | binning | lighting | \
          output | GPU ms | CPU ms | upload KB | render ms | wall ms | list entries | lights/tile mean (max) | visited/px | \
          contributing/px |\n",
     );
     s.push_str(
-        "|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let _ = write!(
@@ -204,10 +209,14 @@ pub fn table(rows: &[Row]) -> String {
             r.lighting,
             r.tile.map_or("–".into(), |t| t.to_string()),
             r.density,
-            if r.feed == "scene" { format!("{} (scene-fed)", r.motion) } else { r.motion.clone() }
+            match (r.light_source.as_str(), r.feed.as_str()) {
+                ("gpu", _) => format!("{} (GPU-written)", r.motion),
+                (_, "scene") => format!("{} (scene-fed)", r.motion),
+                _ => r.motion.clone(),
+            }
         );
         if let Some(why) = &r.skipped {
-            let _ = writeln!(s, " skipped: {why} |||||||||||||||");
+            let _ = writeln!(s, " skipped: {why} ||||||||||||||||");
             continue;
         }
         for ms in r.passes {

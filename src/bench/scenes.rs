@@ -69,6 +69,26 @@ impl Feed {
     }
 }
 
+/// Where a run's point and spot lights come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum LightSource {
+    /// The CPU's light set (fed as `--feed` says).
+    #[default]
+    Cpu,
+    /// Records in the renderer's GPU-written light buffer, written once before
+    /// the case (as a host's shader would): the CPU never sees them again.
+    Gpu,
+}
+
+impl LightSource {
+    pub fn name(&self) -> &'static str {
+        match self {
+            LightSource::Cpu => "cpu",
+            LightSource::Gpu => "gpu",
+        }
+    }
+}
+
 /// Lights that move under [`Motion::Some`].
 pub const SOME_LIGHTS: usize = 1000;
 
@@ -157,6 +177,38 @@ impl BenchFrameScene {
             set.remove(h)?;
         }
         self.handles = self.scene.lights.iter().map(|l| set.add(l.clone())).collect::<Result<_, _>>()?;
+        self.frame = Some(Scene { lights: Vec::new(), ..self.scene.clone() });
+        Ok(())
+    }
+
+    /// Hands the point and spot lights to `renderer` as GPU-written records
+    /// (the buffer sized to them, written once through the queue as a host's
+    /// shader would write it): the renderer's CPU light set is emptied, and the
+    /// frame's scene keeps only the directional lights.
+    pub fn attach_gpu(&mut self, renderer: &mut Renderer) -> anyhow::Result<()> {
+        let set = renderer.lights_mut();
+        let old: Vec<LightHandle> = set.iter().map(|(h, _)| h).collect();
+        for h in old {
+            set.remove(h)?;
+        }
+        let records: Vec<_> = self.scene.lights.iter().filter_map(crate::light_set::gpu::light_record).collect();
+        let directional: Vec<_> = self
+            .scene
+            .lights
+            .iter()
+            .filter(|l| matches!(l.kind, crate::LightKind::Directional { .. }))
+            .cloned()
+            .collect();
+        anyhow::ensure!(
+            directional.is_empty(),
+            "the bench's scenes have no directional lights to keep beside GPU-written ones"
+        );
+        renderer.enable_gpu_lights(records.len().max(1) as u32)?;
+        let buffer = renderer.gpu_lights_buffer().expect("enabled");
+        let mut bytes = vec![0u8; crate::GPU_LIGHT_HEADER_BYTES as usize];
+        bytes[..4].copy_from_slice(&(records.len() as u32).to_le_bytes());
+        bytes.extend_from_slice(bytemuck::cast_slice(&records));
+        renderer.queue().write_buffer(buffer, 0, &bytes);
         self.frame = Some(Scene { lights: Vec::new(), ..self.scene.clone() });
         Ok(())
     }

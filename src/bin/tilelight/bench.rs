@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use tilelight::low_level::bench::{self, specialization, BenchScene, Density, Feed, Motion};
+use tilelight::low_level::bench::{self, specialization, BenchScene, Density, Feed, LightSource, Motion};
 use tilelight::{AdapterRequest, GpuContext, LightingMode};
 
 #[derive(clap::Args)]
@@ -41,6 +41,11 @@ pub struct BenchArgs {
     /// changed) or scene (scene.lights, which the renderer compares light by light each frame).
     #[arg(long, value_enum, default_value_t = Feed::Handles)]
     feed: Feed,
+    /// Where the point and spot lights come from: cpu (the light set, fed as --feed says) or gpu
+    /// (records written once into the renderer's GPU-written light buffer, as a host's compute
+    /// shader would; validated on the GPU every frame; moving lights are skipped).
+    #[arg(long, value_enum, default_value_t = LightSource::Cpu)]
+    light_source: LightSource,
     /// Shorthand for --motion none,all.
     #[arg(long, conflicts_with = "motion")]
     moving: bool,
@@ -182,7 +187,17 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         true => (a.frames.unwrap_or(2), a.warmup.unwrap_or(1)),
         false => (a.frames.unwrap_or(5), a.warmup.unwrap_or(2)),
     };
-    let opts = bench::BenchOptions { cases, width, height, frames, warmup, brute_max_s, seed: a.seed, feed: a.feed };
+    let opts = bench::BenchOptions {
+        cases,
+        width,
+        height,
+        frames,
+        warmup,
+        brute_max_s,
+        seed: a.seed,
+        feed: a.feed,
+        light_source: a.light_source,
+    };
     // Before the device and the probes, so that a Ctrl-C anywhere in the run ends it cleanly.
     catch_ctrl_c();
     let ctx = GpuContext::new(request)?;
