@@ -144,13 +144,13 @@ pub fn classify(r: &GpuLightRecord, eye: DVec3) -> Result<(), SkipReason> {
         return Err(SkipReason::Negative);
     }
     let magnitude = r.range.to_bits() & 0x7fff_ffff;
-    if (r.range.is_sign_negative() && magnitude != 0) || (magnitude != 0 && magnitude < 0x0080_0000) {
+    if magnitude != 0 && (r.range.is_sign_negative() || magnitude < 0x0080_0000) {
         return Err(SkipReason::Range);
     }
     if r.kind == LIGHT_SPOT {
         let d = Vec3::from(r.direction);
         let dd = d.x * d.x + d.y * d.y + d.z * d.z;
-        if !(dd >= f32::MIN_POSITIVE && dd <= f32::MAX) {
+        if !(f32::MIN_POSITIVE..=f32::MAX).contains(&dd) {
             return Err(SkipReason::Direction);
         }
         if !(r.cos_outer >= 0.0 && r.cos_inner >= r.cos_outer && r.cos_inner <= 1.0) {
