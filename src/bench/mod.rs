@@ -60,6 +60,8 @@ pub struct BenchOptions {
     pub feed: Feed,
     /// Whose lights they are: the CPU's light set, or records in the GPU-written buffer.
     pub light_source: LightSource,
+    /// The GPU-written buffer's capacity (None: each case's light count).
+    pub gpu_capacity: Option<u32>,
 }
 
 /// The cartesian product of the lists: brute force once per (scene, lights,
@@ -499,6 +501,8 @@ impl<'a> Runner<'a> {
                 motion: case.motion.name().into(),
                 feed: opts.feed.name().into(),
                 light_source: opts.light_source.name().into(),
+                gpu_capacity: (opts.light_source == LightSource::Gpu)
+                    .then(|| opts.gpu_capacity.unwrap_or(0).max(case.lights as u32).max(1)),
                 frames: opts.frames,
                 ..Default::default()
             };
@@ -521,7 +525,7 @@ impl<'a> Runner<'a> {
                 let mut built = scenes::build(case.scene, case.density, case.lights, opts.seed);
                 self.renderer.load_scene(&built.scene)?;
                 if opts.light_source == LightSource::Gpu {
-                    built.attach_gpu(&mut self.renderer)?;
+                    built.attach_gpu(&mut self.renderer, opts.gpu_capacity)?;
                 } else if opts.feed == Feed::Handles {
                     built.attach(&mut self.renderer)?;
                 }

@@ -25,6 +25,8 @@ pub struct Row {
     pub feed: String,
     /// Where the point and spot lights come from: "cpu" (the light set) or "gpu" (records in the GPU-written buffer).
     pub light_source: String,
+    /// The GPU-written lights' buffer capacity (gpu rows only).
+    pub gpu_capacity: Option<u32>,
     pub frames: usize,
     /// Why the case was not run (then every time is 0).
     pub skipped: Option<String>,
@@ -85,6 +87,7 @@ impl Row {
             "motion": self.motion,
             "feed": self.feed,
             "light_source": self.light_source,
+            "gpu_capacity": self.gpu_capacity,
             "frames": self.frames,
             "skipped": self.skipped,
             "gpu_ms": self.gpu_ms(),
@@ -210,7 +213,10 @@ pub fn table(rows: &[Row]) -> String {
             r.tile.map_or("–".into(), |t| t.to_string()),
             r.density,
             match (r.light_source.as_str(), r.feed.as_str()) {
-                ("gpu", _) => format!("{} (GPU-written)", r.motion),
+                ("gpu", _) => match r.gpu_capacity {
+                    Some(c) if c as usize > r.lights => format!("{} (GPU-written, capacity {c})", r.motion),
+                    _ => format!("{} (GPU-written)", r.motion),
+                },
                 (_, "scene") => format!("{} (scene-fed)", r.motion),
                 _ => r.motion.clone(),
             }

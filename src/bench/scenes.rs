@@ -182,10 +182,10 @@ impl BenchFrameScene {
     }
 
     /// Hands the point and spot lights to `renderer` as GPU-written records
-    /// (the buffer sized to them, written once through the queue as a host's
-    /// shader would write it): the renderer's CPU light set is emptied, and the
-    /// frame's scene keeps only the directional lights.
-    pub fn attach_gpu(&mut self, renderer: &mut Renderer) -> anyhow::Result<()> {
+    /// (a buffer of `capacity` records, at least the lights; written once
+    /// through the queue as a host's shader would write it): the renderer's
+    /// CPU light set is emptied, and the frame's scene keeps no light.
+    pub fn attach_gpu(&mut self, renderer: &mut Renderer, capacity: Option<u32>) -> anyhow::Result<()> {
         let set = renderer.lights_mut();
         let old: Vec<LightHandle> = set.iter().map(|(h, _)| h).collect();
         for h in old {
@@ -203,7 +203,7 @@ impl BenchFrameScene {
             directional.is_empty(),
             "the bench's scenes have no directional lights to keep beside GPU-written ones"
         );
-        renderer.enable_gpu_lights(records.len().max(1) as u32)?;
+        renderer.enable_gpu_lights(capacity.unwrap_or(0).max(records.len() as u32).max(1))?;
         let buffer = renderer.gpu_lights_buffer().expect("enabled");
         let mut bytes = vec![0u8; crate::GPU_LIGHT_HEADER_BYTES as usize];
         bytes[..4].copy_from_slice(&(records.len() as u32).to_le_bytes());

@@ -46,6 +46,10 @@ pub struct BenchArgs {
     /// shader would; validated on the GPU every frame; moving lights are skipped).
     #[arg(long, value_enum, default_value_t = LightSource::Cpu)]
     light_source: LightSource,
+    /// With --light-source gpu: the buffer's capacity, at least each case's light count (what
+    /// headroom costs: the frame is planned for the capacity). [default: the light count]
+    #[arg(long)]
+    gpu_capacity: Option<u32>,
     /// Shorthand for --motion none,all.
     #[arg(long, conflicts_with = "motion")]
     moving: bool,
@@ -197,7 +201,12 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         seed: a.seed,
         feed: a.feed,
         light_source: a.light_source,
+        gpu_capacity: a.gpu_capacity,
     };
+    anyhow::ensure!(
+        a.gpu_capacity.is_none() || a.light_source == LightSource::Gpu,
+        "--gpu-capacity sizes the GPU-written lights' buffer: it needs --light-source gpu"
+    );
     // Before the device and the probes, so that a Ctrl-C anywhere in the run ends it cleanly.
     catch_ctrl_c();
     let ctx = GpuContext::new(request)?;
