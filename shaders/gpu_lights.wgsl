@@ -9,11 +9,11 @@
 // and is counted under the first rule it breaks, in this order
 // (src/light_set/gpu.rs has the CPU twin, `classify`):
 //   non-finite (NaN or ±Inf in any field), kind (not 0, 1 or 2), negative
-//   (an intensity channel or c0/c1/c2 < 0), range (< 0, or below f32's
-//   smallest normal), direction (a spot's: |d|² in f32 zero, subnormal or
-//   overflowing), cone (a spot's: not 0 ≤ cos_outer ≤ cos_inner ≤ 1), far
-//   (more than 1e18 from the camera, computed in f32: the shaders square
-//   view-space distances).
+//   (an intensity channel or c0/c1/c2 below 0, −0 being 0), range (< 0, or
+//   below f32's smallest normal), direction (a spot's largest component
+//   outside [2⁻⁶⁰, 2⁶⁰]), cone (a spot's: not 0 ≤ cos_outer ≤ cos_inner ≤ 1),
+//   far (more than 1e18 from the camera, computed in f32: the shaders square
+//   view-space distances). All but `far` are decided on the bits.
 // Intensities are capped per channel at `params.cap` (the CPU's share of the
 // pixel-sum budget, f32::MAX/4, left over by the CPU lights, divided among
 // the capacity) and counted, so no sum of a frame's lights overflows f32.
@@ -23,7 +23,7 @@
 //   arithmetic and order (no fused multiply-adds on lavapipe: bit for bit);
 // - otherwise in f32, rounded outwards: every step's result grown by 2⁻²⁰
 //   (16 ulp, against WGSL's 2.5 ulp division and ~4.5 ulp sqrt), the cone
-//   widened by twice the CPU's margin, so the GPU radius and cone are never
+//   widened by twice the CPU's margin and its sine grown by 2⁻²⁰, so the GPU radius and cone are never
 //   smaller than the CPU's and binning still never drops a pixel of the f64
 //   exact set.
 
@@ -92,11 +92,22 @@ fn bad3(v: vec3<f32>) -> bool {
     return bad(v.x) || bad(v.y) || bad(v.z);
 }
 
-fn negative3(v: vec3<f32>) -> bool {
-    return v.x < 0.0 || v.y < 0.0 || v.z < 0.0;
+// Below 0 by the sign bit (−0 is 0), so a device that flushes subnormals still sees −1e-40 as negative.
+fn negative(x: f32) -> bool {
+    let b = bitcast<u32>(x);
+    return (b >> 31u) != 0u && (b & 0x7fffffffu) != 0u;
 }
 
-// The first rule record `r` breaks (0: none).
+fn negative3(v: vec3<f32>) -> bool {
+    return negative(v.x) || negative(v.y) || negative(v.z);
+}
+
+fn magnitude(x: f32) -> u32 {
+    return bitcast<u32>(x) & 0x7fffffffu;
+}
+
+// The first rule record `r` breaks (0: none). Every rule but `far` reads bits only (the
+// order of finite non-negative f32 values is their bits' order), so every device agrees.
 fn classify(r: TilelightLight) -> u32 {
     if (bad3(r.position) || bad3(r.direction) || bad(r.range) || bad3(r.ambient) || bad3(r.diffuse)
         || bad3(r.specular) || bad(r.c0) || bad(r.c1) || bad(r.c2) || bad(r.cos_inner) || bad(r.cos_outer)) {
@@ -105,25 +116,27 @@ fn classify(r: TilelightLight) -> u32 {
     if (r.kind != LIGHT_POINT && r.kind != LIGHT_SPOT) {
         return R_KIND;
     }
-    if (negative3(r.ambient) || negative3(r.diffuse) || negative3(r.specular) || r.c0 < 0.0 || r.c1 < 0.0
-        || r.c2 < 0.0) {
+    if (negative3(r.ambient) || negative3(r.diffuse) || negative3(r.specular) || negative(r.c0) || negative(r.c1)
+        || negative(r.c2)) {
         return R_NEGATIVE;
     }
-    // By its bits, so a device that flushes subnormals still refuses them (1/R would be infinite).
-    let range_bits = bitcast<u32>(r.range);
-    let magnitude = range_bits & 0x7fffffffu;
-    if ((range_bits >> 31u) != 0u && magnitude != 0u) || (magnitude != 0u && magnitude < 0x00800000u) {
+    let range = magnitude(r.range);
+    if (negative(r.range) || (range != 0u && range < 0x00800000u)) {
         return R_RANGE;
     }
     if (r.kind == LIGHT_SPOT) {
-        let dd = dot(r.direction, r.direction);
-        if (!(dd >= F32_MIN_NORMAL && dd <= F32_MAX)) {
+        // The largest component within [2⁻⁶⁰, 2⁶⁰]: |d|² is then a normal f32, never 0 or Inf.
+        let m = max(magnitude(r.direction.x), max(magnitude(r.direction.y), magnitude(r.direction.z)));
+        if (m < 0x21800000u || m > 0x5d800000u) {
             return R_DIRECTION;
         }
-        if (!(r.cos_outer >= 0.0 && r.cos_inner >= r.cos_outer && r.cos_inner <= 1.0)) {
+        // 0 ≤ cos_outer ≤ cos_inner ≤ 1 (1.0 is 0x3f800000).
+        if (negative(r.cos_outer) || magnitude(r.cos_inner) < magnitude(r.cos_outer) || negative(r.cos_inner)
+            || magnitude(r.cos_inner) > 0x3f800000u) {
             return R_CONE;
         }
     }
+    // Within a few ulp of 10¹⁸ the verdict may differ between devices (the square root's accuracy).
     let rel = (r.position - params.eye_hi) - params.eye_lo;
     let a = abs(rel);
     if (max(a.x, max(a.y, a.z)) > MAX_LIGHT_DISTANCE || length(rel) > MAX_LIGHT_DISTANCE) {
@@ -172,6 +185,10 @@ fn reach(intensity: f64, c0: f64, c1: f64, c2: f64) -> f64 {
         return -1.0lf;
     }
     let q = k - c0;
+    if (!(q <= 1.7976931348623157e308lf)) {
+        // I/ε overflowed (a tiny cutoff): the light reaches everywhere.
+        return 1e300lf;
+    }
     if (c2 > 0.0lf) {
         return 2.0lf * q / (c1 + sqrt(c1 * c1 + 4.0lf * c2 * q));
     } else if (c1 > 0.0lf) {
@@ -260,7 +277,8 @@ fn cull_cone(cos_outer: f32) -> vec2<f32> {
         return vec2<f32>(0.0, 1.0);
     }
     let ws = s * cos_m + c * sin_m;
-    return vec2<f32>(next_down(next_down(wc)), min(next_up(next_up(ws)), 1.0));
+    // The sine grown by 2⁻²⁰ outright: near cos_outer ≈ 0 the doubled margin adds under an ulp to it.
+    return vec2<f32>(next_down(next_down(wc)), min(ws + 0.00000095367431640625, 1.0));
 }
 #endif
 

@@ -35,6 +35,10 @@ fn reach(intensity: f64, c0: f64, c1: f64, c2: f64, cutoff: f64) -> f64 {
         return -1.0;
     }
     let q = k - c0;
+    if !(q < f64::INFINITY) {
+        // I/ε overflowed (a tiny cutoff): the light reaches everywhere (not ∞/∞ = NaN below).
+        return f64::INFINITY;
+    }
     if c2 > 0.0 {
         // The root of c2·r² + c1·r − q = 0 written without cancellation.
         2.0 * q / (c1 + (c1 * c1 + 4.0 * c2 * q).sqrt())

@@ -39,15 +39,16 @@ pub enum SkipReason {
     NonFinite,
     /// `kind` is not 0 (off), 1 (point) or 2 (spot).
     Kind,
-    /// An intensity channel or an attenuation coefficient below 0.
+    /// An intensity channel or an attenuation coefficient below 0 (by the sign bit: −0 is 0).
     Negative,
     /// `range` below 0, or above 0 and below f32's smallest normal (1/R would be infinite).
     Range,
-    /// A spot's direction has an f32 squared length that is 0, subnormal or past f32's range.
+    /// A spot's direction has its largest component outside [2⁻⁶⁰, 2⁶⁰] (so |d|² is a normal f32).
     Direction,
     /// A spot's cone is not 0 ≤ cos_outer ≤ cos_inner ≤ 1.
     Cone,
-    /// More than [`MAX_LIGHT_DISTANCE`] from the camera (in f32): the shaders square view-space distances.
+    /// More than [`MAX_LIGHT_DISTANCE`] from the camera (in f32): the shaders square view-space
+    /// distances. Within a few ulp of the limit devices may disagree (their square roots differ).
     Far,
 }
 
@@ -123,14 +124,27 @@ fn finite3(v: [f32; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// Below 0 by the sign bit (−0 is 0), as the GPU decides it.
+fn negative(x: f32) -> bool {
+    x.is_sign_negative() && x.to_bits() & 0x7fff_ffff != 0
+}
+
 fn negative3(v: [f32; 3]) -> bool {
-    v.iter().any(|&x| x < 0.0)
+    v.iter().any(|&x| negative(x))
+}
+
+fn magnitude(x: f32) -> u32 {
+    x.to_bits() & 0x7fff_ffff
 }
 
 /// The CPU twin of the GPU's rules (shaders/gpu_lights.wgsl's `classify`):
 /// the first rule `r` breaks, for a camera at `eye`. A record of kind 0 is
-/// off, not checked.
+/// off and not checked (Ok). Every rule but [`SkipReason::Far`] is decided
+/// on the bits, so every device agrees with it.
 pub fn classify(r: &GpuLightRecord, eye: DVec3) -> Result<(), SkipReason> {
+    if r.kind == 0 {
+        return Ok(());
+    }
     let floats = [r.range, r.c0, r.c1, r.c2, r.cos_inner, r.cos_outer];
     if ![r.position, r.direction, r.ambient, r.diffuse, r.specular].iter().all(|v| finite3(*v))
         || !floats.iter().all(|x| x.is_finite())
@@ -140,20 +154,27 @@ pub fn classify(r: &GpuLightRecord, eye: DVec3) -> Result<(), SkipReason> {
     if r.kind != LIGHT_POINT && r.kind != LIGHT_SPOT {
         return Err(SkipReason::Kind);
     }
-    if negative3(r.ambient) || negative3(r.diffuse) || negative3(r.specular) || r.c0 < 0.0 || r.c1 < 0.0 || r.c2 < 0.0 {
+    if negative3(r.ambient)
+        || negative3(r.diffuse)
+        || negative3(r.specular)
+        || negative(r.c0)
+        || negative(r.c1)
+        || negative(r.c2)
+    {
         return Err(SkipReason::Negative);
     }
-    let magnitude = r.range.to_bits() & 0x7fff_ffff;
-    if magnitude != 0 && (r.range.is_sign_negative() || magnitude < 0x0080_0000) {
+    let range = magnitude(r.range);
+    if negative(r.range) || (range != 0 && range < 0x0080_0000) {
         return Err(SkipReason::Range);
     }
     if r.kind == LIGHT_SPOT {
-        let d = Vec3::from(r.direction);
-        let dd = d.x * d.x + d.y * d.y + d.z * d.z;
-        if !(f32::MIN_POSITIVE..=f32::MAX).contains(&dd) {
+        // The largest component within [2⁻⁶⁰, 2⁶⁰]: |d|² is then a normal f32.
+        let m = r.direction.iter().map(|&x| magnitude(x)).max().unwrap_or(0);
+        if !(2f32.powi(-60).to_bits()..=2f32.powi(60).to_bits()).contains(&m) {
             return Err(SkipReason::Direction);
         }
-        if !(r.cos_outer >= 0.0 && r.cos_inner >= r.cos_outer && r.cos_inner <= 1.0) {
+        let (inner, outer) = (magnitude(r.cos_inner), magnitude(r.cos_outer));
+        if negative(r.cos_outer) || negative(r.cos_inner) || inner < outer || inner > 1f32.to_bits() {
             return Err(SkipReason::Cone);
         }
     }
@@ -300,6 +321,18 @@ mod tests {
         assert_eq!(bad(|r| r.range = -0.0), Ok(()));
         assert_eq!(bad(|r| r.direction = [0.0; 3]), Err(SkipReason::Direction));
         assert_eq!(bad(|r| r.direction = [1e20, 0.0, 0.0]), Err(SkipReason::Direction));
+        assert_eq!(bad(|r| r.direction = [1e-19, 0.0, 1e-30]), Err(SkipReason::Direction));
+        assert_eq!(bad(|r| r.direction = [7e-18, 7e-18, 0.0]), Ok(()));
+        assert_eq!(bad(|r| r.diffuse[0] = -1e-40), Err(SkipReason::Negative));
+        assert_eq!(bad(|r| r.diffuse[0] = -0.0), Ok(()));
+        assert_eq!(bad(|r| r.cos_inner = 1.0000001), Err(SkipReason::Cone));
+        assert_eq!(
+            bad(|r| {
+                r.cos_inner = 1e-40;
+                r.cos_outer = 2e-40
+            }),
+            Err(SkipReason::Cone)
+        );
         assert_eq!(bad(|r| r.cos_outer = r.cos_inner + 0.01), Err(SkipReason::Cone));
         assert_eq!(bad(|r| r.position = [2e18, 0.0, 0.0]), Err(SkipReason::Far));
         // A NaN and a bad kind: the first rule names it.
@@ -310,7 +343,14 @@ mod tests {
             }),
             Err(SkipReason::NonFinite)
         );
-        // A point light's cone and direction are not read.
+        // An off record is not checked; a point light's cone and direction are not read.
+        assert_eq!(
+            bad(|r| {
+                r.kind = 0;
+                r.c0 = f32::NAN
+            }),
+            Ok(())
+        );
         assert_eq!(
             bad(|r| {
                 r.kind = LIGHT_POINT;

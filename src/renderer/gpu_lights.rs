@@ -28,8 +28,11 @@ impl Renderer {
     /// frame is planned for the capacity (tile masks, batches, loops), so
     /// keep it near what the host writes. A new capacity makes a new, zeroed
     /// buffer (the host binds it again); 0 turns GPU-written lights off.
+    /// A frame prepared before this call is dropped: prepare it again.
     pub fn enable_gpu_lights(&mut self, capacity: u32) -> Result<()> {
         self.check_lost("Renderer::enable_gpu_lights")?;
+        // A frame prepared for the old buffer cannot be encoded with the new one: prepare it again.
+        self.prepared = None;
         if capacity == 0 {
             self.gpu_lights = None;
             self.stale = true;
@@ -107,7 +110,7 @@ impl Renderer {
     pub fn read_gpu_light_report(&mut self) -> Result<GpuLightReport> {
         self.check_lost("Renderer::read_gpu_light_report")?;
         let info = self.last_info.ok_or_else(|| Error::Readback("nothing rendered yet".into()))?;
-        let Some(capacity) = self.transform.gpu.map(|g| g.capacity) else {
+        let Some(capacity) = self.last_gpu_capacity else {
             return Err(Error::Readback("the last frame had no GPU-written lights".into()));
         };
         let _ = self.totals.wait_for(&self.device, info.frame);

@@ -310,6 +310,8 @@ pub struct Renderer {
     gpu_lights: Option<gpu_lights::GpuLightBuffers>,
     /// The newest validation report that came back.
     latest_gpu_report: Option<crate::light_set::gpu::GpuLightReport>,
+    /// The GPU-written lights' capacity of the last encoded frame (None: it had none).
+    last_gpu_capacity: Option<u32>,
     frame_buf: wgpu::Buffer,
     transform_params: wgpu::Buffer,
     /// The lights, and the CPU's account of what the GPU holds of them.
@@ -432,6 +434,7 @@ impl Renderer {
             gpu_lights_pass: GpuLightsPass::new(device),
             gpu_lights: None,
             latest_gpu_report: None,
+            last_gpu_capacity: None,
             upload_staging: UploadRing::new("frame uploads"),
             upload_bytes: Vec::new(),
             tiles: TileBuffers::new(device),

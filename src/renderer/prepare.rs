@@ -262,7 +262,8 @@ impl Renderer {
         }
         scene.validate_instance_ranges()?;
         let k = scene.max_coefficients();
-        let bound = self.light_set.totals().sum_bound(scene.ambient.max_element() * k[0], k);
+        let ambient_term = scene.ambient.max_element() * k[0];
+        let mut bound = self.light_set.totals().sum_bound(ambient_term, k);
         // NaN (it cannot be, the intensities are validated) would take the exact check too.
         if bound.is_nan() || bound > MAX_PIXEL_SUM {
             // Near the limit: the exact sequential check, then exact sums for the next frames.
@@ -271,6 +272,8 @@ impl Renderer {
                 Layout::Handles => self.equivalent_scene(scene).validate_pixel_sum()?,
             }
             self.light_set.recount();
+            // The exact sums now: the GPU-written lights' cap is made from them.
+            bound = self.light_set.totals().sum_bound(ambient_term, k);
         }
 
         let totals = self.light_set.totals();
