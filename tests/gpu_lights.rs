@@ -402,3 +402,59 @@ fn the_count_changes_on_the_gpu_with_nothing_from_the_cpu() {
     let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
     assert!(r.gpu_light_report().is_some_and(|rep| rep.frame >= 1));
 }
+
+/// The f32 validation against the CPU path on the hard shapes: cones from 90° to a
+/// hair, attenuations that overflow c1² + 4·c2·q or make the root tiny, ranges that cut
+/// it. Every culling record is at least the CPU's (radius, ambient radius, cone).
+#[test]
+fn f32_radii_and_cones_are_never_tighter_than_the_cpus() {
+    let ctx = gpu();
+    let scene = scene(0);
+    let mut recs = Vec::new();
+    for (k, cos_outer) in [0.0f32, 1e-6, 1e-4, 0.01, 0.3, 0.7, 0.999, 0.99999, 1.0].into_iter().enumerate() {
+        let mut r = record(2, [-6.0 + 1.5 * k as f32, 1.0, 0.0], 1.0);
+        r.cos_outer = cos_outer;
+        r.cos_inner = (cos_outer + 0.001).min(1.0);
+        recs.push(r);
+    }
+    for (k, (c0, c1, c2, range)) in [
+        (1.0f32, 0.0f32, 1.0f32, 0.0f32),
+        (1.0, 3e19, 1e-3, 0.0),
+        (0.0, 1e30, 0.0, 0.0),
+        (0.5, 0.0, 1e-30, 5.0),
+        (1.0, 1e-20, 1e20, 0.0),
+        (0.0, 0.0, 0.0, 2.0),
+        (2.0, 0.0, 1.0, 0.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut r = record(1, [-5.0 + 1.5 * k as f32, 0.8, 3.0], 1.0);
+        (r.c0, r.c1, r.c2, r.range) = (c0, c1, c2, range);
+        recs.push(r);
+    }
+    let settings = RenderSettings { light_transform: LightTransform::F32Pairs, ..Default::default() };
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+    r.load_scene(&scene).unwrap();
+    r.enable_gpu_lights(recs.len() as u32).unwrap();
+    let mut bytes = vec![0u8; GPU_LIGHT_HEADER_BYTES as usize];
+    bytes[..4].copy_from_slice(&(recs.len() as u32).to_le_bytes());
+    bytes.extend_from_slice(bytemuck::cast_slice(&recs));
+    ctx.queue.write_buffer(r.gpu_lights_buffer().unwrap(), 0, &bytes);
+    let hdr = frame(&mut r, &scene, None);
+    assert!(hdr.pixels.iter().flatten().all(|v| v.is_finite()));
+    assert_eq!(r.read_gpu_light_report().unwrap().lit, recs.len() as u32);
+    let twin = cpu_twin(&scene, recs.len() as u32, &recs, f32::MAX);
+    let mut cpu = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+    cpu.load_scene(&twin).unwrap();
+    frame(&mut cpu, &twin, None);
+    let (_, gpu_cull) = r.read_light_records().unwrap();
+    let (_, cpu_cull) = cpu.read_light_records().unwrap();
+    assert_eq!(gpu_cull.len(), cpu_cull.len());
+    for (i, (g, c)) in gpu_cull.iter().zip(&cpu_cull).enumerate() {
+        assert!(g.radius >= c.radius, "record {i}: radius {} < the CPU's {}", g.radius, c.radius);
+        assert!(g.ambient_radius >= c.ambient_radius, "record {i}: ambient radius");
+        assert!(g.cos_outer <= c.cos_outer, "record {i}: cone cos {} > the CPU's {}", g.cos_outer, c.cos_outer);
+        assert!(g.sin_outer >= c.sin_outer, "record {i}: cone sin {} < the CPU's {}", g.sin_outer, c.sin_outer);
+    }
+}

@@ -35,7 +35,7 @@ fn reach(intensity: f64, c0: f64, c1: f64, c2: f64, cutoff: f64) -> f64 {
         return -1.0;
     }
     let q = k - c0;
-    if !(q < f64::INFINITY) {
+    if q == f64::INFINITY {
         // I/ε overflowed (a tiny cutoff): the light reaches everywhere (not ∞/∞ = NaN below).
         return f64::INFINITY;
     }
@@ -158,5 +158,31 @@ pub fn cull_light(light: &ViewLight, radii: LightRadii) -> GpuCullLight {
         sin_outer,
         kind: if spot { LIGHT_SPOT } else { LIGHT_POINT },
         _pad0: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tiny_cutoff_reaches_everywhere_not_nan() {
+        // I/ε overflows f64: ∞, where the root's formula would give ∞/∞.
+        assert_eq!(reach(1e9, 1.0, 0.5, 2.0, 1e-300), f64::INFINITY);
+        assert_eq!(reach(1.0, 1.0, 0.0, 4.0, 0.01), 2.0 * 99.0 / (0.0 + (16.0f64 * 99.0).sqrt()));
+        assert_eq!(reach(0.5, 1.0, 0.0, 1.0, 0.5), -1.0);
+    }
+
+    #[test]
+    fn the_cull_cone_is_wider_and_caps_at_a_half_space() {
+        for outer in [0.01f64, 0.3, 0.7, 1.2, 1.5, 1.5707] {
+            // At least 1e-5 rad wider, in both its cosine and its sine.
+            let (c, s) = cull_cone(true, outer.cos());
+            let wider = (outer + 1e-5).min(std::f64::consts::FRAC_PI_2);
+            assert!((c as f64) <= wider.cos(), "{outer}: cos {c}");
+            assert!((s as f64) >= wider.sin(), "{outer}: sin {s}");
+        }
+        assert_eq!(cull_cone(true, 0.0), (0.0, 1.0));
+        assert_eq!(cull_cone(false, 0.5), (0f32.next_down(), 0f32.next_up()));
     }
 }
