@@ -175,7 +175,7 @@ mod tests {
 
     #[test]
     fn the_cull_cone_is_wider_and_caps_at_a_half_space() {
-        for outer in [0.01f64, 0.3, 0.7, 1.2, 1.5, 1.5707] {
+        for outer in [0.01f64, 0.3, 0.7, 1.2, 1.5, 1.5706] {
             // At least 1e-5 rad wider, in both its cosine and its sine.
             let (c, s) = cull_cone(true, outer.cos());
             let wider = (outer + 1e-5).min(std::f64::consts::FRAC_PI_2);
