@@ -88,6 +88,22 @@ pub enum Error {
         /// wgpu's reason and message.
         reason: String,
     },
+    /// A frame needed more GPU memory than `RenderSettings::memory_budget`
+    /// allows (nothing was replaced: a smaller frame renders as before).
+    #[error(
+        "GPU memory budget: {resource} needs {bytes} bytes, but the renderer holds {held} of its {budget}-byte budget \
+         (RenderSettings::memory_budget)"
+    )]
+    OutOfMemory {
+        /// What would have grown (a buffer's or texture's label).
+        resource: String,
+        /// Its new size.
+        bytes: u64,
+        /// Bytes the renderer held.
+        held: u64,
+        /// The budget.
+        budget: u64,
+    },
     /// `render` was called before `load_scene`, or with other meshes than were loaded.
     #[error("scene geometry is not loaded: {0}")]
     GeometryNotLoaded(String),

@@ -43,6 +43,11 @@ pub struct RenderSettings {
     /// Lower the storage-binding limit the light buffers are bound within
     /// (bytes), e.g. to make a test bind the lights a window at a time.
     pub max_light_bytes: Option<u64>,
+    /// The most GPU memory (bytes) a renderer's frames may hold: its light, tile and list
+    /// buffers, G-buffer and HDR targets and staging rings (not the scene's meshes and
+    /// images). A frame that would grow past it fails with `Error::OutOfMemory`, naming
+    /// what would have grown, and nothing is replaced; None: no limit.
+    pub memory_budget: Option<u64>,
     /// What the G-buffer stores per pixel: f32 position and normal, or depth and an octahedral normal.
     pub gbuffer: GBufferPrecision,
     /// How the GPU turns the lights into view space (see [`LightTransform`]).
@@ -146,6 +151,7 @@ impl Default for RenderSettings {
             shading: Shading::PerPixel,
             arithmetic: Arithmetic::F32,
             max_light_bytes: None,
+            memory_budget: None,
             gbuffer: GBufferPrecision::Full,
             light_transform: LightTransform::Auto,
         }

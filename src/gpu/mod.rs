@@ -1,5 +1,6 @@
 //! GPU plumbing: context creation, struct mirrors, growable buffers, pass timing, readback.
 
+pub mod budget;
 pub mod buffer;
 pub mod context;
 pub mod readback;

@@ -5,7 +5,9 @@
 //! buffer also holds the lighting pass's overflow data after the lists
 //! ([`ListLayout`]).
 
+use super::budget::Budget;
 use super::buffer::GrowBuffer;
+use crate::error::Result;
 use crate::gpu::types::*;
 use crate::tile_grid::TileGrid;
 
@@ -88,7 +90,7 @@ pub struct TileNeeds {
 }
 
 impl TileBuffers {
-    pub fn new(device: &wgpu::Device) -> Self {
+    pub fn new(device: &wgpu::Device, budget: &Budget) -> Self {
         let s = wgpu::BufferUsages::STORAGE;
         let src = s | wgpu::BufferUsages::COPY_SRC;
         TileBuffers {
@@ -102,15 +104,15 @@ impl TileBuffers {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
-            cull: GrowBuffer::new(device, "culling records", src, 256),
+            cull: GrowBuffer::new(device, budget, "culling records", src, 256),
             cull_window: None,
-            fine_bounds: GrowBuffer::new(device, "fine tile bounds", src, 256),
-            coarse_bounds: GrowBuffer::new(device, "coarse tile bounds", s, 256),
-            masks: GrowBuffer::new(device, "coarse masks", src, 256),
-            mask_offsets: GrowBuffer::new(device, "coarse mask offsets", src, 256),
-            coarse_lists: GrowBuffer::new(device, "coarse lists", src, 256),
-            fine_counts: GrowBuffer::new(device, "fine counts", s, 256),
-            fine_lists: GrowBuffer::new(device, "fine lists", src, 256),
+            fine_bounds: GrowBuffer::new(device, budget, "fine tile bounds", src, 256),
+            coarse_bounds: GrowBuffer::new(device, budget, "coarse tile bounds", s, 256),
+            masks: GrowBuffer::new(device, budget, "coarse masks", src, 256),
+            mask_offsets: GrowBuffer::new(device, budget, "coarse mask offsets", src, 256),
+            coarse_lists: GrowBuffer::new(device, budget, "coarse lists", src, 256),
+            fine_counts: GrowBuffer::new(device, budget, "fine counts", s, 256),
+            fine_lists: GrowBuffer::new(device, budget, "fine lists", src, 256),
             layout: ListLayout::new(&TileGrid::default(), 0, 0),
             overflow_args: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("lighting overflow dispatch"),
@@ -123,7 +125,7 @@ impl TileBuffers {
 
     /// Grows what `needs` asks for; returns true when a buffer was replaced
     /// (bind groups that name them must be remade).
-    pub fn ensure(&mut self, device: &wgpu::Device, needs: &TileNeeds) -> bool {
+    pub fn ensure(&mut self, device: &wgpu::Device, budget: &Budget, needs: &TileNeeds) -> Result<bool> {
         let g = &needs.grid;
         let n_chunks = needs.per_batch.div_ceil(32);
         let mut changed = self.grid != *g || self.n_chunks != n_chunks;
@@ -131,24 +133,25 @@ impl TileBuffers {
         self.n_chunks = n_chunks;
         let words = g.n_coarse() as u64 * n_chunks as u64;
         let bounds = std::mem::size_of::<GpuTileBounds>() as u64;
-        changed |= self.cull.reserve(device, needs.lights as u64 * std::mem::size_of::<GpuCullLight>() as u64);
-        changed |= self.fine_bounds.reserve(device, g.n_tiles() as u64 * bounds);
-        changed |= self.coarse_bounds.reserve(device, g.n_coarse() as u64 * bounds);
-        changed |= self.masks.reserve(device, words.max(1) * 4);
-        changed |= self.mask_offsets.reserve(device, (words + 1) * 4);
-        changed |= self.fine_counts.reserve(device, g.n_tiles() as u64 * 4);
+        changed |=
+            self.cull.reserve(device, budget, needs.lights as u64 * std::mem::size_of::<GpuCullLight>() as u64)?;
+        changed |= self.fine_bounds.reserve(device, budget, g.n_tiles() as u64 * bounds)?;
+        changed |= self.coarse_bounds.reserve(device, budget, g.n_coarse() as u64 * bounds)?;
+        changed |= self.masks.reserve(device, budget, words.max(1) * 4)?;
+        changed |= self.mask_offsets.reserve(device, budget, (words + 1) * 4)?;
+        changed |= self.fine_counts.reserve(device, budget, g.n_tiles() as u64 * 4)?;
         let coarse_bytes = (g.n_coarse() as u64 + 1 + needs.coarse_capacity as u64) * 4;
         let overflow = overflow_words(g, needs.per_batch);
         let fine_bytes = (g.n_tiles() as u64 + 1 + needs.fine_capacity as u64 + overflow) * 4;
-        changed |= self.coarse_lists.reserve(device, coarse_bytes);
-        changed |= self.fine_lists.reserve(device, fine_bytes);
+        changed |= self.coarse_lists.reserve(device, budget, coarse_bytes)?;
+        changed |= self.fine_lists.reserve(device, budget, fine_bytes)?;
         // What the buffers hold after growth (doubling may give more room than asked).
         self.coarse_capacity =
             (self.coarse_lists.size() / 4 - g.n_coarse() as u64 - 1).min(needs.coarse_limit as u64) as u32;
         self.fine_capacity =
             (self.fine_lists.size() / 4 - g.n_tiles() as u64 - 1 - overflow).min(needs.fine_limit as u64) as u32;
         self.layout = ListLayout::new(g, needs.per_batch, self.fine_capacity);
-        changed
+        Ok(changed)
     }
 
     /// Bytes of GPU memory the tiled path holds (lists, masks, bounds, records).

@@ -19,6 +19,7 @@
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 
+use super::budget::{Budget, Charge};
 use crate::error::{Error, Result};
 
 const IDLE: u8 = 0;
@@ -32,6 +33,8 @@ const MAX_SLOTS: usize = 4;
 struct Slot {
     buffer: wgpu::Buffer,
     state: Arc<AtomicU8>,
+    /// Its bytes on the renderer's budget while it lives.
+    _charge: Charge,
 }
 
 impl Slot {
@@ -64,7 +67,7 @@ impl UploadRing {
 
     /// A mapped buffer of at least `size` bytes for this frame. Never waits
     /// for the GPU: a ring whose buffers are all in flight makes another.
-    pub fn acquire(&mut self, device: &wgpu::Device, size: u64) -> Result<&wgpu::Buffer> {
+    pub fn acquire(&mut self, device: &wgpu::Device, budget: &Budget, size: u64) -> Result<&wgpu::Buffer> {
         let size = size.max(4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
         let max = device.limits().max_buffer_size;
         if size > max {
@@ -92,13 +95,20 @@ impl UploadRing {
             None => {
                 // Room to grow by a quarter, so a slowly growing light count does not remake it every frame.
                 let grown = (size + size / 4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT).min(max);
+                // A full ring replaces a slot: that one's bytes come back.
+                let replaced = if self.slots.len() < MAX_SLOTS {
+                    0
+                } else {
+                    self.slots.iter().filter(|s| s.state() != READY).map(|s| s.buffer.size()).min().unwrap_or(0)
+                };
+                budget.check(self.label, replaced, grown)?;
                 let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(self.label),
                     size: grown,
                     usage: wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: true,
                 });
-                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(READY)) };
+                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(READY)), _charge: budget.charge(grown) };
                 if self.slots.len() < MAX_SLOTS {
                     self.slots.push(slot);
                     self.slots.len() - 1

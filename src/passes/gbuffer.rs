@@ -20,6 +20,7 @@ use std::collections::HashMap;
 use super::{shader_module, storage_entry, uniform_entry};
 use crate::error::Result;
 use crate::geometry::Geometry;
+use crate::gpu::budget::{Budget, Charge};
 use crate::gpu::types::{GpuVertex, GpuVertexExtra, BACKGROUND};
 use crate::scene::{Material, Sampler, TextureRef};
 use crate::shader::GBufferKey;
@@ -50,6 +51,8 @@ pub struct GBufferTargets {
     /// Emitted radiance per pixel: full size once a frame has emission, 1×1 (and never written) before.
     pub emissive: wgpu::Texture,
     pub emissive_view: wgpu::TextureView,
+    /// The full-size emission's bytes on the renderer's budget.
+    emissive_charge: Option<Charge>,
 }
 
 fn target(
@@ -70,6 +73,13 @@ fn target(
         usage,
         view_formats: &[],
     })
+}
+
+/// Bytes a pixel of the G-buffer's position, normal and depth take (the emission apart).
+pub fn bytes_per_pixel(compact: bool) -> u64 {
+    let size = |f: wgpu::TextureFormat| f.block_copy_size(None).unwrap_or(4) as u64;
+    let (p, n) = if compact { (COMPACT_FORMAT, COMPACT_FORMAT) } else { (POSITION_FORMAT, NORMAL_FORMAT) };
+    size(p) + size(n) + 4
 }
 
 fn emissive_target(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
@@ -97,6 +107,7 @@ impl GBufferTargets {
             normal_view: normal.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
             emissive_view: emissive.create_view(&Default::default()),
+            emissive_charge: None,
             position,
             normal,
             emissive,
@@ -114,14 +125,26 @@ impl GBufferTargets {
     }
 
     /// Gives the emission target the other targets' size; returns true when it was remade.
-    pub fn ensure_emissive(&mut self, device: &wgpu::Device) -> bool {
+    pub fn ensure_emissive(&mut self, device: &wgpu::Device, budget: &Budget) -> Result<bool> {
         if self.has_emissive() {
-            return false;
+            return Ok(false);
         }
         let [w, h] = self.capacity();
+        let bytes = w as u64 * h as u64 * EMISSIVE_FORMAT.block_copy_size(None).unwrap_or(8) as u64;
+        budget.check("gbuffer emission", 0, bytes)?;
+        self.emissive_charge = Some(budget.charge(bytes));
         self.emissive = emissive_target(device, w, h);
         self.emissive_view = self.emissive.create_view(&Default::default());
-        true
+        Ok(true)
+    }
+
+    /// Bytes of its textures (the emission's included once it is full size).
+    pub fn bytes(&self) -> u64 {
+        let depth = self.depth_view.texture();
+        [&self.position, &self.normal, depth, &self.emissive]
+            .iter()
+            .map(|t| t.width() as u64 * t.height() as u64 * t.format().block_copy_size(None).unwrap_or(4) as u64)
+            .sum()
     }
 }
 

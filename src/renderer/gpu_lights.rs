@@ -15,6 +15,8 @@ pub(super) struct GpuLightBuffers {
     pub params: wgpu::Buffer,
     /// The validation's counts (cleared every frame, copied into the totals readback).
     pub report: wgpu::Buffer,
+    /// The records' bytes on the renderer's budget.
+    _charge: crate::gpu::budget::Charge,
 }
 
 impl Renderer {
@@ -51,6 +53,9 @@ impl Renderer {
                 (most - GPU_LIGHT_HEADER_BYTES) / GPU_LIGHT_RECORD_BYTES
             )));
         }
+        self.budget.set_limit(self.settings.memory_budget);
+        let old = self.gpu_lights.as_ref().map_or(0, |g| g.host.size());
+        self.budget.check("GPU-written lights", old, bytes)?;
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
@@ -75,6 +80,7 @@ impl Renderer {
                 REPORT_WORDS as u64 * 4,
                 U::STORAGE | U::COPY_DST | U::COPY_SRC,
             ),
+            _charge: self.budget.charge(bytes),
         };
         let oom = pollster::block_on(oom.pop());
         if let Some(e) = pollster::block_on(validation.pop()).or(oom) {

@@ -306,6 +306,8 @@ pub struct Renderer {
     handoff_pass: HandoffPass,
     transform_pass: LightTransformPass,
     gpu_lights_pass: GpuLightsPass,
+    /// The GPU memory its frames hold, and `settings.memory_budget`'s limit on it.
+    budget: crate::gpu::budget::Budget,
     /// The buffer a host's shaders write lights into, when enabled.
     gpu_lights: Option<gpu_lights::GpuLightBuffers>,
     /// The newest validation report that came back.
@@ -404,6 +406,7 @@ impl Renderer {
         let output_pass = OutputPass::new(device);
         let handoff_pass = HandoffPass::new(device);
         let storage = wgpu::BufferUsages::STORAGE;
+        let budget = crate::gpu::budget::Budget::default();
         let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<GpuFrame>() as u64,
@@ -411,16 +414,22 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let r = Renderer {
-            materials: GrowBuffer::new(device, "materials", storage, 256),
-            surfaces: GrowBuffer::new(device, "material surfaces", storage, 256),
-            instances: GrowBuffer::new(device, "instances", storage, 256),
-            dir_lights: GrowBuffer::new(device, "directional lights", storage, 256),
-            local_lights: GrowBuffer::new(device, "point and spot lights", storage | wgpu::BufferUsages::COPY_SRC, 256),
+            materials: GrowBuffer::new(device, &budget, "materials", storage, 256),
+            surfaces: GrowBuffer::new(device, &budget, "material surfaces", storage, 256),
+            instances: GrowBuffer::new(device, &budget, "instances", storage, 256),
+            dir_lights: GrowBuffer::new(device, &budget, "directional lights", storage, 256),
+            local_lights: GrowBuffer::new(
+                device,
+                &budget,
+                "point and spot lights",
+                storage | wgpu::BufferUsages::COPY_SRC,
+                256,
+            ),
             light_staging: UploadRing::new("changed lights' records"),
-            world: GrowBuffer::new(device, "world-space lights", storage, 256),
-            precise: GrowBuffer::new(device, "world-space lights' positions and radii", storage, 256),
-            updates: GrowBuffer::new(device, "changed lights", storage, 256),
-            update_precise: GrowBuffer::new(device, "changed lights' positions and radii", storage, 256),
+            world: GrowBuffer::new(device, &budget, "world-space lights", storage, 256),
+            precise: GrowBuffer::new(device, &budget, "world-space lights' positions and radii", storage, 256),
+            updates: GrowBuffer::new(device, &budget, "changed lights", storage, 256),
+            update_precise: GrowBuffer::new(device, &budget, "changed lights' positions and radii", storage, 256),
             transform: Default::default(),
             transform_staged: false,
             light_set: LightSet::default(),
@@ -432,12 +441,13 @@ impl Renderer {
             }),
             transform_pass: LightTransformPass::new(device),
             gpu_lights_pass: GpuLightsPass::new(device),
+            budget: budget.clone(),
             gpu_lights: None,
             latest_gpu_report: None,
             last_gpu_capacity: None,
             upload_staging: UploadRing::new("frame uploads"),
             upload_bytes: Vec::new(),
-            tiles: TileBuffers::new(device),
+            tiles: TileBuffers::new(device, &budget),
             plan: TilePlan::default(),
             totals: Totals::default(),
             latest_totals: None,
@@ -510,6 +520,13 @@ impl Renderer {
     /// Its counters so far.
     pub fn stats(&self) -> RendererStats {
         self.stats
+    }
+
+    /// GPU memory its frames hold now, in bytes: what `RenderSettings::memory_budget`
+    /// limits (light, tile and list buffers, targets, staging rings, the GPU-written
+    /// lights' buffer; not the scene's meshes and images).
+    pub fn gpu_bytes(&self) -> u64 {
+        self.budget.held()
     }
 
     /// Whether [`Arithmetic::F16`](crate::settings::Arithmetic::F16) can run (the device has SHADER_F16).

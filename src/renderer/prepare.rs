@@ -134,7 +134,14 @@ impl Renderer {
     /// staging writes, pipelines, buffer growth. The scene is validated first;
     /// on an error nothing is left to encode. [`Self::encode`] records it.
     pub fn prepare(&mut self, scene: &Scene, target: &RenderTarget) -> Result<FrameInfo> {
+        self.budget.set_limit(self.settings.memory_budget);
         let r = self.prepare_frame(scene, target);
+        if r.is_err() {
+            // A frame that failed part-way (a buffer refused by the budget after another grew)
+            // leaves nothing trusted: the next one binds again and uploads every light.
+            self.stale = true;
+            self.light_set.mark_all();
+        }
         self.lost_or(r, "Renderer::prepare")
     }
 
@@ -334,8 +341,10 @@ impl Renderer {
                 max_binding / size_of::<GpuLight>() as u64
             )));
         }
-        let mut grown = self.world.reserve(&self.device, n * size_of::<GpuWorldLight>() as u64);
-        grown |= self.precise.reserve(&self.device, (CAMERA_BYTES + PRECISE_BYTES) as u64 + n * PRECISE_BYTES as u64);
+        let b = &self.budget;
+        let mut grown = self.world.reserve(&self.device, b, n * size_of::<GpuWorldLight>() as u64)?;
+        grown |=
+            self.precise.reserve(&self.device, b, (CAMERA_BYTES + PRECISE_BYTES) as u64 + n * PRECISE_BYTES as u64)?;
         if grown {
             // A replaced buffer starts empty: every record again.
             self.light_set.mark_all();
@@ -344,8 +353,8 @@ impl Renderer {
         let pending = self.light_set.pending(cutoff, precision) as u64;
         let world_bytes = pending * size_of::<GpuWorldLight>() as u64;
         let precise_bytes = pending * PRECISE_BYTES as u64;
-        let mut grown = self.updates.reserve(&self.device, world_bytes);
-        grown |= self.update_precise.reserve(&self.device, precise_bytes);
+        let mut grown = self.updates.reserve(&self.device, &self.budget, world_bytes)?;
+        grown |= self.update_precise.reserve(&self.device, &self.budget, precise_bytes)?;
         self.stale |= grown;
         // From here the changed records leave the set: until an encoder copies them, a failure
         // means the next frame sends every record again.
@@ -359,7 +368,7 @@ impl Renderer {
             let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
             let bytes = world_bytes + precise_bytes;
             let staged = (|| -> Result<usize> {
-                let buffer = self.light_staging.acquire(&self.device, bytes)?;
+                let buffer = self.light_staging.acquire(&self.device, &self.budget, bytes)?;
                 let mut view = buffer
                     .slice(..bytes)
                     .get_mapped_range_mut()
@@ -449,7 +458,7 @@ impl Renderer {
 
     fn plan_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<Prepared> {
         let (w, h) = (target.width, target.height);
-        self.ensure_size(w, h);
+        self.ensure_size(w, h)?;
         self.data.rebuild(scene, &self.settings, w, h);
         self.data.frame.origin = target.origin;
         let data = &self.data;
@@ -530,23 +539,25 @@ impl Renderer {
         let window = if tiled { self.light_window_for(n_local) } else { None };
         let mut grown = false;
         let data = &self.data;
-        let mut reserve = |b: &mut crate::gpu::buffer::GrowBuffer, bytes: usize| {
-            grown |= b.reserve(&self.device, bytes as u64);
+        let budget = &self.budget;
+        let mut reserve = |b: &mut crate::gpu::buffer::GrowBuffer, bytes: usize| -> Result<()> {
+            grown |= b.reserve(&self.device, budget, bytes as u64)?;
+            Ok(())
         };
-        reserve(&mut self.materials, std::mem::size_of_val(data.materials.as_slice()));
-        reserve(&mut self.surfaces, std::mem::size_of_val(data.surfaces.as_slice()));
-        reserve(&mut self.instances, std::mem::size_of_val(data.instances.as_slice()));
-        reserve(&mut self.dir_lights, std::mem::size_of_val(data.dir_lights.as_slice()));
+        reserve(&mut self.materials, std::mem::size_of_val(data.materials.as_slice()))?;
+        reserve(&mut self.surfaces, std::mem::size_of_val(data.surfaces.as_slice()))?;
+        reserve(&mut self.instances, std::mem::size_of_val(data.instances.as_slice()))?;
+        reserve(&mut self.dir_lights, std::mem::size_of_val(data.dir_lights.as_slice()))?;
         if let Some(w) = window {
             // Room for the last batch's whole window past its offset.
-            reserve(&mut self.local_lights, (n_local + w) as usize * size_of::<GpuLight>());
+            reserve(&mut self.local_lights, (n_local + w) as usize * size_of::<GpuLight>())?;
         }
         // The records themselves are copied from staging in the frame's commands.
-        reserve(&mut self.local_lights, light_bytes as usize);
+        reserve(&mut self.local_lights, light_bytes as usize)?;
         self.stale |= grown || window != self.light_window;
         self.light_window = window;
         if gbuffer_key.emissive {
-            let made = self.targets.as_mut().expect("sized").gbuffer.ensure_emissive(&self.device);
+            let made = self.targets.as_mut().expect("sized").gbuffer.ensure_emissive(&self.device, &self.budget)?;
             self.stats.textures_created += made as u64;
             self.stale |= made;
         }
@@ -644,7 +655,7 @@ impl Renderer {
         }
         self.timing.uploaded += bytes.len() as u64;
         if !bytes.is_empty() {
-            let buffer = self.upload_staging.acquire(&self.device, bytes.len() as u64)?;
+            let buffer = self.upload_staging.acquire(&self.device, &self.budget, bytes.len() as u64)?;
             let mut view = buffer
                 .slice(..bytes.len() as u64)
                 .get_mapped_range_mut()
@@ -701,7 +712,7 @@ impl Renderer {
             coarse_limit: max_coarse as u32,
             fine_limit: max_fine as u32,
         };
-        self.stale |= self.tiles.ensure(&self.device, &needs);
+        self.stale |= self.tiles.ensure(&self.device, &self.budget, &needs)?;
         info.batches = batches.batches;
         let per_batch = batches.per_batch;
         let list = (0..batches.batches)

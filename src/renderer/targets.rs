@@ -22,6 +22,17 @@ pub(super) struct SizedTargets {
     /// Two HDR images: batches of lights alternate, each adding to the other's result.
     pub hdr: [wgpu::Texture; 2],
     pub hdr_views: [wgpu::TextureView; 2],
+    /// Their bytes on the renderer's budget (the G-buffer's full-size emission apart).
+    _charge: crate::gpu::budget::Charge,
+}
+
+impl SizedTargets {
+    /// Bytes charged for them (the full-size emission apart).
+    fn bytes(&self) -> u64 {
+        let t = &self.hdr[0];
+        2 * t.width() as u64 * t.height() as u64 * HDR_FORMAT.block_copy_size(None).unwrap_or(16) as u64
+            + self.gbuffer.bytes()
+    }
 }
 
 impl Renderer {
@@ -92,7 +103,7 @@ impl Renderer {
 
     /// Makes the sized targets for this size and G-buffer layout unless the
     /// ones held fit it ([`target_capacity`]'s rule), and sets the size used.
-    pub(super) fn ensure_size(&mut self, width: u32, height: u32) {
+    pub(super) fn ensure_size(&mut self, width: u32, height: u32) -> Result<()> {
         let compact = self.settings.gbuffer == GBufferPrecision::Compact;
         let held = self.targets.as_ref().filter(|t| t.gbuffer.compact == compact).map(|t| t.gbuffer.capacity());
         let max = self.device.limits().max_texture_dimension_2d;
@@ -101,7 +112,7 @@ impl Renderer {
         let Some(capacity) = target_capacity(held, [width, height], max, self.small_frames) else {
             let g = &mut self.targets.as_mut().expect("held").gbuffer;
             (g.width, g.height) = (width, height);
-            return;
+            return Ok(());
         };
         let [cw, ch] = capacity;
         let hdr = |label| {
@@ -118,19 +129,27 @@ impl Renderer {
                 view_formats: &[],
             })
         };
+        // Checked against the budget before anything is made (the old targets go once these are).
+        let hdr_bytes = 2 * cw as u64 * ch as u64 * HDR_FORMAT.block_copy_size(None).unwrap_or(16) as u64;
+        let gbuffer_bytes = cw as u64 * ch as u64 * crate::passes::gbuffer::bytes_per_pixel(compact);
+        let old = self.targets.as_ref().map_or(0, |t| t.bytes());
+        self.budget.check("G-buffer and HDR targets", old, hdr_bytes + gbuffer_bytes)?;
         let hdr = [hdr("hdr 0"), hdr("hdr 1")];
         let mut gbuffer = GBufferTargets::new(&self.device, capacity, compact);
         (gbuffer.width, gbuffer.height) = (width, height);
+        let charge = self.budget.charge(hdr_bytes + gbuffer.bytes());
         self.targets = Some(SizedTargets {
             gbuffer,
             hdr_views: [hdr[0].create_view(&Default::default()), hdr[1].create_view(&Default::default())],
             hdr,
+            _charge: charge,
         });
         self.stale = true;
         self.small_frames = 0;
         self.stats.target_resizes += 1;
         // Position, normal, depth, a 1×1 emission placeholder, and the HDR pair.
         self.stats.textures_created += 6;
+        Ok(())
     }
 
     pub(super) fn make_bind_groups(&mut self) {

@@ -1,0 +1,80 @@
+//! Allocation failures, injected (issue 24, part 5): under
+//! `RenderSettings::memory_budget` a frame that would grow the renderer's GPU
+//! memory past it fails with `Error::OutOfMemory` naming what would have
+//! grown, nothing is half-replaced, and the next, smaller frame renders as a
+//! fresh renderer renders it, bit for bit.
+
+mod common;
+
+use common::gpu;
+use tilelight::builtin::{self, StressParams};
+use tilelight::headless::Offscreen;
+use tilelight::{Error, RenderSettings, Renderer, Scene};
+
+fn stress(lights: usize) -> Scene {
+    builtin::stress(StressParams { lights, radius: 3.0, ..Default::default() })
+}
+
+fn render(r: &mut Renderer, scene: &Scene, w: u32, h: u32) -> tilelight::Result<Vec<[u32; 4]>> {
+    let t = Offscreen::new(&gpu().device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(scene, &t.target())?;
+    Ok(r.read_hdr()?.pixels.iter().map(|p| p.map(f32::to_bits)).collect())
+}
+
+fn fresh(scene: &Scene, w: u32, h: u32) -> Vec<[u32; 4]> {
+    let ctx = gpu();
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(scene).unwrap();
+    render(&mut r, scene, w, h).unwrap()
+}
+
+#[test]
+fn frames_past_the_budget_fail_by_name_and_smaller_frames_go_on() {
+    let ctx = gpu();
+    let small = stress(64);
+    let want = fresh(&small, 96, 54);
+    // What the small frame holds, without a budget.
+    let mut probe = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    probe.load_scene(&small).unwrap();
+    render(&mut probe, &small, 96, 54).unwrap();
+    let held = probe.gpu_bytes();
+    assert!(held > 96 * 54 * 64, "the small frame's targets alone are {} bytes", 96 * 54 * 100);
+
+    let budget = held + held / 2;
+    let settings = RenderSettings { memory_budget: Some(budget), ..Default::default() };
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+    r.load_scene(&small).unwrap();
+    assert_eq!(render(&mut r, &small, 96, 54).unwrap(), want, "the small frame within the budget");
+
+    // Many more lights: their buffers are refused.
+    let big = stress(50_000);
+    r.load_scene(&big).unwrap();
+    match render(&mut r, &big, 96, 54) {
+        Err(Error::OutOfMemory { resource, bytes, budget: b, .. }) => {
+            println!("refused: {resource}, {bytes} bytes (budget {b})");
+            assert_eq!(b, budget);
+            assert!(!resource.is_empty());
+        }
+        other => panic!("50,000 lights within {budget} bytes: {:?}", other.map(|p| p.len())),
+    }
+    assert!(r.gpu_bytes() <= budget, "{} held past the budget {budget}", r.gpu_bytes());
+    r.load_scene(&small).unwrap();
+    assert_eq!(render(&mut r, &small, 96, 54).unwrap(), want, "the small frame after the refused one");
+
+    // A larger target: the G-buffer and HDR images are refused, the old ones kept.
+    let e = render(&mut r, &small, 960, 540).unwrap_err();
+    assert!(
+        matches!(&e, Error::OutOfMemory { resource, .. } if resource.contains("targets")),
+        "a 960×540 frame within {budget} bytes: {e}"
+    );
+    assert!(e.to_string().contains("memory_budget"), "{e}");
+    assert_eq!(render(&mut r, &small, 96, 54).unwrap(), want, "the small frame after the refused size");
+    assert!(r.gpu_bytes() <= budget);
+
+    // No budget again: the big frame renders, as a fresh renderer's.
+    r.settings.memory_budget = None;
+    r.load_scene(&big).unwrap();
+    let big_want = fresh(&big, 96, 54);
+    assert_eq!(render(&mut r, &big, 96, 54).unwrap(), big_want, "the big frame once the budget is lifted");
+    assert!(r.gpu_bytes() > budget);
+}
