@@ -87,6 +87,9 @@ pub struct TileNeeds {
     /// a buffer that grew past it by doubling is not used beyond it.
     pub coarse_limit: u32,
     pub fine_limit: u32,
+    /// The plan's capacities just shrank (`renderer::plan::shrink`, itself
+    /// after 60 frames under a quarter): the list buffers follow at once.
+    pub shrink_lists: bool,
 }
 
 impl TileBuffers {
@@ -143,6 +146,10 @@ impl TileBuffers {
         let coarse_bytes = (g.n_coarse() as u64 + 1 + needs.coarse_capacity as u64) * 4;
         let overflow = overflow_words(g, needs.per_batch);
         let fine_bytes = (g.n_tiles() as u64 + 1 + needs.fine_capacity as u64 + overflow) * 4;
+        if needs.shrink_lists {
+            changed |= self.coarse_lists.shrink_to(device, budget, coarse_bytes);
+            changed |= self.fine_lists.shrink_to(device, budget, fine_bytes);
+        }
         changed |= self.coarse_lists.reserve(device, budget, coarse_bytes)?;
         changed |= self.fine_lists.reserve(device, budget, fine_bytes)?;
         // What the buffers hold after growth (doubling may give more room than asked).

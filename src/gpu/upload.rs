@@ -20,6 +20,7 @@ use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 
 use super::budget::{Budget, Charge};
+use super::target::SHRINK_AFTER_FRAMES;
 use crate::error::{Error, Result};
 
 const IDLE: u8 = 0;
@@ -58,11 +59,30 @@ pub struct UploadRing {
     slots: Vec<Slot>,
     /// The slot this frame wrote (unmapped, the source of its copies).
     current: Option<usize>,
+    /// Frames in a row with a slot over four times the need ([`Self::trim`]).
+    small: u32,
 }
 
 impl UploadRing {
+    /// Once a frame, with what it stages (0: nothing): the renderer's one
+    /// headroom rule (`gpu::target`) — slots over four times the need
+    /// [`SHRINK_AFTER_FRAMES`] frames in a row are dropped once the GPU is done
+    /// with them (64 KiB never count as big). Before this frame's `acquire`.
+    pub fn trim(&mut self, need: u64) {
+        let big = |s: &Slot| s.buffer.size() > 4 * need.max(1 << 16);
+        self.small = if self.slots.iter().any(big) { self.small + 1 } else { 0 };
+        if self.small >= SHRINK_AFTER_FRAMES {
+            let before = self.slots.len();
+            self.slots.retain(|s| !(big(s) && s.state() == READY));
+            if self.slots.len() != before {
+                // The indices moved; this frame has not acquired yet.
+                self.current = None;
+            }
+        }
+    }
+
     pub fn new(label: &'static str) -> Self {
-        UploadRing { label, slots: Vec::new(), current: None }
+        UploadRing { label, slots: Vec::new(), current: None, small: 0 }
     }
 
     /// A mapped buffer of at least `size` bytes for this frame. Never waits

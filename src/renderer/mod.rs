@@ -342,6 +342,10 @@ pub struct Renderer {
     upload_bytes: Vec<u8>,
     tiles: TileBuffers,
     plan: TilePlan,
+    /// Frames in a row whose lists used under a quarter of the plan (`plan::shrink`).
+    plan_small: u32,
+    /// The plan shrank since the tile buffers last grew to it.
+    plan_shrunk: bool,
     totals: Totals,
     /// The newest list totals that came back.
     latest_totals: Option<ListTotals>,
@@ -449,6 +453,8 @@ impl Renderer {
             upload_bytes: Vec::new(),
             tiles: TileBuffers::new(device, &budget),
             plan: TilePlan::default(),
+            plan_small: 0,
+            plan_shrunk: false,
             totals: Totals::default(),
             latest_totals: None,
             timer: Timer::new(device, queue),
@@ -503,8 +509,9 @@ impl Renderer {
     }
 
     /// Sizes the tiled path's lists for at least `coarse` coarse-list and
-    /// `fine` fine-list entries a batch from the next frame on (capacities
-    /// only grow; the device's binding limits still cap them). Without it a
+    /// `fine` fine-list entries a batch from the next frame on (the device's
+    /// binding limits still cap them; 60 frames in a row needing under a
+    /// quarter of them shrink them back to the need, as every buffer does). Without it a
     /// frame whose lists outgrow the buffers is shaded exactly but through
     /// the overflow path, every pixel walking its coarse tile's light mask:
     /// on llvmpipe at 1280×720 it made the 8,192-light stress case (fixed

@@ -7,7 +7,8 @@
 //! masks and the batch's culling records. Its size is known on the CPU from
 //! the light count alone, so a frame whose lists outgrow their capacity is
 //! still shaded exactly; the capacities grow for later frames from the
-//! totals that come back a frame or more late.
+//! totals that come back a frame or more late, and shrink back under the
+//! renderer's one headroom rule ([`shrink`]).
 
 use crate::binning::TileGrid;
 pub use crate::gpu::tiles::overflow_words;
@@ -19,7 +20,7 @@ use crate::passes::lighting::MAX_LIGHTS_PER_PASS;
 pub const INITIAL_COARSE_ENTRIES: u32 = 4096;
 pub const INITIAL_FINE_ENTRIES: u32 = 16384;
 
-/// Sizes the tiled path keeps between frames: they only grow.
+/// Sizes the tiled path keeps between frames: they grow at once and shrink slowly ([`shrink`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TilePlan {
     pub batches: u32,
@@ -160,6 +161,31 @@ pub fn grow(plan: TilePlan, caps: &FrameCapacities, totals: &[BatchTotals]) -> T
     next
 }
 
+/// The plan after one more frame's totals under the headroom rule
+/// (`gpu::target::SHRINK_AFTER_FRAMES` frames in a row whose lists needed
+/// under a quarter of both capacities, and they shrink to the need plus a
+/// quarter, never below the first capacities); `small` counts those frames.
+pub fn shrink(plan: TilePlan, totals: &[BatchTotals], small: u32) -> (TilePlan, u32) {
+    let coarse = totals.iter().map(|t| t.coarse).max().unwrap_or(0);
+    let fine = totals.iter().map(|t| t.fine).max().unwrap_or(0);
+    let under = |need: u64, cap: u32, first: u32| cap > first && need * 4 < cap as u64;
+    let (coarse_under, fine_under) = (
+        under(coarse, plan.coarse_capacity, INITIAL_COARSE_ENTRIES),
+        under(fine, plan.fine_capacity, INITIAL_FINE_ENTRIES),
+    );
+    let small = if coarse_under || fine_under { small + 1 } else { 0 };
+    if small < crate::gpu::target::SHRINK_AFTER_FRAMES {
+        return (plan, small);
+    }
+    let fit = |need: u64, first: u32| (need + need / 4 + 1024).max(first as u64).min(u32::MAX as u64) as u32;
+    let next = TilePlan {
+        batches: plan.batches,
+        coarse_capacity: if coarse_under { fit(coarse, INITIAL_COARSE_ENTRIES) } else { plan.coarse_capacity },
+        fine_capacity: if fine_under { fit(fine, INITIAL_FINE_ENTRIES) } else { plan.fine_capacity },
+    };
+    (next, 0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -217,7 +243,25 @@ mod tests {
     }
 
     #[test]
-    fn growth_follows_the_need_and_never_shrinks() {
+    fn capacities_shrink_after_sixty_frames_under_a_quarter() {
+        let big = TilePlan { batches: 1, coarse_capacity: 1 << 20, fine_capacity: 1 << 22 };
+        let little = [BatchTotals { coarse: 100, fine: 2000 }];
+        let (mut plan, mut small) = (big, 0);
+        for _ in 0..59 {
+            (plan, small) = shrink(plan, &little, small);
+        }
+        assert_eq!((plan, small), (big, 59), "59 frames keep the capacities");
+        (plan, small) = shrink(plan, &little, small);
+        assert_eq!(small, 0);
+        assert_eq!(plan.coarse_capacity, INITIAL_COARSE_ENTRIES, "never below the first capacity");
+        assert_eq!(plan.fine_capacity, INITIAL_FINE_ENTRIES);
+        // A frame that uses a quarter or more restarts the count.
+        let (_, s) = shrink(big, &[BatchTotals { coarse: 1 << 18, fine: 1 << 20 }], 40);
+        assert_eq!(s, 0);
+    }
+
+    #[test]
+    fn growth_follows_the_need() {
         let caps = FrameCapacities {
             batches: 1,
             coarse_capacity: 4096,

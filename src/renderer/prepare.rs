@@ -214,6 +214,9 @@ impl Renderer {
                 self.stats.list_overflows += 1;
             }
             self.plan = plan::grow(self.plan, &t.caps, &t.batches);
+            let before = self.plan;
+            (self.plan, self.plan_small) = plan::shrink(self.plan, &t.batches, self.plan_small);
+            self.plan_shrunk |= self.plan != before;
             let sum = |f: fn(&plan::BatchTotals) -> u64| t.batches.iter().map(f).sum();
             self.latest_totals = Some(ListTotals {
                 frame: t.frame,
@@ -359,6 +362,7 @@ impl Renderer {
         // From here the changed records leave the set: until an encoder copies them, a failure
         // means the next frame sends every record again.
         self.transform_staged = true;
+        self.light_staging.trim(world_bytes + precise_bytes);
         // One staging buffer: the world records, then the precise parts (the copies split it).
         let written = if pending == 0 {
             self.light_set.drain_records(cutoff, precision, |_| {});
@@ -548,12 +552,10 @@ impl Renderer {
         reserve(&mut self.surfaces, std::mem::size_of_val(data.surfaces.as_slice()))?;
         reserve(&mut self.instances, std::mem::size_of_val(data.instances.as_slice()))?;
         reserve(&mut self.dir_lights, std::mem::size_of_val(data.dir_lights.as_slice()))?;
-        if let Some(w) = window {
-            // Room for the last batch's whole window past its offset.
-            reserve(&mut self.local_lights, (n_local + w) as usize * size_of::<GpuLight>())?;
-        }
-        // The records themselves are copied from staging in the frame's commands.
-        reserve(&mut self.local_lights, light_bytes as usize)?;
+        // The records themselves are written by the light transform; with windows, room for the
+        // last batch's whole window past its offset.
+        let local_bytes = window.map_or(light_bytes as usize, |w| (n_local + w) as usize * size_of::<GpuLight>());
+        reserve(&mut self.local_lights, local_bytes)?;
         self.stale |= grown || window != self.light_window;
         self.light_window = window;
         if gbuffer_key.emissive {
@@ -654,6 +656,7 @@ impl Renderer {
             }
         }
         self.timing.uploaded += bytes.len() as u64;
+        self.upload_staging.trim(bytes.len() as u64);
         if !bytes.is_empty() {
             let buffer = self.upload_staging.acquire(&self.device, &self.budget, bytes.len() as u64)?;
             let mut view = buffer
@@ -711,6 +714,7 @@ impl Renderer {
             fine_capacity: self.plan.fine_capacity.min(max_fine as u32),
             coarse_limit: max_coarse as u32,
             fine_limit: max_fine as u32,
+            shrink_lists: std::mem::take(&mut self.plan_shrunk),
         };
         self.stale |= self.tiles.ensure(&self.device, &self.budget, &needs)?;
         info.batches = batches.batches;

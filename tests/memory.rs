@@ -1,4 +1,6 @@
-//! Allocation failures, injected (issue 24, part 5): under
+//! The renderer's GPU memory (src/gpu/budget.rs): it comes back after big
+//! frames under the one headroom rule (60 frames in a row under a quarter),
+//! and allocation failures can be injected: under
 //! `RenderSettings::memory_budget` a frame that would grow the renderer's GPU
 //! memory past it fails with `Error::OutOfMemory` naming what would have
 //! grown, nothing is half-replaced, and the next, smaller frame renders as a
@@ -77,4 +79,42 @@ fn frames_past_the_budget_fail_by_name_and_smaller_frames_go_on() {
     let big_want = fresh(&big, 96, 54);
     assert_eq!(render(&mut r, &big, 96, 54).unwrap(), big_want, "the big frame once the budget is lifted");
     assert!(r.gpu_bytes() > budget);
+}
+
+/// Small frames, one big frame (50,000 lights: buffers, lists and staging grow),
+/// then small frames again: after 60 of them the memory is back within 10 % of
+/// what the small frames held before, a second cycle ends no higher than the
+/// first, and the small frame is still a fresh renderer's.
+#[test]
+fn memory_comes_back_after_big_frames() {
+    let ctx = gpu();
+    let (small, big) = (stress(64), stress(50_000));
+    let want = fresh(&small, 96, 54);
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&small).unwrap();
+    for _ in 0..3 {
+        render(&mut r, &small, 96, 54).unwrap();
+    }
+    let baseline = r.gpu_bytes();
+    let mut ends = Vec::new();
+    for cycle in 0..2 {
+        r.load_scene(&big).unwrap();
+        render(&mut r, &big, 96, 54).unwrap();
+        let peak = r.gpu_bytes();
+        assert!(peak > 4 * baseline, "cycle {cycle}: the big frame held {peak} bytes against {baseline}");
+        r.load_scene(&small).unwrap();
+        let mut last = Vec::new();
+        for _ in 0..64 {
+            last = render(&mut r, &small, 96, 54).unwrap();
+        }
+        let end = r.gpu_bytes();
+        println!("cycle {cycle}: baseline {baseline}, peak {peak}, after 64 small frames {end} bytes");
+        assert!(
+            end as f64 <= baseline as f64 * 1.1,
+            "cycle {cycle}: {end} bytes held against a baseline of {baseline}"
+        );
+        assert_eq!(last, want, "cycle {cycle}: the small frame after the memory came back");
+        ends.push(end);
+    }
+    assert!(ends[1] <= ends[0], "the second cycle ends higher: {ends:?}");
 }
