@@ -1,7 +1,8 @@
 //! The buffers of the tiled path: tile bounds, coarse masks and lists, fine
 //! counts and lists, the culling records, and the totals read back to catch
 //! an overflow. Sized for a tile grid, a batch size and two list capacities;
-//! they only grow, so a steady frame reuses them as they are. The fine list
+//! they grow at once and shrink by the renderer's one headroom rule
+//! (`GrowBuffer::reserve`), so a steady frame reuses them as they are. The fine list
 //! buffer also holds the lighting pass's overflow data after the lists
 //! ([`ListLayout`]).
 

@@ -32,11 +32,13 @@
 //! test (see shaders/lighting.wgsl), and gives the image a large enough
 //! renderer gives, bit for bit (tests/binning.rs).
 //!
-//! Pipelines are compiled on first use of a key and cached; buffers grow only
+//! Pipelines are compiled on first use of a key and cached; buffers grow
 //! when a frame needs more room; G-buffer and HDR textures are made at the
 //! first frame's size, with headroom once the size changes, and remade only
 //! when a frame outgrows them or 60 frames in a row use under a quarter of
-//! them (`gpu::target::target_capacity`), not whenever the size changes. Every wgpu call runs inside error scopes, so
+//! them (`gpu::target::target_capacity`), not whenever the size changes; the
+//! buffers, the list plan and the staging rings shrink by the same rule, and
+//! `RenderSettings::memory_budget` caps them all (`gpu::budget`). Every wgpu call runs inside error scopes, so
 //! a validation failure comes back as [`Error::Gpu`] rather than a panic in
 //! the host, and a lost device as [`Error::DeviceLost`].
 
