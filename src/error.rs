@@ -89,7 +89,7 @@ pub enum Error {
         reason: String,
     },
     /// A frame needed more GPU memory than `RenderSettings::memory_budget`
-    /// allows (nothing was replaced: a smaller frame renders as before).
+    /// allows (the named resource was not made; a smaller frame renders as before).
     #[error(
         "GPU memory budget: {resource} needs {bytes} bytes, but the renderer holds {held} of its {budget}-byte budget \
          (RenderSettings::memory_budget)"

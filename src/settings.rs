@@ -46,7 +46,7 @@ pub struct RenderSettings {
     /// The most GPU memory (bytes) a renderer's frames may hold: its light, tile and list
     /// buffers, G-buffer and HDR targets and staging rings (not the scene's meshes and
     /// images). A frame that would grow past it fails with `Error::OutOfMemory`, naming
-    /// what would have grown, and nothing is replaced; None: no limit.
+    /// what would have grown, which is not made; None: no limit (0 is refused).
     pub memory_budget: Option<u64>,
     /// What the G-buffer stores per pixel: f32 position and normal, or depth and an octahedral normal.
     pub gbuffer: GBufferPrecision,
@@ -171,6 +171,9 @@ impl RenderSettings {
         }
         if !(self.cutoff.is_finite() && self.cutoff >= 0.0) {
             return bad("cutoff", format!("must be finite and ≥ 0, got {}", self.cutoff));
+        }
+        if self.memory_budget == Some(0) {
+            return bad("memory_budget", "0 bytes holds no frame (None is no limit)".into());
         }
         if self.max_list_bytes.is_some_and(|b| b < 4096) {
             return bad("max_list_bytes", "must be at least 4096".into());

@@ -264,32 +264,45 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
         layout: &pipeline.get_bind_group_layout(0),
         entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
     });
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups(groups, 1, 1);
+    // lavapipe sometimes runs a submission inside `queue.submit` itself: the GPU is then idle
+    // before prepare starts, which says nothing about waiting, so such a try is made again.
+    for attempt in 0..4 {
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups(groups, 1, 1);
+        }
+        let busy_start = std::time::Instant::now();
+        ctx.queue.submit([encoder.finish()]);
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = done.clone();
+        ctx.queue.on_submitted_work_done(move || flag.store(true, std::sync::atomic::Ordering::Release));
+        let _ = ctx.device.poll(wgpu::PollType::Poll);
+        let busy_before_we_began = !done.load(std::sync::atomic::Ordering::Acquire);
+        let t0 = std::time::Instant::now();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        r.prepare(&scene, &target.target()).unwrap();
+        r.encode(&mut encoder, &target.target()).unwrap();
+        let ours = t0.elapsed();
+        // prepare polls the device (without waiting), so a finished busy dispatch would show here.
+        let _ = ctx.device.poll(wgpu::PollType::Poll);
+        let busy_when_we_returned = !done.load(std::sync::atomic::Ordering::Acquire);
+        ctx.queue.submit([encoder.finish()]);
+        let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
+        let busy = busy_start.elapsed();
+        println!(
+            "try {attempt}: busy GPU work {busy:.2?}; prepare + encode {ours:.2?}; busy before: {busy_before_we_began}"
+        );
+        assert!(busy.as_secs_f64() > 0.5, "the busy work took only {busy:.2?}: not a test of waiting");
+        if !busy_before_we_began {
+            continue;
+        }
+        // No wall-clock bound on `ours` (one failed under load, 2026-12-17): that the busy work was
+        // still running when encode returned is what shows that nothing in prepare or encode waited.
+        assert!(busy_when_we_returned, "the GPU was already idle when encode returned (did something wait?)");
+        return;
     }
-    let busy_start = std::time::Instant::now();
-    ctx.queue.submit([encoder.finish()]);
-    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let flag = done.clone();
-    ctx.queue.on_submitted_work_done(move || flag.store(true, std::sync::atomic::Ordering::Release));
-    let t0 = std::time::Instant::now();
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    r.prepare(&scene, &target.target()).unwrap();
-    r.encode(&mut encoder, &target.target()).unwrap();
-    let ours = t0.elapsed();
-    // prepare polls the device (without waiting), so a finished busy dispatch would show here.
-    let _ = ctx.device.poll(wgpu::PollType::Poll);
-    let busy_when_we_returned = !done.load(std::sync::atomic::Ordering::Acquire);
-    ctx.queue.submit([encoder.finish()]);
-    let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
-    let busy = busy_start.elapsed();
-    println!("busy GPU work {busy:.2?}; prepare + encode {ours:.2?}");
-    assert!(busy.as_secs_f64() > 0.5, "the busy work took only {busy:.2?}: not a test of waiting");
-    // No wall-clock bound on `ours` (one failed under load, 2026-12-17): that the busy work was
-    // still running when encode returned is what shows that nothing in prepare or encode waited.
-    assert!(busy_when_we_returned, "the GPU was already idle when encode returned (did something wait?)");
+    panic!("in four tries the busy work was always finished inside queue.submit: nothing was tested");
 }

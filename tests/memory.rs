@@ -84,7 +84,8 @@ fn frames_past_the_budget_fail_by_name_and_smaller_frames_go_on() {
 /// Small frames, one big frame (50,000 lights: buffers, lists and staging grow),
 /// then small frames again: after 60 of them the memory is back within 10 % of
 /// what the small frames held before, a second cycle ends no higher than the
-/// first, and the small frame is still a fresh renderer's.
+/// first (the second under a budget lowered below what the big frame held), and
+/// the small frame is still a fresh renderer's.
 #[test]
 fn memory_comes_back_after_big_frames() {
     let ctx = gpu();
@@ -104,7 +105,13 @@ fn memory_comes_back_after_big_frames() {
         assert!(peak > 4 * baseline, "cycle {cycle}: the big frame held {peak} bytes against {baseline}");
         r.load_scene(&small).unwrap();
         let mut last = Vec::new();
-        for _ in 0..64 {
+        for k in 0..64 {
+            if cycle == 1 && k == 5 {
+                // A budget lowered below what is held, once the big frame's late list totals have
+                // grown the plan: the small frames need no growth, and the shrinks that bring the
+                // memory back are never refused.
+                r.settings.memory_budget = Some(2 * baseline);
+            }
             last = render(&mut r, &small, 96, 54).unwrap();
         }
         let end = r.gpu_bytes();

@@ -2,8 +2,9 @@
 //! (`RenderSettings::memory_budget`). Every buffer and texture a frame grows
 //! (the light, tile and list buffers, the G-buffer and HDR targets, the
 //! staging rings) is charged here while it lives; a growth past the budget is
-//! refused before anything is made, as an [`Error::OutOfMemory`] naming the
-//! resource, and the frame fails with nothing half-replaced. Real
+//! refused before that resource is made, as an [`Error::OutOfMemory`] naming
+//! it, and the frame fails (what grew before it in the same `prepare` stays,
+//! and the next frame rebinds and resends what it must). Real
 //! out-of-memory is not safely reachable on a software adapter with 24 GiB,
 //! so the budget is also how the tests inject allocation failures.
 //!
@@ -53,6 +54,10 @@ impl Budget {
     pub fn check(&self, what: &str, old: u64, new: u64) -> Result<()> {
         let limit = self.0.limit.load(Ordering::Relaxed);
         let held = self.held();
+        // A remake that does not grow is always let through (a budget lowered below what is held).
+        if new <= old {
+            return Ok(());
+        }
         if limit != 0 && held.saturating_sub(old) + new > limit {
             return Err(Error::OutOfMemory { resource: what.to_string(), bytes: new, held, budget: limit });
         }

@@ -52,8 +52,13 @@ impl GrowBuffer {
             return Ok(true);
         }
         let cap = device.limits().max_storage_buffer_binding_size;
-        let size = size.next_power_of_two().min(cap).max(size);
-        budget.check(self.label, self.buffer.size(), size.max(256).next_multiple_of(4))?;
+        let exact = size;
+        let mut size = size.next_power_of_two().min(cap).max(size);
+        if budget.check(self.label, self.buffer.size(), size.max(256).next_multiple_of(4)).is_err() {
+            // Without the doubling's headroom, if that fits.
+            size = exact;
+            budget.check(self.label, self.buffer.size(), size.max(256).next_multiple_of(4))?;
+        }
         *self = GrowBuffer::new(device, budget, self.label, self.usage, size);
         Ok(true)
     }

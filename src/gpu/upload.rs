@@ -67,13 +67,15 @@ impl UploadRing {
     /// Once a frame, with what it stages (0: nothing): the renderer's one
     /// headroom rule (`gpu::target`) — slots over four times the need
     /// [`SHRINK_AFTER_FRAMES`] frames in a row are dropped once the GPU is done
-    /// with them (64 KiB never count as big). Before this frame's `acquire`.
+    /// with them (64 KiB never count as big); a slot still in flight goes on a
+    /// later frame. Before this frame's `acquire`.
     pub fn trim(&mut self, need: u64) {
         let big = |s: &Slot| s.buffer.size() > 4 * need.max(1 << 16);
         self.small = if self.slots.iter().any(big) { self.small + 1 } else { 0 };
         if self.small >= SHRINK_AFTER_FRAMES {
             let before = self.slots.len();
-            self.slots.retain(|s| !(big(s) && s.state() == READY));
+            // READY: mapped again after the GPU read it; IDLE: staged by a frame never encoded.
+            self.slots.retain(|s| !(big(s) && matches!(s.state(), READY | IDLE)));
             if self.slots.len() != before {
                 // The indices moved; this frame has not acquired yet.
                 self.current = None;
@@ -115,13 +117,15 @@ impl UploadRing {
             None => {
                 // Room to grow by a quarter, so a slowly growing light count does not remake it every frame.
                 let grown = (size + size / 4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT).min(max);
-                // A full ring replaces a slot: that one's bytes come back.
-                let replaced = if self.slots.len() < MAX_SLOTS {
-                    0
-                } else {
-                    self.slots.iter().filter(|s| s.state() != READY).map(|s| s.buffer.size()).min().unwrap_or(0)
-                };
-                budget.check(self.label, replaced, grown)?;
+                // A full ring replaces the smallest slot not ready (a buffer the GPU still reads stays
+                // alive until it is done), else slot 0: that one's bytes come back.
+                let victim = (self.slots.len() >= MAX_SLOTS).then(|| {
+                    (0..self.slots.len())
+                        .filter(|&i| self.slots[i].state() != READY)
+                        .min_by_key(|&i| self.slots[i].buffer.size())
+                        .unwrap_or(0)
+                });
+                budget.check(self.label, victim.map_or(0, |i| self.slots[i].buffer.size()), grown)?;
                 let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(self.label),
                     size: grown,
@@ -129,17 +133,15 @@ impl UploadRing {
                     mapped_at_creation: true,
                 });
                 let slot = Slot { buffer, state: Arc::new(AtomicU8::new(READY)), _charge: budget.charge(grown) };
-                if self.slots.len() < MAX_SLOTS {
-                    self.slots.push(slot);
-                    self.slots.len() - 1
-                } else {
-                    // Replace the smallest not ready (a buffer the GPU still reads stays alive until it is done).
-                    let i = (0..self.slots.len())
-                        .filter(|&i| self.slots[i].state() != READY)
-                        .min_by_key(|&i| self.slots[i].buffer.size())
-                        .unwrap_or(0);
-                    self.slots[i] = slot;
-                    i
+                match victim {
+                    None => {
+                        self.slots.push(slot);
+                        self.slots.len() - 1
+                    }
+                    Some(i) => {
+                        self.slots[i] = slot;
+                        i
+                    }
                 }
             }
         };

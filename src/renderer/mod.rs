@@ -345,7 +345,7 @@ pub struct Renderer {
     tiles: TileBuffers,
     plan: TilePlan,
     /// Frames in a row whose lists used under a quarter of the plan (`plan::shrink`).
-    plan_small: u32,
+    plan_small: [u32; 2],
     /// The plan shrank since the tile buffers last grew to it.
     plan_shrunk: bool,
     totals: Totals,
@@ -455,7 +455,7 @@ impl Renderer {
             upload_bytes: Vec::new(),
             tiles: TileBuffers::new(device, &budget),
             plan: TilePlan::default(),
-            plan_small: 0,
+            plan_small: [0, 0],
             plan_shrunk: false,
             totals: Totals::default(),
             latest_totals: None,

@@ -162,28 +162,29 @@ pub fn grow(plan: TilePlan, caps: &FrameCapacities, totals: &[BatchTotals]) -> T
 }
 
 /// The plan after one more frame's totals under the headroom rule
-/// (`gpu::target::SHRINK_AFTER_FRAMES` frames in a row whose lists needed
-/// under a quarter of both capacities, and they shrink to the need plus a
-/// quarter, never below the first capacities); `small` counts those frames.
-pub fn shrink(plan: TilePlan, totals: &[BatchTotals], small: u32) -> (TilePlan, u32) {
+/// (`gpu::target::SHRINK_AFTER_FRAMES` frames in a row whose coarse, or fine,
+/// lists needed under a quarter of their capacity, and that capacity shrinks
+/// to the need plus a quarter and 1024, never below the first capacity);
+/// `small` counts those frames, coarse and fine apart.
+pub fn shrink(plan: TilePlan, totals: &[BatchTotals], small: [u32; 2]) -> (TilePlan, [u32; 2]) {
     let coarse = totals.iter().map(|t| t.coarse).max().unwrap_or(0);
     let fine = totals.iter().map(|t| t.fine).max().unwrap_or(0);
-    let under = |need: u64, cap: u32, first: u32| cap > first && need * 4 < cap as u64;
-    let (coarse_under, fine_under) = (
-        under(coarse, plan.coarse_capacity, INITIAL_COARSE_ENTRIES),
-        under(fine, plan.fine_capacity, INITIAL_FINE_ENTRIES),
-    );
-    let small = if coarse_under || fine_under { small + 1 } else { 0 };
-    if small < crate::gpu::target::SHRINK_AFTER_FRAMES {
-        return (plan, small);
-    }
+    let count = |need: u64, cap: u32, first: u32, n: u32| if cap > first && need * 4 < cap as u64 { n + 1 } else { 0 };
+    let mut small = [
+        count(coarse, plan.coarse_capacity, INITIAL_COARSE_ENTRIES, small[0]),
+        count(fine, plan.fine_capacity, INITIAL_FINE_ENTRIES, small[1]),
+    ];
     let fit = |need: u64, first: u32| (need + need / 4 + 1024).max(first as u64).min(u32::MAX as u64) as u32;
-    let next = TilePlan {
-        batches: plan.batches,
-        coarse_capacity: if coarse_under { fit(coarse, INITIAL_COARSE_ENTRIES) } else { plan.coarse_capacity },
-        fine_capacity: if fine_under { fit(fine, INITIAL_FINE_ENTRIES) } else { plan.fine_capacity },
-    };
-    (next, 0)
+    let mut next = plan;
+    if small[0] >= crate::gpu::target::SHRINK_AFTER_FRAMES {
+        next.coarse_capacity = fit(coarse, INITIAL_COARSE_ENTRIES);
+        small[0] = 0;
+    }
+    if small[1] >= crate::gpu::target::SHRINK_AFTER_FRAMES {
+        next.fine_capacity = fit(fine, INITIAL_FINE_ENTRIES);
+        small[1] = 0;
+    }
+    (next, small)
 }
 
 #[cfg(test)]
@@ -246,18 +247,18 @@ mod tests {
     fn capacities_shrink_after_sixty_frames_under_a_quarter() {
         let big = TilePlan { batches: 1, coarse_capacity: 1 << 20, fine_capacity: 1 << 22 };
         let little = [BatchTotals { coarse: 100, fine: 2000 }];
-        let (mut plan, mut small) = (big, 0);
+        let (mut plan, mut small) = (big, [0, 0]);
         for _ in 0..59 {
             (plan, small) = shrink(plan, &little, small);
         }
-        assert_eq!((plan, small), (big, 59), "59 frames keep the capacities");
+        assert_eq!((plan, small), (big, [59, 59]), "59 frames keep the capacities");
         (plan, small) = shrink(plan, &little, small);
-        assert_eq!(small, 0);
+        assert_eq!(small, [0, 0]);
         assert_eq!(plan.coarse_capacity, INITIAL_COARSE_ENTRIES, "never below the first capacity");
         assert_eq!(plan.fine_capacity, INITIAL_FINE_ENTRIES);
-        // A frame that uses a quarter or more restarts the count.
-        let (_, s) = shrink(big, &[BatchTotals { coarse: 1 << 18, fine: 1 << 20 }], 40);
-        assert_eq!(s, 0);
+        // A frame that uses a quarter or more restarts its list's count, not the other's.
+        let (_, s) = shrink(big, &[BatchTotals { coarse: 1 << 18, fine: 10 }], [40, 40]);
+        assert_eq!(s, [0, 41]);
     }
 
     #[test]

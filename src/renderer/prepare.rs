@@ -137,10 +137,9 @@ impl Renderer {
         self.budget.set_limit(self.settings.memory_budget);
         let r = self.prepare_frame(scene, target);
         if r.is_err() {
-            // A frame that failed part-way (a buffer refused by the budget after another grew)
-            // leaves nothing trusted: the next one binds again and uploads every light.
+            // A frame that failed part-way (a buffer refused by the budget after another grew) binds
+            // again next frame; the world-space lights were marked for upload where they were replaced.
             self.stale = true;
-            self.light_set.mark_all();
         }
         self.lost_or(r, "Renderer::prepare")
     }
@@ -345,11 +344,13 @@ impl Renderer {
             )));
         }
         let b = &self.budget;
-        let mut grown = self.world.reserve(&self.device, b, n * size_of::<GpuWorldLight>() as u64)?;
-        grown |=
-            self.precise.reserve(&self.device, b, (CAMERA_BYTES + PRECISE_BYTES) as u64 + n * PRECISE_BYTES as u64)?;
-        if grown {
-            // A replaced buffer starts empty: every record again.
+        // A replaced buffer starts empty: every record again (marked at once, in case the next is refused).
+        if self.world.reserve(&self.device, b, n * size_of::<GpuWorldLight>() as u64)? {
+            self.light_set.mark_all();
+            self.stale = true;
+        }
+        let precise = (CAMERA_BYTES + PRECISE_BYTES) as u64 + n * PRECISE_BYTES as u64;
+        if self.precise.reserve(&self.device, &self.budget, precise)? {
             self.light_set.mark_all();
             self.stale = true;
         }
@@ -714,9 +715,10 @@ impl Renderer {
             fine_capacity: self.plan.fine_capacity.min(max_fine as u32),
             coarse_limit: max_coarse as u32,
             fine_limit: max_fine as u32,
-            shrink_lists: std::mem::take(&mut self.plan_shrunk),
+            shrink_lists: self.plan_shrunk,
         };
         self.stale |= self.tiles.ensure(&self.device, &self.budget, &needs)?;
+        self.plan_shrunk = false;
         info.batches = batches.batches;
         let per_batch = batches.per_batch;
         let list = (0..batches.batches)
