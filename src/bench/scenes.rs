@@ -192,15 +192,8 @@ impl BenchFrameScene {
             set.remove(h)?;
         }
         let records: Vec<_> = self.scene.lights.iter().filter_map(crate::light_set::gpu::light_record).collect();
-        let directional: Vec<_> = self
-            .scene
-            .lights
-            .iter()
-            .filter(|l| matches!(l.kind, crate::LightKind::Directional { .. }))
-            .cloned()
-            .collect();
         anyhow::ensure!(
-            directional.is_empty(),
+            !self.scene.lights.iter().any(|l| matches!(l.kind, crate::LightKind::Directional { .. })),
             "the bench's scenes have no directional lights to keep beside GPU-written ones"
         );
         renderer.enable_gpu_lights(capacity.unwrap_or(0).max(records.len() as u32).max(1))?;

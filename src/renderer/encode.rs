@@ -92,19 +92,11 @@ impl Renderer {
             self.transform_pass.record(encoder, t.precision, t.updates, t.places, writes);
         }
         // The frame's readback: the batches' list totals, then the GPU-written lights' report.
-        let report = self.gpu_lights.as_ref().filter(|_| self.transform.gpu.is_some()).map(|g| g.capacity);
+        let report = self.transform.gpu.map(|g| g.capacity);
         let caps = p.tiled.as_ref().map(|t| t.caps);
-        let totals_slot = (caps.is_some() || report.is_some()).then(|| {
-            let none = super::plan::FrameCapacities {
-                batches: 0,
-                coarse_capacity: 0,
-                fine_capacity: 0,
-                max_coarse: 0,
-                max_fine: 0,
-            };
-            self.totals.slot(&self.device, p.info.frame, caps.unwrap_or(none), report)
-        });
-        if let (Some(g), Some(slot)) = (self.gpu_lights.as_ref().filter(|_| report.is_some()), totals_slot) {
+        let totals_slot = (caps.is_some() || report.is_some())
+            .then(|| self.totals.slot(&self.device, p.info.frame, caps.unwrap_or_default(), report));
+        if let (Some(g), Some(_), Some(slot)) = (self.gpu_lights.as_ref(), report, totals_slot) {
             let batches = caps.map_or(0, |c| c.batches) as u64;
             let size = crate::light_set::gpu::REPORT_WORDS as u64 * 4;
             encoder.copy_buffer_to_buffer(&g.report, 0, self.totals.buffer(slot), batches * 8, size);

@@ -118,8 +118,9 @@ pub struct BatchTotals {
     pub fine: u64,
 }
 
-/// The capacities a frame ran with and the most it could have had.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The capacities a frame ran with and the most it could have had (default:
+/// a brute-force frame's, no batches).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameCapacities {
     pub batches: u32,
     pub coarse_capacity: u32,

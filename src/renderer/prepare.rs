@@ -291,16 +291,14 @@ impl Renderer {
         let cpu_places = self.light_set.places();
         // GPU-written lights take the places after the CPU's; what they are is not known here, so
         // the frame is planned for the capacity and for every kind and term.
+        // (The eye is filled in with the transform's camera, in `plan_frame`.)
         let gpu = self.gpu_lights.as_ref().map(|g| {
-            let (_, eye_hi, eye_lo) = record::camera_f32(&view);
             let source_base = match self.light_set.layout() {
                 Layout::Scene => scene.lights.len() as u32,
                 Layout::Handles => cpu_places,
             };
             GpuLightParams {
-                eye_hi,
                 capacity: g.capacity,
-                eye_lo,
                 base: cpu_places,
                 cutoff: cutoff_down(self.settings.cutoff),
                 cap: intensity_cap(bound, g.capacity, k),
@@ -624,6 +622,7 @@ impl Renderer {
             push_upload(&mut bytes, &mut copies, &self.precise.buffer, &record::camera_f64(&t.view));
         }
         if let (Some(g), Some(params)) = (self.gpu_lights.as_ref(), t.gpu) {
+            let params = GpuLightParams { eye_hi, eye_lo, ..params };
             push_upload(&mut bytes, &mut copies, &g.params, bytemuck::bytes_of(&params));
         }
         let mut tiled_prep = tiled_prep;
