@@ -238,6 +238,13 @@ pub fn lab() -> Scene {
     }
 }
 
+/// The stress scene's fixed-density constant: range R = √(C/N). A light of
+/// range R at a height uniform in [0.1 R, R] lights about 0.63·πR² of the
+/// 1600-unit floor, so C = 16·1600/(0.63π) would give 16 lights a floor
+/// pixel; C was then set from the measured count (the benchmark reports it
+/// per row, `contributing_per_px`).
+pub const STRESS_DENSITY_C: f64 = 12_934.0;
+
 /// Parameters of the stress scene.
 #[derive(Clone, Copy, Debug)]
 pub struct StressParams {

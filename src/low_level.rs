@@ -38,6 +38,8 @@ pub mod raytrace;
 pub mod reference;
 #[path = "shader.rs"]
 pub mod shader;
+#[path = "soak/mod.rs"]
+pub mod soak;
 #[path = "texture.rs"]
 pub mod texture;
 #[path = "view_lights.rs"]

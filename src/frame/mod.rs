@@ -77,6 +77,19 @@ pub struct FrameData {
 }
 
 impl FrameData {
+    /// Gives back what its per-light arrays hold past their use (see `gpu::target::fit_vec`).
+    pub fn fit(&mut self) {
+        use crate::gpu::target::fit_vec;
+        fit_vec(&mut self.materials);
+        fit_vec(&mut self.surfaces);
+        fit_vec(&mut self.instances);
+        fit_vec(&mut self.dir_lights);
+        fit_vec(&mut self.view_lights.directional);
+        fit_vec(&mut self.view_lights.local);
+        fit_vec(&mut self.radii);
+        fit_vec(&mut self.cull_lights);
+    }
+
     /// What the frame's point and spot lights are (from the light set's totals).
     pub fn set_lights(&mut self, places: u32, on: u32, has_spot: bool, has_specular: bool, has_ambient: bool) {
         self.n_local = places;

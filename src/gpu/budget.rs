@@ -11,8 +11,9 @@
 //! Not charged: the scene's meshes and images (`load_scene`), readback
 //! buffers, timestamp queries and the few fixed uniforms (kilobytes).
 
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use crate::error::{Error, Result};
 
@@ -21,6 +22,9 @@ struct State {
     held: AtomicU64,
     /// 0: no budget.
     limit: AtomicU64,
+    /// Bytes held per resource name, for [`Budget::by_resource`] (a memory figure that
+    /// does not come back should say what holds it).
+    by: Mutex<BTreeMap<&'static str, u64>>,
 }
 
 /// A renderer's account of its GPU memory (cheap to clone: shared).
@@ -30,12 +34,20 @@ pub struct Budget(Arc<State>);
 /// Bytes charged to a [`Budget`] while this lives.
 pub struct Charge {
     budget: Budget,
+    what: &'static str,
     bytes: u64,
 }
 
 impl Drop for Charge {
     fn drop(&mut self) {
         self.budget.0.held.fetch_sub(self.bytes, Ordering::Relaxed);
+        let mut by = self.budget.0.by.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(b) = by.get_mut(self.what) {
+            *b -= self.bytes;
+            if *b == 0 {
+                by.remove(self.what);
+            }
+        }
     }
 }
 
@@ -64,9 +76,15 @@ impl Budget {
         Ok(())
     }
 
-    /// Charges `bytes` until the returned charge is dropped.
-    pub fn charge(&self, bytes: u64) -> Charge {
+    /// Charges `bytes` to `what` until the returned charge is dropped.
+    pub fn charge(&self, what: &'static str, bytes: u64) -> Charge {
         self.0.held.fetch_add(bytes, Ordering::Relaxed);
-        Charge { budget: self.clone(), bytes }
+        *self.0.by.lock().unwrap_or_else(|p| p.into_inner()).entry(what).or_default() += bytes;
+        Charge { budget: self.clone(), what, bytes }
+    }
+
+    /// Bytes held now per resource name (they sum to [`Self::held`]).
+    pub fn by_resource(&self) -> Vec<(&'static str, u64)> {
+        self.0.by.lock().unwrap_or_else(|p| p.into_inner()).iter().map(|(k, v)| (*k, *v)).collect()
     }
 }

@@ -31,7 +31,7 @@ impl GrowBuffer {
             usage: usage | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        GrowBuffer { label, usage, buffer, _charge: budget.charge(size), small: 0 }
+        GrowBuffer { label, usage, buffer, _charge: budget.charge(label, size), small: 0 }
     }
 
     /// Makes room for `size` bytes (contents are lost when it is replaced);

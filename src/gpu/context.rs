@@ -55,6 +55,20 @@ pub fn check_device(device: &wgpu::Device) -> Result<()> {
     Ok(())
 }
 
+/// wgpu's own count of the device's buffer and texture memory in bytes
+/// (`wgpu-hal`'s allocation sizes, the whole device: every renderer on it,
+/// the scene's meshes and images, the host's targets). Freed resources leave
+/// the count once the device is polled past their last use. `None` unless
+/// tilelight is built with its `counters` feature (wgpu's, part of `cli`).
+pub fn wgpu_memory(device: &wgpu::Device) -> Option<(u64, u64)> {
+    if cfg!(feature = "counters") {
+        let c = device.get_internal_counters();
+        Some((c.hal.buffer_memory.read().max(0) as u64, c.hal.texture_memory.read().max(0) as u64))
+    } else {
+        None
+    }
+}
+
 /// What selects the adapter.
 #[derive(Clone, Debug, Default)]
 pub struct AdapterRequest {

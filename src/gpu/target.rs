@@ -70,6 +70,17 @@ pub fn uses_under_a_quarter(held: [u32; 2], need: [u32; 2]) -> bool {
     (need[0] as u64 * need[1] as u64) * 4 < held[0] as u64 * held[1] as u64
 }
 
+/// Gives a vector's spare capacity back when it holds more than four times its
+/// length (and more than 64 KiB): what a big frame's per-light CPU arrays keep
+/// after the lights are gone. Called under the renderer's headroom rule (see
+/// `Renderer::fit_cpu`), it keeps twice the length.
+pub fn fit_vec<T>(v: &mut Vec<T>) {
+    let spare = v.capacity().saturating_sub(v.len()) * std::mem::size_of::<T>();
+    if v.capacity() > 4 * v.len() && spare > 64 << 10 {
+        v.shrink_to(2 * v.len());
+    }
+}
+
 /// The size the renderer's per-pixel images are allocated at for a
 /// `need`-sized frame, given what it holds (`held`), or None to keep them.
 ///

@@ -132,7 +132,8 @@ impl UploadRing {
                     usage: wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: true,
                 });
-                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(READY)), _charge: budget.charge(grown) };
+                let slot =
+                    Slot { buffer, state: Arc::new(AtomicU8::new(READY)), _charge: budget.charge(self.label, grown) };
                 match victim {
                     None => {
                         self.slots.push(slot);

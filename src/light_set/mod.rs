@@ -309,6 +309,24 @@ impl LightSet {
         self.layout
     }
 
+    /// Its per-light arrays' capacity (the headroom rule's measure of what it holds).
+    pub(crate) fn capacity(&self) -> (usize, usize) {
+        (self.slots.len().max(self.gpu_source.len()), self.slots.capacity().max(self.gpu_source.capacity()))
+    }
+
+    /// Gives back what its per-light arrays hold past their use (see `gpu::target::fit_vec`).
+    pub(crate) fn fit(&mut self) {
+        use crate::gpu::target::fit_vec;
+        fit_vec(&mut self.slots);
+        fit_vec(&mut self.generations);
+        fit_vec(&mut self.gpu_source);
+        fit_vec(&mut self.dirty);
+        fit_vec(&mut self.marked);
+        fit_vec(&mut self.cache);
+        fit_vec(&mut self.directional);
+        fit_vec(&mut self.changed);
+    }
+
     /// Turns the set over to handles: a set fed by the scene is emptied first.
     pub(crate) fn use_handles(&mut self) {
         if self.layout == Layout::Scene {

@@ -132,7 +132,7 @@ impl GBufferTargets {
         let [w, h] = self.capacity();
         let bytes = w as u64 * h as u64 * EMISSIVE_FORMAT.block_copy_size(None).unwrap_or(8) as u64;
         budget.check("gbuffer emission", 0, bytes)?;
-        self.emissive_charge = Some(budget.charge(bytes));
+        self.emissive_charge = Some(budget.charge("gbuffer emission", bytes));
         self.emissive = emissive_target(device, w, h);
         self.emissive_view = self.emissive.create_view(&Default::default());
         Ok(true)

@@ -80,7 +80,7 @@ impl Renderer {
                 REPORT_WORDS as u64 * 4,
                 U::STORAGE | U::COPY_DST | U::COPY_SRC,
             ),
-            _charge: self.budget.charge(bytes),
+            _charge: self.budget.charge("GPU-written lights", bytes),
         };
         let oom = pollster::block_on(oom.pop());
         if let Some(e) = pollster::block_on(validation.pop()).or(oom) {

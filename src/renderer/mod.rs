@@ -356,6 +356,8 @@ pub struct Renderer {
     targets: Option<targets::SizedTargets>,
     /// Frames in a row that used under a quarter of the targets' pixels (they shrink after enough).
     small_frames: u32,
+    /// Frames in a row whose lights used under a quarter of the CPU's per-light arrays.
+    cpu_small_frames: u32,
     /// Bind groups need remaking (a buffer was replaced or the size changed).
     stale: bool,
     timer: Option<Timer>,
@@ -477,6 +479,7 @@ impl Renderer {
             textures: None,
             targets: None,
             small_frames: 0,
+            cpu_small_frames: 0,
             stale: true,
             instance_meshes: Vec::new(),
             instance_groups: Vec::new(),
@@ -536,6 +539,11 @@ impl Renderer {
     /// lights' buffer; not the scene's meshes and images).
     pub fn gpu_bytes(&self) -> u64 {
         self.budget.held()
+    }
+
+    /// [`Self::gpu_bytes`] per resource, by the names `Error::OutOfMemory` gives them.
+    pub fn gpu_bytes_by_resource(&self) -> Vec<(&'static str, u64)> {
+        self.budget.by_resource()
     }
 
     /// Whether [`Arithmetic::F16`](crate::settings::Arithmetic::F16) can run (the device has SHADER_F16).

@@ -167,6 +167,7 @@ impl Renderer {
             self.stats.pipelines_created += self.gpu_lights_pass.prepare(&self.device, self.transform.precision)?;
         }
         self.timing.lights = lights_start.elapsed();
+        self.fit_cpu();
         scene.validate_instances()?;
         self.check_target(target)?;
         match &self.geometry {
@@ -195,6 +196,22 @@ impl Renderer {
         let info = prepared.info;
         self.prepared = Some(prepared);
         Ok(info)
+    }
+
+    /// The CPU's per-light arrays (the light set's, the kept view-space lights)
+    /// follow the GPU buffers' headroom rule: after `SHRINK_AFTER_FRAMES`
+    /// frames in a row whose lights fill under a quarter of them, they are cut
+    /// to twice the use, so a host that once had a million lights does not
+    /// keep their CPU memory (about 0.9 GB at 1,000,000, measured by the soak).
+    fn fit_cpu(&mut self) {
+        let (used, held) = self.light_set.capacity();
+        let small = used * 4 < held && held > 1024;
+        self.cpu_small_frames = if small { self.cpu_small_frames + 1 } else { 0 };
+        if self.cpu_small_frames >= crate::gpu::target::SHRINK_AFTER_FRAMES {
+            self.light_set.fit();
+            self.data.fit();
+            self.cpu_small_frames = 0;
+        }
     }
 
     /// The list totals that have come back (never waits): the plan grows from

@@ -137,7 +137,7 @@ impl Renderer {
         let hdr = [hdr("hdr 0"), hdr("hdr 1")];
         let mut gbuffer = GBufferTargets::new(&self.device, capacity, compact);
         (gbuffer.width, gbuffer.height) = (width, height);
-        let charge = self.budget.charge(hdr_bytes + gbuffer.bytes());
+        let charge = self.budget.charge("G-buffer and HDR targets", hdr_bytes + gbuffer.bytes());
         self.targets = Some(SizedTargets {
             gbuffer,
             hdr_views: [hdr[0].create_view(&Default::default()), hdr[1].create_view(&Default::default())],

@@ -1,4 +1,4 @@
-//! `tilelight` command line: `info`, `render`, `diff`, `bench` and `accuracy`, one module
+//! `tilelight` command line: `info`, `render`, `diff`, `bench`, `accuracy` and `soak`, one module
 //! each; the scene options `render` and `accuracy` share live in `scene`.
 
 mod accuracy;
@@ -7,6 +7,7 @@ mod diff;
 mod info;
 mod render;
 mod scene;
+mod soak;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -44,6 +45,10 @@ enum Command {
     /// model: errors beside GPU time per pass (markdown on stdout, JSON, a
     /// frontier plot and FLIP difference images under --out).
     Accuracy(accuracy::AccuracyArgs),
+    /// One renderer over thousands of random frames (scenes, lights, settings, sizes, glTF
+    /// reloads, big frames): every frame finite, every K-th against the f64 reference, GPU
+    /// memory back to the baseline at the end (JSON and a memory plot).
+    Soak(soak::SoakArgs),
 }
 
 fn main() -> Result<()> {
@@ -54,6 +59,7 @@ fn main() -> Result<()> {
         Command::Accuracy(args) => accuracy::run(&request, &args),
         Command::Bench(args) => bench::run(&request, &args),
         Command::Render(args) => render::run(&request, &args),
+        Command::Soak(args) => soak::run(&request, &args),
         Command::Diff(args) => std::process::exit(diff::run(&args)),
     }
 }
