@@ -48,6 +48,8 @@ pub const SMALL_SIZE: (u32, u32) = (160, 90);
 pub const KICK_SIZE: (u32, u32) = (3 * SMALL_SIZE.0, 3 * SMALL_SIZE.1);
 /// The size a reference-checked frame is rendered at (the f64 reference shades every light at every pixel).
 pub const CHECK_SIZE: (u32, u32) = (96, 54);
+/// The largest target of a brute-force frame.
+pub const BRUTE_SIZE: (u32, u32) = (128, 72);
 /// The most point and spot lights a small frame holds.
 pub const MAX_SMALL_LIGHTS: usize = 2048;
 
@@ -680,6 +682,12 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
             continue;
         }
         let check = options.check_every > 0 && f % options.check_every == 0;
+        // Brute force shades every light at every pixel: its frames stay small (llvmpipe: ~1.9 s at
+        // 314×177 with 255 lights, against 0.1 s tiled).
+        let size = match run.renderer.settings.lighting {
+            LightingMode::BruteForce => (size.0.min(BRUTE_SIZE.0), size.1.min(BRUTE_SIZE.1)),
+            LightingMode::Tiled => size,
+        };
         run.frame("soak", &world, if check { CHECK_SIZE } else { size }, false, check);
     }
 
