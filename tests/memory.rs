@@ -125,3 +125,56 @@ fn memory_comes_back_after_big_frames() {
     }
     assert!(ends[1] <= ends[0], "the second cycle ends higher: {ends:?}");
 }
+
+/// `Renderer::gpu_bytes` against wgpu's own counters (its `counters` feature:
+/// wgpu-hal's buffer and texture allocation sizes, device-wide): on a device of
+/// its own, what a big frame adds and what the small frames after it give back
+/// are the renderer's account to within the allocator's alignment (measured:
+/// 100 bytes in 42.5 MB), and dropping the renderer gives back all of it.
+#[test]
+fn gpu_bytes_follows_wgpus_own_counters() {
+    let _ = gpu();
+    let ctx = tilelight::GpuContext::new(&tilelight::AdapterRequest::from_env()).unwrap();
+    let device_bytes = |ctx: &tilelight::GpuContext| {
+        let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
+        let (b, t) = tilelight::low_level::gpu::context::wgpu_memory(&ctx.device).expect("the counters feature");
+        b + t
+    };
+    let (small, big) = (stress(64), stress(50_000));
+    let target = Offscreen::new(&ctx.device, 96, 54, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let c0 = device_bytes(&ctx);
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&small).unwrap();
+    let frame = |r: &mut Renderer, scene: &Scene| {
+        r.render(scene, &target.target()).unwrap();
+    };
+    for _ in 0..3 {
+        frame(&mut r, &small);
+    }
+    let (c1, g1) = (device_bytes(&ctx), r.gpu_bytes());
+    println!("small: device {c1} B ({} B before the renderer), renderer {g1} B", c0);
+    assert!(c1 - c0 >= g1, "the renderer counts {g1} bytes, wgpu {} on the device", c1 - c0);
+    r.load_scene(&big).unwrap();
+    frame(&mut r, &big);
+    frame(&mut r, &big);
+    let (c2, g2) = (device_bytes(&ctx), r.gpu_bytes());
+    let (dc, dg) = ((c2 - c1) as f64, (g2 - g1) as f64);
+    println!("big: device +{dc} B, renderer +{dg} B");
+    // Each allocation rounds up to the allocator's alignment; a few dozen buffers grew.
+    assert!(
+        dc >= dg && dc <= dg * 1.01 + 65536.0,
+        "a big frame grew the device by {dc} B, the renderer's account by {dg} B"
+    );
+    r.load_scene(&small).unwrap();
+    for _ in 0..64 {
+        frame(&mut r, &small);
+    }
+    let (c3, g3) = (device_bytes(&ctx), r.gpu_bytes());
+    println!("small again: device {c3} B, renderer {g3} B");
+    let (dc, dg) = (c3 as f64 - c1 as f64, g3 as f64 - g1 as f64);
+    assert!((dc - dg).abs() <= 65536.0, "after the small frames the device holds {dc} B more, the renderer {dg} B");
+    drop(r);
+    let c4 = device_bytes(&ctx);
+    // wgpu's own staging for the target's creation may go in between: a few hundred bytes.
+    assert!(c4.abs_diff(c0) <= 4096, "the device holds {c4} B after the renderer was dropped, {c0} B before it");
+}
