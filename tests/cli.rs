@@ -190,6 +190,12 @@ fn bad_arguments_are_clear_errors() {
     let out = tilelight().args(["render", "--scene", "nope", "--out", "x.png"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("invalid value 'nope'"));
+    let out = tilelight().args(["soak", "--frames", "1", "--tile-sizes", "16,12"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--tile-sizes: 12 is not one of [8, 16, 32]"));
+    let out = tilelight().args(["soak", "--frames", "1", "--big-width", "0"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--big-width and --big-height must be > 0"));
 }
 
 #[test]

@@ -128,13 +128,6 @@ fn dump_err(path: &Path, message: impl std::fmt::Display) -> Error {
     Error::Output { path: path.display().to_string(), message: message.to_string() }
 }
 
-fn read_u32s(path: &Path) -> Result<Vec<u32>> {
-    let bytes = std::fs::read(path).map_err(|e| dump_err(path, e))?;
-    if bytes.len() % 4 != 0 {
-        return Err(dump_err(path, "length is not a multiple of 4"));
-    }
-    Ok(bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
-}
 
 fn num(v: &Value, path: &Path, what: &str) -> Result<f64> {
     v.as_f64().ok_or_else(|| dump_err(path, format!("`{what}` is not a number")))
@@ -146,94 +139,168 @@ fn vec3(v: &Value, path: &Path, what: &str) -> Result<DVec3> {
     Ok(DVec3::new(num(&a[0], path, what)?, num(&a[1], path, what)?, num(&a[2], path, what)?))
 }
 
+/// A dump's four files as bytes (`check_dump` reads them from its folder; a
+/// fuzzer or a host that holds them in memory passes them straight).
+#[derive(Clone, Copy, Debug)]
+pub struct DumpFiles<'a> {
+    pub scene_json: &'a [u8],
+    pub position_exr: &'a [u8],
+    pub tile_offsets: &'a [u8],
+    pub tile_lights: &'a [u8],
+}
+
+/// A dump read and checked for consistency, before its exact sets are computed.
+pub struct ParsedDump {
+    grid: TileGrid,
+    lights: Vec<ExactLight>,
+    local_index: Vec<u32>,
+    positions: Vec<Option<DVec3>>,
+    lists: TileLists,
+}
+
+/// The largest position.exr a dump may hold: 16384² pixels (an rgba32f image of 4 GiB
+/// would be decoded before its size could be compared with scene.json's).
+const MAX_DUMP_PIXELS: u64 = 16384 * 16384;
+
+fn u32s(bytes: &[u8], path: &Path) -> Result<Vec<u32>> {
+    if bytes.len() % 4 != 0 {
+        return Err(dump_err(path, "length is not a multiple of 4"));
+    }
+    Ok(bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+}
+
+impl ParsedDump {
+    /// Reads the files; `dir` names them in errors. Every inconsistency between
+    /// them is an error here, so [`Self::check`] cannot fail (or panic).
+    pub fn parse(files: &DumpFiles, dir: &Path) -> Result<ParsedDump> {
+        let json_path = dir.join("scene.json");
+        let json: Value = serde_json::from_slice(files.scene_json).map_err(|e| dump_err(&json_path, e))?;
+        if json["lighting"] != "tiled" {
+            return Err(dump_err(&json_path, "not a tiled frame (`lighting` is not \"tiled\")"));
+        }
+        let get_u32 = |k: &str| {
+            json[k]
+                .as_u64()
+                .and_then(|v| u32::try_from(v).ok())
+                .ok_or_else(|| dump_err(&json_path, format!("`{k}` missing or not a u32")))
+        };
+        let (width, height, tile) = (get_u32("width")?, get_u32("height")?, get_u32("tile_size")?);
+        if !super::TILE_SIZES.contains(&tile) {
+            return Err(dump_err(&json_path, format!("`tile_size` {tile} is not one of {:?}", super::TILE_SIZES)));
+        }
+        let cutoff = num(&json["cutoff"], &json_path, "cutoff")?;
+        if !(cutoff.is_finite() && cutoff >= 0.0) {
+            return Err(dump_err(&json_path, "`cutoff` must be finite and ≥ 0"));
+        }
+        let lights_json = json["lights"].as_array().ok_or_else(|| dump_err(&json_path, "`lights` missing"))?;
+        let mut lights = Vec::new();
+        let mut local_index = Vec::new();
+        for (k, l) in lights_json.iter().enumerate() {
+            let kind = l["kind"].as_str().unwrap_or("");
+            if kind == "directional" {
+                continue;
+            }
+            let radius = match &l["radius"] {
+                Value::Null => f64::INFINITY,
+                r => num(r, &json_path, "radius")?,
+            };
+            let att = l["attenuation"]
+                .as_array()
+                .filter(|a| a.len() == 3)
+                .ok_or_else(|| dump_err(&json_path, format!("light {k}: `attenuation` is not [c0, c1, c2]")))?;
+            let c = [num(&att[0], &json_path, "c0")?, num(&att[1], &json_path, "c1")?, num(&att[2], &json_path, "c2")?];
+            let spot = if kind == "spot" {
+                let ambient = vec3(&l["ambient"], &json_path, "ambient")?.max_element();
+                Some((
+                    vec3(&l["to_light"], &json_path, "to_light")?,
+                    num(&l["cos_outer"], &json_path, "cos_outer")?,
+                    ambient,
+                    c,
+                ))
+            } else {
+                None
+            };
+            lights.push(ExactLight { center: vec3(&l["position"], &json_path, "position")?, radius, spot, cutoff });
+            local_index.push(k as u32);
+        }
+        let pos_path = dir.join("position.exr");
+        let mut reader = image::ImageReader::with_format(
+            std::io::Cursor::new(files.position_exr),
+            image::ImageFormat::OpenExr,
+        );
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(16384);
+        limits.max_image_height = Some(16384);
+        limits.max_alloc = Some(MAX_DUMP_PIXELS * 16);
+        reader.limits(limits);
+        let img = reader.decode().map_err(|e| dump_err(&pos_path, e))?.to_rgba32f();
+        if img.dimensions() != (width, height) {
+            return Err(dump_err(&pos_path, "size differs from scene.json"));
+        }
+        let grid = TileGrid::new(width, height, tile);
+        if (grid.tiles_x, grid.tiles_y) != (get_u32("tiles_x")?, get_u32("tiles_y")?) {
+            return Err(dump_err(&json_path, "tiles_x/tiles_y do not match width, height and tile_size"));
+        }
+        let positions: Vec<Option<DVec3>> =
+            img.pixels().map(|p| (p[3] != 0.0).then(|| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))).collect();
+        let offsets = u32s(files.tile_offsets, &dir.join("tile_offsets.bin"))?;
+        let entries = u32s(files.tile_lights, &dir.join("tile_lights.bin"))?;
+        if offsets.len() != grid.n_tiles() + 1
+            || offsets[0] != 0
+            || offsets.windows(2).any(|w| w[0] > w[1])
+            || *offsets.last().unwrap_or(&0) as usize != entries.len()
+        {
+            return Err(dump_err(
+                dir,
+                "tile_offsets.bin is not an ascending prefix of tile_lights.bin with one offset per tile plus the total",
+            ));
+        }
+        let lists = TileLists { grid, offsets, entries, covered: vec![0; grid.n_tiles()] };
+        Ok(ParsedDump { grid, lights, local_index, positions, lists })
+    }
+
+    /// The exact test's work: covered pixels × point and spot lights (what a fuzzer bounds).
+    pub fn work(&self) -> u64 {
+        self.positions.iter().filter(|p| p.is_some()).count() as u64 * self.lights.len() as u64
+    }
+
+    /// The exact sets against the dumped lists.
+    pub fn check(&self) -> DumpCheck {
+        let (grid, lists, local_index) = (&self.grid, &self.lists, &self.local_index);
+        let exact = exact_tile_sets(grid, &self.positions, &self.lights);
+        let mut check = DumpCheck {
+            tiles: grid.n_tiles(),
+            entries: lists.entries.len() as u64,
+            exact_entries: exact.total,
+            missing: Vec::new(),
+            malformed: Vec::new(),
+        };
+        for t in 0..grid.n_tiles() {
+            let list = lists.list(t);
+            if list.windows(2).any(|w| w[0] >= w[1]) || list.iter().any(|i| local_index.binary_search(i).is_err()) {
+                check.malformed.push(t);
+            }
+            for &j in &exact.sets[t] {
+                let idx = local_index[j as usize];
+                if list.binary_search(&idx).is_err() {
+                    check.missing.push((t, idx));
+                }
+            }
+        }
+        check
+    }
+}
+
 /// Recomputes the exact sets of a tiled frame's dump from its files alone
 /// (position.exr, scene.json's lights and radii, tile_offsets.bin,
 /// tile_lights.bin) and compares them with the dumped lists.
 pub fn check_dump(dir: &Path) -> Result<DumpCheck> {
-    let json_path = dir.join("scene.json");
-    let text = std::fs::read_to_string(&json_path).map_err(|e| dump_err(&json_path, e))?;
-    let json: Value = serde_json::from_str(&text).map_err(|e| dump_err(&json_path, e))?;
-    if json["lighting"] != "tiled" {
-        return Err(dump_err(&json_path, "not a tiled frame (`lighting` is not \"tiled\")"));
-    }
-    let get_u32 =
-        |k: &str| json[k].as_u64().map(|v| v as u32).ok_or_else(|| dump_err(&json_path, format!("`{k}` missing")));
-    let (width, height, tile) = (get_u32("width")?, get_u32("height")?, get_u32("tile_size")?);
-    let grid = TileGrid::new(width, height, tile);
-    if (grid.tiles_x, grid.tiles_y) != (get_u32("tiles_x")?, get_u32("tiles_y")?) {
-        return Err(dump_err(&json_path, "tiles_x/tiles_y do not match width, height and tile_size"));
-    }
-    let cutoff = num(&json["cutoff"], &json_path, "cutoff")?;
-    let lights_json = json["lights"].as_array().ok_or_else(|| dump_err(&json_path, "`lights` missing"))?;
-    let mut lights = Vec::new();
-    let mut local_index = Vec::new();
-    for (k, l) in lights_json.iter().enumerate() {
-        let kind = l["kind"].as_str().unwrap_or("");
-        if kind == "directional" {
-            continue;
-        }
-        let radius = match &l["radius"] {
-            Value::Null => f64::INFINITY,
-            r => num(r, &json_path, "radius")?,
-        };
-        let att = l["attenuation"]
-            .as_array()
-            .filter(|a| a.len() == 3)
-            .ok_or_else(|| dump_err(&json_path, format!("light {k}: `attenuation` is not [c0, c1, c2]")))?;
-        let c = [num(&att[0], &json_path, "c0")?, num(&att[1], &json_path, "c1")?, num(&att[2], &json_path, "c2")?];
-        let spot = if kind == "spot" {
-            let ambient = vec3(&l["ambient"], &json_path, "ambient")?.max_element();
-            Some((
-                vec3(&l["to_light"], &json_path, "to_light")?,
-                num(&l["cos_outer"], &json_path, "cos_outer")?,
-                ambient,
-                c,
-            ))
-        } else {
-            None
-        };
-        lights.push(ExactLight { center: vec3(&l["position"], &json_path, "position")?, radius, spot, cutoff });
-        local_index.push(k as u32);
-    }
-    let pos_path = dir.join("position.exr");
-    let img = image::open(&pos_path).map_err(|e| dump_err(&pos_path, e))?.to_rgba32f();
-    if img.dimensions() != (width, height) {
-        return Err(dump_err(&pos_path, "size differs from scene.json"));
-    }
-    let positions: Vec<Option<DVec3>> =
-        img.pixels().map(|p| (p[3] != 0.0).then(|| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))).collect();
-    let exact = exact_tile_sets(&grid, &positions, &lights);
-    let offsets = read_u32s(&dir.join("tile_offsets.bin"))?;
-    let entries = read_u32s(&dir.join("tile_lights.bin"))?;
-    if offsets.len() != grid.n_tiles() + 1
-        || offsets[0] != 0
-        || offsets.windows(2).any(|w| w[0] > w[1])
-        || *offsets.last().unwrap_or(&0) as usize != entries.len()
-    {
-        return Err(dump_err(
-            dir,
-            "tile_offsets.bin is not an ascending prefix of tile_lights.bin with one offset per tile plus the total",
-        ));
-    }
-    let lists = TileLists { grid, offsets, entries, covered: vec![0; grid.n_tiles()] };
-    let mut check = DumpCheck {
-        tiles: grid.n_tiles(),
-        entries: lists.entries.len() as u64,
-        exact_entries: exact.total,
-        missing: Vec::new(),
-        malformed: Vec::new(),
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read(&path).map_err(|e| dump_err(&path, e))
     };
-    for t in 0..grid.n_tiles() {
-        let list = lists.list(t);
-        if list.windows(2).any(|w| w[0] >= w[1]) || list.iter().any(|i| local_index.binary_search(i).is_err()) {
-            check.malformed.push(t);
-        }
-        for &j in &exact.sets[t] {
-            let idx = local_index[j as usize];
-            if list.binary_search(&idx).is_err() {
-                check.missing.push((t, idx));
-            }
-        }
-    }
-    Ok(check)
+    let (json, exr) = (read("scene.json")?, read("position.exr")?);
+    let (offsets, lights) = (read("tile_offsets.bin")?, read("tile_lights.bin")?);
+    let files = DumpFiles { scene_json: &json, position_exr: &exr, tile_offsets: &offsets, tile_lights: &lights };
+    Ok(ParsedDump::parse(&files, dir)?.check())
 }

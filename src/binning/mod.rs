@@ -23,7 +23,7 @@ mod mirror;
 pub(crate) mod radius;
 
 pub use crate::tile_grid::{TileGrid, MASK_WORDS_BUDGET};
-pub use exact::{check_dump, exact_tile_sets, DumpCheck, ExactLight, ExactSets};
+pub use exact::{check_dump, exact_tile_sets, DumpCheck, DumpFiles, ExactLight, ExactSets, ParsedDump};
 pub use mirror::{cpu_binning, light_meets_tile, light_pixel_rect, CpuBinning};
 pub use radius::{cull_light, influence_radius, LightRadii};
 
