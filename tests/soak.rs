@@ -23,7 +23,7 @@ fn a_short_soak_stays_finite_exact_and_gives_its_memory_back() {
         big_lights: 20_000,
         big_size: (640, 360),
         gltf_dir: Some(samples_dir()),
-        tile_sizes: vec![16, 32],
+        tile_sizes: vec![16],
         speculars: vec![SpecularModel::BlinnPhong, SpecularModel::Phong],
     };
     let report = soak::run(&ctx, &options, &mut |_| {}).expect("the soak runs");

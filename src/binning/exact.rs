@@ -128,7 +128,6 @@ fn dump_err(path: &Path, message: impl std::fmt::Display) -> Error {
     Error::Output { path: path.display().to_string(), message: message.to_string() }
 }
 
-
 fn num(v: &Value, path: &Path, what: &str) -> Result<f64> {
     v.as_f64().ok_or_else(|| dump_err(path, format!("`{what}` is not a number")))
 }
@@ -163,7 +162,7 @@ pub struct ParsedDump {
 const MAX_DUMP_PIXELS: u64 = 16384 * 16384;
 
 fn u32s(bytes: &[u8], path: &Path) -> Result<Vec<u32>> {
-    if bytes.len() % 4 != 0 {
+    if !bytes.len().is_multiple_of(4) {
         return Err(dump_err(path, "length is not a multiple of 4"));
     }
     Ok(bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
@@ -224,10 +223,8 @@ impl ParsedDump {
             local_index.push(k as u32);
         }
         let pos_path = dir.join("position.exr");
-        let mut reader = image::ImageReader::with_format(
-            std::io::Cursor::new(files.position_exr),
-            image::ImageFormat::OpenExr,
-        );
+        let mut reader =
+            image::ImageReader::with_format(std::io::Cursor::new(files.position_exr), image::ImageFormat::OpenExr);
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(16384);
         limits.max_image_height = Some(16384);

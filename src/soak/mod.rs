@@ -665,7 +665,7 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
             size = (32 + (rng.next_u64() % 289) as u32, 18 + (rng.next_u64() % 163) as u32);
         }
         if options.big_every > 0 && f % options.big_every == options.big_every - 1 {
-            if bigs % 2 == 0 {
+            if bigs.is_multiple_of(2) {
                 // bevy's many_lights at a fixed density (the bench's sphere constant): range 0.3·√(100,000/N).
                 let n = options.big_lights;
                 let range = 0.3 * (100_000.0 / n.max(1) as f64).sqrt();

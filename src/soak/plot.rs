@@ -58,7 +58,7 @@ pub fn memory(path: &Path, report: &Report) -> Result<()> {
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|e| anyhow!("{e:?}"))?;
-        let series: [(&str, &Vec<(f64, f64)>, RGBColor); 3] = [
+        let series = [
             ("renderer GPU bytes (Renderer::gpu_bytes)", &gpu, RGBColor(31, 119, 180)),
             ("wgpu buffers + textures, whole device (counters)", &wgpu, RGBColor(44, 160, 44)),
             ("process RSS", &rss, RGBColor(214, 39, 40)),
