@@ -793,3 +793,25 @@ fn cli_renders_files_lists_them_and_refuses_bad_ones() {
     let out = tilelight().args(["render", "--scene", "stress", "--out", "x.png"]).arg(&bad).output().unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
 }
+
+/// Found by the gltf fuzz target (fuzz/, docs/robustness.md): gltf 1.4.1's
+/// validation accepts an image with neither `uri` nor `bufferView`, or a
+/// `bufferView` image without `mimeType`, and `Image::source` then unwraps a
+/// None (the fuzzer's input was BoxTextured.gltf's GLB twin with `"uri"`
+/// mutated to `"u=i"`). Both are named errors before the crate sees them.
+#[test]
+fn images_without_a_source_or_a_mime_type_are_errors_not_panics() {
+    let cases = [
+        (r#"{"asset":{"version":"2.0"},"images":[{"name":"no source"}]}"#, "images[0]: neither `uri` nor `bufferView`"),
+        (
+            r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":4,"uri":"data:application/octet-stream;base64,AAAAAA=="}],
+               "bufferViews":[{"buffer":0,"byteLength":4}],"images":[{"bufferView":0}]}"#,
+            "images[0]: a `bufferView` image needs a `mimeType`",
+        ),
+    ];
+    for (json, want) in cases {
+        let (file, message) = gltf_err(load_slice(json.as_bytes(), None, "fuzzed.gltf", &LoadOptions::default()));
+        assert_eq!(file, "fuzzed.gltf");
+        assert!(message.contains(want), "{message}");
+    }
+}

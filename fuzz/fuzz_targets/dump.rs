@@ -28,7 +28,9 @@ fuzz_target!(|data: &[u8]| {
         }
         if parsed.work() <= 1 << 20 {
             let check = parsed.check();
-            assert!(check.tightness() >= 0.0 || check.tightness().is_nan());
+            assert!(check.missing.iter().all(|&(t, _)| t < check.tiles), "a missing entry names no tile");
+            assert!(check.malformed.iter().all(|&t| t < check.tiles), "a malformed list names no tile");
+            assert!(check.entries >= check.exact_entries - check.missing.len() as u64 || !check.malformed.is_empty());
         }
     }
 });

@@ -3,13 +3,13 @@
 //! ../shared/gltf-samples and their GLB twins (fuzz/seed_corpus.py). Any
 //! result is fine; a panic or an input over 1 s or 1 GiB is a finding.
 //!
-//! The loader wraps gltf-json's validation in `catch_unwind` (a panic there is
-//! a bug of the gltf crate, turned into an error for the host). libFuzzer's
-//! panic hook would abort on it before the unwind reached that backstop, so
-//! this target's hook lets a panic raised *inside the gltf crates* unwind (it
-//! is written to stderr as an upstream finding, and the input is kept by
-//! `-artifact_prefix` only if the process dies), and aborts on every other
-//! panic: a panic in tilelight's own code is always a finding to fix.
+//! The loader runs inside `catch_unwind` (a panic of the gltf crate, which
+//! unwraps where its validation let a file through, becomes an error for the
+//! host). libFuzzer's panic hook would abort before the unwind reached that
+//! backstop, so this target's hook lets a panic raised *inside the gltf
+//! crates* unwind to it, written to stderr as an upstream finding (grep the
+//! log for "upstream"), and aborts on every other panic: a panic in
+//! tilelight's own code is always a finding to fix.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -23,7 +23,7 @@ fn install_hook() {
         let upstream =
             info.location().is_some_and(|l| l.file().contains("/gltf-json-") || l.file().contains("/gltf-1."));
         if upstream {
-            eprintln!("upstream (gltf crate) panic, caught by the loader: {info}");
+            eprintln!("upstream (gltf crate) panic, unwinding to the loader's catch_unwind: {info}");
             return;
         }
         default(info);

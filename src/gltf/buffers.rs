@@ -53,6 +53,20 @@ pub(super) fn parse(bytes: &[u8]) -> R<(gl::Document, Option<Vec<u8>>)> {
             }
         }
     }
+    // gltf 1.4.1's `Image::source` unwraps the uri of an image without a bufferView and the
+    // mimeType of one with a bufferView; its validation lets both through (found by fuzz/,
+    // docs/robustness.md).
+    for (i, img) in json.images.iter().enumerate() {
+        match (&img.buffer_view, &img.uri, &img.mime_type) {
+            (None, None, _) => {
+                return Err(format!("invalid glTF: images[{i}]: neither `uri` nor `bufferView`"));
+            }
+            (Some(_), _, None) => {
+                return Err(format!("invalid glTF: images[{i}]: a `bufferView` image needs a `mimeType`"));
+            }
+            _ => {}
+        }
+    }
     // Backstop for other such bugs in the parser: an error, not a crashed host.
     let validated = std::panic::catch_unwind(move || gl::Document::from_json(json))
         .map_err(|_| "the glTF parser failed on this file (a bug in the gltf crate; please report it)".to_string())?;

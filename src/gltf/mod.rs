@@ -116,13 +116,24 @@ pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Loaded> {
     let path = path.as_ref();
     let fail = |message: String| Error::Gltf { file: path.display().to_string(), message };
     let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read the file: {e}")))?;
-    load_bytes(&bytes, path.parent(), options).map_err(fail)
+    guarded(&bytes, path.parent(), options).map_err(fail)
 }
 
 /// Loads glTF or GLB bytes held in memory. `base` is the directory relative
 /// URIs are resolved against (`None`: only embedded buffers can be read).
 pub fn load_slice(bytes: &[u8], base: Option<&Path>, name: &str, options: &LoadOptions) -> Result<Loaded> {
-    load_bytes(bytes, base, options).map_err(|message| Error::Gltf { file: name.to_string(), message })
+    guarded(bytes, base, options).map_err(|message| Error::Gltf { file: name.to_string(), message })
+}
+
+/// [`load_bytes`] behind `catch_unwind`. The gltf crate unwraps where its validation let
+/// a file through (the three cases known are checked before it, in buffers.rs): whatever
+/// else it may hold is an error for the host, not a crashed host. Under the fuzzer, whose
+/// hook aborts on any panic outside the gltf crates before it unwinds, tilelight's own
+/// panics are still findings (docs/robustness.md).
+fn guarded(bytes: &[u8], base: Option<&Path>, options: &LoadOptions) -> R<Loaded> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load_bytes(bytes, base, options))).unwrap_or_else(|_| {
+        Err("the glTF parser failed on this file (a bug in the gltf crate; please report it)".into())
+    })
 }
 
 fn load_bytes(bytes: &[u8], base: Option<&Path>, options: &LoadOptions) -> R<Loaded> {

@@ -149,6 +149,8 @@ pub struct Summary {
     pub reference_failures: usize,
     pub worst_bound_ratio: f64,
     pub errors: usize,
+    /// Scene changes that failed (a glTF file that did not load, a scene refused), each named.
+    pub load_errors: Vec<String>,
     pub big_frames: usize,
     pub gltf_loads: usize,
     pub scene_loads: usize,
@@ -176,7 +178,7 @@ impl Summary {
             ));
         }
         if self.errors > 0 {
-            f.push(format!("{} frames failed to render", self.errors));
+            f.push(format!("{} frames or scene loads failed", self.errors));
         }
         if self.final_over_baseline() > 1.1 {
             f.push(format!(
@@ -223,7 +225,7 @@ impl Report {
                 "final_rss_bytes": s.final_rss_bytes, "baseline_wgpu_bytes": s.baseline_wgpu_bytes,
                 "final_wgpu_bytes": s.final_wgpu_bytes, "nonfinite_frames": s.nonfinite_frames,
                 "reference_checks": s.reference_checks, "reference_failures": s.reference_failures,
-                "worst_bound_ratio": s.worst_bound_ratio, "errors": s.errors, "big_frames": s.big_frames,
+                "worst_bound_ratio": s.worst_bound_ratio, "errors": s.errors, "load_errors": s.load_errors, "big_frames": s.big_frames,
                 "gltf_loads": s.gltf_loads, "scene_loads": s.scene_loads, "wall_s": s.wall_s,
                 "baseline_resources": s.baseline_resources.iter().map(|(k, v)| json!({"resource": k, "bytes": v})).collect::<Vec<_>>(),
                 "final_resources": s.final_resources.iter().map(|(k, v)| json!({"resource": k, "bytes": v})).collect::<Vec<_>>(),
@@ -237,6 +239,7 @@ impl Report {
 /// Gives the C heap's free pages back to the system where the allocator can (glibc's
 /// `malloc_trim`), so that the RSS read next counts what is held, not what was freed.
 pub fn trim_heap() {
+    // SAFETY: malloc_trim only returns free memory of glibc's own heap to the system.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     unsafe {
         libc::malloc_trim(0);
@@ -247,8 +250,9 @@ pub fn trim_heap() {
 pub fn rss_bytes() -> Option<u64> {
     let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
     let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    // SAFETY: sysconf reads a constant of the system; -1 (unknown) is refused below.
     #[cfg(unix)]
-    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) }.max(1) as u64;
+    let page = u64::try_from(unsafe { libc::sysconf(libc::_SC_PAGESIZE) }).ok().filter(|&p| p > 0)?;
     #[cfg(not(unix))]
     let page = 4096;
     Some(pages * page)
@@ -476,21 +480,38 @@ impl Run<'_> {
     /// baseline and the final figures come from the same state (a renderer
     /// whose size never changed holds its targets at the exact size, one whose
     /// size changed holds them with headroom: 2.3× the pixels at 160×90).
-    /// The RSS of the last frame is read after `malloc_trim` (glibc), so that
+    /// The RSS of the last frame is read again after `malloc_trim` (glibc), so that
     /// freed memory the allocator keeps is not counted as held.
     fn settle(&mut self, small: &World) {
         self.frame("settle", small, KICK_SIZE, false, false);
-        for k in 0..SETTLE_FRAMES {
-            if k + 1 == SETTLE_FRAMES {
-                trim_heap();
-            }
+        for _ in 0..SETTLE_FRAMES {
             self.frame("settle", small, SMALL_SIZE, false, false);
+        }
+        trim_heap();
+        if let Some(last) = self.frames.last_mut() {
+            last.rss_bytes = rss_bytes();
         }
     }
 
     fn load(&mut self, scene: &Scene) -> Result<()> {
         self.summary.scene_loads += 1;
         self.renderer.load_scene(scene)
+    }
+
+    /// A scene change of the run: a glTF file that fails to load or a scene the renderer
+    /// refuses is counted and named (`load_errors`), and the run goes on with the small
+    /// scene; only a small scene that cannot load ends it.
+    fn switch(&mut self, made: Result<World>) -> Result<World> {
+        match made.and_then(|w| self.load(&w.scene).map(|()| w)) {
+            Ok(w) => Ok(w),
+            Err(e) => {
+                self.summary.errors += 1;
+                self.summary.load_errors.push(e.to_string());
+                let small = small_world();
+                self.load(&small.scene)?;
+                Ok(small)
+            }
+        }
     }
 
     /// Renders one frame, reads it back, and checks it when `check` is set.
@@ -611,13 +632,12 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
     // 1. Warm-up: every scene once, then the small scene under every pipeline-changing combination.
     for base in [Base::Stress, Base::Sphere] {
         let world = builtin_world(base, &mut rng);
-        run.load(&world.scene)?;
+        let world = run.switch(Ok(world))?;
         run.frame("warm-up", &world, SMALL_SIZE, false, false);
     }
     for i in 0..files.len() {
-        let world = gltf_world(&files, i)?;
         run.summary.gltf_loads += 1;
-        run.load(&world.scene)?;
+        let world = run.switch(gltf_world(&files, i))?;
         run.frame("warm-up", &world, SMALL_SIZE, false, false);
     }
     let small = small_world();
@@ -633,28 +653,31 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
     run.summary.baseline_resources = run.renderer.gpu_bytes_by_resource();
 
     // 3. The random frames.
-    let mut world = builtin_world(Base::Stress, &mut rng);
-    run.load(&world.scene)?;
+    let world0 = builtin_world(Base::Stress, &mut rng);
+    let mut world = run.switch(Ok(world0))?;
+    if let Some(&t) = options.tile_sizes.first() {
+        run.renderer.settings.tile_size = t;
+    }
     let mut size = SMALL_SIZE;
     let mut bigs = 0usize;
     for f in 0..options.frames {
         if rng.f64() < 0.02 {
             // A new scene (or the same glTF file read again from disk).
             let pick = rng.next_u64() % 5;
-            world = match pick {
+            let next = match pick {
                 0 | 1 if !files.is_empty() => {
                     let i = match world.base {
                         Base::Gltf(i) if pick == 0 => i,
                         _ => (rng.next_u64() % files.len() as u64) as usize,
                     };
                     run.summary.gltf_loads += 1;
-                    gltf_world(&files, i)?
+                    gltf_world(&files, i)
                 }
-                2 => builtin_world(Base::Sphere, &mut rng),
-                3 => small_world(),
-                _ => builtin_world(Base::Stress, &mut rng),
+                2 => Ok(builtin_world(Base::Sphere, &mut rng)),
+                3 => Ok(small_world()),
+                _ => Ok(builtin_world(Base::Stress, &mut rng)),
             };
-            run.load(&world.scene)?;
+            world = run.switch(next)?;
         }
         world.change_lights(&mut rng);
         world.place_camera(f);
@@ -665,19 +688,22 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
             size = (32 + (rng.next_u64() % 289) as u32, 18 + (rng.next_u64() % 163) as u32);
         }
         if options.big_every > 0 && f % options.big_every == options.big_every - 1 {
+            // Big frames are tiled: brute force at a million lights or 1920×1080 would take hours on llvmpipe.
+            let before = run.renderer.settings;
+            run.renderer.settings.lighting = LightingMode::Tiled;
             if bigs.is_multiple_of(2) {
                 // bevy's many_lights at a fixed density (the bench's sphere constant): range 0.3·√(100,000/N).
                 let n = options.big_lights;
                 let range = 0.3 * (100_000.0 / n.max(1) as f64).sqrt();
                 let scene =
                     builtin::sphere_lights(SphereParams { lights: n, range, frame: f as u64, ..Default::default() });
-                let big = World::new(Base::Sphere, format!("sphere {n}"), scene);
-                run.load(&big.scene)?;
+                let big = run.switch(Ok(World::new(Base::Sphere, format!("sphere {n}"), scene)))?;
                 run.frame("soak", &big, SMALL_SIZE, true, false);
-                run.load(&world.scene)?;
+                world = run.switch(Ok(world))?;
             } else {
                 run.frame("soak", &world, options.big_size, true, false);
             }
+            run.renderer.settings = before;
             bigs += 1;
             continue;
         }

@@ -2,6 +2,7 @@
 //! reloads, big frames), every frame finite, every K-th against the f64 reference, memory
 //! watched; JSON and a memory plot. Exit 1 when the run fails (see `Summary::failures`).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
@@ -68,9 +69,28 @@ pub fn run(request: &AdapterRequest, a: &SoakArgs) -> Result<()> {
     }
     let ctx = GpuContext::new(request)?;
     eprintln!("adapter: {}", ctx.adapter_name());
+    let started = std::time::Instant::now();
     let bar = ProgressBar::new(0)
         .with_style(ProgressStyle::with_template("{bar:30} frame {pos}/{len} [{elapsed_precise}, {eta} left] {msg}")?);
+    // Without a terminal (a log file, CI) the bar is hidden: a plain line every 250 frames instead.
+    let plain = !std::io::stderr().is_terminal();
     let report = soak::run(&ctx, &options, &mut |p| {
+        if plain && (p.done % 250 == 0 || p.done == p.total) {
+            let f = p.last;
+            eprintln!(
+                "frame {}/{} [{:.0} s]: {} {} {}×{}, {} lights, {} GPU bytes, RSS {:?}",
+                p.done,
+                p.total,
+                started.elapsed().as_secs_f64(),
+                f.phase,
+                f.scene,
+                f.width,
+                f.height,
+                f.lights,
+                f.gpu_bytes,
+                f.rss_bytes
+            );
+        }
         bar.set_length(p.total as u64);
         bar.set_position(p.done as u64);
         let f = p.last;
@@ -83,8 +103,8 @@ pub fn run(request: &AdapterRequest, a: &SoakArgs) -> Result<()> {
             f.lights,
             f.gpu_bytes as f64 / 1048576.0
         ));
-        if let Some(e) = &f.error {
-            bar.println(format!("frame {}: {e}", f.frame));
+        if let Some(e) = &p.last.error {
+            bar.println(format!("frame {}: {e}", p.last.frame));
         }
     })?;
     bar.finish_and_clear();
