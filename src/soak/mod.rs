@@ -684,6 +684,12 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
         if rng.f64() < 0.04 {
             change_setting(&mut run.renderer.settings, options, &mut rng);
         }
+        // Brute force costs every light at every pixel (up to 2,048 × 128×72 here, ~2 s a frame
+        // on llvmpipe): its stretches end with a chance of 1 in 10 a frame, so about 7 % of the
+        // random frames are brute force instead of half.
+        if run.renderer.settings.lighting == LightingMode::BruteForce && rng.f64() < 0.1 {
+            run.renderer.settings.lighting = LightingMode::Tiled;
+        }
         if rng.f64() < 0.05 {
             size = (32 + (rng.next_u64() % 289) as u32, 18 + (rng.next_u64() % 163) as u32);
         }
