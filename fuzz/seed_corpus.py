@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Seed corpora for the fuzz targets (docs/fuzzing.md).
+"""Seed corpora for the fuzz targets (docs/robustness.md).
 
   python3 fuzz/seed_corpus.py SAMPLES_DIR DUMP_DIR...
 

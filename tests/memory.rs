@@ -160,11 +160,8 @@ fn gpu_bytes_follows_wgpus_own_counters() {
     let (c2, g2) = (device_bytes(&ctx), r.gpu_bytes());
     let (dc, dg) = ((c2 - c1) as f64, (g2 - g1) as f64);
     println!("big: device +{dc} B, renderer +{dg} B");
-    // Each allocation rounds up to the allocator's alignment; a few dozen buffers grew.
-    assert!(
-        dc >= dg && dc <= dg * 1.01 + 65536.0,
-        "a big frame grew the device by {dc} B, the renderer's account by {dg} B"
-    );
+    // Each allocation rounds up to the allocator's alignment; a few dozen buffers grew (measured: 100 bytes).
+    assert!(dc >= dg && dc - dg <= 16384.0, "a big frame grew the device by {dc} B, the renderer's account by {dg} B");
     r.load_scene(&small).unwrap();
     for _ in 0..64 {
         frame(&mut r, &small);
@@ -172,7 +169,7 @@ fn gpu_bytes_follows_wgpus_own_counters() {
     let (c3, g3) = (device_bytes(&ctx), r.gpu_bytes());
     println!("small again: device {c3} B, renderer {g3} B");
     let (dc, dg) = (c3 as f64 - c1 as f64, g3 as f64 - g1 as f64);
-    assert!((dc - dg).abs() <= 65536.0, "after the small frames the device holds {dc} B more, the renderer {dg} B");
+    assert!((dc - dg).abs() <= 16384.0, "after the small frames the device holds {dc} B more, the renderer {dg} B");
     drop(r);
     let c4 = device_bytes(&ctx);
     // wgpu's own staging for the target's creation may go in between: a few hundred bytes.

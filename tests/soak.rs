@@ -56,12 +56,14 @@ fn a_short_soak_stays_finite_exact_and_gives_its_memory_back() {
         .unwrap()
         .flatten()
         .filter(|e| e.path().extension().is_some_and(|x| x == "gltf" || x == "glb"));
+    // Seed 7 loads glTF files in its random frames too (a fixed seed: the same run every time).
     assert!(s.gltf_loads > files.count(), "{} glTF loads: the warm-up's and none in the random frames", s.gltf_loads);
     assert!(s.peak_gpu_bytes > 4 * s.baseline_gpu_bytes, "the big frames held {} bytes", s.peak_gpu_bytes);
     assert!(s.final_over_baseline() <= 1.1);
     // wgpu's own count of the device's memory (the scene's meshes and images, the host's target
     // included) comes back as the renderer's does.
     let (base, end) = (s.baseline_wgpu_bytes.expect("counters"), s.final_wgpu_bytes.expect("counters"));
+    // The renderer never counts more than the device holds.
     assert!(
         base > s.baseline_gpu_bytes,
         "wgpu counts {base} bytes on the device, the renderer {}",

@@ -24,6 +24,8 @@ pub fn memory(path: &Path, report: &Report) -> Result<()> {
     let wgpu: Vec<(f64, f64)> = frames
         .iter()
         .filter_map(|f| Some((f.frame as f64, (f.wgpu_bytes?.0 + f.wgpu_bytes?.1) as f64 / MIB)))
+        // GL's hal counts nothing: zeros have no place on the log axis.
+        .filter(|p| p.1 > 0.0)
         .collect();
     let rss: Vec<(f64, f64)> =
         frames.iter().filter_map(|f| Some((f.frame as f64, f.rss_bytes? as f64 / MIB))).collect();
