@@ -13,7 +13,7 @@ use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 
 use super::run::Row;
-use crate::bench::plots::ensure_font;
+use crate::bench::plots::{ensure_font, save_rgb};
 
 /// RMSE below this is drawn at it (the exact row's f32 rounding is ~1e-7).
 const FLOOR: f64 = 1e-9;
@@ -85,7 +85,6 @@ pub fn frontier(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
         chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
         root.present()?;
     }
-    let img = image::RgbImage::from_raw(W, H, buf).ok_or_else(|| anyhow!("plot buffer size"))?;
-    img.save(path).map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    save_rgb(path, W, H, buf)?;
     Ok(())
 }

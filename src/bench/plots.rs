@@ -139,9 +139,13 @@ fn log_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[S
             .map_err(|e| anyhow!("{e:?}"))?;
         root.present().map_err(|e| anyhow!("{e:?}"))?;
     }
-    let img = image::RgbImage::from_raw(W, H, buf).context("plot buffer size")?;
-    img.save(path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    save_rgb(path, W, H, buf)
+}
+
+/// Writes a plot's RGB bitmap as a PNG (every chart of the CLI ends so).
+pub(crate) fn save_rgb(path: &Path, width: u32, height: u32, buf: Vec<u8>) -> Result<()> {
+    let img = image::RgbImage::from_raw(width, height, buf).context("plot buffer size")?;
+    img.save(path).with_context(|| format!("writing {}", path.display()))
 }
 
 fn format_count(x: f64) -> String {

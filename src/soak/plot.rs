@@ -6,11 +6,11 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 
 use super::Report;
-use crate::bench::plots::ensure_font;
+use crate::bench::plots::{ensure_font, save_rgb};
 
 const MIB: f64 = 1024.0 * 1024.0;
 
@@ -103,7 +103,5 @@ pub fn memory(path: &Path, report: &Report) -> Result<()> {
             .map_err(|e| anyhow!("{e:?}"))?;
         root.present().map_err(|e| anyhow!("{e:?}"))?;
     }
-    let img = image::RgbImage::from_raw(W, H, buf).context("plot buffer size")?;
-    img.save(path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    save_rgb(path, W, H, buf)
 }
