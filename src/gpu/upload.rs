@@ -67,10 +67,13 @@ impl UploadRing {
     /// Once a frame, with what it stages (0: nothing): the renderer's one
     /// headroom rule (`gpu::target`) — slots over four times the need
     /// [`SHRINK_AFTER_FRAMES`] frames in a row are dropped once the GPU is done
-    /// with them (64 KiB never count as big); a slot still in flight goes on a
-    /// later frame. Before this frame's `acquire`.
+    /// with them (a need under 64 KiB counts as 64 KiB, so slots of 256 KiB or
+    /// less stay while anything is staged; a ring that staged nothing for that
+    /// long drops them all: the soak saw 413 KB kept by a scene whose lights
+    /// stopped changing); a slot still in flight goes on a later frame. Before
+    /// this frame's `acquire`.
     pub fn trim(&mut self, need: u64) {
-        let big = |s: &Slot| s.buffer.size() > 4 * need.max(1 << 16);
+        let big = |s: &Slot| need == 0 || s.buffer.size() > 4 * need.max(1 << 16);
         self.small = if self.slots.iter().any(big) { self.small + 1 } else { 0 };
         if self.small >= SHRINK_AFTER_FRAMES {
             let before = self.slots.len();
