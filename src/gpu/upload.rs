@@ -69,11 +69,14 @@ impl UploadRing {
     /// [`SHRINK_AFTER_FRAMES`] frames in a row are dropped once the GPU is done
     /// with them (a need under 64 KiB counts as 64 KiB, so slots of 256 KiB or
     /// less stay while anything is staged; a ring that staged nothing for that
-    /// long drops them all: the soak saw 413 KB kept by a scene whose lights
-    /// stopped changing); a slot still in flight goes on a later frame. Before
-    /// this frame's `acquire`.
+    /// long drops those over 64 KiB: the soak saw 413 KB kept by a scene whose
+    /// lights stopped changing); a slot still in flight goes on a later frame.
+    /// Before this frame's `acquire`.
     pub fn trim(&mut self, need: u64) {
-        let big = |s: &Slot| need == 0 || s.buffer.size() > 4 * need.max(1 << 16);
+        // Staging nothing, a ring keeps only slots of 64 KiB or less (a small frame's next
+        // change, or the resend after a buffer shrank, then needs no new slot under a budget).
+        let big =
+            |s: &Slot| if need == 0 { s.buffer.size() > 1 << 16 } else { s.buffer.size() > 4 * need.max(1 << 16) };
         self.small = if self.slots.iter().any(big) { self.small + 1 } else { 0 };
         if self.small >= SHRINK_AFTER_FRAMES {
             let before = self.slots.len();

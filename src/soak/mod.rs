@@ -116,6 +116,8 @@ pub struct FrameRecord {
     pub bound_ratio: Option<f64>,
     /// What `render` returned, if it failed.
     pub error: Option<String>,
+    /// A checked frame outside the bound: its worst pixel, the GPU's value, the reference's, the bound.
+    pub check_detail: Option<String>,
     /// Wall time of the frame, its readbacks and its check.
     pub ms: f64,
     /// Wall time in tilelight up to the submit (`FrameTiming::to_submit`).
@@ -211,7 +213,7 @@ impl Report {
                     "lights": f.lights, "big": f.big, "settings": f.settings, "gpu_bytes": f.gpu_bytes,
                     "rss_bytes": f.rss_bytes, "wgpu_buffer_bytes": f.wgpu_bytes.map(|w| w.0),
                     "wgpu_texture_bytes": f.wgpu_bytes.map(|w| w.1), "nonfinite": f.nonfinite,
-                    "bound_ratio": f.bound_ratio, "error": f.error, "ms": (f.ms * 1000.0).round() / 1000.0,
+                    "bound_ratio": f.bound_ratio, "check_detail": f.check_detail, "error": f.error, "ms": (f.ms * 1000.0).round() / 1000.0,
                     "pipelines": f.pipelines, "submit_ms": (f.submit_ms * 1000.0).round() / 1000.0, "overflows": f.overflows,
                 })
             })
@@ -539,6 +541,7 @@ impl Run<'_> {
             nonfinite: 0,
             bound_ratio: None,
             error: None,
+            check_detail: None,
             ms: 0.0,
             pipelines: 0,
             overflows: 0,
@@ -556,6 +559,23 @@ impl Run<'_> {
                 let reference = shade_gbuffer_with(scene, self.renderer.last_view_lights(), &model, &gbuffer, cutoff);
                 let stats = compare(&reference, &hdr, scene.background);
                 let bad = stats.max_bound_ratio > 1.0 || stats.background_mismatch > 0;
+                if bad {
+                    let i = stats.worst_pixel;
+                    let r = reference.pixels.get(i).and_then(|p| p.as_ref());
+                    record.check_detail = Some(format!(
+                        "pixel ({}, {}): GPU {:?}, reference {:?}, bound {:?}, {} background pixels differ, \
+                         position {:?}, normal {:?}, material {:?}",
+                        i as u32 % gbuffer.width,
+                        i as u32 / gbuffer.width,
+                        hdr.pixels[i],
+                        r.map(|r| r.color),
+                        r.map(|r| r.bound),
+                        stats.background_mismatch,
+                        gbuffer.position_f64(i),
+                        gbuffer.normal_f64(i),
+                        gbuffer.material(i)
+                    ));
+                }
                 record.bound_ratio = Some(stats.max_bound_ratio);
                 self.summary.reference_checks += 1;
                 self.summary.reference_failures += bad as usize;
