@@ -41,9 +41,6 @@ enable f16;
 #endif
 #include "shared/cull.wgsl"
 #include "shared/light_loops.wgsl"
-#if TEXTURED
-#include "shared/srgb.wgsl"
-#endif
 #if COMPACT
 #include "shared/gbuffer_compact.wgsl"
 #endif
@@ -71,9 +68,21 @@ enable f16;
 #endif
 
 #if TEXTURED
+// sRGB code k → linear, the f32 nearest the exact value (src/texture.rs's
+// srgb8_table_f32: a table, as pow's error is loose in WGSL and on llvmpipe).
+@group(0) @binding(11) var<uniform> srgb_table: array<vec4<f32>, 64>;
+
+fn srgb8_to_linear(code: u32) -> f32 {
+    return srgb_table[code >> 2u][code & 3u];
+}
+
 // The material at a pixel of colour c: K_a·c, K_d·c, K_s + tint·(c − 1).
 fn colored(m: Material, packed: u32) -> Material {
-    let c = srgb_to_linear(unpack4x8unorm(packed).rgb);
+    let c = vec3<f32>(
+        srgb8_to_linear(packed & 255u),
+        srgb8_to_linear((packed >> 8u) & 255u),
+        srgb8_to_linear((packed >> 16u) & 255u),
+    );
     var out = m;
     out.ka = m.ka * c;
     out.kd = m.kd * c;

@@ -134,8 +134,8 @@ impl GBufferImage {
         (p_err, COMPACT_NORMAL_ROUNDINGS * u)
     }
 
-    /// The pixel's colour c (linear RGB, decoded from its sRGB bytes exactly as
-    /// the lighting pass decodes them, but in f64; white in an untextured frame).
+    /// The pixel's colour c (linear RGB, its sRGB bytes decoded exactly in f64;
+    /// the lighting pass's table holds the nearest f32; white in an untextured frame).
     pub fn color(&self, i: usize) -> glam::DVec3 {
         let w = self.position[i][3];
         let byte = |k: u32| crate::texture::srgb8_to_linear((w >> (8 * k)) as u8);

@@ -68,10 +68,25 @@ pub struct DecodeError {
     pub position: f64,
     /// Angle between N_gpu and N, radians.
     pub normal: f64,
+    /// |K_s,gpu − K_s| beyond K_s's own rounding, largest channel: the tinted
+    /// K_s + tint·(c − 1) of a coloured pixel is formed in f32 from the f32
+    /// nearest c, and cancels where the tint is most of K_s ([`DecodeError::of_color`]).
+    pub specular: f64,
 }
 
 impl DecodeError {
-    pub const NONE: DecodeError = DecodeError { position: 0.0, normal: 0.0 };
+    pub const NONE: DecodeError = DecodeError { position: 0.0, normal: 0.0, specular: 0.0 };
+
+    /// The specular part for colour `c` and `tint`: c is rounded to f32 (u·c),
+    /// c − 1 rounds (u·|c − 1|), tint·(c − 1) rounds (u·tint): 2u·tint and the
+    /// u² terms, as 2.5u·tint. Zero where every channel of c is 1 (code 255,
+    /// exactly 1 in the table, and what an untextured frame reads).
+    pub fn of_color(c: DVec3, tint: DVec3) -> f64 {
+        if c == DVec3::ONE {
+            return 0.0;
+        }
+        2.5 * U32 * tint.abs().max_element()
+    }
 }
 
 impl Model {
@@ -215,6 +230,8 @@ fn light_terms(
 ///   4u for a directional light; a compact G-buffer's decode adds
 ///   e_N + e_P/|P| + e_P/d ([`DecodeError`]: its P and N are rebuilt in f32
 ///   from depth and 32 octahedral bits, the reference decodes the same bits in f64).
+/// - A coloured pixel's K_a·c and K_d·c round twice (c to f32, the product),
+///   inside the chain's 8; its tinted K_s adds [`DecodeError::specular`] × I_s × the power.
 /// - N·L is off by at most δ, the specular base x by δ_x = 3δ (Phong) or
 ///   2δ/|L + V| + δ (Blinn-Phong; H's error grows as L + V shrinks), so pow
 ///   is off by at most (x + δ_x)ⁿ − (x − δ_x)ⁿ, which is tight both at
@@ -283,7 +300,7 @@ pub fn light_bound(
         if n_dot_l > 0.0 {
             spec_val = spec_power(x, shininess);
         }
-        spec_err = spec * (hi - lo + hi * chain * u);
+        spec_err = spec * (hi - lo + hi * chain * u) + light.specular.max_element() * model.decode.specular * hi;
         if n_dot_l.abs() <= window {
             // The gate may go either way.
             spec_err += spec * hi;
@@ -380,7 +397,8 @@ pub fn shade_with(
 ) -> Shaded {
     let v = view_vector(p, ortho || model.viewer == Viewer::Infinite);
     let mut color = ambient * m.ka;
-    let mut bound = (ambient * m.ka).max_element() * 2.0 * U32 + 2f64.powi(-40);
+    // Three roundings: c to f32 (the table), K_a·c, I_a·(K_a·c).
+    let mut bound = (ambient * m.ka).max_element() * 3.0 * U32 + 2f64.powi(-40);
     for light in lights.directional.iter().chain(lights.local.iter()) {
         let (c, b) = shade_light_with(light, p, n, v, m, model);
         color += c;
@@ -454,11 +472,13 @@ pub fn shade_gbuffer_with(
     for i in 0..n {
         match gbuffer.material(i) {
             Some(mi) => {
-                let mat = SurfaceMaterial::at_pixel(&scene.materials[mi], gbuffer.color(i));
+                let c = gbuffer.color(i);
+                let mat = SurfaceMaterial::at_pixel(&scene.materials[mi], c);
                 let p = gbuffer.position_f64(i);
                 let nn = gbuffer.normal_f64(i);
                 let (position, normal) = gbuffer.decode_error(i);
-                let model = Model { decode: DecodeError { position, normal }, ..*model };
+                let specular = DecodeError::of_color(c, scene.materials[mi].specular_tint);
+                let model = Model { decode: DecodeError { position, normal, specular }, ..*model };
                 let mut shaded = shade_with(scene.ambient, lights, p, nn, ortho, &mat, &model);
                 shaded.bound += cutoff_allowance(&exact, p, &mat, cutoff);
                 add_emission(&mut shaded, gbuffer.emission(i));

@@ -38,6 +38,15 @@ pub fn srgb8_to_linear(code: u8) -> f64 {
     TABLE.get_or_init(|| std::array::from_fn(|i| srgb_to_linear(i as f64 / 255.0)))[code as usize]
 }
 
+/// The lighting pass's decode table: code k → the f32 nearest [`srgb8_to_linear`]`(k)`,
+/// as 64 vec4s (WGSL's uniform array stride). A table rather than the shader's
+/// `pow`: WGSL allows `pow` an error of tens of ULPs (it inherits exp2's and
+/// log2's), and GL's llvmpipe was 5 ULPs off on a vertex-coloured pixel, past the
+/// reference bound; a table is the correctly rounded value on every adapter.
+pub fn srgb8_table_f32() -> [f32; 256] {
+    std::array::from_fn(|i| srgb8_to_linear(i as u8) as f32)
+}
+
 /// The number of mip levels of a full chain down to 1×1.
 pub fn mip_count(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()

@@ -67,16 +67,14 @@ impl UploadRing {
     /// Once a frame, with what it stages (0: nothing): the renderer's one
     /// headroom rule (`gpu::target`) — slots over four times the need
     /// [`SHRINK_AFTER_FRAMES`] frames in a row are dropped once the GPU is done
-    /// with them (a need under 64 KiB counts as 64 KiB, so slots of 256 KiB or
-    /// less stay while anything is staged; a ring that staged nothing for that
-    /// long drops those over 64 KiB: the soak saw 413 KB kept by a scene whose
-    /// lights stopped changing); a slot still in flight goes on a later frame.
-    /// Before this frame's `acquire`.
+    /// with them; a slot still in flight goes on a later frame. A need under
+    /// 4 KiB (nothing staged included) counts as 4 KiB, so slots of 16 KiB or
+    /// less stay: a small frame's next change, or the resend after a buffer
+    /// shrank, then needs no new slot under a budget. (With a 64 KiB floor the
+    /// soak ended with four slots of 57–165 KB kept, 0.39 MiB against a
+    /// 2.3 MiB baseline.) Before this frame's `acquire`.
     pub fn trim(&mut self, need: u64) {
-        // Staging nothing, a ring keeps only slots of 64 KiB or less (a small frame's next
-        // change, or the resend after a buffer shrank, then needs no new slot under a budget).
-        let big =
-            |s: &Slot| if need == 0 { s.buffer.size() > 1 << 16 } else { s.buffer.size() > 4 * need.max(1 << 16) };
+        let big = |s: &Slot| s.buffer.size() > 4 * need.max(1 << 12);
         self.small = if self.slots.iter().any(big) { self.small + 1 } else { 0 };
         if self.small >= SHRINK_AFTER_FRAMES {
             let before = self.slots.len();

@@ -52,6 +52,8 @@ pub struct LightingPass {
     overflow_pipelines: PipelineCache<LightingKey, wgpu::ComputePipeline>,
     /// bind_groups[k] writes HDR image k and reads the other.
     bind_groups: Vec<wgpu::BindGroup>,
+    /// [`crate::texture::srgb8_table_f32`] (1 KiB, read by TEXTURED variants only).
+    srgb_table: wgpu::Buffer,
 }
 
 impl LightingPass {
@@ -81,8 +83,18 @@ impl LightingPass {
                 texture_entry(8, c, wgpu::TextureSampleType::Uint),
                 texture_entry(9, c, wgpu::TextureSampleType::Uint),
                 uniform_entry(10, c),
+                uniform_entry(11, c),
             ],
         });
+        let table = crate::texture::srgb8_table_f32();
+        let srgb_table = wgpu::util::DeviceExt::create_buffer_init(
+            device,
+            &wgpu::util::BufferInitDescriptor {
+                label: Some("sRGB decode table"),
+                contents: bytemuck::cast_slice(&table),
+                usage: wgpu::BufferUsages::UNIFORM,
+            },
+        );
         let layout = super::pipeline_layout(device, "lighting pipeline layout", &bind_group_layout);
         LightingPass {
             bind_group_layout,
@@ -90,6 +102,7 @@ impl LightingPass {
             pipelines: PipelineCache::default(),
             overflow_pipelines: PipelineCache::default(),
             bind_groups: Vec::new(),
+            srgb_table,
         }
     }
 
@@ -146,6 +159,7 @@ impl LightingPass {
                         (8, wgpu::BindingResource::TextureView(r.hdr[1 - k])),
                         (9, wgpu::BindingResource::TextureView(r.emissive)),
                         (10, r.batch.as_entire_binding()),
+                        (11, self.srgb_table.as_entire_binding()),
                     ],
                 )
             })
