@@ -1,4 +1,4 @@
-// Fine binning (compute): each fine tile tests the lights of its coarse tile's list against its own bounds; count, then ordered fill.
+// Fine binning (compute): each fine cell (a tile, or a cluster: tile × depth slice) tests the lights of its coarse tile's list against its own bounds; count, then ordered fill.
 //
 // One invocation per fine tile walks its coarse tile's list in order.
 // `count` writes how many pass; an exclusive scan (scan.wgsl) turns the
@@ -29,6 +29,11 @@ struct Parent {
     end: u32,
     // The coarse list was cut short by coarse_capacity.
     cut: bool,
+}
+
+// Fine cells: tiles, or (clusters) tiles × slices, cell c being slice c / tiles of tile c % tiles.
+fn n_cells() -> u32 {
+    return params.tiles.x * params.tiles.y * params.slices;
 }
 
 // The coarse list of the coarse tile holding fine tile t (clamped to what was written).
@@ -67,16 +72,17 @@ fn passes(k: u32, end: u32, b: TileBounds, rect: vec4<f32>) -> bool {
 @compute @workgroup_size(64, 1, 1)
 fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let t = linear_workgroup(wid, nwg) * 64u + lid;
-    if (t >= params.tiles.x * params.tiles.y) {
+    if (t >= n_cells()) {
         return;
     }
+    let tile = t % (params.tiles.x * params.tiles.y);
     let b = fine_bounds[t];
     var n = 0u;
-    let p = parent_list(t);
+    let p = parent_list(tile);
     if (b.covered != 0u && p.cut) {
         n = 0xffffffffu;
     } else if (b.covered != 0u) {
-        let rect = tile_rect(t);
+        let rect = tile_rect(tile);
         var k = p.begin;
         for (; k + 8u <= p.end; k += 8u) {
             n += u32(passes(k, p.end, b, rect)) + u32(passes(k + 1u, p.end, b, rect))
@@ -108,20 +114,21 @@ fn emit(k: u32, p_end: u32, b: TileBounds, rect: vec4<f32>, header: u32, end: u3
 @compute @workgroup_size(64, 1, 1)
 fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let t = linear_workgroup(wid, nwg) * 64u + lid;
-    let n_tiles = params.tiles.x * params.tiles.y;
-    if (t >= n_tiles) {
+    let n = n_cells();
+    if (t >= n) {
         return;
     }
+    let tile = t % (params.tiles.x * params.tiles.y);
     let b = fine_bounds[t];
     if (b.covered == 0u) {
         return;
     }
-    let p = parent_list(t);
+    let p = parent_list(tile);
     if (p.cut) {
         return;
     }
-    let rect = tile_rect(t);
-    let header = n_tiles + 1u;
+    let rect = tile_rect(tile);
+    let header = n + 1u;
     var pos = fine_lists[t];
     let end = fine_lists[t + 1u];
     var k = p.begin;
@@ -145,7 +152,7 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
 // when the batch's lists fit, so frames whose lists fit do not launch it.
 @compute @workgroup_size(1, 1, 1)
 fn overflow_dispatch() {
-    let over = fine_lists[params.tiles.x * params.tiles.y] > params.fine_capacity;
+    let over = fine_lists[n_cells()] > params.fine_capacity;
     let groups = (params.size + vec2<u32>(7u)) / 8u;
     overflow_args[0] = select(0u, groups.x, over);
     overflow_args[1] = select(0u, groups.y, over);

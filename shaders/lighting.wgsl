@@ -204,7 +204,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 #if OVERFLOW
     // Uniform: the batch's total. Its lists fit: the lighting pass's image stands.
-    if (tile_lists[frame.tiles_x * frame.tiles_y] <= batch.fine_capacity) {
+    if (tile_lists[frame.tiles_x * frame.tiles_y * batch.slices] <= batch.fine_capacity) {
         return;
     }
 #endif
@@ -258,8 +258,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 #if HAS_LOCAL
 #if TILED
     let tile = gid.xy / TILE_SIZE;
-    let t = tile.y * frame.tiles_x + tile.x;
-    let header = frame.tiles_x * frame.tiles_y + 1u;
+    let n_tiles = frame.tiles_x * frame.tiles_y;
+    // The pixel's cell: its tile, or (clusters, a uniform branch) the tile's slice holding its depth.
+    var t = tile.y * frame.tiles_x + tile.x;
+    if (batch.slices > 1u) {
+        t += slice_of(batch, -p.z) * n_tiles;
+    }
+    let header = n_tiles * batch.slices + 1u;
 #if OVERFLOW
     // Every tile of an overflowing batch walks its mask, not just the tiles whose own
     // list ran past the capacity: with the lists kept for tiles whose lists looked whole,

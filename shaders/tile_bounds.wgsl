@@ -12,6 +12,11 @@
 // coarse tiles get none: their axis is zero).
 // COMPACT: the G-buffer is depth + octahedral normal; positions are decoded
 // exactly as the lighting pass decodes them (shared/gbuffer_compact.wgsl).
+// params.culling (src/binning/mod.rs `Culling`): CULLING_DEPTH_MASK as above;
+// CULLING_TILES bounds a tile by the box of its frustum between its covered
+// pixels' depths (no slab, no mask); CULLING_CLUSTERS gives every cell (tile ×
+// depth slice) the box of its frustum slab from the slice table, covered or not,
+// without reading a pixel.
 
 #include "shared/types.wgsl"
 #include "shared/cull.wgsl"
@@ -79,6 +84,47 @@ fn write_bounds(covered: u32, lo: vec3<f32>, hi: vec3<f32>, axis: vec3<f32>, sla
     return b;
 }
 
+// The pixel rectangle of tile t: (x0, y0, x1, y1), last pixel inclusive (bin_fine.wgsl's tile_rect).
+fn bounds_rect(t: u32) -> vec4<f32> {
+    let o = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
+    let e = min(o + vec2<u32>(params.tile_size), params.size) - 1u;
+    return vec4<f32>(vec2<f32>(o), vec2<f32>(e) + 1.0);
+}
+
+// v moved away from zero by 2⁻²⁰ of itself, towards −∞ (lo) or +∞ (hi): products only,
+// so that no compiler fuses them differently from the CPU mirror.
+fn grow_lo(v: f32) -> f32 {
+    return v * select(0x1.00001p+0, 0x1.ffffep-1, v > 0.0);
+}
+
+fn grow_hi(v: f32) -> f32 {
+    return v * select(0x1.ffffep-1, 0x1.00001p+0, v > 0.0);
+}
+
+// The box of tile t's frustum (its side planes widened by half a pixel) between depths
+// w0 ≤ w1 along −Z, grown by 2⁻²⁰: it holds every point of that frustum slab.
+fn frustum_box(t: u32, w0: f32, w1: f32) -> TileBounds {
+    let s = frustum_slopes(bounds_rect(t), params);
+    var lo: vec3<f32>;
+    var hi: vec3<f32>;
+    if (params.ortho != 0u) {
+        lo = vec3<f32>(s.x, s.z, -w1);
+        hi = vec3<f32>(s.y, s.w, -w0);
+    } else {
+        lo = vec3<f32>(min(s.x * w0, s.x * w1), min(s.z * w0, s.z * w1), -w1);
+        hi = vec3<f32>(max(s.y * w0, s.y * w1), max(s.w * w0, s.w * w1), -w0);
+    }
+    var b: TileBounds;
+    b.lo = vec3<f32>(grow_lo(lo.x), grow_lo(lo.y), grow_lo(lo.z));
+    b.hi = vec3<f32>(grow_hi(hi.x), grow_hi(hi.y), grow_hi(hi.z));
+    b.covered = 1u;
+    b.axis = vec3<f32>(0.0);
+    b.slab_lo = 0.0;
+    b.slab_hi = 0.0;
+    b.depth_mask = 0xffffffffu;
+    return b;
+}
+
 @compute @workgroup_size(64, 1, 1)
 fn from_pixels(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -86,7 +132,14 @@ fn from_pixels(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let t = linear_workgroup(wid, nwg) * 64u + lid;
-    if (t >= params.tiles.x * params.tiles.y) {
+    let n_tiles = params.tiles.x * params.tiles.y;
+    if (t >= n_tiles * params.slices) {
+        return;
+    }
+    if (params.culling == CULLING_CLUSTERS) {
+        // Cell t: slice t / n_tiles of tile t % n_tiles.
+        let k = t / n_tiles;
+        fine_bounds[t] = frustum_box(t % n_tiles, slice_bound(params, k), slice_bound(params, k + 1u));
         return;
     }
     let origin = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
@@ -118,6 +171,18 @@ fn from_pixels(
                 covered += 1u;
             }
         }
+    }
+    if (params.culling == CULLING_TILES) {
+        var b = write_bounds(covered, lo, hi, vec3<f32>(0.0), slab);
+        if (covered != 0u) {
+            // The frustum between the pixels' depths; z as the pixels give it (min and max are exact).
+            b = frustum_box(t, -hi.z, -lo.z);
+            b.lo.z = lo.z;
+            b.hi.z = hi.z;
+            b.covered = covered;
+        }
+        fine_bounds[t] = b;
+        return;
     }
     var b = write_bounds(covered, lo, hi, axis, slab);
     if (covered != 0u) {
@@ -153,9 +218,13 @@ fn merge(
     var lo = vec3<f32>(BIG);
     var hi = vec3<f32>(-BIG);
     var covered = 0u;
-    for (var i = lid; i < span.x * span.y; i += 64u) {
-        let ft = first + vec2<u32>(i % span.x, i / span.x);
-        let b = fine_bounds[ft.y * params.tiles.x + ft.x];
+    // Every cell of the fine tiles: slice by slice for clusters.
+    let cells = span.x * span.y;
+    let n_tiles = params.tiles.x * params.tiles.y;
+    for (var i = lid; i < cells * params.slices; i += 64u) {
+        let j = i % cells;
+        let ft = first + vec2<u32>(j % span.x, j / span.x);
+        let b = fine_bounds[(i / cells) * n_tiles + ft.y * params.tiles.x + ft.x];
         if (b.covered != 0u) {
             lo = min(lo, b.lo);
             hi = max(hi, b.hi);

@@ -150,7 +150,7 @@ pub fn dump_json(
     }
     let mut out = json!({
         "format": "tilelight-dump",
-        "version": 2,
+        "version": 3,
         "width": width,
         "height": height,
         "frame": "view space: right-handed, camera at the origin looking down -Z, +Y up; scene units",
@@ -181,6 +181,12 @@ pub fn dump_json(
         m.insert("tiles_x".into(), json!(t.lists.grid.tiles_x));
         m.insert("tiles_y".into(), json!(t.lists.grid.tiles_y));
         m.insert("cutoff".into(), json!(t.cutoff));
+        m.insert("culling".into(), json!(t.lists.culling.name()));
+        if t.lists.culling == crate::binning::Culling::Clusters {
+            m.insert("slices".into(), json!(t.lists.slices.bounds.iter().map(|b| *b as f64).collect::<Vec<f64>>()));
+        }
+        let f = cam.frustum(aspect);
+        m.insert("frustum".into(), json!({"scale": f.scale, "offset": f.offset, "orthographic": f.orthographic}));
     }
     out
 }

@@ -67,28 +67,45 @@ fn draw_number(img: &mut image::RgbaImage, mut x: u32, y: u32, n: u32, zoom: u32
 }
 
 /// The heatmap of `lists` over `frame` (the frame's PNG, same size), with a
-/// colour bar below labelled 0, the middle count and the maximum.
-pub fn heatmap(lists: &TileLists, frame: &image::RgbaImage) -> image::RgbaImage {
+/// colour bar below labelled 0, the middle count and the maximum. Clusters
+/// need the frame's G-buffer (`gbuffer`): a pixel shows the list of the
+/// cluster holding its depth (without it, uncovered, as a background pixel).
+pub fn heatmap(
+    lists: &TileLists,
+    frame: &image::RgbaImage,
+    gbuffer: Option<&crate::images::GBufferImage>,
+) -> image::RgbaImage {
     let g = &lists.grid;
     let (w, h) = (g.width, g.height);
-    let max = (0..g.n_tiles()).map(|t| lists.offsets[t + 1] - lists.offsets[t]).max().unwrap_or(0);
+    // The cell a pixel is shaded with (None: no geometry there).
+    let cell = |x: u32, y: u32| -> Option<usize> {
+        let t = g.tile_of(x, y);
+        if g.slices <= 1 {
+            return (lists.covered[t] != 0).then_some(t);
+        }
+        let gb = gbuffer?;
+        let i = (y * w + x) as usize;
+        gb.material(i).map(|_| lists.cell_of(x, y, gb.position(i)[2]))
+    };
+    let len = |c: usize| lists.offsets[c + 1] - lists.offsets[c];
+    let max =
+        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).filter_map(|(x, y)| cell(x, y)).map(len).max().unwrap_or(0);
     let zoom = (w / 320).clamp(1, 4);
     let bar = 14 * zoom;
     let mut img = image::RgbaImage::from_pixel(w, h + bar, image::Rgba([24, 24, 28, 255]));
     for y in 0..h {
         for x in 0..w {
-            let t = g.tile_of(x, y);
             let p = frame.get_pixel(x, y);
             let grey = (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0;
             let edge = x % g.tile_size == 0 || y % g.tile_size == 0;
-            let out = if lists.covered[t] == 0 {
-                let v = (40.0 + 60.0 * grey) as u8;
-                [v, v, v]
-            } else {
-                let c = ramp(scale(lists.offsets[t + 1] - lists.offsets[t], max));
+            let out = if let Some(t) = cell(x, y) {
+                let c = ramp(scale(len(t), max));
                 // Mostly the colour, a little of the picture so the scene stays readable.
                 let mix = |k: usize| (c[k] as f32 * (0.75 + 0.25 * grey) * if edge { 0.8 } else { 1.0 }) as u8;
                 [mix(0), mix(1), mix(2)]
+            } else {
+                let v = (40.0 + 60.0 * grey) as u8;
+                [v, v, v]
             };
             img.put_pixel(x, y, image::Rgba([out[0], out[1], out[2], 255]));
         }

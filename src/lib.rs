@@ -75,7 +75,7 @@ pub mod tonemap;
 use low_level::bench;
 use low_level::{binning, frame, geometry, gpu, passes, reference, shader, texture, view_lights};
 
-pub use binning::{LightingMode, TileGrid, TileLists};
+pub use binning::{Culling, LightingMode, SliceTable, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
 pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
 pub use gpu::target::check_target_size;

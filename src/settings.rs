@@ -1,6 +1,6 @@
 //! Render settings: what a frame is computed with, apart from the scene.
 
-use crate::binning::{LightingMode, DEFAULT_CUTOFF, TILE_SIZES};
+use crate::binning::{Culling, LightingMode, DEFAULT_CUTOFF, TILE_SIZES};
 use crate::error::{Error, Result};
 use crate::shader::SpecularModel;
 use crate::tonemap::Tonemap;
@@ -26,6 +26,9 @@ pub struct RenderSettings {
     pub lighting: LightingMode,
     /// Fine tile side in pixels: 8, 16 or 32.
     pub tile_size: u32,
+    /// What a tiled frame's lists are built for: tiles bounded by depth, by their
+    /// covered pixels (the default), or clusters over the whole view volume.
+    pub culling: Culling,
     /// The cutoff ε of the influence radius (DESIGN.md): a light is binned
     /// only where its largest channel, attenuated, exceeds ε. 0 = no cutoff
     /// (the tiled image then equals brute force). Each light cut at a pixel
@@ -145,6 +148,7 @@ impl Default for RenderSettings {
             general_pipeline: false,
             lighting: LightingMode::Tiled,
             tile_size: 16,
+            culling: Culling::DepthMask,
             cutoff: DEFAULT_CUTOFF,
             max_list_bytes: None,
             viewer: Viewer::Local,

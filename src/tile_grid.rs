@@ -35,6 +35,9 @@ pub struct TileGrid {
     pub coarse_x: u32,
     /// Coarse tile rows.
     pub coarse_y: u32,
+    /// Depth slices per tile: 1, or the clusters' slice count. Fine cell c (the
+    /// lists, their bounds and counts) is slice `c / n_tiles()` of tile `c % n_tiles()`.
+    pub slices: u32,
 }
 
 impl TileGrid {
@@ -68,7 +71,23 @@ impl TileGrid {
             coarse_size,
             coarse_x: width.div_ceil(coarse_size),
             coarse_y: height.div_ceil(coarse_size),
+            slices: 1,
         }
+    }
+
+    /// The grid with `slices` depth slices per tile (clusters).
+    pub fn with_slices(self, slices: u32) -> Self {
+        TileGrid { slices: slices.max(1), ..self }
+    }
+
+    /// Fine cells: tiles × slices (the lists' count).
+    pub fn n_cells(&self) -> usize {
+        self.n_tiles() * self.slices.max(1) as usize
+    }
+
+    /// The tile of fine cell c.
+    pub fn tile_of_cell(&self, c: usize) -> usize {
+        c % self.n_tiles()
     }
 
     /// Fine tiles.

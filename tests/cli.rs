@@ -237,16 +237,22 @@ fn stress_without_cutoff_equals_brute_force() {
     assert_eq!(differing, 0, "the tiled image must be the brute-force image, bit for bit");
 }
 
-/// The dumps of a tiled stress frame and of a 100,000-light sphere frame hold
-/// lists that contain the exact sets recomputed from the dumped positions alone.
+/// The dumps of a tiled stress frame (each culling strategy) and of a
+/// 100,000-light sphere frame hold lists that contain the exact sets recomputed
+/// from the dumped files alone (for clusters: the lights reaching each
+/// cluster's volume, from the dumped slice table and frustum).
 #[test]
 fn tiled_dumps_hold_the_exact_sets() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_tiles");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    for (name, args) in
-        [("stress", ["--scene", "stress", "--lights", "2048"]), ("sphere", ["--scene", "sphere", "--lights", "100000"])]
-    {
+    let stress = ["--scene", "stress", "--lights", "2048"];
+    for (name, args, tightest) in [
+        ("stress", stress.to_vec(), 1.25),
+        ("stress_tiles", [&stress[..], &["--culling", "tiles"]].concat(), 1.4),
+        ("stress_clusters", [&stress[..], &["--culling", "clusters"]].concat(), 1.25),
+        ("sphere", vec!["--scene", "sphere", "--lights", "100000"], 1.25),
+    ] {
         let dump = dir.join(name);
         let heat = dir.join(format!("{name}_heatmap.png"));
         let size = ["--width", "320", "--height", "180", "--out", "/dev/null", "--dump", dump.to_str().unwrap()];
@@ -264,33 +270,45 @@ fn tiled_dumps_hold_the_exact_sets() {
         );
         assert!(check.missing.is_empty(), "{name}: lists miss {:?}", &check.missing[..check.missing.len().min(10)]);
         assert!(check.malformed.is_empty(), "{name}: malformed lists in tiles {:?}", check.malformed);
-        assert!(check.exact_entries > 500 && check.tightness() <= 1.25, "{name}: tightness {:.3}", check.tightness());
+        assert!(
+            check.exact_entries > 500 && check.tightness() <= tightest,
+            "{name}: tightness {:.3}",
+            check.tightness()
+        );
+        let status = tilelight().args(["check-dump", dump.to_str().unwrap()]).status().unwrap();
+        assert_eq!(status.code(), Some(0), "{name}: `tilelight check-dump` on a good dump");
         let img = image::open(&heat).unwrap();
         assert_eq!(img.width(), 320);
         assert!(img.height() > 180, "the heatmap has its colour bar below the image");
     }
-    // A dump that lost a list fails the check: empty the longest one (its tile surely has exact entries).
-    let read = |name: &str| -> Vec<u32> {
-        std::fs::read(dir.join("stress").join(name))
-            .unwrap()
-            .chunks(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect()
-    };
-    let (offsets, lights) = (read("tile_offsets.bin"), read("tile_lights.bin"));
-    let t = (0..offsets.len() - 1).max_by_key(|t| offsets[t + 1] - offsets[*t]).unwrap();
-    let (a, b) = (offsets[t] as usize, offsets[t + 1] as usize);
-    let kept: Vec<u32> = lights[..a].iter().chain(&lights[b..]).copied().collect();
-    let shifted: Vec<u32> =
-        offsets.iter().enumerate().map(|(i, &o)| if i > t { o - (b - a) as u32 } else { o }).collect();
-    let write = |name: &str, v: &[u32]| {
-        std::fs::write(dir.join("stress").join(name), v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>())
-            .unwrap()
-    };
-    write("tile_lights.bin", &kept);
-    write("tile_offsets.bin", &shifted);
-    let broken = tilelight::low_level::binning::check_dump(&dir.join("stress")).unwrap();
-    assert!(broken.missing.iter().any(|(tile, _)| *tile == t), "the check must notice tile {t}'s missing lights");
+    // A dump that lost a list fails the check: empty the longest one (its cell surely has exact entries).
+    for name in ["stress", "stress_clusters"] {
+        let read = |file: &str| -> Vec<u32> {
+            std::fs::read(dir.join(name).join(file))
+                .unwrap()
+                .chunks(4)
+                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect()
+        };
+        let (offsets, lights) = (read("tile_offsets.bin"), read("tile_lights.bin"));
+        let t = (0..offsets.len() - 1).max_by_key(|t| offsets[t + 1] - offsets[*t]).unwrap();
+        let (a, b) = (offsets[t] as usize, offsets[t + 1] as usize);
+        let kept: Vec<u32> = lights[..a].iter().chain(&lights[b..]).copied().collect();
+        let shifted: Vec<u32> =
+            offsets.iter().enumerate().map(|(i, &o)| if i > t { o - (b - a) as u32 } else { o }).collect();
+        let write = |file: &str, v: &[u32]| {
+            std::fs::write(dir.join(name).join(file), v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>())
+                .unwrap()
+        };
+        write("tile_lights.bin", &kept);
+        write("tile_offsets.bin", &shifted);
+        let broken = tilelight::low_level::binning::check_dump(&dir.join(name)).unwrap();
+        assert!(broken.missing.iter().any(|(cell, _)| *cell == t), "{name}: the check must notice cell {t}'s loss");
+        let status = tilelight().args(["check-dump", dir.join(name).to_str().unwrap()]).status().unwrap();
+        assert_eq!(status.code(), Some(1), "{name}: `tilelight check-dump` on a dump that lost a list");
+    }
+    let status = tilelight().args(["check-dump", dir.join("nowhere").to_str().unwrap()]).status().unwrap();
+    assert_eq!(status.code(), Some(2), "`tilelight check-dump` on a folder that is not a dump");
 }
 
 /// `tilelight accuracy` prints a row for every switch, stays within each

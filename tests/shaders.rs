@@ -178,7 +178,12 @@ fn rust_layouts() -> Vec<Layout> {
                 bounds_base,
                 mask_base,
                 cull_base,
-                _pad1
+                culling,
+                slices,
+                _pad2,
+                _pad3,
+                _pad4,
+                slice_table
             ]
         ),
         layout!("CullLight", GpuCullLight, [center, radius, axis, ambient_radius, cos_outer, sin_outer, kind, _pad0]),

@@ -45,7 +45,43 @@ struct BinParams {
     bounds_base: u32,
     mask_base: u32,
     cull_base: u32,
-    _pad1: u32,
+    // What the tile-bounds pass bounds: CULLING_DEPTH_MASK, CULLING_TILES or CULLING_CLUSTERS.
+    culling: u32,
+    // Depth slices per tile: 1, or the clusters' count; fine cell c = slice · tiles.x·tiles.y + tile.
+    slices: u32,
+    _pad2: u32,
+    _pad3: u32,
+    _pad4: u32,
+    // The clusters' slice boundaries (depths along −Z, ascending, slices + 1 of them; src/binning/slices.rs).
+    slice_table: array<vec4<f32>, 9>,
+}
+
+const CULLING_DEPTH_MASK: u32 = 0u;
+const CULLING_TILES: u32 = 1u;
+const CULLING_CLUSTERS: u32 = 2u;
+
+// Boundary k of the slice table.
+fn slice_bound(params: BinParams, k: u32) -> f32 {
+    return params.slice_table[k >> 2u][k & 3u];
+}
+
+// The slice holding depth w (= −z): the k with bound k ≤ w < bound k + 1, clamped to the
+// first and last slice. Comparisons only, as src/binning/slices.rs, so both agree at every edge.
+fn slice_of(params: BinParams, w: f32) -> u32 {
+    var lo = 0u;
+    var hi = params.slices;
+    // Six halvings cover the 32 slices a table holds at most.
+    for (var i = 0u; i < 6u; i++) {
+        if (hi - lo > 1u) {
+            let mid = (lo + hi) / 2u;
+            if (w >= slice_bound(params, mid)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+    }
+    return lo;
 }
 
 // View-space box of the covered pixels of one tile, and a slab along one normal that holds them too:
@@ -143,12 +179,9 @@ fn light_meets_tile(light: CullLight, b: TileBounds) -> bool {
     return true;
 }
 
-// Does the sphere (c, r) meet the frustum of the pixel rectangle [x0, x1] × [y0, y1] (pixels, y down)?
-// Its four side planes, widened by half a pixel, through the eye (perspective) or parallel to −Z (orthographic).
-fn sphere_meets_frustum(c: vec3<f32>, r: f32, rect: vec4<f32>, params: BinParams) -> bool {
-    if (r >= BIG_RADIUS) {
-        return true;
-    }
+// The side planes of the pixel rectangle [x0, x1] × [y0, y1] (pixels, y down), widened by half a
+// pixel: (sx0, sx1, sy0, sy1) in u = x/−z (perspective) or x (orthographic), and the same for y.
+fn frustum_slopes(rect: vec4<f32>, params: BinParams) -> vec4<f32> {
     let size = vec2<f32>(params.size);
     // NDC of the edges; x to the right, y up.
     let nx0 = (rect.x - 0.5) / size.x * 2.0 - 1.0;
@@ -159,6 +192,20 @@ fn sphere_meets_frustum(c: vec3<f32>, r: f32, rect: vec4<f32>, params: BinParams
     let sx1 = (nx1 - params.proj_offset.x) / params.proj_scale.x;
     let sy0 = (ny0 - params.proj_offset.y) / params.proj_scale.y;
     let sy1 = (ny1 - params.proj_offset.y) / params.proj_scale.y;
+    return vec4<f32>(sx0, sx1, sy0, sy1);
+}
+
+// Does the sphere (c, r) meet the frustum of the pixel rectangle [x0, x1] × [y0, y1] (pixels, y down)?
+// Its four side planes, widened by half a pixel, through the eye (perspective) or parallel to −Z (orthographic).
+fn sphere_meets_frustum(c: vec3<f32>, r: f32, rect: vec4<f32>, params: BinParams) -> bool {
+    if (r >= BIG_RADIUS) {
+        return true;
+    }
+    let s = frustum_slopes(rect, params);
+    let sx0 = s.x;
+    let sx1 = s.y;
+    let sy0 = s.z;
+    let sy1 = s.w;
     let rm = r * 1.00001 + 1e-6 * length(c);
     if (params.ortho != 0u) {
         return c.x + rm >= sx0 && c.x - rm <= sx1 && c.y + rm >= sy0 && c.y - rm <= sy1;

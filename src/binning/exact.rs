@@ -3,13 +3,18 @@
 //! covered pixel of t, unless j is a spot light whose outer cone excludes
 //! that pixel and whose ambient there, A·f(d), is at most ε. The GPU lists
 //! must hold these sets (conservative) and not many more (tight).
+//!
+//! For clusters a cell's exact set is volume-based instead: every light whose
+//! influence reaches any point of the cluster's volume (the frustum of its
+//! tile between two slice depths, [`super::volume`]), geometry or not.
 
 use std::path::Path;
 
 use glam::DVec3;
 use serde_json::Value;
 
-use super::{influence_radius, TileGrid, TileLists};
+use super::volume::{sector_reaches, Frustum, Volume};
+use super::{influence_radius, Culling, SliceTable, TileGrid, TileLists};
 use crate::error::{Error, Result};
 use crate::view_lights::attenuation;
 use crate::view_lights::{ViewLight, ViewLightKind};
@@ -23,15 +28,32 @@ pub struct ExactLight {
     /// Spot lights: (unit vector towards the light's back = −cone direction, cos φ_outer, max ambient channel, c0, c1, c2).
     pub spot: Option<(DVec3, f64, f64, [f64; 3])>,
     pub cutoff: f64,
+    /// Where a spot light's ambient (which its cone does not cut) falls to ε.
+    pub ambient_radius: f64,
 }
 
 impl ExactLight {
     pub fn from_view(l: &ViewLight, cutoff: f64) -> Self {
-        let radius = influence_radius(l, cutoff).radius;
+        let radii = influence_radius(l, cutoff);
         let a = &l.attenuation;
         let spot = (l.kind == ViewLightKind::Spot)
             .then(|| (l.to_light, l.cos_outer, l.ambient.max_element(), [a.c0, a.c1, a.c2]));
-        ExactLight { center: l.position, radius, spot, cutoff }
+        ExactLight { center: l.position, radius: radii.radius, spot, cutoff, ambient_radius: radii.ambient }
+    }
+
+    /// Does this light belong in the list of a cluster of volume `v`: does its
+    /// influence reach some point of it? (For a spot: its ambient ball, or its
+    /// cone within the radius; see [`sector_reaches`] for cones past 90°.)
+    pub fn reaches_volume(&self, v: &Volume) -> bool {
+        if self.radius < 0.0 || v.box_distance(self.center) > self.radius {
+            return false;
+        }
+        let d = v.distance(self.center);
+        if d > self.radius {
+            return false;
+        }
+        let Some((to_light, cos_outer, _, _)) = self.spot else { return true };
+        d == 0.0 || d <= self.ambient_radius || sector_reaches(v, self.center, -to_light, cos_outer, self.radius)
     }
 
     /// Does this light belong in the list of a tile holding pixel position p?
@@ -95,9 +117,36 @@ pub fn exact_tile_sets(grid: &TileGrid, positions: &[Option<DVec3>], lights: &[E
     ExactSets { sets, total }
 }
 
+/// The clusters' exact sets: cell c (slice c / tiles of tile c % tiles) lists
+/// every light reaching its volume. Boxes reject most (cell, light) pairs first.
+pub fn exact_cluster_sets(grid: &TileGrid, slices: &SliceTable, frustum: &Frustum, lights: &[ExactLight]) -> ExactSets {
+    let n = grid.n_tiles();
+    let volumes: Vec<Volume> = (0..grid.n_cells())
+        .map(|c| {
+            let (w0, w1) = slices.range((c / n) as u32);
+            Volume::cluster(grid, frustum, c % n, w0 as f64, w1 as f64)
+        })
+        .collect();
+    let mut sets = vec![Vec::new(); volumes.len()];
+    let mut total = 0;
+    for (j, l) in lights.iter().enumerate() {
+        if l.radius < 0.0 {
+            continue;
+        }
+        for (c, v) in volumes.iter().enumerate() {
+            if l.reaches_volume(v) {
+                sets[c].push(j as u32);
+                total += 1;
+            }
+        }
+    }
+    ExactSets { sets, total }
+}
+
 /// What [`check_dump`] found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DumpCheck {
+    /// Cells checked: tiles, or clusters.
     pub tiles: usize,
     /// Entries in the dumped lists.
     pub entries: u64,
@@ -151,6 +200,9 @@ pub struct DumpFiles<'a> {
 /// A dump read and checked for consistency, before its exact sets are computed.
 pub struct ParsedDump {
     grid: TileGrid,
+    culling: Culling,
+    slices: SliceTable,
+    frustum: Frustum,
     lights: Vec<ExactLight>,
     local_index: Vec<u32>,
     positions: Vec<Option<DVec3>>,
@@ -219,7 +271,14 @@ impl ParsedDump {
             } else {
                 None
             };
-            lights.push(ExactLight { center: vec3(&l["position"], &json_path, "position")?, radius, spot, cutoff });
+            let range = match &l["range"] {
+                Value::Null => f64::INFINITY,
+                r => num(r, &json_path, "range")?,
+            };
+            let ambient = vec3(&l["ambient"], &json_path, "ambient")?.max_element();
+            let ambient_radius = super::radius::reach(ambient, c[0], c[1], c[2], cutoff).min(range);
+            let center = vec3(&l["position"], &json_path, "position")?;
+            lights.push(ExactLight { center, radius, spot, cutoff, ambient_radius });
             local_index.push(k as u32);
         }
         let pos_path = dir.join("position.exr");
@@ -234,7 +293,55 @@ impl ParsedDump {
         if img.dimensions() != (width, height) {
             return Err(dump_err(&pos_path, "size differs from scene.json"));
         }
-        let grid = TileGrid::new(width, height, tile);
+        let culling = match &json["culling"] {
+            // Dumps before version 3 have no `culling`: their lists are the depth mask's.
+            Value::Null => Culling::DepthMask,
+            v => v
+                .as_str()
+                .and_then(Culling::from_name)
+                .ok_or_else(|| dump_err(&json_path, "`culling` is not tiles, depth-mask or clusters"))?,
+        };
+        let slices = if culling == Culling::Clusters {
+            let bounds: Option<Vec<f32>> = json["slices"]
+                .as_array()
+                .map(|a| a.iter().map(|v| v.as_f64().map(|x| x as f32)).collect::<Option<Vec<f32>>>())
+                .unwrap_or(None);
+            let bounds = bounds.ok_or_else(|| dump_err(&json_path, "`slices` missing or not numbers"))?;
+            if bounds.len() < 2
+                || bounds.len() > super::MAX_SLICES as usize + 1
+                || bounds.iter().any(|b| !b.is_finite())
+                || bounds.windows(2).any(|w| w[0] >= w[1])
+            {
+                return Err(dump_err(&json_path, "`slices` must be 2 to 33 finite, strictly ascending depths"));
+            }
+            SliceTable { bounds }
+        } else {
+            SliceTable::default()
+        };
+        let fj = &json["frustum"];
+        let frustum = if fj.is_null() {
+            if culling == Culling::Clusters {
+                return Err(dump_err(&json_path, "a clusters dump needs `frustum`"));
+            }
+            Frustum { scale: [1.0; 2], offset: [0.0; 2], near: 0.0, far: f64::INFINITY, orthographic: false }
+        } else {
+            let pair = |k: &str| -> Result<[f64; 2]> {
+                let a = fj[k]
+                    .as_array()
+                    .filter(|a| a.len() == 2)
+                    .ok_or_else(|| dump_err(&json_path, format!("`frustum.{k}` is not [x, y]")))?;
+                Ok([num(&a[0], &json_path, k)?, num(&a[1], &json_path, k)?])
+            };
+            let (scale, offset) = (pair("scale")?, pair("offset")?);
+            if scale.iter().chain(&offset).any(|v| !v.is_finite()) || scale.iter().any(|v| *v == 0.0) {
+                return Err(dump_err(&json_path, "`frustum` scale must be finite and non-zero, offset finite"));
+            }
+            let orthographic = fj["orthographic"]
+                .as_bool()
+                .ok_or_else(|| dump_err(&json_path, "`frustum.orthographic` is not a boolean"))?;
+            Frustum { scale, offset, near: 0.0, far: f64::INFINITY, orthographic }
+        };
+        let grid = TileGrid::new(width, height, tile).with_slices(slices.slices());
         if (grid.tiles_x, grid.tiles_y) != (get_u32("tiles_x")?, get_u32("tiles_y")?) {
             return Err(dump_err(&json_path, "tiles_x/tiles_y do not match width, height and tile_size"));
         }
@@ -242,37 +349,46 @@ impl ParsedDump {
             img.pixels().map(|p| (p[3] != 0.0).then(|| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))).collect();
         let offsets = u32s(files.tile_offsets, &dir.join("tile_offsets.bin"))?;
         let entries = u32s(files.tile_lights, &dir.join("tile_lights.bin"))?;
-        if offsets.len() != grid.n_tiles() + 1
+        if offsets.len() != grid.n_cells() + 1
             || offsets[0] != 0
             || offsets.windows(2).any(|w| w[0] > w[1])
             || *offsets.last().unwrap_or(&0) as usize != entries.len()
         {
             return Err(dump_err(
                 dir,
-                "tile_offsets.bin is not an ascending prefix of tile_lights.bin with one offset per tile plus the total",
+                "tile_offsets.bin is not an ascending prefix of tile_lights.bin with one offset per cell plus the total",
             ));
         }
-        let lists = TileLists { grid, offsets, entries, covered: vec![0; grid.n_tiles()] };
-        Ok(ParsedDump { grid, lights, local_index, positions, lists })
+        let covered = vec![0; grid.n_cells()];
+        let lists = TileLists { grid, culling, slices: slices.clone(), offsets, entries, covered };
+        Ok(ParsedDump { grid, culling, slices, frustum, lights, local_index, positions, lists })
     }
 
-    /// The exact test's work: covered pixels × point and spot lights (what a fuzzer bounds).
+    /// The exact test's work (what a fuzzer bounds): covered pixels × point and spot
+    /// lights, or for clusters cells × lights (each a polyhedron test of some 40 solves).
     pub fn work(&self) -> u64 {
+        if self.culling == Culling::Clusters {
+            return self.grid.n_cells() as u64 * self.lights.len() as u64 * 64;
+        }
         self.positions.iter().filter(|p| p.is_some()).count() as u64 * self.lights.len() as u64
     }
 
     /// The exact sets against the dumped lists.
     pub fn check(&self) -> DumpCheck {
         let (grid, lists, local_index) = (&self.grid, &self.lists, &self.local_index);
-        let exact = exact_tile_sets(grid, &self.positions, &self.lights);
+        let exact = if self.culling == Culling::Clusters {
+            exact_cluster_sets(grid, &self.slices, &self.frustum, &self.lights)
+        } else {
+            exact_tile_sets(grid, &self.positions, &self.lights)
+        };
         let mut check = DumpCheck {
-            tiles: grid.n_tiles(),
+            tiles: grid.n_cells(),
             entries: lists.entries.len() as u64,
             exact_entries: exact.total,
             missing: Vec::new(),
             malformed: Vec::new(),
         };
-        for t in 0..grid.n_tiles() {
+        for t in 0..grid.n_cells() {
             let list = lists.list(t);
             if list.windows(2).any(|w| w[0] >= w[1]) || list.iter().any(|i| local_index.binary_search(i).is_err()) {
                 check.malformed.push(t);

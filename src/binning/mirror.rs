@@ -104,19 +104,28 @@ fn perspective_extent(ca: f32, cw: f32, r: f32, near: f32) -> [f32; 2] {
     [lo, hi]
 }
 
-/// shared/cull.wgsl `sphere_meets_frustum`.
-fn sphere_meets_frustum(c: [f32; 3], r: f32, rect: [f32; 4], p: &GpuBinParams) -> bool {
-    if r >= BIG_RADIUS {
-        return true;
-    }
+/// shared/cull.wgsl `frustum_slopes`: (sx0, sx1, sy0, sy1).
+fn frustum_slopes(rect: [f32; 4], p: &GpuBinParams) -> [f32; 4] {
     let (w, h) = (p.size[0] as f32, p.size[1] as f32);
     let nx0 = (rect[0] - 0.5) / w * 2.0 - 1.0;
     let nx1 = (rect[2] + 0.5) / w * 2.0 - 1.0;
     let ny0 = 1.0 - (rect[3] + 0.5) / h * 2.0;
     let ny1 = 1.0 - (rect[1] - 0.5) / h * 2.0;
     let (ox, oy) = (p.proj_offset[0], p.proj_offset[1]);
-    let (sx0, sx1) = ((nx0 - ox) / p.proj_scale[0], (nx1 - ox) / p.proj_scale[0]);
-    let (sy0, sy1) = ((ny0 - oy) / p.proj_scale[1], (ny1 - oy) / p.proj_scale[1]);
+    [
+        (nx0 - ox) / p.proj_scale[0],
+        (nx1 - ox) / p.proj_scale[0],
+        (ny0 - oy) / p.proj_scale[1],
+        (ny1 - oy) / p.proj_scale[1],
+    ]
+}
+
+/// shared/cull.wgsl `sphere_meets_frustum`.
+fn sphere_meets_frustum(c: [f32; 3], r: f32, rect: [f32; 4], p: &GpuBinParams) -> bool {
+    if r >= BIG_RADIUS {
+        return true;
+    }
+    let [sx0, sx1, sy0, sy1] = frustum_slopes(rect, p);
     let rm = r * 1.00001 + 1e-6 * v3(c).length();
     if p.ortho != 0 {
         return c[0] + rm >= sx0 && c[0] - rm <= sx1 && c[1] + rm >= sy0 && c[1] - rm <= sy1;
@@ -202,8 +211,61 @@ fn fold(b: &mut GpuTileBounds, lo: [f32; 3], hi: [f32; 3], covered: u32) {
     b.covered += covered;
 }
 
-/// tile_bounds.wgsl `from_pixels` and `merge`: fine boxes and slabs, coarse boxes.
-pub fn tile_bounds(grid: &TileGrid, gb: &GBufferImage) -> (Vec<GpuTileBounds>, Vec<GpuTileBounds>) {
+const GROW_UP: f32 = 1.0 + 1.0 / 1048576.0;
+const GROW_DOWN: f32 = 1.0 - 1.0 / 1048576.0;
+
+/// tile_bounds.wgsl `grow_lo`.
+fn grow_lo(v: f32) -> f32 {
+    v * if v > 0.0 { GROW_DOWN } else { GROW_UP }
+}
+
+/// tile_bounds.wgsl `grow_hi`.
+fn grow_hi(v: f32) -> f32 {
+    v * if v > 0.0 { GROW_UP } else { GROW_DOWN }
+}
+
+/// tile_bounds.wgsl `frustum_box`: tile t's frustum between depths w0 ≤ w1.
+fn frustum_box(grid: &TileGrid, p: &GpuBinParams, t: usize, w0: f32, w1: f32) -> GpuTileBounds {
+    let [sx0, sx1, sy0, sy1] = frustum_slopes(tile_rect(grid, t), p);
+    let (lo, hi) = if p.ortho != 0 {
+        ([sx0, sy0, -w1], [sx1, sy1, -w0])
+    } else {
+        (
+            [(sx0 * w0).min(sx0 * w1), (sy0 * w0).min(sy0 * w1), -w1],
+            [(sx1 * w0).max(sx1 * w1), (sy1 * w0).max(sy1 * w1), -w0],
+        )
+    };
+    GpuTileBounds {
+        lo: lo.map(grow_lo),
+        covered: 1,
+        hi: hi.map(grow_hi),
+        slab_lo: 0.0,
+        axis: [0.0; 3],
+        slab_hi: 0.0,
+        depth_mask: u32::MAX,
+        ..Default::default()
+    }
+}
+
+/// tile_bounds.wgsl `from_pixels` and `merge`: fine boxes (and, for the depth mask, slabs
+/// and masks; for tiles, the frustum boxes between the pixels' depths; for clusters,
+/// every cell's frustum slab), coarse boxes.
+pub fn tile_bounds(grid: &TileGrid, p: &GpuBinParams, gb: &GBufferImage) -> (Vec<GpuTileBounds>, Vec<GpuTileBounds>) {
+    if p.culling == super::Culling::Clusters.code() {
+        let table = super::SliceTable::from_gpu(&p.slice_table, p.slices);
+        let n = grid.n_tiles();
+        let fine: Vec<GpuTileBounds> = (0..grid.n_cells())
+            .map(|c| {
+                let (w0, w1) = table.range((c / n) as u32);
+                frustum_box(grid, p, c % n, w0, w1)
+            })
+            .collect();
+        let mut coarse = vec![empty_bounds(); grid.n_coarse()];
+        for (c, b) in fine.iter().enumerate() {
+            fold(&mut coarse[grid.parent(c % n)], b.lo, b.hi, b.covered);
+        }
+        return (fine, coarse);
+    }
     let mut fine = vec![empty_bounds(); grid.n_tiles()];
     let mut slabs = vec![[BIG, -BIG]; grid.n_tiles()];
     for (t, b) in fine.iter_mut().enumerate() {
@@ -246,6 +308,17 @@ pub fn tile_bounds(grid: &TileGrid, gb: &GBufferImage) -> (Vec<GpuTileBounds>, V
             }
         }
     }
+    if p.culling == super::Culling::Tiles.code() {
+        for (t, b) in fine.iter_mut().enumerate() {
+            if b.covered != 0 {
+                let mut f = frustum_box(grid, p, t, -b.hi[2], -b.lo[2]);
+                (f.lo[2], f.hi[2], f.covered) = (b.lo[2], b.hi[2], b.covered);
+                *b = f;
+            } else {
+                b.axis = [0.0; 3];
+            }
+        }
+    }
     let mut coarse = vec![empty_bounds(); grid.n_coarse()];
     for (t, b) in fine.iter().enumerate() {
         if b.covered != 0 {
@@ -270,7 +343,7 @@ pub struct CpuBinning {
 /// Bins lights `p.light_begin .. p.light_begin + p.light_count` of `lights`
 /// exactly as the GPU passes do (in f32), from the G-buffer the GPU wrote.
 pub fn cpu_binning(grid: &TileGrid, p: &GpuBinParams, lights: &[GpuCullLight], gb: &GBufferImage) -> CpuBinning {
-    let (fine_bounds, coarse_bounds) = tile_bounds(grid, gb);
+    let (fine_bounds, coarse_bounds) = tile_bounds(grid, p, gb);
     // bin_coarse.wgsl: lights in ascending order, so each coarse list comes out ascending.
     let mut coarse = vec![Vec::new(); grid.n_coarse()];
     for i in 0..p.light_count {
@@ -290,8 +363,9 @@ pub fn cpu_binning(grid: &TileGrid, p: &GpuBinParams, lights: &[GpuCullLight], g
     // bin_fine.wgsl: each fine tile filters its parent's list in order.
     let mut offsets = vec![0u32];
     let mut entries = Vec::new();
-    for (t, b) in fine_bounds.iter().enumerate() {
+    for (c, b) in fine_bounds.iter().enumerate() {
         if b.covered != 0 {
+            let t = grid.tile_of_cell(c);
             let rect = tile_rect(grid, t);
             for &index in &coarse[grid.parent(t)] {
                 let l = &lights[index as usize];
@@ -303,5 +377,7 @@ pub fn cpu_binning(grid: &TileGrid, p: &GpuBinParams, lights: &[GpuCullLight], g
         offsets.push(entries.len() as u32);
     }
     let covered = fine_bounds.iter().map(|b| b.covered).collect();
-    CpuBinning { coarse, fine: TileLists { grid: *grid, offsets, entries, covered } }
+    let culling = super::Culling::from_code(p.culling);
+    let slices = if p.slices > 1 { super::SliceTable::from_gpu(&p.slice_table, p.slices) } else { Default::default() };
+    CpuBinning { coarse, fine: TileLists { grid: *grid, culling, slices, offsets, entries, covered } }
 }

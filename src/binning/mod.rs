@@ -21,11 +21,66 @@
 mod exact;
 mod mirror;
 pub(crate) mod radius;
+mod slices;
+pub mod volume;
 
 pub use crate::tile_grid::{TileGrid, MASK_WORDS_BUDGET};
-pub use exact::{check_dump, exact_tile_sets, DumpCheck, DumpFiles, ExactLight, ExactSets, ParsedDump};
+pub use exact::{
+    check_dump, exact_cluster_sets, exact_tile_sets, DumpCheck, DumpFiles, ExactLight, ExactSets, ParsedDump,
+};
 pub use mirror::{cpu_binning, light_meets_tile, light_pixel_rect, CpuBinning};
 pub use radius::{cull_light, influence_radius, LightRadii};
+pub use slices::{SliceTable, CLUSTER_SLICES, MAX_SLICES, SLICE_INFINITY};
+
+/// What a list is built for (`RenderSettings::culling`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Culling {
+    /// 2D tiles bounded by their side planes and the covered pixels' depth range only
+    /// (the classic tiled test: the box of that frustum slab).
+    Tiles,
+    /// Tiles bounded by their covered pixels: their box, a slab along the centre
+    /// pixel's normal and a 32-slice depth mask (the tightest lists for opaque shading).
+    #[default]
+    DepthMask,
+    /// Tiles × depth slices over the whole view volume ([`SliceTable`]): each cluster
+    /// lists every light reaching any point of its volume, with or without geometry
+    /// there, so its lists serve shading at any depth.
+    Clusters,
+}
+
+impl Culling {
+    /// The name the CLI, the reports and the dump use.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Culling::Tiles => "tiles",
+            Culling::DepthMask => "depth-mask",
+            Culling::Clusters => "clusters",
+        }
+    }
+
+    /// The strategy of a `name`.
+    pub fn from_name(name: &str) -> Option<Culling> {
+        [Culling::Tiles, Culling::DepthMask, Culling::Clusters].into_iter().find(|c| c.name() == name)
+    }
+
+    /// The strategy of a `BinParams::culling` code (the default for an unknown one).
+    pub fn from_code(code: u32) -> Culling {
+        [Culling::Tiles, Culling::DepthMask, Culling::Clusters]
+            .into_iter()
+            .find(|c| c.code() == code)
+            .unwrap_or_default()
+    }
+
+    /// `BinParams::culling` (shared/cull.wgsl's CULLING_* constants).
+    pub fn code(&self) -> u32 {
+        match self {
+            Culling::DepthMask => 0,
+            Culling::Tiles => 1,
+            Culling::Clusters => 2,
+        }
+    }
+}
 
 /// How the lighting pass finds its lights.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -60,30 +115,46 @@ pub const DEFAULT_CUTOFF: f64 = 1.0 / 4096.0;
 /// Lists per tile, read back from the GPU (or computed by the CPU mirror):
 /// `offsets` has one entry per tile plus the total, tiles row-major from the
 /// top-left; `entries[offsets[t]..offsets[t + 1]]` is tile t's list.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct TileLists {
-    /// The tiles the lists belong to.
+    /// The tiles the lists belong to (and their depth slices: `grid.slices`).
     pub grid: TileGrid,
-    /// Where each tile's list starts in `entries`, and the total last.
+    /// What the lists were built for.
+    pub culling: Culling,
+    /// The clusters' slice boundaries (empty for tiles).
+    pub slices: SliceTable,
+    /// Where each cell's list starts in `entries`, and the total last: cells
+    /// (tiles, or clusters slice by slice) as [`TileGrid::n_cells`] orders them.
     pub offsets: Vec<u32>,
     /// Point/spot light indices (in `ViewLights::local` order), ascending within a list.
     pub entries: Vec<u32>,
-    /// Covered pixels per fine tile (0: an empty tile, never lit).
+    /// Covered pixels per fine tile (0: an empty tile, never lit); for clusters, 1 for
+    /// every cell (each has a list, geometry or not).
     pub covered: Vec<u32>,
 }
 
 impl TileLists {
-    /// Tile `t`'s lights.
+    /// Cell `t`'s lights.
     pub fn list(&self, t: usize) -> &[u32] {
         &self.entries[self.offsets[t] as usize..self.offsets[t + 1] as usize]
     }
 
-    /// Lights per tile over tiles with geometry: (mean, max).
+    /// The cell whose list pixel (x, y) at view-space depth `z` is shaded with.
+    pub fn cell_of(&self, x: u32, y: u32, z: f32) -> usize {
+        let t = self.grid.tile_of(x, y);
+        if self.grid.slices > 1 {
+            self.slices.slice_of(-z) as usize * self.grid.n_tiles() + t
+        } else {
+            t
+        }
+    }
+
+    /// Lights per cell over cells with geometry (every cluster): (mean, max).
     pub fn lights_per_tile(&self) -> (f64, u32) {
         let mut sum = 0u64;
         let mut n = 0u64;
         let mut max = 0;
-        for t in 0..self.grid.n_tiles() {
+        for t in 0..self.grid.n_cells() {
             if self.covered[t] > 0 {
                 let len = self.offsets[t + 1] - self.offsets[t];
                 sum += len as u64;
@@ -96,6 +167,6 @@ impl TileLists {
 
     /// Light-pixel pairs the lighting pass evaluates: Σ list length × covered pixels.
     pub fn pairs_evaluated(&self) -> u64 {
-        (0..self.grid.n_tiles()).map(|t| (self.offsets[t + 1] - self.offsets[t]) as u64 * self.covered[t] as u64).sum()
+        (0..self.grid.n_cells()).map(|t| (self.offsets[t + 1] - self.offsets[t]) as u64 * self.covered[t] as u64).sum()
     }
 }

@@ -23,7 +23,7 @@ pub struct LightRadii {
 
 /// The distance at which intensity × f(d) falls to `cutoff`, or −1 if it never exceeds it.
 #[inline]
-fn reach(intensity: f64, c0: f64, c1: f64, c2: f64, cutoff: f64) -> f64 {
+pub(crate) fn reach(intensity: f64, c0: f64, c1: f64, c2: f64, cutoff: f64) -> f64 {
     if cutoff <= 0.0 {
         return if intensity > 0.0 { f64::INFINITY } else { -1.0 };
     }

@@ -71,6 +71,9 @@ pub struct FrameData {
     pub cull_lights: Vec<GpuCullLight>,
     /// The camera's near-plane distance (binning clips light spheres by it).
     pub near: f32,
+    /// The last frame's culling strategy, and the clusters' depth slices (empty unless clusters).
+    pub culling: crate::binning::Culling,
+    pub slices: crate::binning::SliceTable,
     has_spot: bool,
     has_specular_light: bool,
     has_light_ambient: bool,
@@ -126,7 +129,15 @@ impl FrameData {
         let view = scene.camera.view_matrix();
         let aspect = width as f64 / height as f64;
         let proj = scene.camera.projection_matrix(aspect);
-        self.near = scene.camera.depth_range().0 as f32;
+        let (near, far) = scene.camera.depth_range();
+        self.near = near as f32;
+        self.culling = settings.culling;
+        self.slices = if settings.culling == crate::binning::Culling::Clusters {
+            let ortho = scene.camera.is_orthographic();
+            crate::binning::SliceTable::new(near, far, ortho, crate::binning::CLUSTER_SLICES)
+        } else {
+            crate::binning::SliceTable::default()
+        };
         self.materials.clear();
         self.materials.extend(scene.materials.iter().map(|m| GpuMaterial {
             ka: f3(m.ka()),

@@ -30,15 +30,15 @@ pub struct ListLayout {
 
 /// Words the overflow path needs for a batch of `per_batch` lights.
 pub fn overflow_words(grid: &TileGrid, per_batch: u32) -> u64 {
-    grid.n_tiles() as u64 * BOUNDS_WORDS
+    grid.n_cells() as u64 * BOUNDS_WORDS
         + grid.n_coarse() as u64 * per_batch.div_ceil(32) as u64
         + per_batch as u64 * CULL_WORDS
 }
 
 impl ListLayout {
     pub fn new(grid: &TileGrid, per_batch: u32, fine_capacity: u32) -> Self {
-        let bounds_base = grid.n_tiles() as u64 + 1 + fine_capacity as u64;
-        let mask_base = bounds_base + grid.n_tiles() as u64 * BOUNDS_WORDS;
+        let bounds_base = grid.n_cells() as u64 + 1 + fine_capacity as u64;
+        let mask_base = bounds_base + grid.n_cells() as u64 * BOUNDS_WORDS;
         let cull_base = mask_base + grid.n_coarse() as u64 * per_batch.div_ceil(32) as u64;
         let words = cull_base + per_batch as u64 * CULL_WORDS;
         ListLayout {
@@ -139,14 +139,14 @@ impl TileBuffers {
         let bounds = std::mem::size_of::<GpuTileBounds>() as u64;
         changed |=
             self.cull.reserve(device, budget, needs.lights as u64 * std::mem::size_of::<GpuCullLight>() as u64)?;
-        changed |= self.fine_bounds.reserve(device, budget, g.n_tiles() as u64 * bounds)?;
+        changed |= self.fine_bounds.reserve(device, budget, g.n_cells() as u64 * bounds)?;
         changed |= self.coarse_bounds.reserve(device, budget, g.n_coarse() as u64 * bounds)?;
         changed |= self.masks.reserve(device, budget, words.max(1) * 4)?;
         changed |= self.mask_offsets.reserve(device, budget, (words + 1) * 4)?;
-        changed |= self.fine_counts.reserve(device, budget, g.n_tiles() as u64 * 4)?;
+        changed |= self.fine_counts.reserve(device, budget, g.n_cells() as u64 * 4)?;
         let coarse_bytes = (g.n_coarse() as u64 + 1 + needs.coarse_capacity as u64) * 4;
         let overflow = overflow_words(g, needs.per_batch);
-        let fine_bytes = (g.n_tiles() as u64 + 1 + needs.fine_capacity as u64 + overflow) * 4;
+        let fine_bytes = (g.n_cells() as u64 + 1 + needs.fine_capacity as u64 + overflow) * 4;
         if needs.shrink_lists {
             changed |= self.coarse_lists.shrink_to(device, budget, coarse_bytes);
             changed |= self.fine_lists.shrink_to(device, budget, fine_bytes);
@@ -157,7 +157,7 @@ impl TileBuffers {
         self.coarse_capacity =
             (self.coarse_lists.size() / 4 - g.n_coarse() as u64 - 1).min(needs.coarse_limit as u64) as u32;
         self.fine_capacity =
-            (self.fine_lists.size() / 4 - g.n_tiles() as u64 - 1 - overflow).min(needs.fine_limit as u64) as u32;
+            (self.fine_lists.size() / 4 - g.n_cells() as u64 - 1 - overflow).min(needs.fine_limit as u64) as u32;
         self.layout = ListLayout::new(g, needs.per_batch, self.fine_capacity);
         Ok(changed)
     }

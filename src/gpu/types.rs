@@ -153,7 +153,16 @@ pub struct GpuBinParams {
     pub bounds_base: u32,
     pub mask_base: u32,
     pub cull_base: u32,
-    pub _pad1: u32,
+    /// [`crate::binning::Culling::code`]: what the tile-bounds pass bounds.
+    pub culling: u32,
+    /// Depth slices per tile: 1, or the clusters' slice count (cell c = slice·tiles + tile).
+    pub slices: u32,
+    pub _pad2: u32,
+    pub _pad3: u32,
+    pub _pad4: u32,
+    /// The clusters' slice boundaries, depths along −Z ([`crate::binning::SliceTable`]),
+    /// `slices + 1` of them in order, four a row.
+    pub slice_table: [[f32; 4]; 9],
 }
 
 /// What binning knows of a point or spot light: 48 bytes against the 96 of
@@ -261,7 +270,7 @@ const _: () = assert!(std::mem::size_of::<GpuVertexExtra>() == 32);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 96);
 const _: () = assert!(std::mem::size_of::<GpuInstance>() == 128);
 const _: () = assert!(std::mem::size_of::<GpuVertex>() == 24);
-const _: () = assert!(std::mem::size_of::<GpuBinParams>() == 96);
+const _: () = assert!(std::mem::size_of::<GpuBinParams>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuCullLight>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuTileBounds>() == 64);
 const _: () = assert!(std::mem::size_of::<GpuScanParams>() == 16);

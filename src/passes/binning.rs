@@ -179,7 +179,7 @@ impl BinningPass {
         let n_words = b.grid.n_coarse() as u32 * b.n_chunks;
         let masks = ScanInput { buffer: &b.masks.buffer, n: n_words, popcount: true };
         let coarse_scan = self.scan.job(device, queue, "coarse scan", masks, &b.mask_offsets.buffer);
-        let counts = ScanInput { buffer: &b.fine_counts.buffer, n: b.grid.n_tiles() as u32, popcount: false };
+        let counts = ScanInput { buffer: &b.fine_counts.buffer, n: b.grid.n_cells() as u32, popcount: false };
         let fine_scan = self.scan.job(device, queue, "fine scan", counts, &b.fine_lists.buffer);
         self.bindings =
             Some(Bindings { mask, coarse_fill, fine_count, fine_fill, overflow_dispatch, coarse_scan, fine_scan });
@@ -221,7 +221,7 @@ impl BinningPass {
         self.scan.record(&mut pass, &b.coarse_scan);
         dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, &[], (n_words as u32).div_ceil(64));
         // One invocation per fine tile, 64 a workgroup.
-        let fine_groups = (grid.n_tiles() as u32).div_ceil(64);
+        let fine_groups = (grid.n_cells() as u32).div_ceil(64);
         dispatch(&mut pass, &p.fine_count, &b.fine_count, &cull, fine_groups);
         self.scan.record(&mut pass, &b.fine_scan);
         dispatch(&mut pass, &p.fine_fill, &b.fine_fill, &cull, fine_groups);

@@ -91,8 +91,8 @@ impl TileBoundsPass {
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("tile bounds pass"), timestamp_writes });
         pass.set_bind_group(0, self.bind_group.as_ref().expect("TileBoundsPass::bind ran"), &[]);
         pass.set_pipeline(&p.from_pixels);
-        // One thread per fine tile, 64 a workgroup.
-        let (x, y) = grid_1d((grid.n_tiles() as u32).div_ceil(64));
+        // One thread per fine cell (a tile, or a cluster), 64 a workgroup.
+        let (x, y) = grid_1d((grid.n_cells() as u32).div_ceil(64));
         pass.dispatch_workgroups(x, y, 1);
         pass.set_pipeline(&p.merge);
         let (x, y) = grid_1d(grid.n_coarse() as u32);

@@ -216,7 +216,7 @@ impl Renderer {
                 self.binning_pass.record(encoder, plan.bin_key, tiles, batch.count, cull_offset, writes);
                 // What the lighting pass's overflow path reads, into the fine list buffer after the lists.
                 let lists = &tiles.fine_lists.buffer;
-                let bounds_bytes = grid.n_tiles() as u64 * size_of::<GpuTileBounds>() as u64;
+                let bounds_bytes = grid.n_cells() as u64 * size_of::<GpuTileBounds>() as u64;
                 encoder.copy_buffer_to_buffer(
                     &tiles.fine_bounds.buffer,
                     0,
@@ -252,7 +252,7 @@ impl Renderer {
             encoder.copy_buffer_to_buffer(&tiles.mask_offsets.buffer, words * 4, totals, b as u64 * 8, 4);
             encoder.copy_buffer_to_buffer(
                 &tiles.fine_lists.buffer,
-                grid.n_tiles() as u64 * 4,
+                grid.n_cells() as u64 * 4,
                 totals,
                 b as u64 * 8 + 4,
                 4,

@@ -59,7 +59,7 @@ pub fn max_coarse_entries(grid: &TileGrid, limits: &BatchLimits) -> u64 {
 
 /// The most entries the fine lists may hold beside the overflow data of a batch.
 pub fn max_fine_entries(grid: &TileGrid, per_batch: u32, limits: &BatchLimits) -> u64 {
-    let fixed = grid.n_tiles() as u64 + 1 + overflow_words(grid, per_batch);
+    let fixed = grid.n_cells() as u64 + 1 + overflow_words(grid, per_batch);
     limits.list_words.saturating_sub(fixed).min(u32::MAX as u64)
 }
 
@@ -200,11 +200,11 @@ mod tests {
     fn layout_parts_follow_each_other() {
         let grid = TileGrid::for_lights(320, 180, 16, 1000);
         let l = ListLayout::new(&grid, 1000, 5000);
-        assert_eq!(l.bounds_base as usize, grid.n_tiles() + 1 + 5000);
-        assert_eq!(l.mask_base as u64, l.bounds_base as u64 + 16 * grid.n_tiles() as u64);
+        assert_eq!(l.bounds_base as usize, grid.n_cells() + 1 + 5000);
+        assert_eq!(l.mask_base as u64, l.bounds_base as u64 + 16 * grid.n_cells() as u64);
         assert_eq!(l.cull_base as u64, l.mask_base as u64 + 32 * grid.n_coarse() as u64);
         assert_eq!(l.words, l.cull_base as u64 + 12_000);
-        assert_eq!(l.words - (grid.n_tiles() as u64 + 1 + 5000), overflow_words(&grid, 1000));
+        assert_eq!(l.words - (grid.n_cells() as u64 + 1 + 5000), overflow_words(&grid, 1000));
     }
 
     #[test]

@@ -666,6 +666,9 @@ impl Renderer {
                     bounds_base: layout.bounds_base,
                     mask_base: layout.mask_base,
                     cull_base: layout.cull_base,
+                    culling: self.settings.culling.code(),
+                    slices: grid.slices,
+                    slice_table: data.slices.to_gpu(),
                     ..Default::default()
                 };
                 b.params_offset = bytes.len() as u64;
@@ -708,7 +711,7 @@ impl Renderer {
         bin_key: BinningKey,
         info: &mut FrameInfo,
     ) -> Result<TiledPrep> {
-        let grid = TileGrid::for_lights(w, h, self.settings.tile_size, n_local);
+        let grid = TileGrid::for_lights(w, h, self.settings.tile_size, n_local).with_slices(self.data.slices.slices());
         info.grid = Some(grid);
         let limits = BatchLimits { window, light_step: self.light_step(), list_words: self.list_words() };
         let max_coarse = plan::max_coarse_entries(&grid, &limits);
@@ -717,9 +720,9 @@ impl Renderer {
             return Err(Error::Settings(format!(
                 "`max_list_bytes`: a list buffer must hold the {} tile offsets of a {w}×{h} frame, 1024 entries and \
                  the overflow data of a batch of lights ({} words a light and {} for the tiles)",
-                grid.n_tiles() + 1,
+                grid.n_cells() + 1,
                 crate::gpu::tiles::CULL_WORDS,
-                grid.n_tiles() as u64 * crate::gpu::tiles::BOUNDS_WORDS
+                grid.n_cells() as u64 * crate::gpu::tiles::BOUNDS_WORDS
             )));
         };
         let max_fine = plan::max_fine_entries(&grid, batches.per_batch, &limits);

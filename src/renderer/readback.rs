@@ -48,7 +48,7 @@ impl Renderer {
         };
         let batch = super::plan::BatchTotals {
             coarse: word(&self.tiles.mask_offsets.buffer, words)?,
-            fine: word(&self.tiles.fine_lists.buffer, grid.n_tiles() as u64)?,
+            fine: word(&self.tiles.fine_lists.buffer, grid.n_cells() as u64)?,
         };
         let overflowed = super::plan::overflowed(&caps, &[batch]);
         if overflowed {
@@ -139,6 +139,9 @@ impl Renderer {
             bounds_base: self.tiles.layout.bounds_base,
             mask_base: self.tiles.layout.mask_base,
             cull_base: self.tiles.layout.cull_base,
+            culling: self.data.culling.code(),
+            slices: grid.slices,
+            slice_table: self.data.slices.to_gpu(),
             ..Default::default()
         };
         Ok(Some((grid, params, cull)))
@@ -165,7 +168,7 @@ impl Renderer {
                 totals.list_entries
             )));
         }
-        let n = grid.n_tiles();
+        let n = grid.n_cells();
         let total = totals.list_entries as usize;
         let words = read_buffer(&self.device, &self.queue, &self.tiles.fine_lists.buffer, (n + 1 + total) as u64 * 4)?;
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&words);
@@ -174,6 +177,8 @@ impl Renderer {
         let bounds: Vec<GpuTileBounds> = bytemuck::pod_collect_to_vec(&bounds);
         Ok(TileLists {
             grid,
+            culling: self.data.culling,
+            slices: self.data.slices.clone(),
             offsets: words[..=n].to_vec(),
             entries: words[n + 1..].to_vec(),
             covered: bounds.iter().map(|b| b.covered).collect(),

@@ -2,6 +2,7 @@
 //! renders a scene and reads everything back.
 #![allow(dead_code)]
 
+pub mod binning_check;
 pub mod gltf_writer;
 
 use std::sync::OnceLock;

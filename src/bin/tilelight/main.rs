@@ -1,8 +1,9 @@
-//! `tilelight` command line: `info`, `render`, `diff`, `bench`, `accuracy` and `soak`, one module
-//! each; the scene options `render` and `accuracy` share live in `scene`.
+//! `tilelight` command line: `info`, `render`, `diff`, `check-dump`, `bench`, `accuracy` and `soak`,
+//! one module each; the scene options `render` and `accuracy` share live in `scene`.
 
 mod accuracy;
 mod bench;
+mod check;
 mod diff;
 mod info;
 mod render;
@@ -41,6 +42,9 @@ enum Command {
     /// Compare two PNGs (FLIP) or two EXRs (absolute error, PSNR); exit 0 within the
     /// tolerance, 1 outside it, 2 on unreadable or mismatched input.
     Diff(diff::DiffArgs),
+    /// Check a tiled frame's dump (`render --dump`) from its files alone: every list holds
+    /// its tile's or cluster's exact set; exit 0 when it does, 1 when not, 2 on a bad dump.
+    CheckDump(check::CheckArgs),
     /// Every approximation switch against the f64 exact model and its own
     /// model: errors beside GPU time per pass (markdown on stdout, JSON, a
     /// frontier plot and FLIP difference images under --out).
@@ -61,5 +65,6 @@ fn main() -> Result<()> {
         Command::Render(args) => render::run(&request, &args),
         Command::Soak(args) => soak::run(&request, &args),
         Command::Diff(args) => std::process::exit(diff::run(&args)),
+        Command::CheckDump(args) => std::process::exit(check::run(&args)),
     }
 }

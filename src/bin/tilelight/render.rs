@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tilelight::builtin;
 use tilelight::export::{self, TiledDump};
 use tilelight::headless::Offscreen;
-use tilelight::low_level::binning::{LightingMode, DEFAULT_CUTOFF};
+use tilelight::low_level::binning::{Culling, LightingMode, DEFAULT_CUTOFF};
 use tilelight::settings::{Arithmetic, GBufferPrecision, Shading, Viewer};
 use tilelight::{AdapterRequest, GpuContext, RenderSettings, Renderer, SpecularModel, Tonemap};
 
@@ -52,6 +52,10 @@ pub struct RenderArgs {
     /// Tile side in pixels: 8, 16 or 32.
     #[arg(long, default_value_t = 16)]
     tile: u32,
+    /// What the lists are built for: tiles by depth range, tiles by their covered
+    /// pixels (box, slab, depth mask), or clusters (tiles × depth slices, the whole view volume).
+    #[arg(long, value_enum, default_value = "depth-mask")]
+    culling: Culling,
     /// The cutoff ε: a light is binned only where it can add more than ε (0 = no cutoff).
     #[arg(long, default_value_t = DEFAULT_CUTOFF)]
     cutoff: f64,
@@ -121,6 +125,7 @@ fn render_args(request: &AdapterRequest, a: &RenderArgs) -> Result<image::RgbaIm
         gbuffer: a.gbuffer,
         lighting: a.lighting,
         tile_size: a.tile,
+        culling: a.culling,
         cutoff: a.cutoff,
         ..Default::default()
     };
@@ -205,7 +210,10 @@ fn render(
     if let Some(path) = files.heatmap {
         bar.set_message(format!("writing {}", path.display()));
         match &lists {
-            Some(l) => export::write_png(path, &tilelight::low_level::heatmap::heatmap(l, &png))?,
+            Some(l) => {
+                let gb = if l.grid.slices > 1 { Some(renderer.read_gbuffer()?) } else { None };
+                export::write_png(path, &tilelight::low_level::heatmap::heatmap(l, &png, gb.as_ref()))?
+            }
             None => eprintln!(
                 "note: no heatmap: the frame was not tiled (brute force, no point/spot lights, or several batches)"
             ),
