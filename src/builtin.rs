@@ -345,6 +345,91 @@ pub fn stress(p: StressParams) -> Scene {
     }
 }
 
+/// Parameters of the `colonnade` scene.
+#[derive(Clone, Copy, Debug)]
+pub struct ColonnadeParams {
+    /// Point and spot lights through the hall's depth.
+    pub lights: usize,
+    /// Where the lights go (the same seed gives the same scene).
+    pub seed: u64,
+    /// Each light's range R.
+    pub radius: f64,
+}
+
+impl Default for ColonnadeParams {
+    fn default() -> Self {
+        ColonnadeParams { lights: 1024, seed: 1, radius: 2.5 }
+    }
+}
+
+/// Pillars of the colonnade: two rows of this many, 5 units apart along −Z.
+pub const COLONNADE_PILLARS: usize = 13;
+
+/// A scene with depth, where the culling strategies differ: a hall 80 units
+/// long seen along its length, two rows of pillars in the foreground and
+/// middle distance, a wall far behind, and N lights scattered through the
+/// hall's whole volume, most of them in the empty space between the pillars
+/// (where a tile's covered pixels, on a pillar or the far wall, are deep
+/// apart, and a cluster with no geometry still needs them).
+pub fn colonnade(p: ColonnadeParams) -> Scene {
+    let mut rng = Rng::new(p.seed);
+    let rgb = DVec3::new;
+    let materials = vec![
+        Material::new("floor", rgb(0.45, 0.42, 0.38), rgb(0.15, 0.15, 0.15), 16.0),
+        Material::new("marble", rgb(0.8, 0.78, 0.74), rgb(0.5, 0.5, 0.5), 48.0),
+        Material::new("far wall", rgb(0.55, 0.3, 0.25), rgb(0.05, 0.05, 0.05), 4.0),
+    ];
+    let mut instances = vec![Instance {
+        mesh: PLANE,
+        material: 0,
+        transform: place(rgb(0.0, 0.0, -30.0), rgb(14.0, 1.0, 84.0)),
+    }];
+    for k in 0..COLONNADE_PILLARS {
+        for x in [-3.5, 3.5] {
+            instances.push(Instance {
+                mesh: CUBE,
+                material: 1,
+                transform: place(rgb(x, 3.0, -5.0 * k as f64), rgb(0.8, 6.0, 0.8)),
+            });
+        }
+    }
+    instances.push(Instance { mesh: CUBE, material: 2, transform: place(rgb(0.0, 4.0, -70.0), rgb(14.0, 8.0, 0.5)) });
+    let c2 = 12.0 / (p.radius * p.radius);
+    let lights = (0..p.lights)
+        .map(|i| {
+            let pos = rgb(rng.range(-6.5, 6.5), rng.range(0.2, 6.0), rng.range(-69.0, 8.0));
+            let color = hue(rng.f64()) * rng.range(0.6, 1.2);
+            let att = Attenuation::new(1.0, 0.0, c2);
+            let mut l = if rng.f64() < 0.25 {
+                let dir = rgb(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5));
+                let inner = rng.range(15.0, 35.0).to_radians();
+                let outer = inner + rng.range(3.0, 15.0).to_radians();
+                Light::spot(&format!("spot {i}"), pos, dir, color * 2.0, att, inner, outer)
+            } else {
+                Light::point(&format!("point {i}"), pos, color, att)
+            };
+            l.ambient = color * 0.01;
+            l.with_range(Some(p.radius))
+        })
+        .collect();
+    Scene {
+        meshes: meshes(),
+        materials,
+        instances,
+        lights,
+        images: Vec::new(),
+        ambient: rgb(0.02, 0.02, 0.02),
+        background: rgb(0.01, 0.01, 0.015),
+        camera: Camera {
+            eye: rgb(1.2, 2.2, 12.0),
+            target: rgb(-0.5, 2.4, -30.0),
+            up: DVec3::Y,
+            projection: Projection::Perspective { fovy: 55f64.to_radians(), near: 0.1, far: 200.0 },
+            view: None,
+        },
+    }
+}
+
 /// Parameters of the `sphere` scene.
 #[derive(Clone, Copy, Debug)]
 pub struct SphereParams {

@@ -87,7 +87,7 @@ fn recompute_from_dump(dump: &Path, radiance: &image::Rgba32FImage, step: usize)
     let (w, h) = radiance.dimensions();
     let json: Value = serde_json::from_str(&std::fs::read_to_string(dump.join("scene.json")).unwrap()).unwrap();
     assert_eq!(json["format"], "tilelight-dump");
-    assert_eq!(json["version"], 2);
+    assert_eq!(json["version"], 3);
     assert_eq!(json["settings"]["specular"], "blinn-phong");
     let mut lights = ViewLights::default();
     for l in json["lights"].as_array().unwrap() {

@@ -231,10 +231,12 @@ fn render(
     );
     if let Some(g) = info.grid {
         println!(
-            "tiled: {}×{} tiles of {} px (coarse {} px), cutoff {}, {} batch(es), {} list entries ({} coarse)",
+            "tiled ({} culling): {}×{} tiles of {} px{} (coarse {} px), cutoff {}, {} batch(es), {} list entries ({} coarse)",
+            settings.culling.name(),
             g.tiles_x,
             g.tiles_y,
             g.tile_size,
+            if g.slices > 1 { format!(" × {} depth slices", g.slices) } else { String::new() },
             g.coarse_size,
             settings.cutoff,
             info.batches,
@@ -249,6 +251,11 @@ fn render(
             );
         }
     }
+    println!(
+        "GPU memory held by the renderer's frames: {:.1} MiB, of it {:.1} MiB for lists, masks, bounds and culling records",
+        renderer.gpu_bytes() as f64 / 1048576.0,
+        renderer.stats().list_bytes as f64 / 1048576.0
+    );
     match renderer.read_pass_times()? {
         Some(t) => println!(
             "GPU time: G-buffer {:.3} ms, tile bounds {:.3} ms, binning {:.3} ms, lighting {:.3} ms, output {:.3} ms \

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 
-use tilelight::builtin::{self, scatter_lights, SphereParams, StressParams};
+use tilelight::builtin::{self, scatter_lights, ColonnadeParams, SphereParams, StressParams};
 use tilelight::gltf::{load as load_gltf, LoadOptions};
 use tilelight::Scene;
 
@@ -15,6 +15,8 @@ pub enum SceneName {
     Stress,
     /// Bevy's many_lights layout: 100,000 point lights inside a sphere.
     Sphere,
+    /// A hall seen along its length: pillars before a far wall, lights through its depth.
+    Colonnade,
 }
 
 /// Which scene to render. The image size is not here: `render` and `accuracy`
@@ -31,15 +33,15 @@ pub struct SceneOptions {
     /// glTF: add N point and spot lights scattered in the scene's bounds (seeded by --seed).
     #[arg(long, default_value_t = 0)]
     pub add_lights: usize,
-    /// Number of point and spot lights (stress: default 1024; sphere: default 100000).
+    /// Number of point and spot lights (stress and colonnade: default 1024; sphere: default 100000).
     #[arg(long)]
     pub lights: Option<usize>,
-    /// RNG seed (stress and sphere scenes, --add-lights).
+    /// RNG seed (stress, sphere and colonnade scenes, --add-lights).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Range of each light in scene units (stress scene).
-    #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
-    pub radius: f64,
+    /// Range of each light in scene units (stress scene: default 3; colonnade: 2.5).
+    #[arg(long, allow_negative_numbers = true)]
+    pub radius: Option<f64>,
     /// Which frame of the sphere scene's camera turn to render.
     #[arg(long, default_value_t = 0)]
     pub frame: u64,
@@ -48,8 +50,8 @@ pub struct SceneOptions {
 impl SceneOptions {
     /// The scene, for an image of `width`×`height` (a glTF camera takes its aspect from it).
     pub fn load(&self, width: u32, height: u32) -> Result<Scene> {
-        if !(self.radius.is_finite() && self.radius > 0.0) {
-            bail!("--radius must be finite and > 0, got {}", self.radius);
+        if let Some(r) = self.radius.filter(|r| !(r.is_finite() && *r > 0.0)) {
+            bail!("--radius must be finite and > 0, got {r}");
         }
         if self.file.is_none() && (self.camera.is_some() || self.add_lights > 0) {
             bail!("--camera and --add-lights apply to a glTF file (tilelight render FILE.gltf …)");
@@ -58,9 +60,17 @@ impl SceneOptions {
         Ok(match (&self.file, self.scene) {
             (Some(path), _) => load_file(path, self.camera, self.add_lights, seed, width, height)?,
             (None, SceneName::Lab) => builtin::lab(),
-            (None, SceneName::Stress) => {
-                builtin::stress(StressParams { lights: lights.unwrap_or(1024), seed, radius, ..Default::default() })
-            }
+            (None, SceneName::Stress) => builtin::stress(StressParams {
+                lights: lights.unwrap_or(1024),
+                seed,
+                radius: radius.unwrap_or(3.0),
+                ..Default::default()
+            }),
+            (None, SceneName::Colonnade) => builtin::colonnade(ColonnadeParams {
+                lights: lights.unwrap_or(1024),
+                seed,
+                radius: radius.unwrap_or(2.5),
+            }),
             (None, SceneName::Sphere) => builtin::sphere_lights(SphereParams {
                 lights: lights.unwrap_or(100_000),
                 seed,
@@ -77,6 +87,7 @@ impl SceneOptions {
                 SceneName::Lab => "lab".into(),
                 SceneName::Stress => "stress".into(),
                 SceneName::Sphere => "sphere".into(),
+                SceneName::Colonnade => "colonnade".into(),
             },
         }
     }
