@@ -379,11 +379,8 @@ pub fn colonnade(p: ColonnadeParams) -> Scene {
         Material::new("marble", rgb(0.8, 0.78, 0.74), rgb(0.5, 0.5, 0.5), 48.0),
         Material::new("far wall", rgb(0.55, 0.3, 0.25), rgb(0.05, 0.05, 0.05), 4.0),
     ];
-    let mut instances = vec![Instance {
-        mesh: PLANE,
-        material: 0,
-        transform: place(rgb(0.0, 0.0, -30.0), rgb(14.0, 1.0, 84.0)),
-    }];
+    let mut instances =
+        vec![Instance { mesh: PLANE, material: 0, transform: place(rgb(0.0, 0.0, -30.0), rgb(14.0, 1.0, 84.0)) }];
     for k in 0..COLONNADE_PILLARS {
         for x in [-3.5, 3.5] {
             instances.push(Instance {

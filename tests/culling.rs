@@ -146,3 +146,96 @@ fn slices_span_a_deep_view() {
     assert_eq!(f.lists.as_ref().unwrap().slices, table);
     check("clusters, near 0.01, far 10,000", &scene, settings, 128, 72);
 }
+
+/// The scene as a glTF file: a glTF mesh per (mesh, material) the instances use,
+/// nodes with the instances' matrices, materials and lights with the lecture's
+/// terms in `extras` (docs/gltf.md), the camera on a node. The scene's ambient and
+/// background are not glTF's: the caller copies them.
+fn write_gltf(scene: &Scene) -> common::gltf_writer::Doc {
+    use serde_json::json;
+    let mut d = common::gltf_writer::Doc::new();
+    let v = |c: DVec3| json!([c.x, c.y, c.z]);
+    let materials: Vec<usize> = scene
+        .materials
+        .iter()
+        .map(|m| {
+            d.push(
+                "materials",
+                json!({"name": m.name, "extras": {"ka": v(m.ka()), "kd": v(m.diffuse), "ks": v(m.specular), "shininess": m.shininess}}),
+            )
+        })
+        .collect();
+    let mut meshes = std::collections::HashMap::new();
+    for inst in &scene.instances {
+        let mesh = *meshes
+            .entry((inst.mesh, inst.material))
+            .or_insert_with(|| d.mesh(&scene.meshes[inst.mesh], Some(materials[inst.material])));
+        d.root(json!({"mesh": mesh, "matrix": inst.transform.to_cols_array()}));
+    }
+    for l in &scene.lights {
+        let aim = |dir: DVec3| glam::DQuat::from_rotation_arc(DVec3::NEG_Z, dir.normalize()).to_array();
+        let (pos, att, range, spot) = match l.kind {
+            LightKind::Point { position, attenuation, range } => (position, attenuation, range, None),
+            LightKind::Spot { position, direction, attenuation, range, inner, outer } => {
+                (position, attenuation, range, Some((direction, inner, outer)))
+            }
+            LightKind::Directional { .. } => unreachable!("the colonnade has no directional light"),
+        };
+        let mut light = json!({"type": "point", "name": l.name, "color": [1, 1, 1], "intensity": 1,
+            "extras": {"ambient": v(l.ambient), "diffuse": v(l.diffuse), "specular": v(l.specular),
+                       "attenuation": [att.c0, att.c1, att.c2]}});
+        if let Some(r) = range {
+            light["range"] = json!(r);
+        }
+        let mut node = json!({"translation": v(pos)});
+        if let Some((dir, inner, outer)) = spot {
+            light["type"] = json!("spot");
+            light["spot"] = json!({"innerConeAngle": inner, "outerConeAngle": outer});
+            node["rotation"] = json!(aim(dir));
+        }
+        let index = d.light(light);
+        node["extensions"] = json!({"KHR_lights_punctual": {"light": index}});
+        d.root(node);
+    }
+    let Projection::Perspective { fovy, near, far } = scene.camera.projection else { unreachable!() };
+    let cam =
+        d.push("cameras", json!({"type": "perspective", "perspective": {"yfov": fovy, "znear": near, "zfar": far}}));
+    let world = scene.camera.view_matrix().inverse();
+    let (_, rotation, translation) = world.to_scale_rotation_translation();
+    d.root(json!({"camera": cam, "translation": v(translation), "rotation": rotation.to_array()}));
+    d
+}
+
+/// The colonnade and its glTF twin (written by this test, loaded by the glTF path)
+/// under each strategy: the lists hold their exact sets, the twin renders the built-in
+/// scene's image, and the clusters hold fewer entries per lit pixel than the tiles.
+#[test]
+fn the_colonnade_and_its_gltf_twin_under_every_strategy() {
+    let scene = builtin::colonnade(builtin::ColonnadeParams { lights: 400, ..Default::default() });
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("colonnade");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = write_gltf(&scene).external(&dir, "colonnade");
+    let options = tilelight::gltf::LoadOptions { aspect: 160.0 / 96.0, ..Default::default() };
+    let mut twin = tilelight::gltf::load(&path, &options).unwrap().scene;
+    (twin.ambient, twin.background) = (scene.ambient, scene.background);
+    assert_eq!((twin.lights.len(), twin.instances.len()), (scene.lights.len(), scene.instances.len()));
+    let mut pairs = Vec::new();
+    for culling in [Culling::Tiles, Culling::DepthMask, Culling::Clusters] {
+        let settings = RenderSettings { culling, ..Default::default() };
+        check(&format!("colonnade, {}", culling.name()), &scene, settings, 160, 96);
+        check(&format!("colonnade glTF twin, {}", culling.name()), &twin, settings, 160, 96);
+        let (a, b) = (render(&scene, settings, 160, 96), render(&twin, settings, 160, 96));
+        let worst = a
+            .hdr
+            .pixels
+            .iter()
+            .zip(&b.hdr.pixels)
+            .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / (1.0 + p[c].abs())))
+            .fold(0.0f32, f32::max);
+        assert!(worst <= 1e-4, "{}: the glTF twin's image differs by {worst} (relative)", culling.name());
+        let lists = a.lists.unwrap();
+        pairs.push(lists.pairs_evaluated());
+        println!("colonnade, {}: {} light-pixel pairs, twin {worst:.2e} off", culling.name(), pairs.last().unwrap());
+    }
+    assert!(pairs[2] < pairs[1] && pairs[1] < pairs[0], "light-pixel pairs by strategy: {pairs:?}");
+}

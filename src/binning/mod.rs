@@ -128,8 +128,9 @@ pub struct TileLists {
     pub offsets: Vec<u32>,
     /// Point/spot light indices (in `ViewLights::local` order), ascending within a list.
     pub entries: Vec<u32>,
-    /// Covered pixels per fine tile (0: an empty tile, never lit); for clusters, 1 for
-    /// every cell (each has a list, geometry or not).
+    /// Covered pixels per cell (0: an empty tile, never lit). For clusters, the pixels
+    /// whose depth lies in the cluster (a cluster has a list with or without them);
+    /// the CPU mirror's clusters have 1 each.
     pub covered: Vec<u32>,
 }
 
@@ -149,7 +150,7 @@ impl TileLists {
         }
     }
 
-    /// Lights per cell over cells with geometry (every cluster): (mean, max).
+    /// Lights per cell over cells with geometry: (mean, max).
     pub fn lights_per_tile(&self) -> (f64, u32) {
         let mut sum = 0u64;
         let mut n = 0u64;

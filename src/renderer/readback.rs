@@ -175,14 +175,29 @@ impl Renderer {
         let bounds_size = std::mem::size_of::<GpuTileBounds>() as u64;
         let bounds = read_buffer(&self.device, &self.queue, &self.tiles.fine_bounds.buffer, n as u64 * bounds_size)?;
         let bounds: Vec<GpuTileBounds> = bytemuck::pod_collect_to_vec(&bounds);
-        Ok(TileLists {
+        let mut lists = TileLists {
             grid,
             culling: self.data.culling,
             slices: self.data.slices.clone(),
             offsets: words[..=n].to_vec(),
             entries: words[n + 1..].to_vec(),
             covered: bounds.iter().map(|b| b.covered).collect(),
-        })
+        };
+        if grid.slices > 1 {
+            // Every cluster has a list; what each covers comes from the depths of the G-buffer.
+            let gb = self.read_gbuffer()?;
+            lists.covered = vec![0; n];
+            for y in 0..grid.height {
+                for x in 0..grid.width {
+                    let i = (y * grid.width + x) as usize;
+                    if gb.material(i).is_some() {
+                        let cell = lists.cell_of(x, y, gb.position(i)[2]);
+                        lists.covered[cell] += 1;
+                    }
+                }
+            }
+        }
+        Ok(lists)
     }
 
     /// GPU time of each pass of the last frame (blocks until it is done);
