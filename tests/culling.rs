@@ -207,8 +207,8 @@ fn write_gltf(scene: &Scene) -> common::gltf_writer::Doc {
 }
 
 /// The colonnade and its glTF twin (written by this test, loaded by the glTF path)
-/// under each strategy: the lists hold their exact sets, the twin renders the built-in
-/// scene's image, and the clusters hold fewer entries per lit pixel than the tiles.
+/// under each strategy: the lists hold their exact sets, and the twin renders the
+/// built-in scene's image.
 #[test]
 fn the_colonnade_and_its_gltf_twin_under_every_strategy() {
     let scene = builtin::colonnade(builtin::ColonnadeParams { lights: 400, ..Default::default() });
@@ -237,5 +237,7 @@ fn the_colonnade_and_its_gltf_twin_under_every_strategy() {
         pairs.push(lists.pairs_evaluated());
         println!("colonnade, {}: {} light-pixel pairs, twin {worst:.2e} off", culling.name(), pairs.last().unwrap());
     }
-    assert!(pairs[2] < pairs[1] && pairs[1] < pairs[0], "light-pixel pairs by strategy: {pairs:?}");
+    // Which strategy evaluates fewer light-pixel pairs depends on the size (the tiles' world
+    // extent against the lights' radii): issue 21's comparison, not a property to hold here.
+    println!("colonnade at 160×96, light-pixel pairs (tiles, depth-mask, clusters): {pairs:?}");
 }

@@ -333,7 +333,7 @@ impl ParsedDump {
                 Ok([num(&a[0], &json_path, k)?, num(&a[1], &json_path, k)?])
             };
             let (scale, offset) = (pair("scale")?, pair("offset")?);
-            if scale.iter().chain(&offset).any(|v| !v.is_finite()) || scale.iter().any(|v| *v == 0.0) {
+            if scale.iter().chain(&offset).any(|v| !v.is_finite()) || scale.contains(&0.0) {
                 return Err(dump_err(&json_path, "`frustum` scale must be finite and non-zero, offset finite"));
             }
             let orthographic = fj["orthographic"]
