@@ -101,8 +101,15 @@ fn grow_hi(v: f32) -> f32 {
     return v * select(0x1.ffffep-1, 0x1.00001p+0, v > 0.0);
 }
 
+// Frustum boxes are clamped to ±BOX_LIMIT: the last slice to infinity (3e38) would give
+// ±inf, and the spot test's lengths and squares overflow f32 past some 1e19. Lights lie
+// within 1e18 of the camera (MAX_LIGHT_DISTANCE), so clamping moves every bound towards
+// the light: a light reaches the clamped box wherever it reaches the whole one.
+const BOX_LIMIT: f32 = 4.0e18;
+
 // The box of tile t's frustum (its side planes widened by half a pixel) between depths
-// w0 ≤ w1 along −Z, grown by 2⁻²⁰: it holds every point of that frustum slab.
+// w0 ≤ w1 along −Z, grown by 2⁻²⁰ and clamped: it holds every point of that frustum slab
+// a light can reach.
 fn frustum_box(t: u32, w0: f32, w1: f32) -> TileBounds {
     let s = frustum_slopes(bounds_rect(t), params);
     var lo: vec3<f32>;
@@ -115,8 +122,9 @@ fn frustum_box(t: u32, w0: f32, w1: f32) -> TileBounds {
         hi = vec3<f32>(max(s.y * w0, s.y * w1), max(s.w * w0, s.w * w1), -w0);
     }
     var b: TileBounds;
-    b.lo = vec3<f32>(grow_lo(lo.x), grow_lo(lo.y), grow_lo(lo.z));
-    b.hi = vec3<f32>(grow_hi(hi.x), grow_hi(hi.y), grow_hi(hi.z));
+    let limit = vec3<f32>(BOX_LIMIT);
+    b.lo = clamp(vec3<f32>(grow_lo(lo.x), grow_lo(lo.y), grow_lo(lo.z)), -limit, limit);
+    b.hi = clamp(vec3<f32>(grow_hi(hi.x), grow_hi(hi.y), grow_hi(hi.z)), -limit, limit);
     b.covered = 1u;
     b.axis = vec3<f32>(0.0);
     b.slab_lo = 0.0;

@@ -77,15 +77,17 @@ pub struct DecodeError {
 impl DecodeError {
     pub const NONE: DecodeError = DecodeError { position: 0.0, normal: 0.0, specular: 0.0 };
 
-    /// The specular part for colour `c` and `tint`: c is rounded to f32 (u·c),
-    /// c − 1 rounds (u·|c − 1|), tint·(c − 1) rounds (u·tint): 2u·tint and the
-    /// u² terms, as 2.5u·tint. Zero where every channel of c is 1 (code 255,
+    /// The specular part for colour `c`, `ks` and `tint`: c is rounded to f32
+    /// (u·c), c − 1 rounds (u·|c − 1|), the tint's upload and tint·(c − 1) round
+    /// (u·tint each), and K_s's upload and the sum round (u·K_s each), none of it
+    /// proportional to the tinted K_s where tint·(1 − c) cancels K_s: u·(2K_s +
+    /// 4·tint), the u² terms inside. Zero where every channel of c is 1 (code 255,
     /// exactly 1 in the table, and what an untextured frame reads).
-    pub fn of_color(c: DVec3, tint: DVec3) -> f64 {
+    pub fn of_color(c: DVec3, ks: DVec3, tint: DVec3) -> f64 {
         if c == DVec3::ONE {
             return 0.0;
         }
-        2.5 * U32 * tint.abs().max_element()
+        U32 * (2.0 * ks.abs().max_element() + 4.0 * tint.abs().max_element())
     }
 }
 
@@ -230,7 +232,7 @@ fn light_terms(
 ///   4u for a directional light; a compact G-buffer's decode adds
 ///   e_N + e_P/|P| + e_P/d ([`DecodeError`]: its P and N are rebuilt in f32
 ///   from depth and 32 octahedral bits, the reference decodes the same bits in f64).
-/// - A coloured pixel's K_a·c and K_d·c round twice (c to f32, the product),
+/// - A coloured pixel's K_a·c and K_d·c round twice more (c to f32, the product),
 ///   inside the chain's 8; its tinted K_s adds [`DecodeError::specular`] × I_s × the power.
 /// - N·L is off by at most δ, the specular base x by δ_x = 3δ (Phong) or
 ///   2δ/|L + V| + δ (Blinn-Phong; H's error grows as L + V shrinks), so pow
@@ -397,8 +399,8 @@ pub fn shade_with(
 ) -> Shaded {
     let v = view_vector(p, ortho || model.viewer == Viewer::Infinite);
     let mut color = ambient * m.ka;
-    // Three roundings: c to f32 (the table), K_a·c, I_a·(K_a·c).
-    let mut bound = (ambient * m.ka).max_element() * 3.0 * U32 + 2f64.powi(-40);
+    // Five roundings: I_a's and K_a's uploads, c to f32 (the table), K_a·c, I_a·(K_a·c).
+    let mut bound = (ambient * m.ka).max_element() * 5.0 * U32 + 2f64.powi(-40);
     for light in lights.directional.iter().chain(lights.local.iter()) {
         let (c, b) = shade_light_with(light, p, n, v, m, model);
         color += c;
@@ -477,7 +479,8 @@ pub fn shade_gbuffer_with(
                 let p = gbuffer.position_f64(i);
                 let nn = gbuffer.normal_f64(i);
                 let (position, normal) = gbuffer.decode_error(i);
-                let specular = DecodeError::of_color(c, scene.materials[mi].specular_tint);
+                let sm = &scene.materials[mi];
+                let specular = DecodeError::of_color(c, sm.specular, sm.specular_tint);
                 let model = Model { decode: DecodeError { position, normal, specular }, ..*model };
                 let mut shaded = shade_with(scene.ambient, lights, p, nn, ortho, &mat, &model);
                 shaded.bound += cutoff_allowance(&exact, p, &mat, cutoff);

@@ -35,7 +35,8 @@ fn awkward_lights_are_listed_by_every_strategy() {
 #[test]
 fn an_infinite_far_plane_gets_a_last_slice_to_infinity() {
     let mut scene = awkward_scene(6, false);
-    scene.camera.projection = Projection::Perspective { fovy: 0.9, near: 0.1, far: f64::INFINITY };
+    // Wide (|x/−z| up to 1.7 at the edges): the last slice's box would pass f32 there unclamped.
+    scene.camera.projection = Projection::Perspective { fovy: 1.6, near: 0.1, far: f64::INFINITY };
     // Far out along the view: past the last finite slice (4,096 × near = 410 units).
     let eye = scene.camera.eye;
     let forward = (scene.camera.target - eye).normalize();
@@ -85,21 +86,81 @@ fn no_cutoff_equals_brute_force_for_every_strategy() {
 }
 
 #[test]
-fn the_same_cluster_frame_twice_is_bit_identical() {
+fn the_same_frame_twice_is_bit_identical_for_every_strategy() {
     let scene = builtin::stress(StressParams { lights: 3000, seed: 11, ..Default::default() });
     let ctx = gpu();
-    let settings = RenderSettings { culling: Culling::Clusters, tile_size: 8, ..Default::default() };
-    let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
-    r.load_scene(&scene).unwrap();
-    r.redo_overflow = true;
-    let target = Offscreen::new(&ctx.device, 160, 90, wgpu::TextureFormat::Rgba8UnormSrgb);
-    let mut frames = Vec::new();
-    for _ in 0..3 {
-        r.render(&scene, &target.target()).unwrap();
-        frames.push((r.read_hdr().unwrap().pixels, r.read_tile_lists().unwrap()));
+    for culling in STRATEGIES {
+        let settings = RenderSettings { culling, tile_size: 8, ..Default::default() };
+        let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+        r.load_scene(&scene).unwrap();
+        r.redo_overflow = true;
+        let target = Offscreen::new(&ctx.device, 160, 90, wgpu::TextureFormat::Rgba8UnormSrgb);
+        let mut frames = Vec::new();
+        for _ in 0..3 {
+            r.render(&scene, &target.target()).unwrap();
+            frames.push((r.read_hdr().unwrap().pixels, r.read_tile_lists().unwrap()));
+        }
+        let slices = if culling == Culling::Clusters { CLUSTER_SLICES } else { 1 };
+        assert_eq!(frames[0].1.grid.slices, slices);
+        assert!(frames[1] == frames[0] && frames[2] == frames[0], "{} frames of the same scene differ", culling.name());
     }
-    assert_eq!(frames[0].1.grid.slices, CLUSTER_SLICES);
-    assert!(frames[1] == frames[0] && frames[2] == frames[0], "cluster frames of the same scene differ");
+}
+
+/// The built-in scenes (the lab, stress, the sphere at a reduced light count) under
+/// each strategy (tests/binning.rs has the depth mask's).
+#[test]
+fn the_built_in_scenes_under_every_strategy() {
+    let lab = builtin::lab();
+    let stress = builtin::stress(StressParams { lights: 500, seed: 4, ..Default::default() });
+    let sphere = builtin::sphere_lights(builtin::SphereParams { lights: 2000, range: 2.0, ..Default::default() });
+    for culling in STRATEGIES {
+        for (name, scene) in [("lab", &lab), ("stress", &stress), ("sphere", &sphere)] {
+            let settings = RenderSettings { culling, ..Default::default() };
+            check(&format!("{name}, {}", culling.name()), scene, settings, 160, 96);
+        }
+    }
+}
+
+/// Lights centred on slice edges (the exact f32 boundaries of the table) at tile
+/// corners, with radii that end on the next edge or just short of it: the lookup's
+/// comparisons and the boxes' growth keep every one listed where it reaches.
+#[test]
+fn lights_on_slice_edges_leave_no_gaps() {
+    let mut scene = builtin::lab();
+    scene.lights.truncate(1);
+    let (w, h) = (128u32, 96u32);
+    let (near, far) = scene.camera.depth_range();
+    let table = SliceTable::new(near, far, false, CLUSTER_SLICES);
+    let view = scene.camera.view_matrix();
+    let world = view.inverse();
+    let proj = scene.camera.projection_matrix(w as f64 / h as f64);
+    let (sx, sy) = (proj.x_axis.x, proj.y_axis.y);
+    for k in 1..table.slices() as usize {
+        let depth = table.bounds[k] as f64;
+        let next = table.bounds[(k + 1).min(table.slices() as usize)] as f64;
+        for (px, py) in [(32u32, 32u32), (64, 48), (96, 64)] {
+            // The view-space point at depth `depth` on the ray through pixel corner (px, py).
+            let ndc = (px as f64 / w as f64 * 2.0 - 1.0, 1.0 - py as f64 / h as f64 * 2.0);
+            let p = glam::DVec3::new(ndc.0 / sx * depth, ndc.1 / sy * depth, -depth);
+            let at = world.transform_point3(p);
+            let i = scene.lights.len();
+            let r = if i % 2 == 0 { (next - depth).max(1e-3) } else { 0.5 * (next - depth).max(1e-3) };
+            let l = Light::point(
+                &format!("edge {k} at ({px}, {py})"),
+                at,
+                DVec3::splat(0.6),
+                Attenuation::new(1.0, 0.0, 1.0),
+            );
+            scene.lights.push(l.with_range(Some(r)));
+        }
+    }
+    for culling in STRATEGIES {
+        let settings = RenderSettings { culling, ..Default::default() };
+        check(&format!("slice edges, {}", culling.name()), &scene, settings, w, h);
+        let f = render(&scene, RenderSettings { cutoff: 0.0, ..settings }, w, h);
+        let b = render(&scene, brute(RenderSettings { cutoff: 0.0, ..settings }), w, h);
+        assert!(f.hdr.pixels == b.hdr.pixels, "slice edges, {}, ε = 0: tiled differs from brute force", culling.name());
+    }
 }
 
 /// The test tile lists fail: a light hanging between the camera and the floor,

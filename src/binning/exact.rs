@@ -275,8 +275,11 @@ impl ParsedDump {
                 Value::Null => f64::INFINITY,
                 r => num(r, &json_path, "range")?,
             };
-            let ambient = vec3(&l["ambient"], &json_path, "ambient")?.max_element();
-            let ambient_radius = super::radius::reach(ambient, c[0], c[1], c[2], cutoff).min(range);
+            // Only a spot's ambient matters (its cone does not cut it); a point light's is its radius.
+            let ambient_radius = match &spot {
+                Some((_, _, ambient, _)) => super::radius::reach(*ambient, c[0], c[1], c[2], cutoff).min(range),
+                None => radius,
+            };
             let center = vec3(&l["position"], &json_path, "position")?;
             lights.push(ExactLight { center, radius, spot, cutoff, ambient_radius });
             local_index.push(k as u32);
@@ -365,10 +368,12 @@ impl ParsedDump {
     }
 
     /// The exact test's work (what a fuzzer bounds): covered pixels × point and spot
-    /// lights, or for clusters cells × lights (each a polyhedron test of some 40 solves).
+    /// lights, or for clusters cells × lights in polyhedron solves (some 40 a light,
+    /// up to 400 times as many for a spot's cone).
     pub fn work(&self) -> u64 {
         if self.culling == Culling::Clusters {
-            return self.grid.n_cells() as u64 * self.lights.len() as u64 * 64;
+            let spots = self.lights.iter().filter(|l| l.spot.is_some()).count() as u64;
+            return self.grid.n_cells() as u64 * (self.lights.len() as u64 + 400 * spots) * 41;
         }
         self.positions.iter().filter(|p| p.is_some()).count() as u64 * self.lights.len() as u64
     }

@@ -212,6 +212,8 @@ fn fold(b: &mut GpuTileBounds, lo: [f32; 3], hi: [f32; 3], covered: u32) {
 }
 
 const GROW_UP: f32 = 1.0 + 1.0 / 1048576.0;
+/// tile_bounds.wgsl `BOX_LIMIT`.
+const BOX_LIMIT: f32 = 4.0e18;
 const GROW_DOWN: f32 = 1.0 - 1.0 / 1048576.0;
 
 /// tile_bounds.wgsl `grow_lo`.
@@ -236,9 +238,9 @@ fn frustum_box(grid: &TileGrid, p: &GpuBinParams, t: usize, w0: f32, w1: f32) ->
         )
     };
     GpuTileBounds {
-        lo: lo.map(grow_lo),
+        lo: lo.map(|v| grow_lo(v).clamp(-BOX_LIMIT, BOX_LIMIT)),
         covered: 1,
-        hi: hi.map(grow_hi),
+        hi: hi.map(|v| grow_hi(v).clamp(-BOX_LIMIT, BOX_LIMIT)),
         slab_lo: 0.0,
         axis: [0.0; 3],
         slab_hi: 0.0,

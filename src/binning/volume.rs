@@ -134,8 +134,10 @@ impl Volume {
                 }
             }
         }
-        // A volume is never empty (w0 < w1): some face, edge or vertex qualifies.
-        best.map_or(c, |(_, x)| x)
+        // A volume is never empty (w0 < w1), so some face, edge or vertex qualifies; were
+        // none found, the point at infinity keeps the light out of the exact set (a
+        // smaller set: never a "missing" light that does not reach).
+        best.map_or(DVec3::INFINITY, |(_, x)| x)
     }
 
     /// The distance from `c` to the volume (0 inside).
@@ -159,7 +161,8 @@ fn project_sector(x: DVec3, c: DVec3, axis: DVec3, cos_a: f64, r: f64) -> DVec3 
     let vp = v - axis * v1;
     let rho = vp.length();
     let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
-    let onto = if v1 * sin_a >= rho * cos_a {
+    // (v1 ≥ 0: a zero-width cone is the ray, not the line.)
+    let onto = if v1 * sin_a >= rho * cos_a && v1 >= 0.0 {
         v
     } else if rho * sin_a <= -v1 * cos_a || rho == 0.0 {
         DVec3::ZERO
@@ -179,8 +182,13 @@ fn project_sector(x: DVec3, c: DVec3, axis: DVec3, cos_a: f64, r: f64) -> DVec3 
 /// 10⁻¹⁰ of the scale) ends it.
 pub fn sector_reaches(v: &Volume, c: DVec3, axis: DVec3, cos_outer: f64, r: f64) -> bool {
     let cos_a = cos_outer.clamp(0.0, 1.0);
-    let tol = 1e-10 * (c.length() + r + 1.0);
     let mut x = v.closest(c);
+    // The scale of the question: where the light and the volume's nearest point are (finite
+    // whatever r, which may be infinite).
+    let tol = 1e-10 * (c.length() + x.length() + 1.0);
+    if !tol.is_finite() {
+        return false;
+    }
     for _ in 0..400 {
         let y = project_sector(x, c, axis, cos_a, r);
         if (y - x).length() <= tol {
@@ -242,7 +250,12 @@ mod tests {
         let c = DVec3::new(2.0, 0.5, -1.0);
         assert!(!sector_reaches(&v, c, DVec3::NEG_Z, narrow, 10.0));
         assert!(sector_reaches(&v, c, DVec3::NEG_Z, wide, 10.0));
-        // Too short to get there.
+        // Too short to get there; and an infinite radius facing away still misses.
         assert!(!sector_reaches(&v, DVec3::new(2.0, 0.5, -1.5), DVec3::NEG_X, cos30, 1.5));
+        assert!(!sector_reaches(&v, DVec3::new(2.0, 0.5, -1.5), DVec3::X, cos30, f64::INFINITY));
+        assert!(sector_reaches(&v, DVec3::new(2.0, 0.5, -1.5), DVec3::NEG_X, cos30, f64::INFINITY));
+        // A zero-width cone is a ray: pointing away from the cluster it misses it.
+        assert!(!sector_reaches(&v, DVec3::new(-0.5, 0.5, -3.0), DVec3::NEG_Z, 1.0, 10.0));
+        assert!(sector_reaches(&v, DVec3::new(-0.5, 0.5, -3.0), DVec3::Z, 1.0, 10.0));
     }
 }

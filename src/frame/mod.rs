@@ -80,6 +80,12 @@ pub struct FrameData {
 }
 
 impl FrameData {
+    /// The near distance binning clips light spheres by: the near plane, or for clusters
+    /// the first slice boundary (2⁻²⁰ before it), so a light reaching only that sliver is binned.
+    pub fn bin_near(&self) -> f32 {
+        self.slices.bounds.first().map_or(self.near, |b| self.near.min(*b))
+    }
+
     /// Gives back what its per-light arrays hold past their use (see `gpu::target::fit_vec`).
     pub fn fit(&mut self) {
         use crate::gpu::target::fit_vec;

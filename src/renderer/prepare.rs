@@ -650,7 +650,7 @@ impl Renderer {
                 let params = GpuBinParams {
                     proj_scale: data.frame.proj_scale(),
                     proj_offset: data.frame.proj_offset(),
-                    near: data.near,
+                    near: data.bin_near(),
                     ortho: data.frame.ortho,
                     size: [grid.width, grid.height],
                     tile_size: grid.tile_size,

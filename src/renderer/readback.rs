@@ -124,7 +124,7 @@ impl Renderer {
         let params = GpuBinParams {
             proj_scale: self.data.frame.proj_scale(),
             proj_offset: self.data.frame.proj_offset(),
-            near: self.data.near,
+            near: self.data.bin_near(),
             ortho: self.data.frame.ortho,
             size: [grid.width, grid.height],
             tile_size: grid.tile_size,

@@ -39,6 +39,19 @@ impl Renderer {
     pub(super) fn check_target(&self, target: &RenderTarget) -> Result<()> {
         let limits = self.device.limits();
         crate::gpu::target::check_target_size(&limits, target.width, target.height, &[self.settings.tile_size])?;
+        if self.settings.culling == crate::binning::Culling::Clusters {
+            // Every cluster has bounds: the tiles' times the slices.
+            let grid = crate::binning::TileGrid::new(target.width, target.height, self.settings.tile_size);
+            let cells = grid.with_slices(crate::binning::CLUSTER_SLICES).n_cells() as u64;
+            let bytes = cells * std::mem::size_of::<crate::gpu::types::GpuTileBounds>() as u64;
+            if bytes > limits.max_storage_buffer_binding_size {
+                return Err(Error::Target(format!(
+                    "size {}×{} with {}-pixel tiles: the {cells} clusters' bounds take {bytes} bytes, beyond the \
+                     device's max_storage_buffer_binding_size {} (use larger tiles)",
+                    target.width, target.height, self.settings.tile_size, limits.max_storage_buffer_binding_size
+                )));
+            }
+        }
         let [x, y] = target.origin;
         let (w, h) = (target.width, target.height);
         // The frame's rectangle lies within each view's texture.
