@@ -144,7 +144,7 @@ fn lights_on_slice_edges_leave_no_gaps() {
             let p = glam::DVec3::new(ndc.0 / sx * depth, ndc.1 / sy * depth, -depth);
             let at = world.transform_point3(p);
             let i = scene.lights.len();
-            let r = if i % 2 == 0 { (next - depth).max(1e-3) } else { 0.5 * (next - depth).max(1e-3) };
+            let r = if i.is_multiple_of(2) { (next - depth).max(1e-3) } else { 0.5 * (next - depth).max(1e-3) };
             let l = Light::point(
                 &format!("edge {k} at ({px}, {py})"),
                 at,
