@@ -273,6 +273,32 @@ pub fn hue(h: f64) -> DVec3 {
     DVec3::new(k(5.0), k(3.0), k(1.0))
 }
 
+/// One light of the stress-like scenes at `pos` (its colour, then whether it is a
+/// spot, then the spot's cone, drawn from `rng` in that order: the seeds' scenes stay
+/// as they were), named `{prefix}point {i}` or `{prefix}spot {i}`, with range R and
+/// an ambient of 1 % of its colour.
+fn random_light(
+    rng: &mut Rng,
+    prefix: &str,
+    i: usize,
+    pos: DVec3,
+    att: Attenuation,
+    spot_share: f64,
+    range: f64,
+) -> Light {
+    let color = hue(rng.f64()) * rng.range(0.6, 1.2);
+    let mut l = if rng.f64() < spot_share {
+        let dir = DVec3::new(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5));
+        let inner = rng.range(15.0, 35.0).to_radians();
+        let outer = inner + rng.range(3.0, 15.0).to_radians();
+        Light::spot(&format!("{prefix}spot {i}"), pos, dir, color * 2.0, att, inner, outer)
+    } else {
+        Light::point(&format!("{prefix}point {i}"), pos, color, att)
+    };
+    l.ambient = color * 0.01;
+    l.with_range(Some(range))
+}
+
 /// N lights over a 40×40 floor and an 8×8 grid of spheres and boxes.
 pub fn stress(p: StressParams) -> Scene {
     let mut rng = Rng::new(p.seed);
@@ -312,19 +338,7 @@ pub fn stress(p: StressParams) -> Scene {
         .map(|i| {
             // Heights scale with the range (0.3 to 3 at the default 3), so every light reaches the floor.
             let pos = rgb(rng.range(-half, half), rng.range(0.1, 1.0) * p.radius, rng.range(-half, half));
-            let color = hue(rng.f64()) * rng.range(0.6, 1.2);
-            let att = Attenuation::new(1.0, 0.0, c2);
-            let is_spot = rng.f64() < p.spot_share;
-            let mut l = if is_spot {
-                let dir = rgb(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5));
-                let inner = rng.range(15.0, 35.0).to_radians();
-                let outer = inner + rng.range(3.0, 15.0).to_radians();
-                Light::spot(&format!("spot {i}"), pos, dir, color * 2.0, att, inner, outer)
-            } else {
-                Light::point(&format!("point {i}"), pos, color, att)
-            };
-            l.ambient = color * 0.01;
-            l.with_range(Some(p.radius))
+            random_light(&mut rng, "", i, pos, Attenuation::new(1.0, 0.0, c2), p.spot_share, p.radius)
         })
         .collect();
     Scene {
@@ -395,18 +409,7 @@ pub fn colonnade(p: ColonnadeParams) -> Scene {
     let lights = (0..p.lights)
         .map(|i| {
             let pos = rgb(rng.range(-6.5, 6.5), rng.range(0.2, 6.0), rng.range(-69.0, 8.0));
-            let color = hue(rng.f64()) * rng.range(0.6, 1.2);
-            let att = Attenuation::new(1.0, 0.0, c2);
-            let mut l = if rng.f64() < 0.25 {
-                let dir = rgb(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5));
-                let inner = rng.range(15.0, 35.0).to_radians();
-                let outer = inner + rng.range(3.0, 15.0).to_radians();
-                Light::spot(&format!("spot {i}"), pos, dir, color * 2.0, att, inner, outer)
-            } else {
-                Light::point(&format!("point {i}"), pos, color, att)
-            };
-            l.ambient = color * 0.01;
-            l.with_range(Some(p.radius))
+            random_light(&mut rng, "", i, pos, Attenuation::new(1.0, 0.0, c2), 0.25, p.radius)
         })
         .collect();
     Scene {
@@ -528,16 +531,6 @@ pub fn scatter_lights(scene: &mut Scene, bounds: (DVec3, DVec3), n: usize, seed:
     let att = Attenuation::new(1.0, 0.0, 12.0 / (radius * radius));
     for i in 0..n {
         let pos = DVec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z));
-        let color = hue(rng.f64()) * rng.range(0.6, 1.2);
-        let mut l = if rng.f64() < 0.25 {
-            let dir = DVec3::new(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5));
-            let inner = rng.range(15.0, 35.0).to_radians();
-            let outer = inner + rng.range(3.0, 15.0).to_radians();
-            Light::spot(&format!("added spot {i}"), pos, dir, color * 2.0, att, inner, outer)
-        } else {
-            Light::point(&format!("added point {i}"), pos, color, att)
-        };
-        l.ambient = color * 0.01;
-        scene.lights.push(l.with_range(Some(radius)));
+        scene.lights.push(random_light(&mut rng, "added ", i, pos, att, 0.25, radius));
     }
 }

@@ -197,22 +197,6 @@ fn ten_thousand_lights_in_one_tile() {
     }
 }
 
-#[test]
-fn the_same_frame_twice_is_bit_identical() {
-    let scene = builtin::stress(StressParams { lights: 3000, seed: 11, ..Default::default() });
-    let ctx = gpu();
-    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings { tile_size: 8, ..Default::default() }).unwrap();
-    r.load_scene(&scene).unwrap();
-    r.redo_overflow = true;
-    let target = Offscreen::new(&ctx.device, 160, 90, wgpu::TextureFormat::Rgba8UnormSrgb);
-    let mut frames = Vec::new();
-    for _ in 0..3 {
-        r.render(&scene, &target.target()).unwrap();
-        frames.push((r.read_hdr().unwrap().pixels, r.read_tile_lists().unwrap()));
-    }
-    assert!(frames[1] == frames[0] && frames[2] == frames[0], "frames of the same scene differ");
-}
-
 /// A first frame overflows its small initial lists and is rendered again with
 /// grown ones (`redo_overflow`, as the helper `render` sets it); a lowered list
 /// limit splits the lights into batches; both images match brute force.

@@ -4,7 +4,7 @@
 //! its exact set (for clusters, every light reaching the cluster's volume,
 //! computed in f64 from the slice table and the frustum), ascending, equal to
 //! the CPU mirror, and renders brute force's image within the cutoff's bound;
-//! at ε = 0 the same bits, and the same frame twice bit for bit.
+//! at ε = 0 the same bits, and the same frame twice bit for bit (the depth mask's too).
 
 mod common;
 
@@ -89,7 +89,7 @@ fn no_cutoff_equals_brute_force_for_every_strategy() {
 fn the_same_frame_twice_is_bit_identical_for_every_strategy() {
     let scene = builtin::stress(StressParams { lights: 3000, seed: 11, ..Default::default() });
     let ctx = gpu();
-    for culling in STRATEGIES {
+    for culling in [Culling::Tiles, Culling::DepthMask, Culling::Clusters] {
         let settings = RenderSettings { culling, tile_size: 8, ..Default::default() };
         let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
         r.load_scene(&scene).unwrap();
