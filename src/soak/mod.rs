@@ -26,7 +26,7 @@ use std::time::Instant;
 use glam::DVec3;
 use serde_json::{json, Value};
 
-use crate::binning::{LightingMode, DEFAULT_CUTOFF, TILE_SIZES};
+use crate::binning::{Culling, LightingMode, DEFAULT_CUTOFF, TILE_SIZES};
 use crate::builtin::{self, Rng, SphereParams, StressParams};
 use crate::error::{Error, Result};
 use crate::gpu::context::GpuContext;
@@ -395,12 +395,13 @@ fn gltf_files(dir: &std::path::Path) -> Result<Vec<PathBuf>> {
 
 fn settings_name(s: &RenderSettings) -> String {
     format!(
-        "{}/{}/{:?}/{:?}/{:?}",
+        "{}/{}/{}/{:?}/{:?}/{:?}",
         match s.lighting {
             LightingMode::Tiled => "tiled",
             LightingMode::BruteForce => "brute",
         },
         s.tile_size,
+        s.culling.name(),
         s.cutoff,
         s.gbuffer,
         s.specular
@@ -428,6 +429,15 @@ fn change_setting(s: &mut RenderSettings, o: &Options, rng: &mut Rng) {
         }
         4 if !o.speculars.is_empty() => s.specular = o.speculars[(rng.next_u64() % o.speculars.len() as u64) as usize],
         _ => {}
+    }
+}
+
+/// The culling strategy a soak frame that changes a setting may also switch to, drawn from
+/// a stream of its own (so a seed's other choices stay what they were before it existed).
+/// A run-time branch of the same pipelines: no combination to warm.
+fn change_culling(s: &mut RenderSettings, rng: &mut Rng) {
+    if rng.next_u64().is_multiple_of(3) {
+        s.culling = [Culling::Tiles, Culling::DepthMask, Culling::Clusters][(rng.next_u64() % 3) as usize];
     }
 }
 
@@ -648,6 +658,7 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
         Summary { adapter: ctx.adapter_name(), seed: options.seed, soak_frames: options.frames, ..Default::default() };
     let mut run = Run { ctx, renderer, target: None, frames: Vec::new(), total, progress, summary };
     let mut rng = Rng::new(options.seed);
+    let mut culling_rng = Rng::new(options.seed ^ 0x6375_6c6c_696e_6721);
 
     // 1. Warm-up: every scene once, then the small scene under every pipeline-changing combination.
     for base in [Base::Stress, Base::Sphere] {
@@ -703,6 +714,7 @@ pub fn run(ctx: &GpuContext, options: &Options, progress: &mut dyn FnMut(&Progre
         world.place_camera(f);
         if rng.f64() < 0.04 {
             change_setting(&mut run.renderer.settings, options, &mut rng);
+            change_culling(&mut run.renderer.settings, &mut culling_rng);
         }
         // Brute force costs every light at every pixel (up to 2,048 × 128×72 here, ~2 s a frame
         // on llvmpipe): its stretches end with a chance of 1 in 10 a frame, so about 7 % of the
