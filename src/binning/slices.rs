@@ -39,45 +39,47 @@ impl SliceTable {
     /// one as far past the far plane, so a G-buffer depth rounded just outside the
     /// view volume still lies inside the volume of the slice it is shaded with.
     pub fn new(near: f64, far: f64, orthographic: bool, slices: u32) -> SliceTable {
+        let mut t = SliceTable::default();
+        t.rebuild(near, far, orthographic, slices);
+        t
+    }
+
+    /// [`Self::new`] into this table's own storage (once a frame: no allocation after the first).
+    pub fn rebuild(&mut self, near: f64, far: f64, orthographic: bool, slices: u32) {
         let slices = slices.clamp(1, MAX_SLICES);
         let pad = 1.0 / 1048576.0;
         let infinite = !far.is_finite();
         // Slices that grow with depth, and where they stop.
         let grown = if infinite && slices > 1 { slices - 1 } else { slices };
-        let mut bounds: Vec<f64> = Vec::with_capacity(slices as usize + 1);
-        if orthographic {
-            let end = if infinite { near + INFINITE_ORTHO_DEPTH } else { far };
-            for k in 0..=grown {
-                bounds.push(near + (end - near) * k as f64 / grown as f64);
-            }
-        } else {
-            let end = if infinite { near * INFINITE_FAR_RATIO } else { far };
-            let ratio = end / near;
-            for k in 0..=grown {
-                bounds.push(near * ratio.powf(k as f64 / grown as f64));
-            }
-        }
-        bounds[0] -= near.abs() * pad;
-        if infinite {
-            if slices > 1 {
-                bounds.push(f64::INFINITY);
+        let end = match (orthographic, infinite) {
+            (true, true) => near + INFINITE_ORTHO_DEPTH,
+            (false, true) => near * INFINITE_FAR_RATIO,
+            _ => far,
+        };
+        let boundary = |k: u32| -> f64 {
+            if k == 0 {
+                near - near.abs() * pad
+            } else if k == slices && infinite {
+                f64::INFINITY
+            } else if k == slices {
+                far + far.abs() * pad
+            } else if orthographic {
+                near + (end - near) * k as f64 / grown as f64
             } else {
-                *bounds.last_mut().unwrap() = f64::INFINITY;
+                near * (end / near).powf(k as f64 / grown as f64)
             }
-        } else {
-            *bounds.last_mut().unwrap() = far + far.abs() * pad;
-        }
-        let mut out: Vec<f32> = Vec::with_capacity(bounds.len());
-        for b in bounds {
+        };
+        self.bounds.clear();
+        for k in 0..=slices {
+            let b = boundary(k);
             let v = if b.is_finite() { (b as f32).min(SLICE_INFINITY) } else { SLICE_INFINITY };
             // Strictly ascending in f32 (a very thin range would otherwise repeat a value).
-            let v = match out.last() {
+            let v = match self.bounds.last() {
                 Some(&prev) if v <= prev => prev.next_up(),
                 _ => v,
             };
-            out.push(v);
+            self.bounds.push(v);
         }
-        SliceTable { bounds: out }
     }
 
     /// Slices in the table.

@@ -138,12 +138,12 @@ impl FrameData {
         let (near, far) = scene.camera.depth_range();
         self.near = near as f32;
         self.culling = settings.culling;
-        self.slices = if settings.culling == crate::binning::Culling::Clusters {
+        if settings.culling == crate::binning::Culling::Clusters {
             let ortho = scene.camera.is_orthographic();
-            crate::binning::SliceTable::new(near, far, ortho, crate::binning::CLUSTER_SLICES)
+            self.slices.rebuild(near, far, ortho, crate::binning::CLUSTER_SLICES);
         } else {
-            crate::binning::SliceTable::default()
-        };
+            self.slices.bounds.clear();
+        }
         self.materials.clear();
         self.materials.extend(scene.materials.iter().map(|m| GpuMaterial {
             ka: f3(m.ka()),
