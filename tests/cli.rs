@@ -259,15 +259,7 @@ fn tiled_dumps_hold_the_exact_sets() {
         let stdout = run_render(&[&args[..], &size[..], &["--heatmap", heat.to_str().unwrap()]].concat());
         assert!(stdout.contains("lights per tile") && stdout.contains("light-pixel pairs evaluated"));
         let check = tilelight::low_level::binning::check_dump(&dump).unwrap();
-        println!(
-            "{name}: {} tiles, {} entries vs {} exact ({:.3}×), {} missing, {} malformed",
-            check.tiles,
-            check.entries,
-            check.exact_entries,
-            check.tightness(),
-            check.missing.len(),
-            check.malformed.len()
-        );
+        println!("{name}: {}", check.summary());
         assert!(check.missing.is_empty(), "{name}: lists miss {:?}", &check.missing[..check.missing.len().min(10)]);
         assert!(check.malformed.is_empty(), "{name}: malformed lists in tiles {:?}", check.malformed);
         assert!(

@@ -159,6 +159,19 @@ pub struct DumpCheck {
 }
 
 impl DumpCheck {
+    /// One line: cells, entries against exact entries, missing and malformed counts.
+    pub fn summary(&self) -> String {
+        format!(
+            "{} cells: {} list entries against {} exact entries ({:.3}×); {} missing, {} malformed lists",
+            self.tiles,
+            self.entries,
+            self.exact_entries,
+            self.tightness(),
+            self.missing.len(),
+            self.malformed.len()
+        )
+    }
+
     /// List entries per exact entry (1 = exact).
     pub fn tightness(&self) -> f64 {
         if self.exact_entries == 0 {

@@ -23,15 +23,7 @@ pub fn run(a: &CheckArgs) -> i32 {
             return 2;
         }
     };
-    println!(
-        "{} cells: {} list entries against {} exact entries ({:.3}×); {} missing, {} malformed lists",
-        check.tiles,
-        check.entries,
-        check.exact_entries,
-        check.tightness(),
-        check.missing.len(),
-        check.malformed.len()
-    );
+    println!("{}", check.summary());
     for (cell, light) in check.missing.iter().take(10) {
         println!("missing: cell {cell} lacks light {light} (scene.json's `lights` index)");
     }
