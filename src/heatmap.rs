@@ -110,6 +110,14 @@ pub fn heatmap(
             img.put_pixel(x, y, image::Rgba([out[0], out[1], out[2], 255]));
         }
     }
+    colour_bar(&mut img, h, max, zoom);
+    img
+}
+
+/// The colour bar under an image `h` pixels high: a ramp across the width
+/// with 0, the middle count and `max` written under it.
+fn colour_bar(img: &mut image::RgbaImage, h: u32, max: u32, zoom: u32) {
+    let w = img.width();
     // The colour bar: a ramp across the width with the counts it stands for.
     let (x0, x1) = (4 * zoom, w.saturating_sub(4 * zoom).max(4 * zoom + 1));
     for x in x0..x1 {
@@ -120,15 +128,33 @@ pub fn heatmap(
         }
     }
     let label_y = h + 6 * zoom;
-    draw_number(&mut img, x0, label_y, 0, zoom);
+    draw_number(img, x0, label_y, 0, zoom);
     let digits = |n: u32| n.to_string().len() as u32;
     if max > 0 {
         let mid = max / 2;
         let mid_x = (x0 + x1) / 2;
         if mid > 0 && mid < max {
-            draw_number(&mut img, mid_x.saturating_sub(2 * zoom * digits(mid)), label_y, mid, zoom);
+            draw_number(img, mid_x.saturating_sub(2 * zoom * digits(mid)), label_y, mid, zoom);
         }
-        draw_number(&mut img, x1.saturating_sub(4 * zoom * digits(max)), label_y, max, zoom);
+        draw_number(img, x1.saturating_sub(4 * zoom * digits(max)), label_y, max, zoom);
     }
+}
+
+/// A per-pixel count map: `count(x, y)` on the ramp from 0 to `max` (None:
+/// no geometry, dark grey), with the colour bar underneath; the culling
+/// comparison's picture of wasted list entries.
+pub fn count_map(w: u32, h: u32, max: u32, count: impl Fn(u32, u32) -> Option<u32>) -> image::RgbaImage {
+    let zoom = (w / 320).clamp(1, 4);
+    let mut img = image::RgbaImage::from_pixel(w, h + 14 * zoom, image::Rgba([24, 24, 28, 255]));
+    for y in 0..h {
+        for x in 0..w {
+            let c = match count(x, y) {
+                Some(n) => ramp(scale(n, max)),
+                None => [40, 40, 40],
+            };
+            img.put_pixel(x, y, image::Rgba([c[0], c[1], c[2], 255]));
+        }
+    }
+    colour_bar(&mut img, h, max, zoom);
     img
 }

@@ -3,8 +3,8 @@
 // Mirror: src/binning/mirror.rs runs these tests in f32 on the CPU, line by line.
 // A light is listed for a tile when its influence sphere reaches the tile's
 // view-space box; a spot light whose ambient cannot reach ε there is further
-// tested by its outer cone against the box's bounding sphere (Wronski, "Cull
-// that cone!", 2016). Both tests are conservative: the CPU inflates every
+// tested by its outer cone against the box (Wronski's "Cull that cone!", 2016,
+// with the box's support in place of its bounding sphere). Both tests are conservative: the CPU inflates every
 // radius so that f32 rounding never drops a light the f64 exact set holds.
 
 // A radius at least this large reaches everywhere (the CPU writes 3e38 for "infinite").
@@ -137,18 +137,32 @@ fn sphere_meets_box(c: vec3<f32>, r: f32, lo: vec3<f32>, hi: vec3<f32>) -> bool 
     return dot(d, d) <= r * r;
 }
 
-// Can the cone (apex, unit axis, half-angle via cos/sin, length) reach the sphere (s, rs)?
-fn cone_meets_sphere(apex: vec3<f32>, axis: vec3<f32>, cos_a: f32, sin_a: f32, len: f32, s: vec3<f32>, rs: f32) -> bool {
-    let v = s - apex;
-    let v_len2 = dot(v, v);
+// Can the spot's cone (apex, unit axis, half-angle via cos/sin, length) reach the box [lo, hi]?
+// Each test is a plane the cone lies behind, with the box's support in that plane's normal
+// (the box's half-extents e against |n|): the tangent plane of the cone nearest the box's
+// centre, the apex's plane, the plane at the cone's length. Against the box's bounding sphere
+// (Wronski's test, where the support is |e| in every direction) this drops the spots whose cone
+// passes a long, thin box's corner (docs/binning.md, "Spot lights": 3 to 5 % fewer entries on
+// the stress scene when its spots have no ambient, which the cone does not cut).
+fn cone_meets_box(apex: vec3<f32>, axis: vec3<f32>, cos_a: f32, sin_a: f32, len: f32, lo: vec3<f32>, hi: vec3<f32>) -> bool {
+    let e = 0.5 * (hi - lo);
+    let v = 0.5 * (lo + hi) - apex;
     let v1 = dot(v, axis);
-    let dist_closest = cos_a * sqrt(max(v_len2 - v1 * v1, 0.0)) - v1 * sin_a;
-    // The margin covers the rounding of the lines above.
-    let rm = rs + 1e-5 * (sqrt(v_len2) + rs);
-    let angle_cull = dist_closest > rm;
-    let front_cull = v1 > rm + len;
-    let back_cull = v1 < -rm;
-    return !(angle_cull || front_cull || back_cull);
+    // The margin covers the rounding of the lines below.
+    let margin = 1e-5 * (length(v) + length(e));
+    let along = dot(abs(axis), e);
+    if (v1 + along < -margin || v1 - along > len + margin) {
+        return false;
+    }
+    let perp = v - v1 * axis;
+    let pl = length(perp);
+    if (pl <= margin) {
+        // The centre is on the axis: no tangent plane separates it.
+        return true;
+    }
+    // The outward normal of the tangent plane through the apex nearest the centre (unit); the cone lies where dot(p − apex, n) ≤ 0.
+    let n = (cos_a / pl) * perp - sin_a * axis;
+    return dot(v, n) - dot(abs(n), e) <= margin;
 }
 
 // The binning test: can `light` contribute more than ε to a covered pixel of the tile?
@@ -171,9 +185,7 @@ fn light_meets_tile(light: CullLight, b: TileBounds) -> bool {
     }
 #if HAS_SPOT
     if (light.kind == LIGHT_SPOT && !sphere_meets_box(light.center, light.ambient_radius, b.lo, b.hi)) {
-        let c = 0.5 * (b.lo + b.hi);
-        let rs = 0.5 * length(b.hi - b.lo);
-        return cone_meets_sphere(light.center, light.axis, light.cos_outer, light.sin_outer, light.radius, c, rs);
+        return cone_meets_box(light.center, light.axis, light.cos_outer, light.sin_outer, light.radius, b.lo, b.hi);
     }
 #endif
     return true;

@@ -15,6 +15,7 @@
 //! Writes a Markdown table to stdout and, on request, JSON, CSV and PNG
 //! plots (`report`, `plots`).
 
+pub mod culling;
 pub mod plots;
 pub mod report;
 pub mod scenes;
@@ -496,6 +497,10 @@ impl<'a> Runner<'a> {
                 lights: case.lights,
                 lighting: case.lighting.name().into(),
                 tile: (case.lighting == LightingMode::Tiled).then_some(case.tile),
+                culling: match case.lighting {
+                    LightingMode::Tiled => self.renderer.settings.culling.name().into(),
+                    LightingMode::BruteForce => String::new(),
+                },
                 density: case.density.name().into(),
                 range,
                 motion: case.motion.name().into(),
@@ -647,7 +652,6 @@ fn list_stats(renderer: &mut Renderer, scene: &crate::Scene, row: &mut Row) -> R
     let cutoff = renderer.settings.cutoff;
     let view_lights = crate::view_lights::ViewLights::new(scene, &scene.camera.view_matrix());
     let exact: Vec<ExactLight> = view_lights.local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
-    let g = lists.grid;
     let mut contributing = 0u64;
     for y in 0..gb.height {
         for x in 0..gb.width {
@@ -656,7 +660,7 @@ fn list_stats(renderer: &mut Renderer, scene: &crate::Scene, row: &mut Row) -> R
                 continue;
             }
             let p = glam::Vec3::from(gb.position(i)).as_dvec3();
-            let t = ((y / g.tile_size) * g.tiles_x + x / g.tile_size) as usize;
+            let t = lists.cell_of(x, y, gb.position(i)[2]);
             contributing += lists.list(t).iter().filter(|&&j| exact[j as usize].reaches(p)).count() as u64;
         }
     }

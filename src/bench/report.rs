@@ -16,6 +16,8 @@ pub struct Row {
     pub lighting: String,
     /// Fine tile side; None for brute force (no tiles).
     pub tile: Option<u32>,
+    /// The culling strategy of a tiled row ([`crate::binning::Culling`]'s name; empty for brute force).
+    pub culling: String,
     pub density: String,
     /// The light range the case used (scene units).
     pub range: f64,
@@ -82,6 +84,7 @@ impl Row {
             "lights": self.lights,
             "lighting": self.lighting,
             "tile": self.tile,
+            "culling": self.culling,
             "density": self.density,
             "range": self.range,
             "motion": self.motion,
@@ -129,7 +132,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,lights,lighting,tile,density,range,motion,feed,light_source,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
+        "scene,lights,lighting,tile,culling,density,range,motion,feed,light_source,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
          render_ms",
     );
     for p in PASSES {
@@ -142,11 +145,12 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
             opt(r.tile),
+            r.culling,
             r.density,
             r.range,
             r.motion,

@@ -39,16 +39,22 @@ fn depth_mask_meets(cz: f32, r: f32, b: &GpuTileBounds) -> bool {
     b.depth_mask & range != 0
 }
 
-fn cone_meets_sphere(apex: Vec3, axis: Vec3, cos_a: f32, sin_a: f32, len: f32, s: Vec3, rs: f32) -> bool {
-    let v = s - apex;
-    let v_len2 = v.dot(v);
+fn cone_meets_box(apex: Vec3, axis: Vec3, cos_a: f32, sin_a: f32, len: f32, lo: Vec3, hi: Vec3) -> bool {
+    let e = 0.5 * (hi - lo);
+    let v = 0.5 * (lo + hi) - apex;
     let v1 = v.dot(axis);
-    let dist_closest = cos_a * (v_len2 - v1 * v1).max(0.0).sqrt() - v1 * sin_a;
-    let rm = rs + 1e-5 * (v_len2.sqrt() + rs);
-    let angle_cull = dist_closest > rm;
-    let front_cull = v1 > rm + len;
-    let back_cull = v1 < -rm;
-    !(angle_cull || front_cull || back_cull)
+    let margin = 1e-5 * (v.length() + e.length());
+    let along = axis.abs().dot(e);
+    if v1 + along < -margin || v1 - along > len + margin {
+        return false;
+    }
+    let perp = v - v1 * axis;
+    let pl = perp.length();
+    if pl <= margin {
+        return true;
+    }
+    let n = (cos_a / pl) * perp - sin_a * axis;
+    v.dot(n) - n.abs().dot(e) <= margin
 }
 
 /// shared/cull.wgsl `light_meets_tile` (with HAS_SPOT).
@@ -69,9 +75,7 @@ pub fn light_meets_tile(light: &GpuCullLight, b: &GpuTileBounds) -> bool {
         return false;
     }
     if light.kind == LIGHT_SPOT && !sphere_meets_box(c, light.ambient_radius, lo, hi) {
-        let center = 0.5 * (lo + hi);
-        let rs = 0.5 * (hi - lo).length();
-        return cone_meets_sphere(c, v3(light.axis), light.cos_outer, light.sin_outer, light.radius, center, rs);
+        return cone_meets_box(c, v3(light.axis), light.cos_outer, light.sin_outer, light.radius, lo, hi);
     }
     true
 }

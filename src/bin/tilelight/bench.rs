@@ -9,7 +9,9 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use tilelight::low_level::bench::culling::{self as culling_cmp, CullingScene};
 use tilelight::low_level::bench::{self, specialization, BenchScene, Density, Feed, LightSource, Motion};
+use tilelight::low_level::binning::Culling;
 use tilelight::{AdapterRequest, GpuContext, LightingMode};
 
 #[derive(clap::Args)]
@@ -73,6 +75,22 @@ pub struct BenchArgs {
     /// the stress scene with the first --lights count.
     #[arg(long)]
     specialization: bool,
+    /// Instead of the sweep: these culling strategies side by side (comma list), their frames
+    /// interleaved, on --culling-scene (each at its own light count unless --lights gives one)
+    /// and --gltf files: list entries against exact entries, entries visited against those
+    /// contributing per lit pixel, pass and wall times; --plots writes a map per scene of
+    /// entries visited minus contributing at each pixel, the strategies side by side.
+    #[arg(long, value_enum, value_delimiter = ',', conflicts_with = "specialization")]
+    culling: Option<Vec<Culling>>,
+    /// With --culling: the built-in scenes (comma list). [default: all four, unless --gltf is given]
+    #[arg(long, value_enum, value_delimiter = ',', requires = "culling")]
+    culling_scene: Option<Vec<CullingScene>>,
+    /// With --culling: glTF files to compare on too (comma list); with --add-lights N, N lights scattered in each.
+    #[arg(long, value_delimiter = ',', requires = "culling")]
+    gltf: Option<Vec<PathBuf>>,
+    /// With --gltf: point and spot lights added in each file's bounds (seeded by --seed).
+    #[arg(long, default_value_t = 0, requires = "gltf")]
+    add_lights: usize,
     /// Write the rows as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -114,6 +132,95 @@ fn run_specialization(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_culling(request: &AdapterRequest, a: &BenchArgs, strategies: &[Culling]) -> Result<()> {
+    if a.width == 0 || a.height == 0 {
+        bail!("--width and --height must be > 0");
+    }
+    let tile = match a.tile.as_deref() {
+        None => 16,
+        Some([t]) if tilelight::low_level::binning::TILE_SIZES.contains(t) => *t,
+        Some(t) => bail!("--culling takes one --tile of {:?}, got {t:?}", tilelight::low_level::binning::TILE_SIZES),
+    };
+    let lights = match a.lights.as_deref() {
+        None => None,
+        Some([n]) => Some(*n),
+        Some(l) => bail!("--culling takes at most one --lights count, got {l:?}"),
+    };
+    let builtins = match (&a.culling_scene, &a.gltf) {
+        (Some(s), _) => s.clone(),
+        (None, Some(_)) => Vec::new(),
+        (None, None) => CullingScene::ALL.to_vec(),
+    };
+    let mut scenes = Vec::new();
+    for s in builtins {
+        scenes.push((s.name().to_string(), s.build(lights.unwrap_or(s.default_lights()), a.seed)));
+    }
+    for path in a.gltf.iter().flatten() {
+        let scene = crate::scene::load_file(path, None, a.add_lights, a.seed, a.width, a.height)
+            .with_context(|| path.display().to_string())?;
+        scenes.push((path.display().to_string(), scene));
+    }
+    let ctx = GpuContext::new(request)?;
+    let frames = a.frames.unwrap_or(5);
+    let names: Vec<&str> = strategies.iter().map(|c| c.name()).collect();
+    eprintln!(
+        "culling: {} × {} scene(s) at {}×{}, tile {tile}, 2 + {frames} frames each, interleaved",
+        names.join(", "),
+        scenes.len(),
+        a.width,
+        a.height
+    );
+    let t0 = Instant::now();
+    let opts = culling_cmp::CullingOptions {
+        scenes,
+        strategies: strategies.to_vec(),
+        width: a.width,
+        height: a.height,
+        tile,
+        frames,
+    };
+    let (rows, maps) = culling_cmp::run(&ctx, &opts, &mut |name, i, n| {
+        eprintln!("[{}/{n}] {name} ({:.0} s so far)", i + 1, t0.elapsed().as_secs_f64());
+    })?;
+    println!(
+        "adapter: {}; {}×{}; tile {tile}; median of {frames} frames per strategy, interleaved",
+        ctx.adapter_name(),
+        a.width,
+        a.height
+    );
+    print!("{}", culling_cmp::table(&rows));
+    println!("took {:.0} s", t0.elapsed().as_secs_f64());
+    if let Some(path) = &a.json {
+        let json = serde_json::json!({
+            "adapter": ctx.adapter_name(), "width": a.width, "height": a.height, "tile": tile, "frames": frames,
+            "rows": rows.iter().map(culling_cmp::CullingRow::to_json).collect::<Vec<_>>(),
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(dir) = &a.plots {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut scene_names: Vec<&str> = Vec::new();
+        for m in &maps {
+            if !scene_names.contains(&m.scene.as_str()) {
+                scene_names.push(&m.scene);
+            }
+        }
+        for (k, name) in scene_names.iter().enumerate() {
+            let of_scene: Vec<_> = maps.iter().filter(|m| m.scene == *name).collect();
+            let Some(img) = culling_cmp::waste_picture(&of_scene) else { continue };
+            let stem: String =
+                name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
+            let file = dir.join(format!("culling_waste_{k}_{stem}.png"));
+            img.save(&file).with_context(|| format!("writing {}", file.display()))?;
+            let order: Vec<&str> = of_scene.iter().map(|m| m.culling.name()).collect();
+            println!("wrote {} (left to right: {})", file.display(), order.join(", "));
+        }
+    }
+    Ok(())
+}
+
 /// Set by the Ctrl-C handler; the run checks it between frames.
 static STOP: AtomicBool = AtomicBool::new(false);
 
@@ -144,6 +251,9 @@ const INTERRUPTED_EXIT: i32 = 130;
 pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
     if a.specialization {
         return run_specialization(request, a);
+    }
+    if let Some(strategies) = &a.culling {
+        return run_culling(request, a, strategies);
     }
     let tiles = a.tile.clone().unwrap_or_else(|| vec![16]);
     if let Some(t) = tiles.iter().find(|t| !tilelight::low_level::binning::TILE_SIZES.contains(t)) {

@@ -94,7 +94,7 @@ impl SceneOptions {
 }
 
 /// A glTF file's scene, with its warnings printed to stderr.
-fn load_file(
+pub fn load_file(
     path: &Path,
     camera: Option<usize>,
     add_lights: usize,

@@ -1,0 +1,381 @@
+//! `tilelight bench --culling tiles,depth-mask,clusters`: the culling
+//! strategies side by side on the same frames. Per scene, one renderer per
+//! strategy, their frames interleaved (the order rotating every round) so a
+//! shared, noisy machine slows them alike; per strategy the median GPU time
+//! of each pass and the wall time of the frame, then from the last frame's
+//! lists: list entries against the entries of the exact sets, and entries
+//! visited per lit pixel against the light-pixel pairs that contribute
+//! (Olsson et al.'s metric), with a per-pixel map of the difference.
+//!
+//! The exact entries are counted over the lists' own entries (a list holds its
+//! exact set: tests/binning.rs and tests/culling.rs check it), so the count
+//! costs one f64 test per list entry and pixel, not per light and cell: a
+//! million-light frame stays affordable.
+
+use anyhow::{bail, Context, Result};
+use glam::DVec3;
+
+use super::report::{median, PASSES};
+use crate::binning::{Culling, ExactLight, LightingMode, TileLists};
+use crate::builtin::{self, ColonnadeParams, SphereParams, StressParams};
+use crate::headless::Offscreen;
+use crate::images::GBufferImage;
+use crate::scene::Scene;
+use crate::view_lights::ViewLights;
+use crate::{GpuContext, RenderSettings, Renderer};
+
+/// A scene the comparison can run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum CullingScene {
+    /// The stress scene (a quarter of its lights spots; their ambient reaches their whole range).
+    Stress,
+    /// The stress scene with no per-light ambient: a spot reaches only inside its cone, so the cone test decides.
+    StressNoAmbient,
+    /// Bevy's `many_lights`: point lights on a sphere around the camera.
+    Sphere,
+    /// A hall seen along its length: pillars before a far wall, lights through its depth.
+    Colonnade,
+}
+
+impl CullingScene {
+    pub const ALL: [CullingScene; 4] =
+        [CullingScene::Stress, CullingScene::StressNoAmbient, CullingScene::Sphere, CullingScene::Colonnade];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            CullingScene::Stress => "stress",
+            CullingScene::StressNoAmbient => "stress-no-ambient",
+            CullingScene::Sphere => "sphere",
+            CullingScene::Colonnade => "colonnade",
+        }
+    }
+
+    /// The light count when the run names none.
+    pub fn default_lights(&self) -> usize {
+        match self {
+            CullingScene::Stress | CullingScene::StressNoAmbient => 2048,
+            CullingScene::Sphere => 100_000,
+            CullingScene::Colonnade => 1024,
+        }
+    }
+
+    pub fn build(&self, lights: usize, seed: u64) -> Scene {
+        match self {
+            CullingScene::Stress => builtin::stress(StressParams { lights, seed, ..Default::default() }),
+            CullingScene::StressNoAmbient => {
+                let mut s = builtin::stress(StressParams { lights, seed, ..Default::default() });
+                for l in &mut s.lights {
+                    l.ambient = DVec3::ZERO;
+                }
+                s
+            }
+            CullingScene::Sphere => builtin::sphere_lights(SphereParams { lights, seed, frame: 0, range: 0.3 }),
+            CullingScene::Colonnade => builtin::colonnade(ColonnadeParams { lights, seed, ..Default::default() }),
+        }
+    }
+}
+
+/// One strategy on one scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullingRow {
+    /// The scene's name (a glTF file's path for a file).
+    pub scene: String,
+    pub lights: usize,
+    pub culling: Culling,
+    pub tile: u32,
+    pub frames: usize,
+    /// Lists of the frame: tiles, or clusters.
+    pub cells: usize,
+    pub list_entries: u64,
+    /// Entries of the strategy's exact sets (a tile: the lights reaching one
+    /// of its covered pixels; a cluster: those reaching its volume).
+    pub exact_entries: u64,
+    pub lit_pixels: u64,
+    /// List entries the lighting pass visits per lit pixel.
+    pub visited_per_px: f64,
+    /// Of them, the lights that reach the pixel (f64, [`ExactLight::reaches`]).
+    pub contributing_per_px: f64,
+    /// What a lit pixel would visit were each list only the lights reaching a
+    /// covered pixel of its cell ([`ListStats::fitted_visited`]): the cells'
+    /// shape's bound, which no tighter test can pass.
+    pub fitted_per_px: f64,
+    /// Median GPU ms of each pass, in [`PASSES`] order.
+    pub passes: [f64; 7],
+    /// Median wall time from the call to `render` to finished GPU work.
+    pub wall_ms: f64,
+}
+
+impl CullingRow {
+    pub fn pass(&self, name: &str) -> f64 {
+        PASSES.iter().position(|p| *p == name).map_or(0.0, |i| self.passes[i])
+    }
+
+    pub fn gpu_ms(&self) -> f64 {
+        self.passes.iter().sum()
+    }
+
+    /// List entries per exact entry (1 = exact).
+    pub fn tightness(&self) -> f64 {
+        if self.exact_entries == 0 {
+            return if self.list_entries == 0 { 1.0 } else { f64::INFINITY };
+        }
+        self.list_entries as f64 / self.exact_entries as f64
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        let passes: serde_json::Map<String, serde_json::Value> =
+            PASSES.iter().zip(self.passes).map(|(n, ms)| (n.to_string(), serde_json::json!(ms))).collect();
+        serde_json::json!({
+            "scene": self.scene, "lights": self.lights, "culling": self.culling.name(), "tile": self.tile,
+            "frames": self.frames, "cells": self.cells, "list_entries": self.list_entries,
+            "exact_entries": self.exact_entries, "tightness": self.tightness(), "lit_pixels": self.lit_pixels,
+            "visited_per_px": self.visited_per_px, "contributing_per_px": self.contributing_per_px, "fitted_per_px": self.fitted_per_px,
+            "passes": passes, "gpu_ms": self.gpu_ms(), "wall_ms": self.wall_ms,
+        })
+    }
+}
+
+/// Per pixel of one strategy's last frame: entries visited minus entries that
+/// contribute (None: no geometry). What [`waste_maps`] draws.
+pub struct WasteMap {
+    pub scene: String,
+    pub culling: Culling,
+    pub width: u32,
+    pub height: u32,
+    pub waste: Vec<Option<u32>>,
+}
+
+/// What a comparison measures.
+pub struct CullingOptions {
+    pub scenes: Vec<(String, Scene)>,
+    pub strategies: Vec<Culling>,
+    pub width: u32,
+    pub height: u32,
+    pub tile: u32,
+    /// Timed frames per strategy (after two warm-up frames).
+    pub frames: usize,
+}
+
+/// Runs the comparison; `progress` hears each scene as it starts (name, index, count).
+pub fn run(
+    ctx: &GpuContext,
+    opts: &CullingOptions,
+    progress: &mut dyn FnMut(&str, usize, usize),
+) -> Result<(Vec<CullingRow>, Vec<WasteMap>)> {
+    if opts.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    if opts.strategies.is_empty() {
+        bail!("--culling needs at least one strategy");
+    }
+    let target = Offscreen::try_new(&ctx.device, opts.width, opts.height, wgpu::TextureFormat::Rgba8UnormSrgb)?;
+    let (mut rows, mut maps) = (Vec::new(), Vec::new());
+    const WARMUP: usize = 2;
+    for (si, (name, scene)) in opts.scenes.iter().enumerate() {
+        progress(name, si, opts.scenes.len());
+        let mut renderers = Vec::new();
+        for &culling in &opts.strategies {
+            let settings =
+                RenderSettings { culling, tile_size: opts.tile, lighting: LightingMode::Tiled, ..Default::default() };
+            let mut r = Renderer::new(&ctx.device, &ctx.queue, settings)?;
+            if !r.has_timestamps() {
+                bail!("the adapter {} has no TIMESTAMP_QUERY: GPU pass times cannot be measured", ctx.adapter_name());
+            }
+            // The lists are read back whole after the timed frames.
+            r.redo_overflow = true;
+            r.load_scene(scene).with_context(|| name.clone())?;
+            renderers.push(r);
+        }
+        let n = renderers.len();
+        let mut samples = vec![(vec![Vec::new(); PASSES.len()], Vec::new()); n];
+        let mut infos = vec![None; n];
+        for round in 0..WARMUP + opts.frames {
+            for k in 0..n {
+                // The order rotates every round, so no strategy always follows the same one.
+                let i = (k + round) % n;
+                let t0 = std::time::Instant::now();
+                infos[i] = Some(renderers[i].render(scene, &target.target()).with_context(|| name.clone())?);
+                ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
+                let wall = t0.elapsed().as_secs_f64() * 1e3;
+                let t = renderers[i].read_pass_times()?.context("timestamps")?;
+                if round < WARMUP {
+                    continue;
+                }
+                let times = [
+                    t.gpu_lights_ms,
+                    t.transform_ms,
+                    t.gbuffer_ms,
+                    t.bounds_ms,
+                    t.binning_ms,
+                    t.lighting_ms,
+                    t.output_ms,
+                ];
+                for (v, ms) in samples[i].0.iter_mut().zip(times) {
+                    v.push(ms);
+                }
+                samples[i].1.push(wall);
+            }
+        }
+        for ((r, (passes, wall)), info) in renderers.iter_mut().zip(samples.iter_mut()).zip(infos) {
+            let culling = r.settings.culling;
+            let info = info.context("rendered")?;
+            if info.batches != 1 {
+                bail!("{name}: {} batches of lights; the list statistics need one", info.batches);
+            }
+            let lists = r.read_tile_lists()?;
+            let gb = r.read_gbuffer()?;
+            let stats = list_stats(&lists, &gb, scene, r.settings.cutoff);
+            let mut row = CullingRow {
+                scene: name.clone(),
+                lights: scene.lights.len(),
+                culling,
+                tile: opts.tile,
+                frames: opts.frames,
+                cells: lists.grid.n_cells(),
+                list_entries: lists.entries.len() as u64,
+                exact_entries: stats.exact_entries,
+                lit_pixels: stats.lit,
+                visited_per_px: stats.visited as f64 / stats.lit.max(1) as f64,
+                contributing_per_px: stats.contributing as f64 / stats.lit.max(1) as f64,
+                fitted_per_px: stats.fitted_visited as f64 / stats.lit.max(1) as f64,
+                passes: [0.0; 7],
+                wall_ms: median(wall),
+            };
+            for (out, v) in row.passes.iter_mut().zip(passes.iter_mut()) {
+                *out = median(v);
+            }
+            rows.push(row);
+            maps.push(WasteMap {
+                scene: name.clone(),
+                culling,
+                width: gb.width,
+                height: gb.height,
+                waste: stats.waste,
+            });
+        }
+    }
+    Ok((rows, maps))
+}
+
+/// A frame's list statistics against the f64 lights.
+pub struct ListStats {
+    pub lit: u64,
+    pub visited: u64,
+    pub contributing: u64,
+    pub exact_entries: u64,
+    /// Entries the lit pixels would visit were each list only the lights reaching
+    /// one of its cell's covered pixels: what the cells' shape allows, whatever the test.
+    pub fitted_visited: u64,
+    /// Per pixel: visited − contributing (None: no geometry).
+    pub waste: Vec<Option<u32>>,
+}
+
+/// Entries visited and contributing per pixel, and the exact entries of
+/// `lists` (each list entry whose light reaches the tile's covered pixels, or
+/// the cluster's volume), for the frame whose G-buffer is `gb`.
+pub fn list_stats(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f64) -> ListStats {
+    let view = ViewLights::new(scene, &scene.camera.view_matrix());
+    let exact: Vec<ExactLight> = view.local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
+    let g = lists.grid;
+    let mut waste = vec![None; (gb.width * gb.height) as usize];
+    let (mut lit, mut visited, mut contributing) = (0u64, 0u64, 0u64);
+    // Per cell the covered positions.
+    let mut pixels: Vec<Vec<DVec3>> = vec![Vec::new(); g.n_cells()];
+    for y in 0..gb.height {
+        for x in 0..gb.width {
+            let i = (y * gb.width + x) as usize;
+            if gb.material(i).is_none() {
+                continue;
+            }
+            let pos = gb.position(i);
+            let p = glam::Vec3::from(pos).as_dvec3();
+            let cell = lists.cell_of(x, y, pos[2]);
+            let list = lists.list(cell);
+            let reach = list.iter().filter(|&&j| exact[j as usize].reaches(p)).count() as u64;
+            lit += 1;
+            visited += list.len() as u64;
+            contributing += reach;
+            waste[i] = Some((list.len() as u64 - reach) as u32);
+            pixels[cell].push(p);
+        }
+    }
+    // The lights of each list reaching one of its cell's covered pixels: a list fitted
+    // exactly to the cell's geometry, what the pixels would visit with it.
+    let fitted: Vec<u64> = (0..g.n_cells())
+        .map(|c| {
+            lists.list(c).iter().filter(|&&j| pixels[c].iter().any(|p| exact[j as usize].reaches(*p))).count() as u64
+        })
+        .collect();
+    let fitted_visited: u64 = fitted.iter().zip(&pixels).map(|(n, ps)| n * ps.len() as u64).sum();
+    let exact_entries = if g.slices > 1 {
+        let frustum = scene.camera.frustum(gb.width as f64 / gb.height as f64);
+        let n = g.n_tiles();
+        (0..g.n_cells())
+            .map(|c| {
+                let list = lists.list(c);
+                if list.is_empty() {
+                    return 0;
+                }
+                let (w0, w1) = lists.slices.range((c / n) as u32);
+                let v = crate::binning::volume::Volume::cluster(&g, &frustum, c % n, w0 as f64, w1 as f64);
+                list.iter().filter(|&&j| exact[j as usize].reaches_volume(&v)).count() as u64
+            })
+            .sum()
+    } else {
+        fitted.iter().sum()
+    };
+    ListStats { lit, visited, contributing, exact_entries, fitted_visited, waste }
+}
+
+/// The waste maps of one scene side by side (in the order given), on one
+/// colour scale from 0 to the largest waste of any of them, so the strategies
+/// compare at a glance; a colour bar with its numbers underneath.
+pub fn waste_picture(maps: &[&WasteMap]) -> Option<image::RgbaImage> {
+    let first = maps.first()?;
+    let (w, h) = (first.width, first.height);
+    let max = maps.iter().flat_map(|m| m.waste.iter().flatten()).copied().max().unwrap_or(0);
+    let gap = 6;
+    let panels: Vec<image::RgbaImage> = maps
+        .iter()
+        .map(|m| crate::low_level::heatmap::count_map(w, h, max, |x, y| m.waste[(y * w + x) as usize]))
+        .collect();
+    let ph = panels[0].height();
+    let total_w = panels.len() as u32 * w + (panels.len() as u32 - 1) * gap;
+    let mut out = image::RgbaImage::from_pixel(total_w, ph, image::Rgba([16, 16, 18, 255]));
+    for (k, p) in panels.iter().enumerate() {
+        image::imageops::replace(&mut out, p, (k as u32 * (w + gap)) as i64, 0);
+    }
+    Some(out)
+}
+
+/// The comparison as a Markdown table.
+pub fn table(rows: &[CullingRow]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| scene | lights | culling | cells | list entries | exact entries | ratio | visited / lit px | fitted / lit px | contributing / lit px | bounds ms | binning ms | lighting ms | GPU ms | wall ms |\n\
+         |---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            r.scene,
+            r.lights,
+            r.culling.name(),
+            r.cells,
+            r.list_entries,
+            r.exact_entries,
+            r.tightness(),
+            r.visited_per_px,
+            r.fitted_per_px,
+            r.contributing_per_px,
+            r.pass("bounds"),
+            r.pass("binning"),
+            r.pass("lighting"),
+            r.gpu_ms(),
+            r.wall_ms
+        );
+    }
+    s
+}
