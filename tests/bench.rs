@@ -98,6 +98,7 @@ fn json_and_csv_carry_every_field() {
         "lights",
         "lighting",
         "tile",
+        "culling",
         "density",
         "motion",
         "light_source",
@@ -173,6 +174,52 @@ fn bench_command_writes_table_json_csv_and_plots() {
         assert!(plots.iter().any(|p| p == name), "missing plot {name}: {plots:?}");
         let img = image::open(dir.join("plots").join(name)).unwrap();
         assert_eq!((img.width(), img.height()), (960, 600));
+    }
+}
+
+/// `bench --culling`: every strategy on the same frames, their figures consistent with
+/// one another (the same contributing pairs; visited ≥ fitted ≥ contributing; lists at
+/// least their exact sets; the depth mask's lists inside the 2D tiles'), and one waste
+/// map per scene with the strategies side by side.
+#[test]
+fn culling_comparison_runs_every_strategy_on_the_same_frames() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bench-culling");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_tilelight"))
+        .args(["bench", "--culling", "tiles,depth-mask,clusters", "--culling-scene", "stress-no-ambient,colonnade"])
+        .args(["--lights", "96", "--width", "96", "--height", "54", "--frames", "1", "--json"])
+        .arg(dir.join("c.json"))
+        .arg("--plots")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "bench --culling failed: {stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    println!("{stdout}");
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("c.json")).unwrap()).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6, "2 scenes × 3 strategies");
+    let f = |r: &Value, k: &str| r[k].as_f64().unwrap_or_else(|| panic!("no {k} in {r}"));
+    for scene in rows.chunks(3) {
+        let name = scene[0]["scene"].as_str().unwrap();
+        let strategies: Vec<&str> = scene.iter().map(|r| r["culling"].as_str().unwrap()).collect();
+        assert_eq!(strategies, ["tiles", "depth-mask", "clusters"], "{name}");
+        for r in scene {
+            let c = r["culling"].as_str().unwrap();
+            assert!(f(r, "lit_pixels") > 0.0 && f(r, "exact_entries") > 0.0, "{name} {c}: nothing measured");
+            assert!(f(r, "list_entries") >= f(r, "exact_entries"), "{name} {c}: fewer entries than the exact sets");
+            assert!(f(r, "visited_per_px") >= f(r, "fitted_per_px"), "{name} {c}");
+            assert!(f(r, "fitted_per_px") >= f(r, "contributing_per_px"), "{name} {c}");
+            // Every strategy's lists hold every light reaching a pixel: the same pairs contribute.
+            assert_eq!(f(r, "contributing_per_px"), f(&scene[0], "contributing_per_px"), "{name} {c}");
+            assert!(r["passes"]["lighting"].as_f64().unwrap() > 0.0, "{name} {c}: no lighting time");
+        }
+        assert!(f(&scene[1], "visited_per_px") <= f(&scene[0], "visited_per_px"), "{name}: depth mask visits more than tiles");
+        assert_eq!(f(&scene[2], "cells"), 24.0 * f(&scene[0], "cells"), "{name}: 24 slices a tile");
+    }
+    for (k, name) in ["stress-no-ambient", "colonnade"].iter().enumerate() {
+        let img = image::open(dir.join(format!("culling_waste_{k}_{name}.png"))).unwrap();
+        assert_eq!(img.width(), 3 * 96 + 2 * 6, "three panels side by side");
     }
 }
 

@@ -142,7 +142,7 @@ fn sphere_meets_box(c: vec3<f32>, r: f32, lo: vec3<f32>, hi: vec3<f32>) -> bool 
 // (the box's half-extents e against |n|): the tangent plane of the cone nearest the box's
 // centre, the apex's plane, the plane at the cone's length. Against the box's bounding sphere
 // (Wronski's test, where the support is |e| in every direction) this drops the spots whose cone
-// passes a long, thin box's corner (docs/binning.md, "Spot lights": 3 to 5 % fewer entries on
+// passes a long, thin box's corner (docs/binning.md, "Spot lights": 2.8 to 5.3 % fewer entries on
 // the stress scene when its spots have no ambient, which the cone does not cut).
 fn cone_meets_box(apex: vec3<f32>, axis: vec3<f32>, cos_a: f32, sin_a: f32, len: f32, lo: vec3<f32>, hi: vec3<f32>) -> bool {
     let e = 0.5 * (hi - lo);

@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use glam::DVec3;
 
 use super::gouraud::shade_gouraud;
-use crate::binning::LightingMode;
+use crate::binning::{Culling, LightingMode};
 use crate::headless::Offscreen;
 use crate::reference::{compare, shade_gbuffer_with, Model, ReferenceImage};
 use crate::renderer::{HdrImage, PassTimes};
@@ -80,11 +80,17 @@ pub fn switches(gouraud_segments: &[u32]) -> Vec<Switch> {
         RenderSettings { gbuffer: GBufferPrecision::Compact, ..exact },
     ));
     v.push(row("f16", "f16 light terms", RenderSettings { arithmetic: Arithmetic::F16, ..exact }));
-    v.push(row(
-        "default",
-        "engine default: Blinn-Phong, ε = 1/4096",
-        RenderSettings { specular: SpecularModel::BlinnPhong, ..Default::default() },
-    ));
+    let default = RenderSettings { specular: SpecularModel::BlinnPhong, ..Default::default() };
+    v.push(row("default", "engine default: Blinn-Phong, ε = 1/4096 (depth-mask culling)", default));
+    // The culling strategies: lists that hold every light the cutoff keeps, so the same image within
+    // the same ε bound; what differs is the cost (bench --culling counts the entries).
+    for culling in [Culling::Tiles, Culling::Clusters] {
+        v.push(row(
+            &format!("default-{}", culling.name()),
+            &format!("engine default, {} culling", culling.name()),
+            RenderSettings { culling, ..default },
+        ));
+    }
     v.push(row(
         "fast",
         "Blinn-Phong 4n, infinite viewer, ε = 1/256, f16, compact G-buffer",

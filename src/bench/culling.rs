@@ -328,23 +328,43 @@ pub fn list_stats(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f
     ListStats { lit, visited, contributing, exact_entries, fitted_visited, waste }
 }
 
+/// Widest panel of [`waste_picture`]: a 1280×720 frame's three maps stay under 2,000 pixels across.
+const PANEL_MAX_WIDTH: u32 = 640;
+
 /// The waste maps of one scene side by side (in the order given), on one
 /// colour scale from 0 to the largest waste of any of them, so the strategies
-/// compare at a glance; a colour bar with its numbers underneath.
+/// compare at a glance; a colour bar with its numbers underneath. A frame wider
+/// than [`PANEL_MAX_WIDTH`] is shown at 1/k of its size, each panel pixel the mean
+/// over the covered pixels of its k × k block.
 pub fn waste_picture(maps: &[&WasteMap]) -> Option<image::RgbaImage> {
     let first = maps.first()?;
     let (w, h) = (first.width, first.height);
-    let max = maps.iter().flat_map(|m| m.waste.iter().flatten()).copied().max().unwrap_or(0);
-    let gap = 6;
-    let panels: Vec<image::RgbaImage> = maps
+    let k = w.div_ceil(PANEL_MAX_WIDTH).max(1);
+    let (pw, ph) = (w.div_ceil(k), h.div_ceil(k));
+    let block = |m: &WasteMap, px: u32, py: u32| -> Option<u32> {
+        let (mut sum, mut n) = (0u64, 0u64);
+        for y in py * k..((py + 1) * k).min(h) {
+            for x in px * k..((px + 1) * k).min(w) {
+                if let Some(v) = m.waste[(y * w + x) as usize] {
+                    sum += v as u64;
+                    n += 1;
+                }
+            }
+        }
+        (n > 0).then(|| ((sum + n / 2) / n) as u32)
+    };
+    let max = maps
         .iter()
-        .map(|m| crate::low_level::heatmap::count_map(w, h, max, |x, y| m.waste[(y * w + x) as usize]))
-        .collect();
-    let ph = panels[0].height();
-    let total_w = panels.len() as u32 * w + (panels.len() as u32 - 1) * gap;
-    let mut out = image::RgbaImage::from_pixel(total_w, ph, image::Rgba([16, 16, 18, 255]));
-    for (k, p) in panels.iter().enumerate() {
-        image::imageops::replace(&mut out, p, (k as u32 * (w + gap)) as i64, 0);
+        .flat_map(|m| (0..ph).flat_map(move |y| (0..pw).map(move |x| (x, y))).filter_map(|(x, y)| block(m, x, y)))
+        .max()
+        .unwrap_or(0);
+    let gap = 6;
+    let panels: Vec<image::RgbaImage> =
+        maps.iter().map(|m| crate::low_level::heatmap::count_map(pw, ph, max, |x, y| block(m, x, y))).collect();
+    let total_w = panels.len() as u32 * pw + (panels.len() as u32 - 1) * gap;
+    let mut out = image::RgbaImage::from_pixel(total_w, panels[0].height(), image::Rgba([16, 16, 18, 255]));
+    for (i, p) in panels.iter().enumerate() {
+        image::imageops::replace(&mut out, p, (i as u32 * (pw + gap)) as i64, 0);
     }
     Some(out)
 }

@@ -387,3 +387,44 @@ pub fn cpu_binning(grid: &TileGrid, p: &GpuBinParams, lights: &[GpuCullLight], g
     let slices = if p.slices > 1 { super::SliceTable::from_gpu(&p.slice_table, p.slices) } else { Default::default() };
     CpuBinning { coarse, fine: TileLists { grid: *grid, culling, slices, offsets, entries, covered } }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A spot looking down −Z (outer cone 20°) beside a box long in z and thin in x: the
+    /// cone passes 0.6 beyond the box's nearest corner, though it reaches the box's
+    /// bounding sphere (Wronski's test alone would list it); the same box moved into the cone is met.
+    #[test]
+    fn a_cone_passing_a_long_boxs_corner_is_culled_by_the_boxs_support() {
+        let a = 20f32.to_radians();
+        let spot = GpuCullLight {
+            center: [0.0; 3],
+            radius: 20.0,
+            axis: [0.0, 0.0, -1.0],
+            ambient_radius: -1.0,
+            cos_outer: a.cos(),
+            sin_outer: a.sin(),
+            kind: LIGHT_SPOT,
+            _pad0: 0,
+        };
+        let tile = |x0: f32| GpuTileBounds {
+            lo: [x0, -0.1, -12.0],
+            covered: 1,
+            hi: [x0 + 0.4, 0.1, -2.0],
+            slab_lo: -1e30,
+            axis: [0.0; 3],
+            slab_hi: 1e30,
+            depth_mask: u32::MAX,
+            ..Default::default()
+        };
+        let (lo, hi) = (v3(tile(5.0).lo), v3(tile(5.0).hi));
+        let (s, r) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
+        // The bounding sphere is within the cone's reach: the old test kept the light.
+        let dist = a.cos() * s.x - (-s.z) * a.sin();
+        assert!(dist < r, "the setup must fool the sphere test: {dist} vs {r}");
+        assert!(!light_meets_tile(&spot, &tile(5.0)));
+        // At z = −12 the cone is 4.37 wide: a box from x = 4 reaches into it.
+        assert!(light_meets_tile(&spot, &tile(4.0)));
+    }
+}
