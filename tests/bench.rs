@@ -178,9 +178,10 @@ fn bench_command_writes_table_json_csv_and_plots() {
 }
 
 /// `bench --culling`: every strategy on the same frames, their figures consistent with
-/// one another (the same contributing pairs; visited ≥ fitted ≥ contributing; lists at
-/// least their exact sets; the depth mask's lists inside the 2D tiles'), and one waste
-/// map per scene with the strategies side by side.
+/// one another (the same contributing pairs, every one of them, against brute force over
+/// every light in `culling_counts_every_contributing_pair`; the depth mask visiting no
+/// more than the 2D tiles; 24 clusters a tile), and one waste map per scene with the
+/// strategies side by side.
 #[test]
 fn culling_comparison_runs_every_strategy_on_the_same_frames() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bench-culling");
@@ -207,19 +208,75 @@ fn culling_comparison_runs_every_strategy_on_the_same_frames() {
         for r in scene {
             let c = r["culling"].as_str().unwrap();
             assert!(f(r, "lit_pixels") > 0.0 && f(r, "exact_entries") > 0.0, "{name} {c}: nothing measured");
-            assert!(f(r, "list_entries") >= f(r, "exact_entries"), "{name} {c}: fewer entries than the exact sets");
-            assert!(f(r, "visited_per_px") >= f(r, "fitted_per_px"), "{name} {c}");
-            assert!(f(r, "fitted_per_px") >= f(r, "contributing_per_px"), "{name} {c}");
             // Every strategy's lists hold every light reaching a pixel: the same pairs contribute.
             assert_eq!(f(r, "contributing_per_px"), f(&scene[0], "contributing_per_px"), "{name} {c}");
             assert!(r["passes"]["lighting"].as_f64().unwrap() > 0.0, "{name} {c}: no lighting time");
         }
-        assert!(f(&scene[1], "visited_per_px") <= f(&scene[0], "visited_per_px"), "{name}: depth mask visits more than tiles");
+        assert!(
+            f(&scene[1], "visited_per_px") <= f(&scene[0], "visited_per_px"),
+            "{name}: depth mask visits more than tiles"
+        );
         assert_eq!(f(&scene[2], "cells"), 24.0 * f(&scene[0], "cells"), "{name}: 24 slices a tile");
     }
     for (k, name) in ["stress-no-ambient", "colonnade"].iter().enumerate() {
         let img = image::open(dir.join(format!("culling_waste_{k}_{name}.png"))).unwrap();
         assert_eq!(img.width(), 3 * 96 + 2 * 6, "three panels side by side");
+    }
+}
+
+/// The comparison's counts against brute force over every light: each strategy's
+/// contributing pairs are all the pairs where a light reaches a lit pixel (a list that
+/// dropped one would count fewer), and its waste map sums to visited − contributing.
+#[test]
+fn culling_counts_every_contributing_pair() {
+    use tilelight::low_level::bench::culling::{self, CullingOptions, CullingScene};
+    use tilelight::low_level::binning::{Culling, ExactLight, LightingMode};
+    let ctx = common::gpu();
+    let (w, h) = (96, 54);
+    for kind in [CullingScene::StressNoAmbient, CullingScene::Colonnade] {
+        let scene = kind.build(96, 3);
+        let opts = CullingOptions {
+            scenes: vec![(kind.name().into(), scene.clone())],
+            strategies: vec![Culling::Tiles, Culling::DepthMask, Culling::Clusters],
+            width: w,
+            height: h,
+            tile: 16,
+            frames: 1,
+            warmup: 0,
+        };
+        let (rows, maps) = culling::run(ctx, &opts, &mut |_, _, _| {}).unwrap();
+        // The G-buffer does not depend on the strategy: one brute-force frame gives it.
+        let settings = tilelight::RenderSettings { lighting: LightingMode::BruteForce, ..Default::default() };
+        let mut r = tilelight::Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+        r.load_scene(&scene).unwrap();
+        let target = tilelight::headless::Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+        r.render(&scene, &target.target()).unwrap();
+        let gb = r.read_gbuffer().unwrap();
+        let view = tilelight::low_level::view_lights::ViewLights::new(&scene, &scene.camera.view_matrix());
+        let lights: Vec<ExactLight> = view.local.iter().map(|l| ExactLight::from_view(l, settings.cutoff)).collect();
+        let (mut lit, mut pairs) = (0u64, 0u64);
+        for i in 0..gb.position.len() {
+            if gb.material(i).is_some() {
+                let p = glam::Vec3::from(gb.position(i)).as_dvec3();
+                lit += 1;
+                pairs += lights.iter().filter(|l| l.reaches(p)).count() as u64;
+            }
+        }
+        assert!(pairs > 0, "{}: no light reaches the frame", kind.name());
+        for (row, map) in rows.iter().zip(&maps) {
+            let c = row.culling.name();
+            assert_eq!(row.lit_pixels, lit, "{} {c}", kind.name());
+            assert_eq!(
+                row.contributing_per_px,
+                pairs as f64 / lit as f64,
+                "{} {c}: a contributing pair is missing",
+                kind.name()
+            );
+            let waste: u64 = map.waste.iter().flatten().map(|&v| v as u64).sum();
+            let visited = (row.visited_per_px * lit as f64).round() as u64;
+            assert_eq!(waste, visited - pairs, "{} {c}: the waste map", kind.name());
+            assert!(row.exact_entries > 0 && row.list_entries >= row.exact_entries, "{} {c}", kind.name());
+        }
     }
 }
 

@@ -146,15 +146,20 @@ fn sphere_meets_box(c: vec3<f32>, r: f32, lo: vec3<f32>, hi: vec3<f32>) -> bool 
 // the stress scene when its spots have no ambient, which the cone does not cut).
 fn cone_meets_box(apex: vec3<f32>, axis: vec3<f32>, cos_a: f32, sin_a: f32, len: f32, lo: vec3<f32>, hi: vec3<f32>) -> bool {
     let e = 0.5 * (hi - lo);
-    let v = 0.5 * (lo + hi) - apex;
+    let c = 0.5 * (lo + hi);
+    let v = c - apex;
     let v1 = dot(v, axis);
-    // The margin covers the rounding of the lines below.
-    let margin = 1e-5 * (length(v) + length(e));
+    // The margin covers the rounding of the lines below, and of c and v where the box and the
+    // apex are far from the eye.
+    let margin = 1e-5 * (length(v) + length(e)) + 4e-6 * (length(apex) + length(c));
     let along = dot(abs(axis), e);
     if (v1 + along < -margin || v1 - along > len + margin) {
         return false;
     }
-    let perp = v - v1 * axis;
+    // Orthogonalised twice: once leaves an along-axis part of a few ulps of |v|, which tilts
+    // the plane past the margin for a narrow cone.
+    let p1 = v - v1 * axis;
+    let perp = p1 - dot(p1, axis) * axis;
     let pl = length(perp);
     if (pl <= margin) {
         // The centre is on the axis: no tangent plane separates it.

@@ -153,8 +153,10 @@ pub struct CullingOptions {
     pub width: u32,
     pub height: u32,
     pub tile: u32,
-    /// Timed frames per strategy (after two warm-up frames).
+    /// Timed frames per strategy.
     pub frames: usize,
+    /// Untimed frames per strategy before them (pipelines compile, lists grow to fit).
+    pub warmup: usize,
 }
 
 /// Runs the comparison; `progress` hears each scene as it starts (name, index, count).
@@ -171,9 +173,13 @@ pub fn run(
     }
     let target = Offscreen::try_new(&ctx.device, opts.width, opts.height, wgpu::TextureFormat::Rgba8UnormSrgb)?;
     let (mut rows, mut maps) = (Vec::new(), Vec::new());
-    const WARMUP: usize = 2;
     for (si, (name, scene)) in opts.scenes.iter().enumerate() {
         progress(name, si, opts.scenes.len());
+        let local =
+            scene.lights.iter().filter(|l| !matches!(l.kind, crate::scene::LightKind::Directional { .. })).count();
+        if local == 0 {
+            bail!("{name}: no point or spot lights, so nothing to cull (a glTF file: --add-lights N scatters some)");
+        }
         let mut renderers = Vec::new();
         for &culling in &opts.strategies {
             let settings =
@@ -190,7 +196,7 @@ pub fn run(
         let n = renderers.len();
         let mut samples = vec![(vec![Vec::new(); PASSES.len()], Vec::new()); n];
         let mut infos = vec![None; n];
-        for round in 0..WARMUP + opts.frames {
+        for round in 0..opts.warmup + opts.frames {
             for k in 0..n {
                 // The order rotates every round, so no strategy always follows the same one.
                 let i = (k + round) % n;
@@ -199,7 +205,7 @@ pub fn run(
                 ctx.device.poll(wgpu::PollType::wait_indefinitely()).context("waiting for the GPU")?;
                 let wall = t0.elapsed().as_secs_f64() * 1e3;
                 let t = renderers[i].read_pass_times()?.context("timestamps")?;
-                if round < WARMUP {
+                if round < opts.warmup {
                     continue;
                 }
                 let times = [

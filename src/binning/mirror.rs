@@ -41,14 +41,16 @@ fn depth_mask_meets(cz: f32, r: f32, b: &GpuTileBounds) -> bool {
 
 fn cone_meets_box(apex: Vec3, axis: Vec3, cos_a: f32, sin_a: f32, len: f32, lo: Vec3, hi: Vec3) -> bool {
     let e = 0.5 * (hi - lo);
-    let v = 0.5 * (lo + hi) - apex;
+    let c = 0.5 * (lo + hi);
+    let v = c - apex;
     let v1 = v.dot(axis);
-    let margin = 1e-5 * (v.length() + e.length());
+    let margin = 1e-5 * (v.length() + e.length()) + 4e-6 * (apex.length() + c.length());
     let along = axis.abs().dot(e);
     if v1 + along < -margin || v1 - along > len + margin {
         return false;
     }
-    let perp = v - v1 * axis;
+    let p1 = v - v1 * axis;
+    let perp = p1 - p1.dot(axis) * axis;
     let pl = perp.length();
     if pl <= margin {
         return true;
@@ -426,5 +428,27 @@ mod tests {
         assert!(!light_meets_tile(&spot, &tile(5.0)));
         // At z = −12 the cone is 4.37 wide: a box from x = 4 reaches into it.
         assert!(light_meets_tile(&spot, &tile(4.0)));
+        // The mirror image, on the −x side.
+        assert!(!light_meets_tile(&spot, &tile(-5.4)));
+        let boxed = |c: [f32; 3], e: [f32; 3]| GpuTileBounds {
+            lo: [c[0] - e[0], c[1] - e[1], c[2] - e[2]],
+            hi: [c[0] + e[0], c[1] + e[1], c[2] + e[2]],
+            ..tile(0.0)
+        };
+        // Wide in x, on the −x side: its corner at (−2.7, z = −8) is inside the cone (2.91 wide
+        // there), which the support's |n| finds (n's x is negative there: without |·|, culled).
+        assert!(light_meets_tile(&spot, &boxed([-5.2, 0.0, -7.0], [2.5, 0.1, 1.0])));
+        // Behind the apex but reaching past it along −z, close to the axis (|axis|'s job).
+        assert!(light_meets_tile(&spot, &boxed([0.0, 0.0, 1.0], [0.2, 0.2, 2.0])));
+        // Wholly behind the apex (the apex's plane decides); past the cone's length (the ball's test
+        // does, before the cone's); holding the apex.
+        assert!(!light_meets_tile(&spot, &boxed([0.0, 0.0, 2.0], [1.0, 1.0, 0.5])));
+        assert!(!light_meets_tile(&spot, &boxed([0.0, 0.0, -27.5], [1.0, 1.0, 2.5])));
+        assert!(light_meets_tile(&spot, &boxed([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])));
+        // A tilted cone (45° between −z and +x): a box 74° off its axis is culled, one on it is met.
+        let h = std::f32::consts::FRAC_1_SQRT_2;
+        let tilted = GpuCullLight { axis: [h, 0.0, -h], ..spot };
+        assert!(!light_meets_tile(&tilted, &boxed([-5.5, 0.0, -10.0], [0.5, 0.5, 1.0])));
+        assert!(light_meets_tile(&tilted, &boxed([7.0, 0.0, -7.0], [0.5, 0.5, 0.5])));
     }
 }

@@ -80,7 +80,10 @@ pub struct BenchArgs {
     /// and --gltf files: list entries against exact entries, entries visited against those
     /// contributing per lit pixel, pass and wall times; --plots writes a map per scene of
     /// entries visited minus contributing at each pixel, the strategies side by side.
-    #[arg(long, value_enum, value_delimiter = ',', conflicts_with = "specialization")]
+    #[arg(long, value_enum, value_delimiter = ',', conflicts_with_all = [
+        "specialization", "full", "csv", "scene", "lighting", "density", "motion", "moving", "feed",
+        "light_source", "gpu_capacity", "brute_max_s",
+    ])]
     culling: Option<Vec<Culling>>,
     /// With --culling: the built-in scenes (comma list). [default: all four, unless --gltf is given]
     #[arg(long, value_enum, value_delimiter = ',', requires = "culling")]
@@ -94,7 +97,7 @@ pub struct BenchArgs {
     /// Write the rows as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Write the rows as CSV.
+    /// Write the rows as CSV (the sweep's; not with --culling, whose rows are in --json).
     #[arg(long)]
     csv: Option<PathBuf>,
     /// Write PNG plots into this directory.
@@ -164,11 +167,12 @@ fn run_culling(request: &AdapterRequest, a: &BenchArgs, strategies: &[Culling]) 
     let frames = a.frames.unwrap_or(5);
     let names: Vec<&str> = strategies.iter().map(|c| c.name()).collect();
     eprintln!(
-        "culling: {} × {} scene(s) at {}×{}, tile {tile}, 2 + {frames} frames each, interleaved",
+        "culling: {} × {} scene(s) at {}×{}, tile {tile}, {} + {frames} frames each, interleaved",
         names.join(", "),
         scenes.len(),
         a.width,
-        a.height
+        a.height,
+        a.warmup.unwrap_or(2)
     );
     let t0 = Instant::now();
     let opts = culling_cmp::CullingOptions {
@@ -178,6 +182,7 @@ fn run_culling(request: &AdapterRequest, a: &BenchArgs, strategies: &[Culling]) 
         height: a.height,
         tile,
         frames,
+        warmup: a.warmup.unwrap_or(2),
     };
     let (rows, maps) = culling_cmp::run(&ctx, &opts, &mut |name, i, n| {
         eprintln!("[{}/{n}] {name} ({:.0} s so far)", i + 1, t0.elapsed().as_secs_f64());
