@@ -75,11 +75,23 @@ pub fn frontier(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
             .draw_series(LineSeries::new(front, RGBColor(214, 39, 40).stroke_width(2)))?
             .label("frontier")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(214, 39, 40).stroke_width(2)));
-        for &(x, y, name) in &pts {
+        // Labels placed greedily, fastest row first: each at the first offset from its point
+        // (above, below, then further out) where it overlaps no label already placed, so rows
+        // of equal cost and error (the culling strategies, the small cutoffs) stay readable.
+        let mut placed: Vec<[i32; 4]> = Vec::new();
+        for &(x, y, name) in &sorted {
+            let (px, py) = chart.backend_coord(&(x, y));
+            let (w, h) = (7 * name.chars().count() as i32, 14);
+            let rect = |dy: i32| [px + 6, py + dy, px + 6 + w, py + dy + h];
+            let free =
+                |r: &[i32; 4]| placed.iter().all(|q| r[2] <= q[0] || q[2] <= r[0] || r[3] <= q[1] || q[3] <= r[1]);
+            let dy =
+                [-14, 2, -28, 16, -42, 30, -56, 44, -70, 58].into_iter().find(|&dy| free(&rect(dy))).unwrap_or(-14);
+            placed.push(rect(dy));
             chart.draw_series(std::iter::once(
                 EmptyElement::at((x, y))
                     + Circle::new((0, 0), 4, RGBColor(31, 119, 180).filled())
-                    + Text::new(name.to_string(), (6, -14), ("sans-serif", 13)),
+                    + Text::new(name.to_string(), (6, dy), ("sans-serif", 13)),
             ))?;
         }
         chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;

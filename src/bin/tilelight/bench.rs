@@ -163,6 +163,13 @@ fn run_culling(request: &AdapterRequest, a: &BenchArgs, strategies: &[Culling]) 
             .with_context(|| path.display().to_string())?;
         scenes.push((path.display().to_string(), scene));
     }
+    // Where the results go is made (or refused) before the run, not after its minutes.
+    if let Some(parent) = a.json.as_deref().and_then(|p| p.parent()).filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    }
+    if let Some(dir) = &a.plots {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
     let ctx = GpuContext::new(request)?;
     let frames = a.frames.unwrap_or(5);
     let names: Vec<&str> = strategies.iter().map(|c| c.name()).collect();
@@ -205,7 +212,6 @@ fn run_culling(request: &AdapterRequest, a: &BenchArgs, strategies: &[Culling]) 
         println!("wrote {}", path.display());
     }
     if let Some(dir) = &a.plots {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let mut scene_names: Vec<&str> = Vec::new();
         for m in &maps {
             if !scene_names.contains(&m.scene.as_str()) {
