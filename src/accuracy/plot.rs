@@ -79,10 +79,13 @@ pub fn frontier(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
         // (above, below, then further out) where it overlaps no label already placed, so rows
         // of equal cost and error (the culling strategies, the small cutoffs) stay readable.
         let mut placed: Vec<[i32; 4]> = Vec::new();
+        let right = chart.plotting_area().get_pixel_range().0.end;
         for &(x, y, name) in &sorted {
             let (px, py) = chart.backend_coord(&(x, y));
             let (w, h) = (7 * name.chars().count() as i32, 14);
-            let rect = |dy: i32| [px + 6, py + dy, px + 6 + w, py + dy + h];
+            // Left of the point where the label would leave the plot on the right.
+            let dx = if px + 6 + w > right { -6 - w } else { 6 };
+            let rect = |dy: i32| [px + dx, py + dy, px + dx + w, py + dy + h];
             let free =
                 |r: &[i32; 4]| placed.iter().all(|q| r[2] <= q[0] || q[2] <= r[0] || r[3] <= q[1] || q[3] <= r[1]);
             let dy =
@@ -91,7 +94,7 @@ pub fn frontier(path: &Path, title: &str, rows: &[Row]) -> Result<()> {
             chart.draw_series(std::iter::once(
                 EmptyElement::at((x, y))
                     + Circle::new((0, 0), 4, RGBColor(31, 119, 180).filled())
-                    + Text::new(name.to_string(), (6, dy), ("sans-serif", 13)),
+                    + Text::new(name.to_string(), (dx, dy), ("sans-serif", 13)),
             ))?;
         }
         chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
