@@ -137,7 +137,7 @@ impl CullingRow {
 }
 
 /// Per pixel of one strategy's last frame: entries visited minus entries that
-/// contribute (None: no geometry). What [`waste_maps`] draws.
+/// contribute (None: no geometry). What [`waste_picture`] draws.
 pub struct WasteMap {
     pub scene: String,
     pub culling: Culling,
@@ -335,7 +335,7 @@ pub fn list_stats(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f
 }
 
 /// Widest panel of [`waste_picture`]: a 1280×720 frame's three maps stay under 2,000 pixels across.
-const PANEL_MAX_WIDTH: u32 = 640;
+pub const PANEL_MAX_WIDTH: u32 = 640;
 
 /// The waste maps of one scene side by side (in the order given), on one
 /// colour scale from 0 to the largest waste of any of them, so the strategies
