@@ -372,7 +372,34 @@ pub fn waste_picture(maps: &[&WasteMap]) -> Option<image::RgbaImage> {
     for (i, p) in panels.iter().enumerate() {
         image::imageops::replace(&mut out, p, (i as u32 * (pw + gap)) as i64, 0);
     }
+    let names: Vec<&str> = maps.iter().map(|m| m.culling.name()).collect();
+    // Without a font the panels stay unnamed; the CLI prints their order either way.
+    let _ = name_panels(&mut out, &names, pw + gap);
     Some(out)
+}
+
+/// Writes each panel's strategy in its top-left corner, white on a dark box (plotters'
+/// text, with the font the bench's plots use).
+fn name_panels(img: &mut image::RgbaImage, names: &[&str], stride: u32) -> Result<()> {
+    use plotters::prelude::*;
+    super::plots::ensure_font()?;
+    let (w, h) = img.dimensions();
+    let mut rgb: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let style = ("sans-serif", 16).into_font().color(&WHITE);
+        for (i, name) in names.iter().enumerate() {
+            let x = (i as u32 * stride) as i32 + 6;
+            let width = 9 * name.chars().count() as i32 + 8;
+            root.draw(&Rectangle::new([(x - 4, 4), (x + width, 26)], RGBColor(16, 16, 18).mix(0.8).filled()))?;
+            root.draw(&Text::new(name.to_string(), (x, 7), style.clone()))?;
+        }
+        root.present()?;
+    }
+    for (p, c) in img.pixels_mut().zip(rgb.chunks_exact(3)) {
+        *p = image::Rgba([c[0], c[1], c[2], 255]);
+    }
+    Ok(())
 }
 
 /// The comparison as a Markdown table.
