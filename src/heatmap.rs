@@ -118,7 +118,6 @@ pub fn heatmap(
 /// with 0, the middle count and `max` written under it.
 fn colour_bar(img: &mut image::RgbaImage, h: u32, max: u32, zoom: u32) {
     let w = img.width();
-    // The colour bar: a ramp across the width with the counts it stands for.
     let (x0, x1) = (4 * zoom, w.saturating_sub(4 * zoom).max(4 * zoom + 1));
     for x in x0..x1 {
         let t = (x - x0) as f32 / (x1 - x0 - 1).max(1) as f32;

@@ -224,13 +224,30 @@ fn culling_comparison_runs_every_strategy_on_the_same_frames() {
     }
 }
 
+/// One tiled frame's lists of `scene` under `culling` (their grid and slice table).
+fn culling_lists(
+    scene: &tilelight::Scene,
+    culling: tilelight::low_level::binning::Culling,
+    w: u32,
+    h: u32,
+) -> tilelight::low_level::binning::TileLists {
+    let ctx = common::gpu();
+    let settings = tilelight::RenderSettings { culling, ..Default::default() };
+    let mut r = tilelight::Renderer::new(&ctx.device, &ctx.queue, settings).unwrap();
+    r.load_scene(scene).unwrap();
+    r.redo_overflow = true;
+    let target = tilelight::headless::Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+    r.render(scene, &target.target()).unwrap();
+    r.read_tile_lists().unwrap()
+}
+
 /// The comparison's counts against brute force over every light: each strategy's
 /// contributing pairs are all the pairs where a light reaches a lit pixel (a list that
 /// dropped one would count fewer), and its waste map sums to visited − contributing.
 #[test]
 fn culling_counts_every_contributing_pair() {
     use tilelight::low_level::bench::culling::{self, CullingOptions, CullingScene};
-    use tilelight::low_level::binning::{Culling, ExactLight, LightingMode};
+    use tilelight::low_level::binning::{exact_cluster_sets, exact_tile_sets, Culling, ExactLight, LightingMode};
     let ctx = common::gpu();
     let (w, h) = (96, 54);
     for kind in [CullingScene::StressNoAmbient, CullingScene::Colonnade] {
@@ -275,7 +292,22 @@ fn culling_counts_every_contributing_pair() {
             let waste: u64 = map.waste.iter().flatten().map(|&v| v as u64).sum();
             let visited = (row.visited_per_px * lit as f64).round() as u64;
             assert_eq!(waste, visited - pairs, "{} {c}: the waste map", kind.name());
-            assert!(row.exact_entries > 0 && row.list_entries >= row.exact_entries, "{} {c}", kind.name());
+            // The exact entries, counted over the lists' own entries, equal the exact sets over every light.
+            let all = match row.culling {
+                Culling::Clusters => {
+                    let lists = culling_lists(&scene, row.culling, w, h);
+                    let frustum = scene.camera.frustum(w as f64 / h as f64);
+                    exact_cluster_sets(&lists.grid, &lists.slices, &frustum, &lights).total
+                }
+                _ => {
+                    let grid = culling_lists(&scene, row.culling, w, h).grid;
+                    let positions: Vec<_> = (0..gb.position.len())
+                        .map(|i| gb.material(i).map(|_| glam::Vec3::from(gb.position(i)).as_dvec3()))
+                        .collect();
+                    exact_tile_sets(&grid, &positions, &lights).total
+                }
+            };
+            assert_eq!(row.exact_entries, all, "{} {c}: exact entries against the exact sets", kind.name());
         }
     }
 }

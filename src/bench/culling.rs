@@ -81,6 +81,7 @@ impl CullingScene {
 pub struct CullingRow {
     /// The scene's name (a glTF file's path for a file).
     pub scene: String,
+    /// Point and spot lights (the binned ones).
     pub lights: usize,
     pub culling: Culling,
     pub tile: u32,
@@ -234,7 +235,7 @@ pub fn run(
             let stats = list_stats(&lists, &gb, scene, r.settings.cutoff);
             let mut row = CullingRow {
                 scene: name.clone(),
-                lights: scene.lights.len(),
+                lights: local,
                 culling,
                 tile: opts.tile,
                 frames: opts.frames,
@@ -277,17 +278,32 @@ pub struct ListStats {
     pub waste: Vec<Option<u32>>,
 }
 
-/// Entries visited and contributing per pixel, and the exact entries of
-/// `lists` (each list entry whose light reaches the tile's covered pixels, or
-/// the cluster's volume), for the frame whose G-buffer is `gb`.
-pub fn list_stats(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f64) -> ListStats {
+/// The scene's point and spot lights in view space as the f64 exact test sees them (scene order less directional lights: list indices).
+fn exact_lights(scene: &Scene, cutoff: f64) -> Vec<ExactLight> {
     let view = ViewLights::new(scene, &scene.camera.view_matrix());
-    let exact: Vec<ExactLight> = view.local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
-    let g = lists.grid;
-    let mut waste = vec![None; (gb.width * gb.height) as usize];
-    let (mut lit, mut visited, mut contributing) = (0u64, 0u64, 0u64);
-    // Per cell the covered positions.
-    let mut pixels: Vec<Vec<DVec3>> = vec![Vec::new(); g.n_cells()];
+    view.local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect()
+}
+
+/// One walk over the lit pixels: each looks up its cell's list and counts what it visits and
+/// which of those lights reach it (f64); the covered positions are gathered per cell.
+pub struct PixelPass {
+    pub lit: u64,
+    pub visited: u64,
+    pub contributing: u64,
+    /// Per pixel: visited − contributing (None: no geometry).
+    pub waste: Vec<Option<u32>>,
+    /// Per cell, its covered view-space positions.
+    pub pixels: Vec<Vec<DVec3>>,
+}
+
+fn pixel_pass(lists: &TileLists, gb: &GBufferImage, exact: &[ExactLight]) -> PixelPass {
+    let mut out = PixelPass {
+        lit: 0,
+        visited: 0,
+        contributing: 0,
+        waste: vec![None; (gb.width * gb.height) as usize],
+        pixels: vec![Vec::new(); lists.grid.n_cells()],
+    };
     for y in 0..gb.height {
         for x in 0..gb.width {
             let i = (y * gb.width + x) as usize;
@@ -299,13 +315,30 @@ pub fn list_stats(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f
             let cell = lists.cell_of(x, y, pos[2]);
             let list = lists.list(cell);
             let reach = list.iter().filter(|&&j| exact[j as usize].reaches(p)).count() as u64;
-            lit += 1;
-            visited += list.len() as u64;
-            contributing += reach;
-            waste[i] = Some((list.len() as u64 - reach) as u32);
-            pixels[cell].push(p);
+            out.lit += 1;
+            out.visited += list.len() as u64;
+            out.contributing += reach;
+            out.waste[i] = Some((list.len() as u64 - reach) as u32);
+            out.pixels[cell].push(p);
         }
     }
+    out
+}
+
+/// [`pixel_pass`] alone (the bench sweep's list statistics): lit pixels, entries visited, pairs contributing.
+pub fn pixel_counts(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f64) -> (u64, u64, u64) {
+    let px = pixel_pass(lists, gb, &exact_lights(scene, cutoff));
+    (px.lit, px.visited, px.contributing)
+}
+
+/// Entries visited and contributing per pixel, and the exact entries of
+/// `lists` (each list entry whose light reaches the tile's covered pixels, or
+/// the cluster's volume), for the frame whose G-buffer is `gb`.
+pub fn list_stats(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f64) -> ListStats {
+    let exact = exact_lights(scene, cutoff);
+    let g = lists.grid;
+    let px = pixel_pass(lists, gb, &exact);
+    let (lit, visited, contributing, waste, pixels) = (px.lit, px.visited, px.contributing, px.waste, px.pixels);
     // The lights of each list reaching one of its cell's covered pixels: a list fitted
     // exactly to the cell's geometry, what the pixels would visit with it.
     let fitted: Vec<u64> = (0..g.n_cells())

@@ -26,7 +26,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 
-use crate::binning::{ExactLight, LightingMode};
+use crate::binning::LightingMode;
 use crate::headless::Offscreen;
 use crate::{GpuContext, RenderSettings, Renderer};
 pub use report::Row;
@@ -648,22 +648,8 @@ fn list_stats(renderer: &mut Renderer, scene: &crate::Scene, row: &mut Row) -> R
     if lit == 0 {
         return Ok(());
     }
-    row.visited_per_px = Some(lists.pairs_evaluated() as f64 / lit as f64);
-    let cutoff = renderer.settings.cutoff;
-    let view_lights = crate::view_lights::ViewLights::new(scene, &scene.camera.view_matrix());
-    let exact: Vec<ExactLight> = view_lights.local.iter().map(|l| ExactLight::from_view(l, cutoff)).collect();
-    let mut contributing = 0u64;
-    for y in 0..gb.height {
-        for x in 0..gb.width {
-            let i = (y * gb.width + x) as usize;
-            if gb.material(i).is_none() {
-                continue;
-            }
-            let p = glam::Vec3::from(gb.position(i)).as_dvec3();
-            let t = lists.cell_of(x, y, gb.position(i)[2]);
-            contributing += lists.list(t).iter().filter(|&&j| exact[j as usize].reaches(p)).count() as u64;
-        }
-    }
+    let (_, visited, contributing) = culling::pixel_counts(&lists, &gb, scene, renderer.settings.cutoff);
+    row.visited_per_px = Some(visited as f64 / lit as f64);
     row.contributing_per_px = Some(contributing as f64 / lit as f64);
     Ok(())
 }
