@@ -325,7 +325,7 @@ fn pixel_pass(lists: &TileLists, gb: &GBufferImage, exact: &[ExactLight]) -> Pix
     out
 }
 
-/// [`pixel_pass`] alone (the bench sweep's list statistics): lit pixels, entries visited, pairs contributing.
+/// The [`PixelPass`] counts alone (the bench sweep's list statistics): lit pixels, entries visited, pairs contributing.
 pub fn pixel_counts(lists: &TileLists, gb: &GBufferImage, scene: &Scene, cutoff: f64) -> (u64, u64, u64) {
     let px = pixel_pass(lists, gb, &exact_lights(scene, cutoff));
     (px.lit, px.visited, px.contributing)
