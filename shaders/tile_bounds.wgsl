@@ -17,6 +17,8 @@
 // pixels' depths (no slab, no mask); CULLING_CLUSTERS gives every cell (tile ×
 // depth slice) the box of its frustum slab from the slice table, covered or not,
 // without reading a pixel.
+// params.auto_slices ≠ 0 (Culling::Auto): each tile also adds its depth spread to
+// auto_stats (add_auto_statistic), whichever strategy the frame runs.
 
 #include "shared/types.wgsl"
 #include "shared/cull.wgsl"
@@ -29,6 +31,9 @@
 @group(0) @binding(2) var<storage, read_write> fine_bounds: array<TileBounds>;
 @group(0) @binding(3) var<storage, read_write> coarse_bounds: array<TileBounds>;
 @group(0) @binding(4) var gb_normal: texture_2d<u32>;
+// Culling::Auto's statistic (src/binning/auto.rs): Σ covered pixels × occupied slices as a
+// 64-bit sum (low, high), then Σ covered pixels. Integer sums: the same in any order.
+@group(0) @binding(5) var<storage, read_write> auto_stats: array<atomic<u32>, 3>;
 
 const BIG: f32 = 3.0e38;
 
@@ -133,6 +138,66 @@ fn frustum_box(t: u32, w0: f32, w1: f32) -> TileBounds {
     return b;
 }
 
+// Boundary k of the slice table, read in place (slice_bound takes the params by value,
+// which llvmpipe copies at every call: per pixel, that made this pass 7× slower).
+fn table_bound(k: u32) -> f32 {
+    return params.slice_table[k >> 2u][k & 3u];
+}
+
+// slice_in(params, w, params.auto_slices), reading the table in place.
+fn auto_slice_of(w: f32) -> u32 {
+    var lo = 0u;
+    var hi = params.auto_slices;
+    for (var i = 0u; i < 6u; i++) {
+        if (hi - lo > 1u) {
+            let mid = (lo + hi) / 2u;
+            if (w >= table_bound(mid)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+    }
+    return lo;
+}
+
+// Adds tile t's covered pixels times the slices of the cluster grid (params.auto_slices of
+// the slice table) they occupy, and its covered pixels, to auto_stats; z_lo ≤ z_hi are the
+// tile's covered pixels' view-space z bounds. Made only when Culling::Auto asks
+// (src/binning/auto.rs has the CPU twin). A pixel's slice lies between those of the tile's
+// depth bounds (slice_of is monotonic), so it is found by stepping up from the nearest
+// one: the comparisons slice_of makes, one or two a pixel instead of six.
+fn add_auto_statistic(t: u32, z_lo: f32, z_hi: f32) {
+    let first = auto_slice_of(-z_hi);
+    let last = auto_slice_of(-z_lo);
+    let origin = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
+    let end = min(origin + vec2<u32>(params.tile_size), params.size);
+    var mask = 0u;
+    var covered = 0u;
+    for (var y = origin.y; y < end.y; y++) {
+        for (var x = origin.x; x < end.x; x++) {
+            let p = surface_point(vec2<u32>(x, y));
+            if (p.w != 0.0) {
+                var k = first;
+                while (k < last && -p.z >= table_bound(k + 1u)) {
+                    k++;
+                }
+                mask |= 1u << k;
+                covered += 1u;
+            }
+        }
+    }
+    if (covered != 0u) {
+        let add = covered * countOneBits(mask);
+        let before = atomicAdd(&auto_stats[0], add);
+        // The low word wrapped: carry (each wrap is seen by the one add that made it).
+        if (before + add < before) {
+            atomicAdd(&auto_stats[1], 1u);
+        }
+        atomicAdd(&auto_stats[2], covered);
+    }
+}
+
 @compute @workgroup_size(64, 1, 1)
 fn from_pixels(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -148,6 +213,23 @@ fn from_pixels(
         // Cell t: slice t / n_tiles of tile t % n_tiles.
         let k = t / n_tiles;
         fine_bounds[t] = frustum_box(t % n_tiles, slice_bound(params, k), slice_bound(params, k + 1u));
+        if (params.auto_slices != 0u && k == 0u) {
+            // The tile's depth bounds, which a cluster frame does not otherwise read.
+            let origin = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
+            let end = min(origin + vec2<u32>(params.tile_size), params.size);
+            var z = vec2<f32>(BIG, -BIG);
+            for (var y = origin.y; y < end.y; y++) {
+                for (var x = origin.x; x < end.x; x++) {
+                    let p = surface_point(vec2<u32>(x, y));
+                    if (p.w != 0.0) {
+                        z = vec2<f32>(min(z.x, p.z), max(z.y, p.z));
+                    }
+                }
+            }
+            if (z.x <= z.y) {
+                add_auto_statistic(t, z.x, z.y);
+            }
+        }
         return;
     }
     let origin = vec2<u32>(t % params.tiles.x, t / params.tiles.x) * params.tile_size;
@@ -191,6 +273,9 @@ fn from_pixels(
         }
         fine_bounds[t] = b;
         return;
+    }
+    if (params.auto_slices != 0u && covered != 0u) {
+        add_auto_statistic(t, lo.z, hi.z);
     }
     var b = write_bounds(covered, lo, hi, axis, slab);
     if (covered != 0u) {

@@ -302,3 +302,82 @@ fn the_colonnade_and_its_gltf_twin_under_every_strategy() {
     // extent against the lights' radii): issue 21's comparison, not a property to hold here.
     println!("colonnade at 160×96, light-pixel pairs (tiles, depth-mask, clusters): {pairs:?}");
 }
+
+/// `Culling::Auto`'s statistic, summed on the GPU by the tile-bounds pass, equals its
+/// CPU twin on the frame's G-buffer: on depth-mask frames and on cluster frames, both
+/// G-buffer layouts, perspective and orthographic.
+#[test]
+fn the_auto_statistic_equals_its_cpu_twin() {
+    use tilelight::low_level::binning::auto_statistic;
+    use tilelight::settings::GBufferPrecision;
+    let colonnade = builtin::colonnade(builtin::ColonnadeParams { lights: 200, ..Default::default() });
+    let cases = [
+        ("colonnade", colonnade.clone(), GBufferPrecision::Full),
+        ("colonnade, compact", colonnade, GBufferPrecision::Compact),
+        ("lab", builtin::lab(), GBufferPrecision::Full),
+        ("awkward, orthographic", awkward_scene(3, true), GBufferPrecision::Compact),
+    ];
+    let ctx = gpu();
+    for (name, scene, gbuffer) in cases {
+        let settings = RenderSettings { culling: Culling::Auto, gbuffer, ..Default::default() };
+        let mut r = Renderer::new(&ctx.device, &ctx.queue, settings).expect("renderer");
+        r.load_scene(&scene).expect("load");
+        let target = Offscreen::new(&ctx.device, 160, 96, wgpu::TextureFormat::Rgba8UnormSrgb);
+        let (near, far) = scene.camera.depth_range();
+        let slices = SliceTable::new(near, far, scene.camera.is_orthographic(), CLUSTER_SLICES);
+        let mut ran = Vec::new();
+        for _ in 0..3 {
+            let info = r.render(&scene, &target.target()).expect("render");
+            r.read_list_totals().expect("totals");
+            let got = r.auto_culling().latest().expect("a statistic came back");
+            assert_eq!(got.frame, info.frame, "{name}");
+            let cpu = auto_statistic(&r.read_gbuffer().unwrap(), &info.grid.unwrap(), &slices);
+            assert!(cpu.covered > 0, "{name}: nothing lit");
+            assert_eq!((got.occupied, got.covered), (cpu.occupied, cpu.covered), "{name}, {}", info.culling.name());
+            ran.push(info.culling);
+        }
+        println!("{name}: ran {:?}, {:.3} slices / lit px", ran, r.auto_culling().latest().unwrap().slices_per_px().unwrap());
+        if name.starts_with("colonnade") {
+            // 3.4 slices per lit pixel at 160×96 (BENCHMARKS.md): clusters from the second frame.
+            assert_eq!(ran, [Culling::DepthMask, Culling::Clusters, Culling::Clusters], "{name}");
+        }
+    }
+}
+
+/// Auto's frames are the fixed strategies' frames, bit for bit: the statistic changes
+/// nothing else. The colonnade at 160×96 switches to clusters once its first frame's
+/// statistic is back, and back to the depth mask at 320×180 (2.0 slices per lit pixel);
+/// the stress scene stays on the depth mask.
+#[test]
+fn auto_frames_are_the_fixed_strategies_frames() {
+    let ctx = gpu();
+    let colonnade = builtin::colonnade(builtin::ColonnadeParams { lights: 300, ..Default::default() });
+    let stress = builtin::stress(StressParams { lights: 300, seed: 2, ..Default::default() });
+    let fixed = |scene: &Scene, culling: Culling, w: u32, h: u32| {
+        let f = render(scene, RenderSettings { culling, ..Default::default() }, w, h);
+        (f.hdr.pixels, f.lists.expect("lists"))
+    };
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings { culling: Culling::Auto, ..Default::default() })
+        .expect("renderer");
+    r.redo_overflow = true;
+    r.load_scene(&colonnade).expect("load");
+    let expect = |scene: &Scene, w: u32, h: u32, want: Culling, r: &mut Renderer| {
+        let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+        let info = r.render(scene, &target.target()).expect("render");
+        assert_eq!(info.culling, want, "{w}×{h}");
+        let (hdr, lists) = fixed(scene, want, w, h);
+        let got = r.read_tile_lists().expect("lists");
+        assert_eq!(got.culling, want);
+        assert!(got.offsets == lists.offsets && got.entries == lists.entries, "{w}×{h}: lists differ from {}", want.name());
+        let same = r.read_hdr().unwrap().pixels.iter().zip(&hdr).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+        assert!(same, "{w}×{h}: auto's image differs from {}'s", want.name());
+    };
+    expect(&colonnade, 160, 96, Culling::DepthMask, &mut r);
+    expect(&colonnade, 160, 96, Culling::Clusters, &mut r);
+    expect(&colonnade, 320, 180, Culling::Clusters, &mut r);
+    expect(&colonnade, 320, 180, Culling::DepthMask, &mut r);
+    r.load_scene(&stress).expect("load");
+    for _ in 0..2 {
+        expect(&stress, 160, 96, Culling::DepthMask, &mut r);
+    }
+}

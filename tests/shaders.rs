@@ -180,7 +180,7 @@ fn rust_layouts() -> Vec<Layout> {
                 cull_base,
                 culling,
                 slices,
-                _pad2,
+                auto_slices,
                 _pad3,
                 _pad4,
                 slice_table

@@ -49,7 +49,8 @@ struct BinParams {
     culling: u32,
     // Depth slices per tile: 1, or the clusters' count; fine cell c = slice · tiles.x·tiles.y + tile.
     slices: u32,
-    _pad2: u32,
+    // Culling::Auto: the slices of slice_table its statistic counts (tile_bounds.wgsl); 0: none.
+    auto_slices: u32,
     _pad3: u32,
     _pad4: u32,
     // The clusters' slice boundaries (depths along −Z, ascending, slices + 1 of them; src/binning/slices.rs).

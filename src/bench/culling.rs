@@ -11,12 +11,16 @@
 //! exact set: tests/binning.rs and tests/culling.rs check it), so the count
 //! costs one f64 test per list entry and pixel, not per light and cell: a
 //! million-light frame stays affordable.
+//!
+//! `auto` runs as a strategy of its own: its row counts which strategy each timed
+//! frame ran, and every row carries the scene's depth-spread statistic (the CPU
+//! twin's, [`crate::binning::auto_statistic`]) that auto chooses from.
 
 use anyhow::{bail, Context, Result};
 use glam::DVec3;
 
 use super::report::{median, PASSES};
-use crate::binning::{Culling, ExactLight, LightingMode, TileLists};
+use crate::binning::{auto_statistic, Culling, ExactLight, LightingMode, SliceTable, TileLists, CLUSTER_SLICES};
 use crate::builtin::{self, ColonnadeParams, SphereParams, StressParams};
 use crate::headless::Offscreen;
 use crate::images::GBufferImage;
@@ -84,6 +88,12 @@ pub struct CullingRow {
     /// Point and spot lights (the binned ones).
     pub lights: usize,
     pub culling: Culling,
+    /// Timed frames that ran the depth mask and clusters (under `auto`: its choices;
+    /// otherwise all of them the fixed strategy's).
+    pub ran: [usize; 2],
+    /// The last frame's depth spread: cluster slices occupied per lit pixel's tile
+    /// ([`crate::binning::AutoStatistic::slices_per_px`]), what `auto` chooses from.
+    pub slices_per_px: f64,
     pub tile: u32,
     pub frames: usize,
     /// Lists of the frame: tiles, or clusters.
@@ -112,6 +122,18 @@ impl CullingRow {
         PASSES.iter().position(|p| *p == name).map_or(0.0, |i| self.passes[i])
     }
 
+    /// What the timed frames ran: the strategy, or for `auto` e.g. "auto: clusters 5/5".
+    pub fn ran_name(&self) -> String {
+        if self.culling != Culling::Auto {
+            return self.culling.name().into();
+        }
+        match self.ran {
+            [d, 0] => format!("auto: depth-mask {d}/{}", self.frames),
+            [0, c] => format!("auto: clusters {c}/{}", self.frames),
+            [d, c] => format!("auto: depth-mask {d}, clusters {c}"),
+        }
+    }
+
     pub fn gpu_ms(&self) -> f64 {
         self.passes.iter().sum()
     }
@@ -129,6 +151,8 @@ impl CullingRow {
             PASSES.iter().zip(self.passes).map(|(n, ms)| (n.to_string(), serde_json::json!(ms))).collect();
         serde_json::json!({
             "scene": self.scene, "lights": self.lights, "culling": self.culling.name(), "tile": self.tile,
+            "ran": self.ran_name(), "ran_depth_mask": self.ran[0], "ran_clusters": self.ran[1],
+            "slices_per_px": self.slices_per_px,
             "frames": self.frames, "cells": self.cells, "list_entries": self.list_entries,
             "exact_entries": self.exact_entries, "tightness": self.tightness(), "lit_pixels": self.lit_pixels,
             "visited_per_px": self.visited_per_px, "contributing_per_px": self.contributing_per_px, "fitted_per_px": self.fitted_per_px,
@@ -197,6 +221,7 @@ pub fn run(
         let n = renderers.len();
         let mut samples = vec![(vec![Vec::new(); PASSES.len()], Vec::new()); n];
         let mut infos = vec![None; n];
+        let mut ran = vec![[0usize; 2]; n];
         for round in 0..opts.warmup + opts.frames {
             for k in 0..n {
                 // The order rotates every round, so no strategy always follows the same one.
@@ -208,6 +233,10 @@ pub fn run(
                 let t = renderers[i].read_pass_times()?.context("timestamps")?;
                 if round < opts.warmup {
                     continue;
+                }
+                match infos[i].map(|f| f.culling) {
+                    Some(Culling::Clusters) => ran[i][1] += 1,
+                    _ => ran[i][0] += 1,
                 }
                 let times = [
                     t.gpu_lights_ms,
@@ -224,7 +253,9 @@ pub fn run(
                 samples[i].1.push(wall);
             }
         }
-        for ((r, (passes, wall)), info) in renderers.iter_mut().zip(samples.iter_mut()).zip(infos) {
+        let (near, far) = scene.camera.depth_range();
+        let slices = SliceTable::new(near, far, scene.camera.is_orthographic(), CLUSTER_SLICES);
+        for (((r, (passes, wall)), info), ran) in renderers.iter_mut().zip(samples.iter_mut()).zip(infos).zip(ran) {
             let culling = r.settings.culling;
             let info = info.context("rendered")?;
             if info.batches != 1 {
@@ -237,6 +268,8 @@ pub fn run(
                 scene: name.clone(),
                 lights: local,
                 culling,
+                ran,
+                slices_per_px: auto_statistic(&gb, &lists.grid, &slices).slices_per_px().unwrap_or(0.0),
                 tile: opts.tile,
                 frames: opts.frames,
                 cells: lists.grid.n_cells(),
@@ -439,16 +472,17 @@ fn name_panels(img: &mut image::RgbaImage, names: &[&str], stride: u32) -> Resul
 pub fn table(rows: &[CullingRow]) -> String {
     use std::fmt::Write as _;
     let mut s = String::from(
-        "| scene | lights | culling | cells | list entries | exact entries | ratio | visited / lit px | fitted / lit px | contributing / lit px | bounds ms | binning ms | lighting ms | GPU ms | wall ms |\n\
-         |---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scene | lights | culling | slices / lit px | cells | list entries | exact entries | ratio | visited / lit px | fitted / lit px | contributing / lit px | bounds ms | binning ms | lighting ms | GPU ms | wall ms |\n\
+         |---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {:.2} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
             r.scene,
             r.lights,
-            r.culling.name(),
+            r.ran_name(),
+            r.slices_per_px,
             r.cells,
             r.list_entries,
             r.exact_entries,

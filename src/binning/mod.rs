@@ -18,6 +18,7 @@
 //! buffers is detected from the read-back totals and redone, and lists that
 //! would pass the storage-binding limit are split into batches of lights.
 
+mod auto;
 mod exact;
 mod mirror;
 pub(crate) mod radius;
@@ -25,6 +26,7 @@ mod slices;
 pub mod volume;
 
 pub use crate::tile_grid::{TileGrid, MASK_WORDS_BUDGET};
+pub use auto::{auto_statistic, AutoCulling, AutoStatistic, AUTO_CLUSTERS_AT, AUTO_DEPTH_MASK_AT};
 pub use exact::{
     check_dump, exact_cluster_sets, exact_tile_sets, DumpCheck, DumpFiles, ExactLight, ExactSets, ParsedDump,
 };
@@ -47,6 +49,10 @@ pub enum Culling {
     /// lists every light reaching any point of its volume, with or without geometry
     /// there, so its lists serve shading at any depth.
     Clusters,
+    /// A setting, never a list's strategy: the renderer runs the depth mask or clusters,
+    /// chosen each frame by [`AutoCulling`] from a statistic earlier frames' tile bounds
+    /// measured (the slices of the cluster grid that each lit pixel's tile occupies).
+    Auto,
 }
 
 impl Culling {
@@ -56,12 +62,13 @@ impl Culling {
             Culling::Tiles => "tiles",
             Culling::DepthMask => "depth-mask",
             Culling::Clusters => "clusters",
+            Culling::Auto => "auto",
         }
     }
 
     /// The strategy of a `name`.
     pub fn from_name(name: &str) -> Option<Culling> {
-        [Culling::Tiles, Culling::DepthMask, Culling::Clusters].into_iter().find(|c| c.name() == name)
+        [Culling::Tiles, Culling::DepthMask, Culling::Clusters, Culling::Auto].into_iter().find(|c| c.name() == name)
     }
 
     /// The strategy of a `BinParams::culling` code (the default for an unknown one).
@@ -72,10 +79,11 @@ impl Culling {
             .unwrap_or_default()
     }
 
-    /// `BinParams::culling` (shared/cull.wgsl's CULLING_* constants).
+    /// `BinParams::culling` (shared/cull.wgsl's CULLING_* constants). `Auto` has the
+    /// depth mask's: the strategy it runs until a statistic has come back.
     pub fn code(&self) -> u32 {
         match self {
-            Culling::DepthMask => 0,
+            Culling::DepthMask | Culling::Auto => 0,
             Culling::Tiles => 1,
             Culling::Clusters => 2,
         }

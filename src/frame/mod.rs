@@ -74,6 +74,10 @@ pub struct FrameData {
     /// The last frame's culling strategy, and the clusters' depth slices (empty unless clusters).
     pub culling: crate::binning::Culling,
     pub slices: crate::binning::SliceTable,
+    /// The cluster grid's slices for `Culling::Auto`'s statistic, whichever strategy
+    /// the frame runs (empty unless auto): kept apart from `slices`, whose first bound
+    /// moves the binning's near plane ([`Self::bin_near`]).
+    pub auto_slices: crate::binning::SliceTable,
     has_spot: bool,
     has_specular_light: bool,
     has_light_ambient: bool,
@@ -131,18 +135,31 @@ impl FrameData {
 
     /// Refills everything but the lights for this frame, reusing the
     /// allocations; the light set must have been synced for the validated scene.
-    pub fn rebuild(&mut self, scene: &Scene, settings: &RenderSettings, width: u32, height: u32) {
+    /// `culling` is the strategy the frame runs (the setting's, or auto's choice).
+    pub fn rebuild(
+        &mut self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        culling: crate::binning::Culling,
+        width: u32,
+        height: u32,
+    ) {
         let view = scene.camera.view_matrix();
         let aspect = width as f64 / height as f64;
         let proj = scene.camera.projection_matrix(aspect);
         let (near, far) = scene.camera.depth_range();
         self.near = near as f32;
-        self.culling = settings.culling;
-        if settings.culling == crate::binning::Culling::Clusters {
-            let ortho = scene.camera.is_orthographic();
+        self.culling = culling;
+        let ortho = scene.camera.is_orthographic();
+        if culling == crate::binning::Culling::Clusters {
             self.slices.rebuild(near, far, ortho, crate::binning::CLUSTER_SLICES);
         } else {
             self.slices.bounds.clear();
+        }
+        if settings.culling == crate::binning::Culling::Auto {
+            self.auto_slices.rebuild(near, far, ortho, crate::binning::CLUSTER_SLICES);
+        } else {
+            self.auto_slices.bounds.clear();
         }
         self.materials.clear();
         self.materials.extend(scene.materials.iter().map(|m| GpuMaterial {

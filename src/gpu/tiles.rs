@@ -73,7 +73,13 @@ pub struct TileBuffers {
     pub layout: ListLayout,
     /// The lighting overflow fix-up's indirect dispatch size, written by binning.
     pub overflow_args: wgpu::Buffer,
+    /// `Culling::Auto`'s statistic, summed by the tile-bounds pass: occupied slices ×
+    /// pixels as a 64-bit sum (low word, high word), then the covered pixels.
+    pub auto_stats: wgpu::Buffer,
 }
+
+/// Bytes of [`TileBuffers::auto_stats`].
+pub const AUTO_STATS_BYTES: u64 = 12;
 
 /// What a frame needs of the tile buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,6 +128,12 @@ impl TileBuffers {
                 label: Some("lighting overflow dispatch"),
                 size: 16,
                 usage: s | wgpu::BufferUsages::INDIRECT,
+                mapped_at_creation: false,
+            }),
+            auto_stats: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("auto culling statistic"),
+                size: AUTO_STATS_BYTES,
+                usage: src | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
         }

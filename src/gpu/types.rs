@@ -157,7 +157,8 @@ pub struct GpuBinParams {
     pub culling: u32,
     /// Depth slices per tile: 1, or the clusters' slice count (cell c = slice·tiles + tile).
     pub slices: u32,
-    pub _pad2: u32,
+    /// `Culling::Auto`: the slices of `slice_table` its statistic counts (0: none).
+    pub auto_slices: u32,
     pub _pad3: u32,
     pub _pad4: u32,
     /// The clusters' slice boundaries, depths along −Z ([`crate::binning::SliceTable`]),

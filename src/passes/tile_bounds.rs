@@ -27,6 +27,7 @@ pub struct TileBoundsResources<'a> {
     pub normal: &'a wgpu::TextureView,
     pub fine_bounds: &'a wgpu::Buffer,
     pub coarse_bounds: &'a wgpu::Buffer,
+    pub auto_stats: &'a wgpu::Buffer,
 }
 
 impl TileBoundsPass {
@@ -40,6 +41,7 @@ impl TileBoundsPass {
                 storage_rw_entry(2, c),
                 storage_rw_entry(3, c),
                 texture_entry(4, c, wgpu::TextureSampleType::Uint),
+                storage_rw_entry(5, c),
             ],
         });
         let layout = pipeline_layout(device, "tile bounds pipeline layout", &bind_group_layout);
@@ -74,6 +76,7 @@ impl TileBoundsPass {
                 (2, r.fine_bounds.as_entire_binding()),
                 (3, r.coarse_bounds.as_entire_binding()),
                 (4, wgpu::BindingResource::TextureView(r.normal)),
+                (5, r.auto_stats.as_entire_binding()),
             ],
         ));
         1

@@ -6,8 +6,10 @@
 use std::mem::size_of;
 
 use super::prepare::{Prepared, TiledPrep};
+use super::totals::SlotLayout;
 use super::{FrameInfo, RenderTarget, Renderer};
 use crate::error::{Error, Result};
+use crate::gpu::tiles::AUTO_STATS_BYTES;
 use crate::gpu::timer::PassKind;
 use crate::gpu::types::*;
 use crate::light_set::record::PRECISE_BYTES;
@@ -94,8 +96,9 @@ impl Renderer {
         // The frame's readback: the batches' list totals, then the GPU-written lights' report.
         let report = self.transform.gpu.map(|g| g.capacity);
         let caps = p.tiled.as_ref().map(|t| t.caps);
+        let auto = p.tiled.as_ref().is_some_and(|t| t.auto);
         let totals_slot = (caps.is_some() || report.is_some())
-            .then(|| self.totals.slot(&self.device, p.info.frame, caps.unwrap_or_default(), report));
+            .then(|| self.totals.slot(&self.device, p.info.frame, caps.unwrap_or_default(), report, auto));
         if let (Some(g), Some(_), Some(slot)) = (self.gpu_lights.as_ref(), report, totals_slot) {
             let batches = caps.map_or(0, |c| c.batches) as u64;
             let size = crate::light_set::gpu::REPORT_WORDS as u64 * 4;
@@ -203,10 +206,17 @@ impl Renderer {
                         writes,
                     );
                 }
-                // The tile bounds.
+                // The tile bounds (and auto culling's statistic, into the readback after the report).
                 {
+                    if plan.auto {
+                        encoder.clear_buffer(&tiles.auto_stats, 0, None);
+                    }
                     let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::TileBounds));
                     self.bounds_pass.record(encoder, &grid, self.gbuffer_key.compact, writes);
+                    if plan.auto {
+                        let at = SlotLayout::new(&plan.caps, self.transform.gpu.map(|g| g.capacity), true).auto_offset;
+                        encoder.copy_buffer_to_buffer(&tiles.auto_stats, 0, totals, at, AUTO_STATS_BYTES);
+                    }
                 }
             }
             // The binning.

@@ -230,6 +230,9 @@ pub struct FrameInfo {
     pub grid: Option<TileGrid>,
     /// Batches of lights (1 unless the lists would pass the binding limit).
     pub batches: u32,
+    /// The strategy the frame's lists were built for: the setting's, or under
+    /// `Culling::Auto` the one [`Renderer::auto_culling`] chose for it.
+    pub culling: crate::binning::Culling,
 }
 
 /// What a tiled frame's lists held, as read back from the GPU.
@@ -351,6 +354,8 @@ pub struct Renderer {
     totals: Totals,
     /// The newest list totals that came back.
     latest_totals: Option<ListTotals>,
+    /// `Culling::Auto`'s choice, from the statistics that came back.
+    auto_culling: crate::binning::AutoCulling,
     geometry: Option<Geometry>,
     textures: Option<Textures>,
     targets: Option<targets::SizedTargets>,
@@ -461,6 +466,7 @@ impl Renderer {
             plan_shrunk: false,
             totals: Totals::default(),
             latest_totals: None,
+            auto_culling: Default::default(),
             timer: Timer::new(device, queue),
             device: device.clone(),
             queue: queue.clone(),

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use super::plan::{self, BatchLimits, FrameCapacities};
 use super::{FrameInfo, FrameTiming, ListTotals, RenderTarget, Renderer, TargetShape};
-use crate::binning::{LightingMode, TileGrid};
+use crate::binning::{Culling, LightingMode, TileGrid};
 use crate::clock::thread_cpu_time;
 use crate::error::{Error, Result};
 use crate::frame::FrameData;
@@ -49,6 +49,8 @@ pub(super) struct TiledPrep {
     pub bin_key: BinningKey,
     pub batches: Vec<BatchPrep>,
     pub caps: FrameCapacities,
+    /// The tile-bounds pass sums `Culling::Auto`'s statistic.
+    pub auto: bool,
 }
 
 /// The light transform of the frame being prepared.
@@ -228,6 +230,9 @@ impl Renderer {
             let overflowed = plan::overflowed(&t.caps, &t.batches);
             if overflowed {
                 self.stats.list_overflows += 1;
+            }
+            if let Some(a) = t.auto {
+                self.auto_culling.observe(a);
             }
             self.plan = plan::grow(self.plan, &t.caps, &t.batches);
             let before = self.plan;
@@ -476,10 +481,23 @@ impl Renderer {
         bytes / 4
     }
 
+    /// The strategy this frame's lists are built for: the setting's, or auto's choice
+    /// (the depth mask where clusters would not fit this size).
+    fn frame_culling(&self, w: u32, h: u32) -> Culling {
+        match self.settings.culling {
+            Culling::Auto => match self.auto_culling.choice() {
+                Culling::Clusters if self.clusters_fit(w, h).is_err() => Culling::DepthMask,
+                c => c,
+            },
+            c => c,
+        }
+    }
+
     fn plan_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<Prepared> {
         let (w, h) = (target.width, target.height);
         self.ensure_size(w, h)?;
-        self.data.rebuild(scene, &self.settings, w, h);
+        let culling = self.frame_culling(w, h);
+        self.data.rebuild(scene, &self.settings, culling, w, h);
         self.data.frame.origin = target.origin;
         let data = &self.data;
         let max_binding = self.device.limits().max_storage_buffer_binding_size;
@@ -601,6 +619,7 @@ impl Renderer {
             lighting: if tiled { LightingMode::Tiled } else { LightingMode::BruteForce },
             grid: None,
             batches: 1,
+            culling: self.data.culling,
         };
         let tiled_prep = if tiled { Some(self.plan_tiled(w, h, n_local, window, bin_key, &mut info)?) } else { None };
         if tiled_prep.as_ref().is_some_and(|t| t.batches.len() > 1) {
@@ -666,9 +685,10 @@ impl Renderer {
                     bounds_base: layout.bounds_base,
                     mask_base: layout.mask_base,
                     cull_base: layout.cull_base,
-                    culling: self.settings.culling.code(),
+                    culling: data.culling.code(),
                     slices: grid.slices,
-                    slice_table: data.slices.to_gpu(),
+                    slice_table: if t.auto { data.auto_slices.to_gpu() } else { data.slices.to_gpu() },
+                    auto_slices: if t.auto { data.auto_slices.slices() } else { 0 },
                     ..Default::default()
                 };
                 b.params_offset = bytes.len() as u64;
@@ -758,6 +778,7 @@ impl Renderer {
             max_coarse,
             max_fine,
         };
-        Ok(TiledPrep { grid, bin_key, batches: list, caps })
+        let auto = self.settings.culling == crate::binning::Culling::Auto;
+        Ok(TiledPrep { grid, bin_key, batches: list, caps, auto })
     }
 }

@@ -20,6 +20,13 @@ impl Renderer {
         self.latest_totals
     }
 
+    /// `Culling::Auto`'s state after the statistics that have come back (never
+    /// waits): the strategy the next frame runs and the statistic it was chosen from.
+    pub fn auto_culling(&mut self) -> crate::binning::AutoCulling {
+        self.take_totals();
+        self.auto_culling
+    }
+
     /// The list totals of the last tiled frame, waiting for the GPU to finish
     /// it (its commands must have been submitted).
     pub fn read_list_totals(&mut self) -> Result<ListTotals> {
@@ -50,6 +57,15 @@ impl Renderer {
             coarse: word(&self.tiles.mask_offsets.buffer, words)?,
             fine: word(&self.tiles.fine_lists.buffer, grid.n_cells() as u64)?,
         };
+        if self.settings.culling == crate::binning::Culling::Auto {
+            let bytes = read_buffer(&self.device, &self.queue, &self.tiles.auto_stats, crate::gpu::tiles::AUTO_STATS_BYTES)?;
+            let w: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
+            self.auto_culling.observe(crate::binning::AutoStatistic {
+                frame: info.frame,
+                occupied: w[0] as u64 | (w[1] as u64) << 32,
+                covered: w[2] as u64,
+            });
+        }
         let overflowed = super::plan::overflowed(&caps, &[batch]);
         if overflowed {
             self.stats.list_overflows += 1;

@@ -36,21 +36,28 @@ impl SizedTargets {
 }
 
 impl Renderer {
+    /// Whether clusters can bin a `w`×`h` frame: every cluster has bounds (the tiles'
+    /// times the slices), bound at once. `Culling::Auto` runs the depth mask where not.
+    pub(super) fn clusters_fit(&self, w: u32, h: u32) -> Result<()> {
+        let limit = self.device.limits().max_storage_buffer_binding_size;
+        let grid = crate::binning::TileGrid::new(w, h, self.settings.tile_size);
+        let cells = grid.with_slices(crate::binning::CLUSTER_SLICES).n_cells() as u64;
+        let bytes = cells * std::mem::size_of::<crate::gpu::types::GpuTileBounds>() as u64;
+        if bytes > limit {
+            return Err(Error::Target(format!(
+                "size {w}×{h} with {}-pixel tiles: the {cells} clusters' bounds take {bytes} bytes, beyond the \
+                 device's max_storage_buffer_binding_size {limit} (use larger tiles)",
+                self.settings.tile_size
+            )));
+        }
+        Ok(())
+    }
+
     pub(super) fn check_target(&self, target: &RenderTarget) -> Result<()> {
         let limits = self.device.limits();
         crate::gpu::target::check_target_size(&limits, target.width, target.height, &[self.settings.tile_size])?;
         if self.settings.culling == crate::binning::Culling::Clusters {
-            // Every cluster has bounds: the tiles' times the slices.
-            let grid = crate::binning::TileGrid::new(target.width, target.height, self.settings.tile_size);
-            let cells = grid.with_slices(crate::binning::CLUSTER_SLICES).n_cells() as u64;
-            let bytes = cells * std::mem::size_of::<crate::gpu::types::GpuTileBounds>() as u64;
-            if bytes > limits.max_storage_buffer_binding_size {
-                return Err(Error::Target(format!(
-                    "size {}×{} with {}-pixel tiles: the {cells} clusters' bounds take {bytes} bytes, beyond the \
-                     device's max_storage_buffer_binding_size {} (use larger tiles)",
-                    target.width, target.height, self.settings.tile_size, limits.max_storage_buffer_binding_size
-                )));
-            }
+            self.clusters_fit(target.width, target.height)?;
         }
         let [x, y] = target.origin;
         let (w, h) = (target.width, target.height);
@@ -212,6 +219,7 @@ impl Renderer {
                 normal: &t.gbuffer.normal_view,
                 fine_bounds: &self.tiles.fine_bounds.buffer,
                 coarse_bounds: &self.tiles.coarse_bounds.buffer,
+                auto_stats: &self.tiles.auto_stats,
             },
         );
         n += self.transform_pass.bind(

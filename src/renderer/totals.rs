@@ -7,13 +7,16 @@
 //! lighting pass's overflow path), and nothing ever waits for the GPU except
 //! an explicit [`Totals::wait_for`] (the host's request, like a readback).
 //! A frame with GPU-written lights appends their validation report to its
-//! slot (after the batches; a brute-force frame has no batches, only it).
+//! slot (after the batches; a brute-force frame has no batches, only it), and
+//! a `Culling::Auto` frame its depth-spread statistic after that.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 
 use super::plan::{BatchTotals, FrameCapacities};
+use crate::binning::AutoStatistic;
 use crate::error::{Error, Result};
+use crate::gpu::tiles::AUTO_STATS_BYTES;
 use crate::light_set::gpu::{GpuLightReport, REPORT_WORDS};
 
 const FREE: u8 = 0;
@@ -32,11 +35,30 @@ struct Slot {
     caps: FrameCapacities,
     /// The GPU-written lights' capacity, when the slot carries their report.
     report: Option<u32>,
+    /// The slot carries the auto culling statistic.
+    auto: bool,
+}
+
+/// Where a slot's parts lie: the batches' totals from 0, the report, the statistic.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SlotLayout {
+    pub report_offset: u64,
+    pub auto_offset: u64,
+    pub bytes: u64,
+}
+
+impl SlotLayout {
+    pub fn new(caps: &FrameCapacities, report: Option<u32>, auto: bool) -> SlotLayout {
+        let report_offset = caps.batches as u64 * 8;
+        let auto_offset = report_offset + if report.is_some() { REPORT_WORDS as u64 * 4 } else { 0 };
+        let bytes = auto_offset + if auto { AUTO_STATS_BYTES } else { 0 };
+        SlotLayout { report_offset, auto_offset, bytes: bytes.max(8) }
+    }
 }
 
 /// Bytes a slot reads back.
-fn slot_bytes(caps: &FrameCapacities, report: Option<u32>) -> u64 {
-    (caps.batches as u64 * 8 + if report.is_some() { REPORT_WORDS as u64 * 4 } else { 0 }).max(8)
+fn slot_bytes(caps: &FrameCapacities, report: Option<u32>, auto: bool) -> u64 {
+    SlotLayout::new(caps, report, auto).bytes
 }
 
 /// One frame's totals as they came back.
@@ -46,6 +68,7 @@ pub struct ArrivedTotals {
     pub caps: FrameCapacities,
     pub batches: Vec<BatchTotals>,
     pub report: Option<GpuLightReport>,
+    pub auto: Option<AutoStatistic>,
 }
 
 #[derive(Default)]
@@ -56,10 +79,17 @@ pub struct Totals {
 impl Totals {
     /// A readback buffer for frame `frame`'s totals (8 bytes a batch: coarse,
     /// fine; then the GPU-written lights' report when `report` gives their
-    /// capacity), which the frame's commands copy into; [`Self::map_on_submit`]
-    /// then schedules its mapping.
-    pub fn slot(&mut self, device: &wgpu::Device, frame: u64, caps: FrameCapacities, report: Option<u32>) -> usize {
-        let size = slot_bytes(&caps, report);
+    /// capacity, then the auto culling statistic when `auto`), which the frame's commands
+    /// copy into ([`SlotLayout`]); [`Self::map_on_submit`] then schedules its mapping.
+    pub fn slot(
+        &mut self,
+        device: &wgpu::Device,
+        frame: u64,
+        caps: FrameCapacities,
+        report: Option<u32>,
+        auto: bool,
+    ) -> usize {
+        let size = slot_bytes(&caps, report, auto);
         let free = self.slots.iter().position(|s| s.state.load(Ordering::Acquire) == FREE && s.buffer.size() >= size);
         let index = match free {
             Some(i) => i,
@@ -70,7 +100,7 @@ impl Totals {
                     usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                     mapped_at_creation: false,
                 });
-                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(FREE)), frame, caps, report };
+                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(FREE)), frame, caps, report, auto };
                 if self.slots.len() < MAX_SLOTS {
                     self.slots.push(slot);
                     self.slots.len() - 1
@@ -88,6 +118,7 @@ impl Totals {
         slot.frame = frame;
         slot.caps = caps;
         slot.report = report;
+        slot.auto = auto;
         // Taken: not FREE until its mapping comes back.
         slot.state.store(PENDING, Ordering::Release);
         index
@@ -100,7 +131,7 @@ impl Totals {
     /// The slot is mapped once the host submits `encoder` and the GPU is done.
     pub fn map_on_submit(&self, slot: usize, encoder: &wgpu::CommandEncoder) {
         let s = &self.slots[slot];
-        let size = slot_bytes(&s.caps, s.report);
+        let size = slot_bytes(&s.caps, s.report, s.auto);
         let state = s.state.clone();
         encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, ..size, move |r| {
             state.store(if r.is_ok() { READY } else { FAILED }, Ordering::Release);
@@ -117,21 +148,31 @@ impl Totals {
             match s.state.load(Ordering::Acquire) {
                 READY => {
                     let n = s.caps.batches as usize;
-                    let words: Vec<u32> = match s.buffer.slice(..slot_bytes(&s.caps, s.report)).get_mapped_range() {
+                    let layout = SlotLayout::new(&s.caps, s.report, s.auto);
+                    let words: Vec<u32> = match s.buffer.slice(..layout.bytes).get_mapped_range() {
                         Ok(view) => bytemuck::pod_collect_to_vec(&view),
                         Err(_) => Vec::new(),
                     };
                     s.buffer.unmap();
                     s.state.store(FREE, Ordering::Release);
-                    if words.len() >= 2 * n {
+                    if words.len() as u64 * 4 >= layout.bytes {
                         let batches = (0..n)
                             .map(|b| BatchTotals { coarse: words[2 * b] as u64, fine: words[2 * b + 1] as u64 })
                             .collect();
                         let report = s.report.and_then(|capacity| {
-                            let w = words.get(2 * n..2 * n + REPORT_WORDS)?;
+                            let at = layout.report_offset as usize / 4;
+                            let w = words.get(at..at + REPORT_WORDS)?;
                             Some(GpuLightReport::from_words(s.frame, capacity, w))
                         });
-                        out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report });
+                        let auto = s.auto.then(|| {
+                            let at = layout.auto_offset as usize / 4;
+                            AutoStatistic {
+                                frame: s.frame,
+                                occupied: words[at] as u64 | (words[at + 1] as u64) << 32,
+                                covered: words[at + 2] as u64,
+                            }
+                        });
+                        out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report, auto });
                     }
                 }
                 FAILED => s.state.store(FREE, Ordering::Release),
