@@ -336,7 +336,11 @@ fn the_auto_statistic_equals_its_cpu_twin() {
             assert_eq!((got.occupied, got.covered), (cpu.occupied, cpu.covered), "{name}, {}", info.culling.name());
             ran.push(info.culling);
         }
-        println!("{name}: ran {:?}, {:.3} slices / lit px", ran, r.auto_culling().latest().unwrap().slices_per_px().unwrap());
+        println!(
+            "{name}: ran {:?}, {:.3} slices / lit px",
+            ran,
+            r.auto_culling().latest().unwrap().slices_per_px().unwrap()
+        );
         if name.starts_with("colonnade") {
             // 3.4 slices per lit pixel at 160×96 (BENCHMARKS.md): clusters from the second frame.
             assert_eq!(ran, [Culling::DepthMask, Culling::Clusters, Culling::Clusters], "{name}");
@@ -368,8 +372,13 @@ fn auto_frames_are_the_fixed_strategies_frames() {
         let (hdr, lists) = fixed(scene, want, w, h);
         let got = r.read_tile_lists().expect("lists");
         assert_eq!(got.culling, want);
-        assert!(got.offsets == lists.offsets && got.entries == lists.entries, "{w}×{h}: lists differ from {}", want.name());
-        let same = r.read_hdr().unwrap().pixels.iter().zip(&hdr).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+        assert!(
+            got.offsets == lists.offsets && got.entries == lists.entries,
+            "{w}×{h}: lists differ from {}",
+            want.name()
+        );
+        let same =
+            r.read_hdr().unwrap().pixels.iter().zip(&hdr).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
         assert!(same, "{w}×{h}: auto's image differs from {}'s", want.name());
     };
     expect(&colonnade, 160, 96, Culling::DepthMask, &mut r);

@@ -115,6 +115,8 @@ pub struct CullingRow {
     pub passes: [f64; 7],
     /// Median wall time from the call to `render` to finished GPU work.
     pub wall_ms: f64,
+    /// The fastest and slowest timed frame's GPU ms (all passes): the run's noise.
+    pub gpu_ms_range: [f64; 2],
 }
 
 impl CullingRow {
@@ -156,7 +158,7 @@ impl CullingRow {
             "frames": self.frames, "cells": self.cells, "list_entries": self.list_entries,
             "exact_entries": self.exact_entries, "tightness": self.tightness(), "lit_pixels": self.lit_pixels,
             "visited_per_px": self.visited_per_px, "contributing_per_px": self.contributing_per_px, "fitted_per_px": self.fitted_per_px,
-            "passes": passes, "gpu_ms": self.gpu_ms(), "wall_ms": self.wall_ms,
+            "passes": passes, "gpu_ms": self.gpu_ms(), "gpu_ms_range": self.gpu_ms_range, "wall_ms": self.wall_ms,
         })
     }
 }
@@ -281,6 +283,7 @@ pub fn run(
                 fitted_per_px: stats.fitted_visited as f64 / stats.lit.max(1) as f64,
                 passes: [0.0; 7],
                 wall_ms: median(wall),
+                gpu_ms_range: frame_range(passes),
             };
             for (out, v) in row.passes.iter_mut().zip(passes.iter_mut()) {
                 *out = median(v);
@@ -296,6 +299,48 @@ pub fn run(
         }
     }
     Ok((rows, maps))
+}
+
+/// The least and greatest per-frame sum of the passes' samples.
+fn frame_range(passes: &[Vec<f64>]) -> [f64; 2] {
+    let frames = passes.iter().map(Vec::len).min().unwrap_or(0);
+    let totals = (0..frames).map(|f| passes.iter().map(|p| p[f]).sum::<f64>());
+    totals.fold([f64::INFINITY, 0.0], |[lo, hi], t| [lo.min(t), hi.max(t)])
+}
+
+/// `auto` against the best fixed strategy of each scene it ran on, as the issue judges it:
+/// its entries visited per lit pixel within 10 % of the fewest, and its median GPU time no
+/// more than the fastest fixed strategy's slowest frame (the noise of that strategy's run).
+pub fn auto_verdicts(rows: &[CullingRow]) -> Vec<String> {
+    let mut out = Vec::new();
+    for auto in rows.iter().filter(|r| r.culling == Culling::Auto) {
+        let fixed: Vec<&CullingRow> =
+            rows.iter().filter(|r| r.scene == auto.scene && r.culling != Culling::Auto).collect();
+        let (Some(fewest), Some(fastest)) = (
+            fixed.iter().min_by(|a, b| a.visited_per_px.total_cmp(&b.visited_per_px)),
+            fixed.iter().min_by(|a, b| a.gpu_ms().total_cmp(&b.gpu_ms())),
+        ) else {
+            continue;
+        };
+        let visited = auto.visited_per_px / fewest.visited_per_px.max(f64::MIN_POSITIVE);
+        let (ok_visited, ok_time) = (visited <= 1.10, auto.gpu_ms() <= fastest.gpu_ms_range[1]);
+        out.push(format!(
+            "{}: {} — visited {:.2} per lit px, ×{visited:.2} the fewest ({}: {}); GPU {:.1} ms against the fastest \
+             fixed ({}) {:.1} ms, its frames {:.1}–{:.1}: {}",
+            auto.scene,
+            auto.ran_name(),
+            auto.visited_per_px,
+            fewest.culling.name(),
+            if ok_visited { "within 10 %" } else { "MORE than 10 % over" },
+            auto.gpu_ms(),
+            fastest.culling.name(),
+            fastest.gpu_ms(),
+            fastest.gpu_ms_range[0],
+            fastest.gpu_ms_range[1],
+            if ok_time { "within its noise" } else { "SLOWER than its noise" },
+        ));
+    }
+    out
 }
 
 /// A frame's list statistics against the f64 lights.

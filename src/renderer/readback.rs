@@ -58,7 +58,8 @@ impl Renderer {
             fine: word(&self.tiles.fine_lists.buffer, grid.n_cells() as u64)?,
         };
         if self.settings.culling == crate::binning::Culling::Auto {
-            let bytes = read_buffer(&self.device, &self.queue, &self.tiles.auto_stats, crate::gpu::tiles::AUTO_STATS_BYTES)?;
+            let bytes =
+                read_buffer(&self.device, &self.queue, &self.tiles.auto_stats, crate::gpu::tiles::AUTO_STATS_BYTES)?;
             let w: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
             self.auto_culling.observe(crate::binning::AutoStatistic {
                 frame: info.frame,

@@ -79,7 +79,8 @@ pub struct BenchArgs {
     /// interleaved, on --culling-scene (each at its own light count unless --lights gives one)
     /// and --gltf files: list entries against exact entries, entries visited against those
     /// contributing per lit pixel, pass and wall times; --plots writes a map per scene of
-    /// entries visited minus contributing at each pixel, the strategies side by side.
+    /// entries visited minus contributing at each pixel, the strategies side by side. `auto`
+    /// is one more: its row says which strategy each timed frame ran.
     #[arg(long, value_enum, value_delimiter = ',', conflicts_with_all = [
         "specialization", "full", "csv", "scene", "lighting", "density", "motion", "moving", "feed",
         "light_source", "gpu_capacity", "brute_max_s",
@@ -201,6 +202,9 @@ fn run_culling(request: &AdapterRequest, a: &BenchArgs, strategies: &[Culling]) 
         a.height
     );
     print!("{}", culling_cmp::table(&rows));
+    for v in culling_cmp::auto_verdicts(&rows) {
+        println!("{v}");
+    }
     println!("took {:.0} s", t0.elapsed().as_secs_f64());
     if let Some(path) = &a.json {
         let json = serde_json::json!({

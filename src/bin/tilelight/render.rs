@@ -53,7 +53,9 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 16)]
     tile: u32,
     /// What the lists are built for: tiles by depth range, tiles by their covered
-    /// pixels (box, slab, depth mask), or clusters (tiles × depth slices, the whole view volume).
+    /// pixels (box, slab, depth mask), clusters (tiles × depth slices, the whole view volume),
+    /// or auto (the depth mask or clusters, from the first frame's depth spread: a frame
+    /// more when it picks clusters).
     #[arg(long, value_enum, default_value = "depth-mask")]
     culling: Culling,
     /// The cutoff ε: a light is binned only where it can add more than ε (0 = no cutoff).
@@ -177,8 +179,13 @@ fn render(
     // One frame whose lists are read back whole (heatmap, dump, the summary): redo it if they overflowed.
     renderer.redo_overflow = true;
     let target = Offscreen::try_new(&ctx.device, width, height, wgpu::TextureFormat::Rgba8UnormSrgb)?;
-    let info = renderer.render(scene, &target.target())?;
-    let totals = if info.grid.is_some() { Some(renderer.read_list_totals()?) } else { None };
+    let mut info = renderer.render(scene, &target.target())?;
+    let mut totals = if info.grid.is_some() { Some(renderer.read_list_totals()?) } else { None };
+    if totals.is_some() && renderer.auto_culling().choice() != info.culling && settings.culling == Culling::Auto {
+        // Auto measured the first frame (run with the depth mask) and chose clusters: the frame again with them.
+        info = renderer.render(scene, &target.target())?;
+        totals = Some(renderer.read_list_totals()?);
+    }
     let png = target.read_rgba8(&ctx.device, &ctx.queue)?;
     let wall = t0.elapsed();
     bar.inc(1);
@@ -231,8 +238,12 @@ fn render(
     );
     if let Some(g) = info.grid {
         println!(
-            "tiled ({} culling): {}×{} tiles of {} px{} (coarse {} px), cutoff {}, {} batch(es), {} list entries ({} coarse)",
-            settings.culling.name(),
+            "tiled ({}): {}×{} tiles of {} px{} (coarse {} px), cutoff {}, {} batch(es), {} list entries ({} coarse)",
+            match (settings.culling, renderer.auto_culling().latest().and_then(|s| s.slices_per_px())) {
+                (Culling::Auto, Some(s)) =>
+                    format!("auto culling: {}, {s:.2} slices per lit pixel", info.culling.name()),
+                _ => format!("{} culling", info.culling.name()),
+            },
             g.tiles_x,
             g.tiles_y,
             g.tile_size,
