@@ -29,7 +29,8 @@ const RAMP: [[f32; 3]; 6] = [
     [0.80, 0.11, 0.04],
 ];
 
-fn ramp(t: f32) -> [u8; 3] {
+/// The ramp's sRGB colour at `t` ∈ [0, 1] (shaders/heatmap.wgsl has the GPU overlay's copy).
+pub fn ramp(t: f32) -> [u8; 3] {
     let x = t.clamp(0.0, 1.0) * (RAMP.len() - 1) as f32;
     let i = (x as usize).min(RAMP.len() - 2);
     let f = x - i as f32;

@@ -40,6 +40,8 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shared/world_light.wgsl", include_str!("../shaders/shared/world_light.wgsl")),
     ("gpu_lights.wgsl", include_str!("../shaders/gpu_lights.wgsl")),
     ("shared/gpu_light_record.wgsl", include_str!("../shaders/shared/gpu_light_record.wgsl")),
+    ("heatmap_longest.wgsl", include_str!("../shaders/heatmap_longest.wgsl")),
+    ("heatmap.wgsl", include_str!("../shaders/heatmap.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -74,6 +76,8 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("probe.wgsl", &["HAS_SPOT", "PHONG"]),
     ("light_transform.wgsl", &["F64"]),
     ("gpu_lights.wgsl", &["F64"]),
+    ("heatmap_longest.wgsl", &[]),
+    ("heatmap.wgsl", &["COMPACT", "SRGB"]),
     (
         "gouraud.wgsl",
         &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER"],

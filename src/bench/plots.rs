@@ -38,8 +38,8 @@ fn find_font() -> Option<PathBuf> {
         .or_else(|| found.into_iter().next())
 }
 
-/// Registers a font for plotters once per process (the accuracy frontier uses it too).
-pub(crate) fn ensure_font() -> Result<()> {
+/// Registers a font for plotters once per process (the accuracy frontier and `tilelight view`'s help use it too).
+pub fn ensure_font() -> Result<()> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let path = find_font().ok_or_else(|| {

@@ -1,6 +1,15 @@
 //! GPU time per pass from timestamp queries: each pass of a frame takes the
 //! next pair of queries; a frame with batches of lights times every batch's
 //! passes and sums them by kind.
+//!
+//! Two ways back: [`Timer::read`] maps the last frame's copy and waits (the
+//! host's explicit request), and every frame also copies its timestamps into
+//! one of a few ring buffers that the host's submit maps
+//! (`map_buffer_on_submit`), so [`Timer::collect`] hands a live host (a
+//! window's title) a recent frame's times without ever waiting.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Arc;
 
 use crate::error::Result;
 use crate::gpu::readback::map_read;
@@ -66,6 +75,20 @@ impl PassTimes {
 /// than 60 batches of lights).
 const PAIRS: u32 = 128;
 
+/// Ring buffers of frames in flight: a frame that finds none free is not sampled.
+const RING: usize = 4;
+const FREE: u8 = 0;
+const PENDING: u8 = 1;
+const READY: u8 = 2;
+const FAILED: u8 = 3;
+
+struct RingSlot {
+    buffer: wgpu::Buffer,
+    state: Arc<AtomicU8>,
+    frame: u64,
+    kinds: Vec<PassKind>,
+}
+
 pub struct Timer {
     queries: wgpu::QuerySet,
     resolve: wgpu::Buffer,
@@ -75,6 +98,9 @@ pub struct Timer {
     slots: Vec<PassKind>,
     /// Those of the frame whose results sit in `readback`.
     resolved: Vec<PassKind>,
+    ring: Vec<RingSlot>,
+    /// The newest frame's times that came back through the ring.
+    latest: Option<(u64, PassTimes)>,
 }
 
 impl Timer {
@@ -104,6 +130,8 @@ impl Timer {
             period_ns: queue.get_timestamp_period() as f64,
             slots: Vec::new(),
             resolved: Vec::new(),
+            ring: Vec::new(),
+            latest: None,
         })
     }
 
@@ -137,25 +165,88 @@ impl Timer {
         })
     }
 
-    /// Records the copy of this frame's timestamps towards the readback buffer.
-    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder) {
+    /// Records the copy of frame `frame`'s timestamps towards the readback buffer, and
+    /// into a free ring buffer mapped once the host's submission is done.
+    pub fn resolve(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, frame: u64) {
         let n = 2 * self.slots.len() as u32;
         if n > 0 {
             encoder.resolve_query_set(&self.queries, 0..n, &self.resolve, 0);
             encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, n as u64 * 8);
+            let free = self.ring.iter().position(|s| s.state.load(Ordering::Acquire) == FREE);
+            let free = free.or_else(|| {
+                (self.ring.len() < RING).then(|| {
+                    self.ring.push(RingSlot {
+                        buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                            label: Some("timestamp ring readback"),
+                            size: 2 * PAIRS as u64 * 8,
+                            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                            mapped_at_creation: false,
+                        }),
+                        state: Arc::new(AtomicU8::new(FREE)),
+                        frame: 0,
+                        kinds: Vec::new(),
+                    });
+                    self.ring.len() - 1
+                })
+            });
+            if let Some(i) = free {
+                let s = &mut self.ring[i];
+                encoder.copy_buffer_to_buffer(&self.resolve, 0, &s.buffer, 0, n as u64 * 8);
+                s.frame = frame;
+                s.kinds.clone_from(&self.slots);
+                s.state.store(PENDING, Ordering::Release);
+                let state = s.state.clone();
+                encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, ..n as u64 * 8, move |r| {
+                    state.store(if r.is_ok() { READY } else { FAILED }, Ordering::Release);
+                });
+            }
         }
         self.resolved.clone_from(&self.slots);
+    }
+
+    fn times(&self, ts: &[u64], kinds: &[PassKind]) -> PassTimes {
+        let mut times = PassTimes::default();
+        for (i, kind) in kinds.iter().enumerate() {
+            let ms = ts[2 * i + 1].saturating_sub(ts[2 * i]) as f64 * self.period_ns * 1e-6;
+            times.add(*kind, ms);
+        }
+        times
+    }
+
+    /// The newest frame's times that have come back, with its frame number (never waits).
+    /// A slot whose encoder was dropped unsubmitted stays pending; the others go on.
+    pub fn collect(&mut self, device: &wgpu::Device) -> Option<(u64, PassTimes)> {
+        if self.ring.iter().any(|s| s.state.load(Ordering::Acquire) == PENDING) {
+            let _ = device.poll(wgpu::PollType::Poll);
+        }
+        for i in 0..self.ring.len() {
+            match self.ring[i].state.load(Ordering::Acquire) {
+                READY => {
+                    let s = &self.ring[i];
+                    let n = 2 * s.kinds.len() as u64 * 8;
+                    let ts: Option<Vec<u64>> =
+                        s.buffer.slice(..n).get_mapped_range().ok().map(|v| bytemuck::pod_collect_to_vec(&v));
+                    s.buffer.unmap();
+                    s.state.store(FREE, Ordering::Release);
+                    if let Some(ts) = ts {
+                        let t = self.times(&ts, &self.ring[i].kinds);
+                        let frame = self.ring[i].frame;
+                        if self.latest.is_none_or(|(f, _)| f < frame) {
+                            self.latest = Some((frame, t));
+                        }
+                    }
+                }
+                FAILED => self.ring[i].state.store(FREE, Ordering::Release),
+                _ => {}
+            }
+        }
+        self.latest
     }
 
     /// The pass times of the last resolved frame (blocks until it is done).
     pub fn read(&self, device: &wgpu::Device) -> Result<PassTimes> {
         let bytes = map_read(device, &self.readback)?;
-        let ts: &[u64] = bytemuck::cast_slice(&bytes);
-        let mut times = PassTimes::default();
-        for (i, kind) in self.resolved.iter().enumerate() {
-            let ms = ts[2 * i + 1].saturating_sub(ts[2 * i]) as f64 * self.period_ns * 1e-6;
-            times.add(*kind, ms);
-        }
-        Ok(times)
+        let ts: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes);
+        Ok(self.times(&ts, &self.resolved))
     }
 }

@@ -21,6 +21,7 @@ pub mod gbuffer;
 pub mod gouraud;
 pub mod gpu_lights;
 pub mod handoff;
+pub mod heatmap;
 pub mod light_transform;
 pub mod lighting;
 pub mod output;

@@ -132,7 +132,7 @@ impl Renderer {
             }
         }
         if let Some(t) = timer {
-            t.resolve(encoder);
+            t.resolve(&self.device, encoder, p.info.frame);
         }
         // The staging buffers go back to be mapped once the host's submission is done.
         self.light_staging.recall_on_submit(encoder);

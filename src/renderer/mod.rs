@@ -44,6 +44,7 @@
 
 mod encode;
 mod gpu_lights;
+mod heatmap;
 pub(crate) mod plan;
 mod prepare;
 mod readback;
@@ -311,6 +312,8 @@ pub struct Renderer {
     handoff_pass: HandoffPass,
     transform_pass: LightTransformPass,
     gpu_lights_pass: GpuLightsPass,
+    /// Made on the first `encode_heatmap`.
+    heatmap_pass: Option<crate::passes::heatmap::HeatmapPass>,
     /// The GPU memory its frames hold, and `settings.memory_budget`'s limit on it.
     budget: crate::gpu::budget::Budget,
     /// The buffer a host's shaders write lights into, when enabled.
@@ -454,6 +457,7 @@ impl Renderer {
             }),
             transform_pass: LightTransformPass::new(device),
             gpu_lights_pass: GpuLightsPass::new(device),
+            heatmap_pass: None,
             budget: budget.clone(),
             gpu_lights: None,
             latest_gpu_report: None,

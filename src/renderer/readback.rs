@@ -217,6 +217,13 @@ impl Renderer {
         Ok(lists)
     }
 
+    /// A recent frame's GPU time of each pass and that frame's number (never waits:
+    /// the times come back a frame or more late, as the list totals do); `None`
+    /// without TIMESTAMP_QUERY or before any came back.
+    pub fn pass_times(&mut self) -> Option<(u64, PassTimes)> {
+        self.timer.as_mut()?.collect(&self.device)
+    }
+
     /// GPU time of each pass of the last frame (blocks until it is done);
     /// `None` without TIMESTAMP_QUERY.
     pub fn read_pass_times(&self) -> Result<Option<PassTimes>> {

@@ -3,12 +3,15 @@
 
 mod accuracy;
 mod bench;
+mod camera_file;
 mod check;
 mod diff;
 mod info;
 mod render;
 mod scene;
 mod soak;
+#[cfg(feature = "viewer")]
+mod view;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -53,6 +56,10 @@ enum Command {
     /// reloads, big frames): every frame finite, every K-th against the f64 reference, GPU
     /// memory back to the baseline at the end (JSON and a memory plot).
     Soak(soak::SoakArgs),
+    /// The scene live in a window (X11): orbit and fly cameras, keys for the lights, the
+    /// lighting, tiles and culling, the heatmap; scripted runs and screenshots for tests.
+    #[cfg(feature = "viewer")]
+    View(view::ViewArgs),
 }
 
 fn main() -> Result<()> {
@@ -64,6 +71,8 @@ fn main() -> Result<()> {
         Command::Bench(args) => bench::run(&request, &args),
         Command::Render(args) => render::run(&request, &args),
         Command::Soak(args) => soak::run(&request, &args),
+        #[cfg(feature = "viewer")]
+        Command::View(args) => view::run(&request, &args),
         Command::Diff(args) => std::process::exit(diff::run(&args)),
         Command::CheckDump(args) => std::process::exit(check::run(&args)),
     }

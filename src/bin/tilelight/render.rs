@@ -81,6 +81,9 @@ pub struct RenderArgs {
     /// Directory for the G-buffer dump (EXR files + scene.json).
     #[arg(long)]
     dump: Option<PathBuf>,
+    /// View through the camera of this JSON file (what `tilelight view` writes beside a screenshot).
+    #[arg(long)]
+    camera_file: Option<PathBuf>,
 }
 
 pub fn run(request: &AdapterRequest, a: &RenderArgs) -> Result<()> {
@@ -133,6 +136,9 @@ fn render_args(request: &AdapterRequest, a: &RenderArgs) -> Result<image::RgbaIm
     };
     settings.validate().context("bad render options")?;
     let mut scene = a.scene.load(a.width, a.height)?;
+    if let Some(path) = &a.camera_file {
+        scene.camera = crate::camera_file::read(path)?;
+    }
     if let Some(s) = a.sphere_segments {
         builtin::set_sphere_segments(&mut scene, s);
     }

@@ -48,6 +48,16 @@ pub struct SceneOptions {
 }
 
 impl SceneOptions {
+    /// The point and spot lights a built-in scene with a light count (stress, sphere,
+    /// colonnade) has at `n` lights; None for the lab and files, whose lights are their own.
+    pub fn lights_at(&self, n: usize) -> Option<Vec<tilelight::scene::Light>> {
+        if self.file.is_some() || matches!(self.scene, SceneName::Lab) {
+            return None;
+        }
+        let at = SceneOptions { lights: Some(n), file: None, camera: None, ..*self };
+        at.load(16, 16).ok().map(|s| s.lights)
+    }
+
     /// The scene, for an image of `width`×`height` (a glTF camera takes its aspect from it).
     pub fn load(&self, width: u32, height: u32) -> Result<Scene> {
         if let Some(r) = self.radius.filter(|r| !(r.is_finite() && *r > 0.0)) {
