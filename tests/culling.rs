@@ -390,3 +390,69 @@ fn auto_frames_are_the_fixed_strategies_frames() {
         expect(&stress, 160, 96, Culling::DepthMask, &mut r);
     }
 }
+
+/// `Renderer::encode_heatmap` (the overlay drawn on the GPU from the lists in place) against
+/// its CPU twin: each covered pixel blended 60 % towards `heatmap::ramp` of its list's length
+/// over the frame's longest list, in linear light, within 2 of 255 (the GPU blends the
+/// unrounded ramp); uncovered pixels untouched. The depth mask (tile lists) and clusters
+/// (each pixel's cluster at its depth), both G-buffer layouts.
+#[test]
+fn the_gpu_heatmap_overlay_equals_its_cpu_twin() {
+    use tilelight::low_level::heatmap::ramp;
+    use tilelight::settings::GBufferPrecision;
+    let ctx = gpu();
+    let scene = builtin::stress(StressParams { lights: 40, seed: 4, ..Default::default() });
+    let to_lin = |b: u8| {
+        let c = b as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let to_srgb = |l: f64| {
+        let c = if l <= 0.0031308 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
+        (c * 255.0).round().clamp(0.0, 255.0)
+    };
+    for (culling, gbuffer) in [
+        (Culling::DepthMask, GBufferPrecision::Full),
+        (Culling::Clusters, GBufferPrecision::Full),
+        (Culling::Clusters, GBufferPrecision::Compact),
+    ] {
+        let name = format!("{} {gbuffer:?}", culling.name());
+        let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings { culling, gbuffer, ..Default::default() })
+            .expect("renderer");
+        r.redo_overflow = true;
+        r.load_scene(&scene).expect("load");
+        let target = Offscreen::new(&ctx.device, 160, 96, wgpu::TextureFormat::Rgba8UnormSrgb);
+        r.render(&scene, &target.target()).expect("render");
+        let base = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+        let lists = r.read_tile_lists().unwrap();
+        let gb = r.read_gbuffer().unwrap();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        assert!(r.encode_heatmap(&mut encoder, &target.target()).expect("heatmap"), "{name}: drawn");
+        ctx.queue.submit([encoder.finish()]);
+        let heat = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+        let longest = (0..lists.grid.n_cells()).map(|c| lists.list(c).len()).max().unwrap().max(1);
+        let (mut worst, mut tinted) = (0.0f64, 0);
+        for y in 0..96 {
+            for x in 0..160 {
+                let i = (y * 160 + x) as usize;
+                let (b, h) = (base.get_pixel(x, y), heat.get_pixel(x, y));
+                if gb.material(i).is_none() {
+                    assert_eq!(b, h, "{name}: ({x}, {y}) is uncovered but was tinted");
+                    continue;
+                }
+                let n = lists.list(lists.cell_of(x, y, gb.position(i)[2])).len();
+                let c = ramp(n as f32 / longest as f32);
+                for k in 0..3 {
+                    let want = to_srgb(0.6 * to_lin(c[k]) + 0.4 * to_lin(b[k]));
+                    worst = worst.max((want - h[k] as f64).abs());
+                }
+                tinted += 1;
+            }
+        }
+        println!("{name}: {tinted} pixels tinted, longest list {longest}, worst {worst} of 255");
+        assert!(tinted > 1000 && worst <= 2.0, "{name}: the overlay is {worst} of 255 off its CPU twin");
+    }
+}
