@@ -127,7 +127,7 @@ mod tests {
             DVec3::Z,
             Projection::Orthographic { height: 4.0, near: 0.5, far: 30.0 },
         );
-        let host = Camera::from_matrices(persp.view_matrix(), ortho.projection_matrix(1.5), DepthConvention::Standard);
+        let host = Camera::from_matrices(persp.view_matrix(), ortho.projection_matrix(1.5), DepthConvention::Reversed);
         for c in [persp, ortho, host] {
             let back = from_json(&to_json(&c, 64, 32)).unwrap();
             assert_eq!(format!("{back:?}"), format!("{c:?}"));

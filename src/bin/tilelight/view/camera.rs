@@ -58,7 +58,7 @@ impl Controls {
         let distance = (camera.target - camera.eye).length();
         let mut c = Controls {
             mode: Mode::Orbit,
-            base: camera.clone(),
+            base: *camera,
             target: camera.target,
             distance,
             eye: camera.eye,
@@ -91,7 +91,7 @@ impl Controls {
             Mode::Orbit => (self.target - dir * self.distance, self.target),
             Mode::Fly => (self.eye, self.eye + dir * self.distance.max(1e-3)),
         };
-        Camera { eye, target, up: self.up, view: None, ..self.base.clone() }
+        Camera { eye, target, up: self.up, view: None, ..self.base }
     }
 
     /// Follows an external camera (the sphere scene's turn): the next drag starts from it.

@@ -76,7 +76,7 @@ pub fn write(path: &Path, img: &image::RgbaImage, camera: &Camera) -> Result<()>
 /// The window's X11 id, for a test that grabs it from the X server.
 pub fn x_window(window: &winit::window::Window) -> Option<u64> {
     match window.window_handle().ok()?.as_raw() {
-        RawWindowHandle::Xlib(h) => Some(h.window as u64),
+        RawWindowHandle::Xlib(h) => Some(h.window),
         RawWindowHandle::Xcb(h) => Some(h.window.get() as u64),
         _ => None,
     }

@@ -98,10 +98,11 @@ pub fn run(request: &AdapterRequest, a: &ViewArgs) -> Result<()> {
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App::new(request.clone(), a, scene, settings, script);
     event_loop.run_app(&mut app).context("the event loop")?;
-    match app.error.take() {
-        Some(e) => Err(e),
-        None => Ok(()),
+    if let Some(e) = app.error.take() {
+        return Err(e);
     }
+    app.summary();
+    Ok(())
 }
 
 const SCRIPT_HELP: &str = "A script is one command a line, FRAME COMMAND ARGS, frames from 1, # comments:
@@ -152,6 +153,11 @@ struct App {
     last_tick: Instant,
     fps_since: (Instant, u64),
     fps: f64,
+    /// When the first frame was presented, and each later frame's wall time and GPU ms.
+    first_presented: Option<Instant>,
+    frame_ms: Vec<f64>,
+    gpu_ms: Vec<f64>,
+    last_timed: u64,
     error: Option<anyhow::Error>,
 }
 
@@ -186,6 +192,10 @@ impl App {
             last_tick: Instant::now(),
             fps_since: (Instant::now(), 0),
             fps: 0.0,
+            first_presented: None,
+            frame_ms: Vec::new(),
+            gpu_ms: Vec::new(),
+            last_timed: 0,
             error: None,
         }
     }
@@ -320,6 +330,15 @@ impl App {
     }
 }
 
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v[v.len() / 2]
+}
+
 fn scene_name(o: &SceneOptions) -> String {
     match &o.file {
         Some(p) => p.display().to_string(),
@@ -333,6 +352,22 @@ fn scene_name(o: &SceneOptions) -> String {
 }
 
 impl App {
+    /// What the run measured: frames per second from presented frame to presented
+    /// frame (the first frame's compile left out), and the GPU ms that came back.
+    fn summary(&self) {
+        if self.frame_ms.is_empty() {
+            return;
+        }
+        let ms = median(&self.frame_ms);
+        println!(
+            "{} frames: median {ms:.1} ms from one presented frame to the next ({:.2} fps), median GPU {:.1} ms ({} frames timed)",
+            self.frame,
+            1e3 / ms,
+            median(&self.gpu_ms),
+            self.gpu_ms.len()
+        );
+    }
+
     /// This frame's script steps, applied as the keys and mouse would be.
     fn run_script(&mut self, el: &ActiveEventLoop) {
         while self.script.first().is_some_and(|s| s.frame <= self.frame) {
@@ -479,6 +514,12 @@ impl App {
             let mut line = String::new();
             std::io::stdin().lock().read_line(&mut line).context("waiting on standard input")?;
         }
+        let now = Instant::now();
+        if let Some(t) = self.first_presented {
+            self.frame_ms.push(now.duration_since(t).as_secs_f64() * 1e3 - self.frame_ms.iter().sum::<f64>());
+        } else {
+            self.first_presented = Some(now);
+        }
         self.update_title(&info);
         if last {
             el.exit();
@@ -488,15 +529,20 @@ impl App {
 
     fn update_title(&mut self, info: &tilelight::FrameInfo) {
         let Some(l) = self.live.as_mut() else { return };
+        let times = l.renderer.pass_times();
+        if let Some((frame, t)) = times.filter(|&(f, _)| f > self.last_timed) {
+            self.last_timed = frame;
+            self.gpu_ms.push(t.total_ms());
+        }
         let (since, frames) = self.fps_since;
         let secs = since.elapsed().as_secs_f64();
         if secs >= 1.0 || self.frame <= 2 {
             self.fps = (self.frame - frames) as f64 / secs.max(1e-9);
             self.fps_since = (Instant::now(), self.frame);
-        } else if self.frame % 4 != 0 {
+        } else if !self.frame.is_multiple_of(4) {
             return;
         }
-        let gpu = match l.renderer.pass_times() {
+        let gpu = match times {
             Some((_, t)) => format!(
                 "GPU {:.1} ms (bounds {:.1}, binning {:.1}, lighting {:.1})",
                 t.total_ms(),

@@ -59,7 +59,7 @@ pub fn parse(text: &str) -> Result<Vec<Step>> {
             Key::from_name(w).with_context(|| format!("{}: unknown key `{w}` (known: {})", at(), Key::names()))
         };
         let count = |v: f64, what: &str| -> Result<u32> {
-            if v < 1.0 || v > 16384.0 || v.fract() != 0.0 {
+            if !(1.0..=16384.0).contains(&v) || v.fract() != 0.0 {
                 bail!("{}: {what} must be a whole number from 1 to 16384, got {v}", at());
             }
             Ok(v as u32)
