@@ -144,7 +144,7 @@ fn table_bound(k: u32) -> f32 {
     return params.slice_table[k >> 2u][k & 3u];
 }
 
-// slice_in(params, w, params.auto_slices), reading the table in place.
+// shared/cull.wgsl's slice_of over params.auto_slices slices, reading the table in place.
 fn auto_slice_of(w: f32) -> u32 {
     var lo = 0u;
     var hi = params.auto_slices;

@@ -27,7 +27,8 @@ pub struct RenderSettings {
     /// Fine tile side in pixels: 8, 16 or 32.
     pub tile_size: u32,
     /// What a tiled frame's lists are built for: tiles bounded by depth, by their
-    /// covered pixels (the default), or clusters over the whole view volume.
+    /// covered pixels (the default), clusters over the whole view volume, or `Auto`
+    /// (the depth mask or clusters, chosen each frame from earlier frames' depth spread).
     pub culling: Culling,
     /// The cutoff ε of the influence radius (DESIGN.md): a light is binned
     /// only where its largest channel, attenuated, exceeds ε. 0 = no cutoff

@@ -176,9 +176,13 @@ fn scripted_views_are_presented_and_render_again_offscreen() {
         );
         cameras.push(std::fs::read_to_string(shot.with_extension("json")).unwrap());
     }
-    // The drag, the wheel and the flight each moved the camera.
-    assert!(cameras[0] != cameras[1] || cameras[1] != cameras[2]);
-    assert_ne!(cameras[1], cameras[2], "the fly camera moved");
+    // The drag and the wheel moved the camera off the scene's; the flight moved it again.
+    let eye = |text: &str| serde_json::from_str::<serde_json::Value>(text).unwrap()["eye"].clone();
+    let start =
+        tilelight::builtin::stress(tilelight::builtin::StressParams { lights: 64, ..Default::default() }).camera.eye;
+    assert_ne!(eye(&cameras[0]), serde_json::json!([start.x, start.y, start.z]), "the orbit moved");
+    assert_eq!(eye(&cameras[0]), eye(&cameras[1]), "a resize keeps the camera");
+    assert_ne!(eye(&cameras[1]), eye(&cameras[2]), "the fly camera moved");
 }
 
 #[test]
@@ -203,7 +207,7 @@ fn the_overlays_are_drawn_over_the_frame() {
     let sky = |img: &image::RgbaImage| image::imageops::crop_imm(img, 0, 0, 640, 40).to_image();
     assert_eq!(changed(&sky(&plain), &sky(&heat)), 0, "the heatmap tinted the background");
     // The help sits in the top-left corner only.
-    // The help is 17 lines at the top left; the frame right of x = 500 is left alone.
+    // The help is 15 lines at the top left; the frame right of x = 500 is left alone.
     let corner = |img: &image::RgbaImage| image::imageops::crop_imm(img, 500, 0, 140, 360).to_image();
     assert!(changed(&plain, &help) > 0);
     assert_eq!(changed(&corner(&plain), &corner(&help)), 0, "the help spilled beyond its corner");

@@ -89,7 +89,7 @@ pub struct CullingRow {
     pub lights: usize,
     pub culling: Culling,
     /// Timed frames that ran the depth mask and clusters (under `auto`: its choices;
-    /// otherwise all of them the fixed strategy's).
+    /// under a fixed strategy all or none of them; `tiles` rows count neither).
     pub ran: [usize; 2],
     /// The last frame's depth spread: cluster slices occupied per lit pixel's tile
     /// ([`crate::binning::AutoStatistic::slices_per_px`]), what `auto` chooses from.
@@ -238,7 +238,8 @@ pub fn run(
                 }
                 match infos[i].map(|f| f.culling) {
                     Some(Culling::Clusters) => ran[i][1] += 1,
-                    _ => ran[i][0] += 1,
+                    Some(Culling::DepthMask) => ran[i][0] += 1,
+                    _ => {}
                 }
                 let times = [
                     t.gpu_lights_ms,

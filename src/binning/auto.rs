@@ -44,7 +44,7 @@ impl AutoStatistic {
     }
 }
 
-/// The CPU twin of the tile-bounds pass's sum (shaders/tile_bounds.wgsl `auto_statistic`):
+/// The CPU twin of the tile-bounds pass's sum (shaders/tile_bounds.wgsl `add_auto_statistic`):
 /// the same slice comparisons on the same f32 depths, so the totals are equal.
 pub fn auto_statistic(gb: &GBufferImage, grid: &TileGrid, slices: &SliceTable) -> AutoStatistic {
     let n = grid.n_tiles();

@@ -315,6 +315,8 @@ impl ParsedDump {
             v => v
                 .as_str()
                 .and_then(Culling::from_name)
+                // Lists are never built for `auto` (a setting): a dump names what ran.
+                .filter(|c| *c != Culling::Auto)
                 .ok_or_else(|| dump_err(&json_path, "`culling` is not tiles, depth-mask or clusters"))?,
         };
         let slices = if culling == Culling::Clusters {

@@ -2,7 +2,7 @@
 //! host's view from the lists where the binning left them, no readback
 //! (shaders/heatmap_longest.wgsl, then shaders/heatmap.wgsl). For a live host (the
 //! viewer's M key); src/heatmap.rs is its CPU twin on read-back lists, and
-//! tests/heatmap_overlay.rs checks the two agree. Its variants: the view's format
+//! tests/culling.rs checks the two agree. Its variants: the view's format
 //! (sRGB or not) and the G-buffer layout.
 
 use super::{

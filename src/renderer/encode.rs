@@ -54,6 +54,7 @@ impl Renderer {
         self.stats.frames += 1;
         self.last_info = Some(p.info);
         self.last_caps = p.tiled.as_ref().map(|t| t.caps);
+        self.last_auto = p.tiled.as_ref().is_some_and(|t| t.auto);
         self.last_gpu_capacity = self.transform.gpu.map(|g| g.capacity);
         self.timing.mark_submitted(&mut self.last_timing);
         Ok(p.info)

@@ -385,6 +385,8 @@ pub struct Renderer {
     last_info: Option<FrameInfo>,
     /// The capacities the last tiled frame ran with (for a direct read of its totals).
     last_caps: Option<plan::FrameCapacities>,
+    /// The last tiled frame summed `Culling::Auto`'s statistic (for a direct read of it).
+    last_auto: bool,
     stats: RendererStats,
     /// Lights per window of the light buffers when they pass the binding
     /// limit (each batch binds its window by a dynamic offset); None: bound whole.
@@ -500,6 +502,7 @@ impl Renderer {
             last_hdr: 0,
             last_info: None,
             last_caps: None,
+            last_auto: false,
             light_window: None,
             timing: prepare::TimingState::default(),
             last_timing: FrameTiming::default(),

@@ -496,6 +496,10 @@ impl Renderer {
     fn plan_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<Prepared> {
         let (w, h) = (target.width, target.height);
         self.ensure_size(w, h)?;
+        if self.settings.culling != Culling::Auto {
+            // Auto starts again from the depth mask and new statistics when it is next chosen.
+            self.auto_culling = Default::default();
+        }
         let culling = self.frame_culling(w, h);
         self.data.rebuild(scene, &self.settings, culling, w, h);
         self.data.frame.origin = target.origin;

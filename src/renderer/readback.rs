@@ -21,7 +21,8 @@ impl Renderer {
     }
 
     /// `Culling::Auto`'s state after the statistics that have come back (never
-    /// waits): the strategy the next frame runs and the statistic it was chosen from.
+    /// waits): its choice for the next frame (which runs the depth mask instead where
+    /// clusters cannot bin its size) and the statistic it was chosen from.
     pub fn auto_culling(&mut self) -> crate::binning::AutoCulling {
         self.take_totals();
         self.auto_culling
@@ -57,7 +58,7 @@ impl Renderer {
             coarse: word(&self.tiles.mask_offsets.buffer, words)?,
             fine: word(&self.tiles.fine_lists.buffer, grid.n_cells() as u64)?,
         };
-        if self.settings.culling == crate::binning::Culling::Auto {
+        if self.last_auto {
             let bytes =
                 read_buffer(&self.device, &self.queue, &self.tiles.auto_stats, crate::gpu::tiles::AUTO_STATS_BYTES)?;
             let w: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);

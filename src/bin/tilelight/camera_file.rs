@@ -74,9 +74,10 @@ pub fn from_json(v: &Value) -> Result<Camera> {
         other => bail!("camera file version {other:?}: this tilelight reads version {VERSION}"),
     }
     let far = |p: &Value| -> Result<f64> {
-        match &p["far"] {
-            Value::Null => Ok(f64::INFINITY),
-            f => num(f, "far"),
+        match p.get("far") {
+            None => bail!("the projection has no `far` (null for an infinite far plane)"),
+            Some(Value::Null) => Ok(f64::INFINITY),
+            Some(f) => num(f, "far"),
         }
     };
     let p = &v["projection"];
@@ -103,10 +104,16 @@ pub fn from_json(v: &Value) -> Result<Camera> {
     Ok(camera)
 }
 
-pub fn read(path: &Path) -> Result<Camera> {
+/// The camera and the image size it was written for (None when the file has none).
+pub fn read(path: &Path) -> Result<(Camera, Option<(u32, u32)>)> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let v: Value = serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
-    from_json(&v).with_context(|| format!("in {}", path.display()))
+    let camera = from_json(&v).with_context(|| format!("in {}", path.display()))?;
+    let size = match (v["width"].as_u64(), v["height"].as_u64()) {
+        (Some(w), Some(h)) => Some((w as u32, h as u32)),
+        _ => None,
+    };
+    Ok((camera, size))
 }
 
 #[cfg(test)]

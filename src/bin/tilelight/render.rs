@@ -137,7 +137,12 @@ fn render_args(request: &AdapterRequest, a: &RenderArgs) -> Result<image::RgbaIm
     settings.validate().context("bad render options")?;
     let mut scene = a.scene.load(a.width, a.height)?;
     if let Some(path) = &a.camera_file {
-        scene.camera = crate::camera_file::read(path)?;
+        let (camera, size) = crate::camera_file::read(path)?;
+        if let Some((w, h)) = size.filter(|&s| s != (a.width, a.height)) {
+            // The aspect differs, so the view does: said, not refused (a thumbnail is fine).
+            eprintln!("note: {} was written for {w}×{h}; rendering {}×{}", path.display(), a.width, a.height);
+        }
+        scene.camera = camera;
     }
     if let Some(s) = a.sphere_segments {
         builtin::set_sphere_segments(&mut scene, s);

@@ -39,7 +39,7 @@ pub struct Controls {
     /// The view direction as yaw about up and pitch above the horizon.
     yaw: f64,
     pitch: f64,
-    /// Units a second the fly camera moves (a tenth of the first orbit distance a second).
+    /// Units a second the fly camera moves (half the first orbit distance, at least 0.5).
     pub speed: f64,
     /// An orthonormal frame with `up` = the scene's up: the yaw is measured from `ahead` towards `side`.
     up: DVec3,

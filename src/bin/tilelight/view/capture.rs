@@ -81,3 +81,9 @@ pub fn x_window(window: &winit::window::Window) -> Option<u64> {
         _ => None,
     }
 }
+
+/// Whether screenshots can read `format` as 4 bytes of 8-bit channels.
+pub fn eight_bit(format: wgpu::TextureFormat) -> bool {
+    use wgpu::TextureFormat as F;
+    matches!(format, F::Rgba8Unorm | F::Rgba8UnormSrgb | F::Bgra8Unorm | F::Bgra8UnormSrgb)
+}

@@ -50,7 +50,7 @@ pub struct ViewArgs {
     #[arg(long)]
     frames: Option<u64>,
     /// Write the last presented frame here (PNG) and its camera beside it (same name, .json).
-    #[arg(long)]
+    #[arg(long, requires = "frames")]
     screenshot: Option<PathBuf>,
     /// Inputs by frame number (see `tilelight view --help-script`).
     #[arg(long)]
@@ -69,8 +69,8 @@ pub struct ViewArgs {
     /// Tile side in pixels: 8, 16 or 32.
     #[arg(long, default_value_t = 16)]
     tile: u32,
-    /// After each screenshot print `screenshot PATH window 0xID` and wait for a line on
-    /// standard input before the next frame (a test grabs the X server's pixels meanwhile).
+    /// After each screenshot print `wait PATH window 0xID` and wait for a line on standard
+    /// input before going on (a test grabs the X server's pixels meanwhile).
     #[arg(long, hide = true)]
     wait_on_screenshot: bool,
 }
@@ -121,6 +121,8 @@ struct Live {
     config: wgpu::SurfaceConfiguration,
     renderer: Renderer,
     overlay: overlay::Overlay,
+    /// Why a screenshot cannot be taken of this surface (None: it can).
+    no_capture: Option<String>,
 }
 
 struct App {
@@ -134,6 +136,8 @@ struct App {
     wait_on_screenshot: bool,
     scene: Scene,
     settings: RenderSettings,
+    /// The last settings a frame was prepared with: where a refused change goes back to.
+    good_settings: RenderSettings,
     script: Vec<Step>,
     live: Option<Live>,
     controls: Controls,
@@ -178,6 +182,7 @@ impl App {
             wait_on_screenshot: a.wait_on_screenshot,
             scene,
             settings,
+            good_settings: settings,
             script,
             live: None,
             turning,
@@ -254,7 +259,14 @@ impl App {
             window.scale_factor(),
             present_mode
         );
-        Ok(Live { window, ctx, surface, config, renderer, overlay })
+        let no_capture = if !usage.contains(wgpu::TextureUsages::COPY_SRC) {
+            Some(format!("the surface's textures cannot be copied (usages {:?})", caps.usages))
+        } else if !capture::eight_bit(format) {
+            Some(format!("its format {format:?} is not 8 bits a channel"))
+        } else {
+            None
+        };
+        Ok(Live { window, ctx, surface, config, renderer, overlay, no_capture })
     }
 
     fn reconfigure(&mut self, w: u32, h: u32) {
@@ -412,6 +424,34 @@ impl App {
 
     /// One frame: script, camera, render into the swapchain, overlays, present.
     fn redraw(&mut self, el: &ActiveEventLoop) -> Result<()> {
+        // The swapchain texture first: a frame that cannot be drawn (resized, lost) is not
+        // counted, so its script steps, flight and turn happen on the frame that is.
+        let Some(l) = self.live.as_mut() else { return Ok(()) };
+        let mut reconfigure = false;
+        let texture = match l.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) => t,
+            wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
+                // Presented as it is; configured again at the window's size after the present.
+                reconfigure = true;
+                t
+            }
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(()),
+            wgpu::CurrentSurfaceTexture::Outdated => {
+                let size = l.window.inner_size();
+                l.config.width = size.width.max(1);
+                l.config.height = size.height.max(1);
+                l.surface.configure(&l.ctx.device, &l.config);
+                return Ok(());
+            }
+            wgpu::CurrentSurfaceTexture::Lost => {
+                // A new surface on the same window.
+                l.surface = l.ctx.instance.create_surface(l.window.clone()).context("recreating the surface")?;
+                l.surface.configure(&l.ctx.device, &l.config);
+                println!("the surface was lost: made again");
+                return Ok(());
+            }
+            wgpu::CurrentSurfaceTexture::Validation => bail!("the surface failed validation"),
+        };
         self.frame += 1;
         self.run_script(el);
         // A scripted run moves by frames (1/30 s each), a person's by the clock.
@@ -441,44 +481,29 @@ impl App {
             }
         }
         let Some(l) = self.live.as_mut() else { return Ok(()) };
-        if l.renderer.settings != self.settings {
-            l.renderer.settings = self.settings;
+        if !self.pending_shots.is_empty() {
+            if let Some(why) = &l.no_capture {
+                bail!("cannot take a screenshot of this window: {why}");
+            }
         }
-        let texture = match l.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) => t,
-            wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
-                // Presented as it is; the next frame gets a surface of the window's size.
-                let size = l.window.inner_size();
-                l.config.width = size.width.max(1);
-                l.config.height = size.height.max(1);
-                t
-            }
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-                self.frame -= 1;
-                return Ok(());
-            }
-            wgpu::CurrentSurfaceTexture::Outdated => {
-                let size = l.window.inner_size();
-                self.frame -= 1;
-                l.config.width = size.width.max(1);
-                l.config.height = size.height.max(1);
-                l.surface.configure(&l.ctx.device, &l.config);
-                return Ok(());
-            }
-            wgpu::CurrentSurfaceTexture::Lost => {
-                // A new surface on the same window.
-                l.surface = l.ctx.instance.create_surface(l.window.clone()).context("recreating the surface")?;
-                l.surface.configure(&l.ctx.device, &l.config);
-                self.frame -= 1;
-                println!("the surface was lost: made again");
-                return Ok(());
-            }
-            wgpu::CurrentSurfaceTexture::Validation => bail!("the surface failed validation"),
-        };
         let view = texture.texture.create_view(&wgpu::TextureViewDescriptor::default());
         let (w, h) = (texture.texture.width(), texture.texture.height());
         let target = RenderTarget::from_view(&view);
-        l.renderer.prepare(&self.scene, &target)?;
+        if l.renderer.settings != self.settings {
+            l.renderer.settings = self.settings;
+        }
+        if let Err(e) = l.renderer.prepare(&self.scene, &target) {
+            // A key's change the renderer refuses (a size clusters cannot bin, a budget):
+            // said, and undone, rather than the end of the session.
+            if self.settings == self.good_settings {
+                return Err(e.into());
+            }
+            println!("{e}: back to the previous settings");
+            self.settings = self.good_settings;
+            l.renderer.settings = self.settings;
+            l.renderer.prepare(&self.scene, &target)?;
+        }
+        self.good_settings = self.settings;
         let mut encoder =
             l.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("view frame") });
         let info = l.renderer.encode(&mut encoder, &target)?;
@@ -506,13 +531,20 @@ impl App {
         }
         l.window.pre_present_notify();
         l.ctx.queue.present(texture);
+        if reconfigure {
+            let size = l.window.inner_size();
+            l.config.width = size.width.max(1);
+            l.config.height = size.height.max(1);
+            l.surface.configure(&l.ctx.device, &l.config);
+        }
         if self.wait_on_screenshot && !shots.is_empty() {
             use std::io::BufRead;
+            // One line printed and one read per screenshot, so a test's answers stay in step.
             for path in &shots {
                 println!("wait {} window 0x{:x}", path.display(), capture::x_window(&l.window).unwrap_or(0));
+                let mut line = String::new();
+                std::io::stdin().lock().read_line(&mut line).context("waiting on standard input")?;
             }
-            let mut line = String::new();
-            std::io::stdin().lock().read_line(&mut line).context("waiting on standard input")?;
         }
         let now = Instant::now();
         if let Some(t) = self.first_presented {
@@ -584,6 +616,8 @@ impl ApplicationHandler for App {
     fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         match event {
             WindowEvent::CloseRequested => el.exit(),
+            // Keys released while another window had the focus never come back: none stays held.
+            WindowEvent::Focused(false) => self.keys_down.clear(),
             WindowEvent::Resized(size) => self.reconfigure(size.width, size.height),
             WindowEvent::ScaleFactorChanged { scale_factor, .. } => {
                 // The Resized that follows gives the new physical size; the image is rendered at it.
