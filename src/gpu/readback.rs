@@ -98,3 +98,71 @@ pub fn read_buffer_range(
     queue.submit([encoder.finish()]);
     map_read(device, &staging)
 }
+
+/// A readback buffer's place in its round trip, shared with the callback that
+/// `map_buffer_on_submit` runs: free, taken (pending: a frame copies into it, its
+/// mapping asked for at the host's submit), or mapped and ready to read. What the
+/// list totals (`renderer::totals`) and the pass times (`gpu::timer`) ride on back
+/// from the GPU without waiting. A mapping that failed frees the buffer.
+#[derive(Clone, Debug, Default)]
+pub struct MapState(std::sync::Arc<std::sync::atomic::AtomicU8>);
+
+const MAP_FREE: u8 = 0;
+const MAP_PENDING: u8 = 1;
+const MAP_READY: u8 = 2;
+const MAP_FAILED: u8 = 3;
+
+impl MapState {
+    fn get(&self) -> u8 {
+        self.0.load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    fn set(&self, v: u8) {
+        self.0.store(v, std::sync::atomic::Ordering::Release);
+    }
+
+    pub fn is_free(&self) -> bool {
+        self.get() == MAP_FREE
+    }
+
+    pub fn is_pending(&self) -> bool {
+        self.get() == MAP_PENDING
+    }
+
+    pub fn is_ready(&self) -> bool {
+        self.get() == MAP_READY
+    }
+
+    /// Taken by a frame: not free until its mapping comes back (a frame whose encoder is
+    /// dropped unsubmitted leaves it pending; its owner replaces such buffers).
+    pub fn take(&self) {
+        self.set(MAP_PENDING);
+    }
+
+    /// Maps `..size` of `buffer` once `encoder`'s submission is done.
+    pub fn map_on_submit(&self, encoder: &wgpu::CommandEncoder, buffer: &wgpu::Buffer, size: u64) {
+        let state = self.clone();
+        encoder.map_buffer_on_submit(buffer, wgpu::MapMode::Read, ..size, move |r| {
+            state.set(if r.is_ok() { MAP_READY } else { MAP_FAILED });
+        });
+    }
+
+    /// The first `size` bytes of `buffer` once its mapping has come back (the buffer is
+    /// unmapped and free again); None while it is free or pending, or when the mapping
+    /// failed (the buffer is free again then too).
+    pub fn take_mapped(&self, buffer: &wgpu::Buffer, size: u64) -> Option<Vec<u8>> {
+        match self.get() {
+            MAP_READY => {
+                let bytes = buffer.slice(..size).get_mapped_range().ok().map(|v| v.to_vec());
+                buffer.unmap();
+                self.set(MAP_FREE);
+                bytes
+            }
+            MAP_FAILED => {
+                self.set(MAP_FREE);
+                None
+            }
+            _ => None,
+        }
+    }
+}

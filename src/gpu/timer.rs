@@ -8,11 +8,8 @@
 //! (`map_buffer_on_submit`), so [`Timer::collect`] hands a live host (a
 //! window's title) a recent frame's times without ever waiting.
 
-use std::sync::atomic::{AtomicU8, Ordering};
-use std::sync::Arc;
-
 use crate::error::Result;
-use crate::gpu::readback::map_read;
+use crate::gpu::readback::{map_read, MapState};
 
 /// Which sum a timed pass adds to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -77,14 +74,10 @@ const PAIRS: u32 = 128;
 
 /// Ring buffers of frames in flight: a frame that finds none free is not sampled.
 const RING: usize = 4;
-const FREE: u8 = 0;
-const PENDING: u8 = 1;
-const READY: u8 = 2;
-const FAILED: u8 = 3;
 
 struct RingSlot {
     buffer: wgpu::Buffer,
-    state: Arc<AtomicU8>,
+    state: MapState,
     frame: u64,
     kinds: Vec<PassKind>,
 }
@@ -172,7 +165,7 @@ impl Timer {
         if n > 0 {
             encoder.resolve_query_set(&self.queries, 0..n, &self.resolve, 0);
             encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, n as u64 * 8);
-            let free = self.ring.iter().position(|s| s.state.load(Ordering::Acquire) == FREE);
+            let free = self.ring.iter().position(|s| s.state.is_free());
             let free = free.or_else(|| {
                 (self.ring.len() < RING).then(|| {
                     self.ring.push(RingSlot {
@@ -182,7 +175,7 @@ impl Timer {
                             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                             mapped_at_creation: false,
                         }),
-                        state: Arc::new(AtomicU8::new(FREE)),
+                        state: MapState::default(),
                         frame: 0,
                         kinds: Vec::new(),
                     });
@@ -194,11 +187,8 @@ impl Timer {
                 encoder.copy_buffer_to_buffer(&self.resolve, 0, &s.buffer, 0, n as u64 * 8);
                 s.frame = frame;
                 s.kinds.clone_from(&self.slots);
-                s.state.store(PENDING, Ordering::Release);
-                let state = s.state.clone();
-                encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, ..n as u64 * 8, move |r| {
-                    state.store(if r.is_ok() { READY } else { FAILED }, Ordering::Release);
-                });
+                s.state.take();
+                s.state.map_on_submit(encoder, &s.buffer, n as u64 * 8);
             }
         }
         self.resolved.clone_from(&self.slots);
@@ -216,28 +206,15 @@ impl Timer {
     /// The newest frame's times that have come back, with its frame number (never waits).
     /// A slot whose encoder was dropped unsubmitted stays pending; the others go on.
     pub fn collect(&mut self, device: &wgpu::Device) -> Option<(u64, PassTimes)> {
-        if self.ring.iter().any(|s| s.state.load(Ordering::Acquire) == PENDING) {
+        if self.ring.iter().any(|s| s.state.is_pending()) {
             let _ = device.poll(wgpu::PollType::Poll);
         }
-        for i in 0..self.ring.len() {
-            match self.ring[i].state.load(Ordering::Acquire) {
-                READY => {
-                    let s = &self.ring[i];
-                    let n = 2 * s.kinds.len() as u64 * 8;
-                    let ts: Option<Vec<u64>> =
-                        s.buffer.slice(..n).get_mapped_range().ok().map(|v| bytemuck::pod_collect_to_vec(&v));
-                    s.buffer.unmap();
-                    s.state.store(FREE, Ordering::Release);
-                    if let Some(ts) = ts {
-                        let t = self.times(&ts, &self.ring[i].kinds);
-                        let frame = self.ring[i].frame;
-                        if self.latest.is_none_or(|(f, _)| f < frame) {
-                            self.latest = Some((frame, t));
-                        }
-                    }
+        for s in &self.ring {
+            if let Some(bytes) = s.state.take_mapped(&s.buffer, 2 * s.kinds.len() as u64 * 8) {
+                let t = self.times(&bytemuck::pod_collect_to_vec(&bytes), &s.kinds);
+                if self.latest.is_none_or(|(f, _)| f < s.frame) {
+                    self.latest = Some((s.frame, t));
                 }
-                FAILED => self.ring[i].state.store(FREE, Ordering::Release),
-                _ => {}
             }
         }
         self.latest

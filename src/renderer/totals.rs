@@ -10,19 +10,12 @@
 //! slot (after the batches; a brute-force frame has no batches, only it), and
 //! a `Culling::Auto` frame its depth-spread statistic after that.
 
-use std::sync::atomic::{AtomicU8, Ordering};
-use std::sync::Arc;
-
 use super::plan::{BatchTotals, FrameCapacities};
 use crate::binning::AutoStatistic;
 use crate::error::{Error, Result};
+use crate::gpu::readback::MapState;
 use crate::gpu::tiles::AUTO_STATS_BYTES;
 use crate::light_set::gpu::{GpuLightReport, REPORT_WORDS};
-
-const FREE: u8 = 0;
-const PENDING: u8 = 1;
-const READY: u8 = 2;
-const FAILED: u8 = 3;
 
 /// Readbacks kept at most: frames in flight. A slot whose encoder was dropped
 /// unsubmitted stays pending and is replaced once this many are.
@@ -30,7 +23,7 @@ const MAX_SLOTS: usize = 8;
 
 struct Slot {
     buffer: wgpu::Buffer,
-    state: Arc<AtomicU8>,
+    state: MapState,
     frame: u64,
     caps: FrameCapacities,
     /// The GPU-written lights' capacity, when the slot carries their report.
@@ -90,7 +83,7 @@ impl Totals {
         auto: bool,
     ) -> usize {
         let size = slot_bytes(&caps, report, auto);
-        let free = self.slots.iter().position(|s| s.state.load(Ordering::Acquire) == FREE && s.buffer.size() >= size);
+        let free = self.slots.iter().position(|s| s.state.is_free() && s.buffer.size() >= size);
         let index = match free {
             Some(i) => i,
             None => {
@@ -100,13 +93,13 @@ impl Totals {
                     usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                     mapped_at_creation: false,
                 });
-                let slot = Slot { buffer, state: Arc::new(AtomicU8::new(FREE)), frame, caps, report, auto };
+                let slot = Slot { buffer, state: MapState::default(), frame, caps, report, auto };
                 if self.slots.len() < MAX_SLOTS {
                     self.slots.push(slot);
                     self.slots.len() - 1
                 } else {
                     let oldest = (0..self.slots.len())
-                        .filter(|&i| self.slots[i].state.load(Ordering::Acquire) != READY)
+                        .filter(|&i| !self.slots[i].state.is_ready())
                         .min_by_key(|&i| self.slots[i].frame)
                         .unwrap_or(0);
                     self.slots[oldest] = slot;
@@ -119,8 +112,8 @@ impl Totals {
         slot.caps = caps;
         slot.report = report;
         slot.auto = auto;
-        // Taken: not FREE until its mapping comes back.
-        slot.state.store(PENDING, Ordering::Release);
+        // Taken: not free until its mapping comes back.
+        slot.state.take();
         index
     }
 
@@ -131,52 +124,37 @@ impl Totals {
     /// The slot is mapped once the host submits `encoder` and the GPU is done.
     pub fn map_on_submit(&self, slot: usize, encoder: &wgpu::CommandEncoder) {
         let s = &self.slots[slot];
-        let size = slot_bytes(&s.caps, s.report, s.auto);
-        let state = s.state.clone();
-        encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, ..size, move |r| {
-            state.store(if r.is_ok() { READY } else { FAILED }, Ordering::Release);
-        });
+        s.state.map_on_submit(encoder, &s.buffer, slot_bytes(&s.caps, s.report, s.auto));
     }
 
     /// The totals that have arrived since the last call, oldest frame first (never waits).
     pub fn collect(&mut self, device: &wgpu::Device) -> Vec<ArrivedTotals> {
-        if self.slots.iter().any(|s| s.state.load(Ordering::Acquire) == PENDING) {
+        if self.slots.iter().any(|s| s.state.is_pending()) {
             let _ = device.poll(wgpu::PollType::Poll);
         }
         let mut out = Vec::new();
         for s in &mut self.slots {
-            match s.state.load(Ordering::Acquire) {
-                READY => {
-                    let n = s.caps.batches as usize;
-                    let layout = SlotLayout::new(&s.caps, s.report, s.auto);
-                    let words: Vec<u32> = match s.buffer.slice(..layout.bytes).get_mapped_range() {
-                        Ok(view) => bytemuck::pod_collect_to_vec(&view),
-                        Err(_) => Vec::new(),
-                    };
-                    s.buffer.unmap();
-                    s.state.store(FREE, Ordering::Release);
-                    if words.len() as u64 * 4 >= layout.bytes {
-                        let batches = (0..n)
-                            .map(|b| BatchTotals { coarse: words[2 * b] as u64, fine: words[2 * b + 1] as u64 })
-                            .collect();
-                        let report = s.report.and_then(|capacity| {
-                            let at = layout.report_offset as usize / 4;
-                            let w = words.get(at..at + REPORT_WORDS)?;
-                            Some(GpuLightReport::from_words(s.frame, capacity, w))
-                        });
-                        let auto = s.auto.then(|| {
-                            let at = layout.auto_offset as usize / 4;
-                            AutoStatistic {
-                                frame: s.frame,
-                                occupied: words[at] as u64 | (words[at + 1] as u64) << 32,
-                                covered: words[at + 2] as u64,
-                            }
-                        });
-                        out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report, auto });
+            let layout = SlotLayout::new(&s.caps, s.report, s.auto);
+            if let Some(bytes) = s.state.take_mapped(&s.buffer, layout.bytes) {
+                let n = s.caps.batches as usize;
+                let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
+                let batches = (0..n)
+                    .map(|b| BatchTotals { coarse: words[2 * b] as u64, fine: words[2 * b + 1] as u64 })
+                    .collect();
+                let report = s.report.and_then(|capacity| {
+                    let at = layout.report_offset as usize / 4;
+                    let w = words.get(at..at + REPORT_WORDS)?;
+                    Some(GpuLightReport::from_words(s.frame, capacity, w))
+                });
+                let auto = s.auto.then(|| {
+                    let at = layout.auto_offset as usize / 4;
+                    AutoStatistic {
+                        frame: s.frame,
+                        occupied: words[at] as u64 | (words[at + 1] as u64) << 32,
+                        covered: words[at + 2] as u64,
                     }
-                }
-                FAILED => s.state.store(FREE, Ordering::Release),
-                _ => {}
+                });
+                out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report, auto });
             }
         }
         out.sort_by_key(|t| t.frame);
@@ -185,7 +163,7 @@ impl Totals {
 
     /// Whether frame `frame`'s totals are still on their way.
     pub fn pending(&self, frame: u64) -> bool {
-        self.slots.iter().any(|s| s.frame == frame && s.state.load(Ordering::Acquire) == PENDING)
+        self.slots.iter().any(|s| s.frame == frame && s.state.is_pending())
     }
 
     /// Waits (blocking: the host asked) until frame `frame`'s totals can be
