@@ -147,19 +147,7 @@ impl HeatmapPass {
             let (gx, gy) = grid_1d(d.cells.div_ceil(64));
             pass.dispatch_workgroups(gx, gy, 1);
         }
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("heatmap overlay"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: d.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = super::overlay_pass(encoder, "heatmap overlay", d.view);
         pass.set_pipeline(self.pipelines.get(&key));
         pass.set_bind_group(0, &draw_group, &[]);
         pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);

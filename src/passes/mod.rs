@@ -196,6 +196,28 @@ pub(crate) fn fullscreen_pipeline(
     })
 }
 
+/// A render pass drawing over what `view` holds (loaded, stored): the overlays a live
+/// host adds after the output pass (the heatmap here, the viewer's help).
+pub fn overlay_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
 /// Composes a shader file with defines and hands it to the device.
 pub(crate) fn shader_module(device: &wgpu::Device, file: &str, defines: &[&str]) -> Result<wgpu::ShaderModule> {
     let source = crate::shader::compose(file, defines)?;

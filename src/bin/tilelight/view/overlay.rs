@@ -157,19 +157,7 @@ impl Overlay {
         let (x, y) = (8u32.min(fw - 1), 8u32.min(fh - 1));
         let (w, h) = ((*w).min(fw - x), (*h).min(fh - y));
         queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&[x as f32, y as f32, w as f32, h as f32]));
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("view help overlay"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = tilelight::low_level::passes::overlay_pass(encoder, "view help overlay", view);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, group, &[]);
         pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
