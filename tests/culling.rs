@@ -424,35 +424,39 @@ fn the_gpu_heatmap_overlay_equals_its_cpu_twin() {
             .expect("renderer");
         r.redo_overflow = true;
         r.load_scene(&scene).expect("load");
-        let target = Offscreen::new(&ctx.device, 160, 96, wgpu::TextureFormat::Rgba8UnormSrgb);
-        r.render(&scene, &target.target()).expect("render");
-        let base = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
-        let lists = r.read_tile_lists().unwrap();
-        let gb = r.read_gbuffer().unwrap();
-        let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        assert!(r.encode_heatmap(&mut encoder, &target.target()).expect("heatmap"), "{name}: drawn");
-        ctx.queue.submit([encoder.finish()]);
-        let heat = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
-        let longest = (0..lists.grid.n_cells()).map(|c| lists.list(c).len()).max().unwrap().max(1);
-        let (mut worst, mut tinted) = (0.0f64, 0);
-        for y in 0..96 {
-            for x in 0..160 {
-                let i = (y * 160 + x) as usize;
-                let (b, h) = (base.get_pixel(x, y), heat.get_pixel(x, y));
-                if gb.material(i).is_none() {
-                    assert_eq!(b, h, "{name}: ({x}, {y}) is uncovered but was tinted");
-                    continue;
+        // A second, larger frame of the same renderer: its targets and lists are new, and so
+        // must be the overlay's bind groups.
+        for (w, h) in [(160u32, 96u32), (240, 136)] {
+            let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba8UnormSrgb);
+            r.render(&scene, &target.target()).expect("render");
+            let base = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+            let lists = r.read_tile_lists().unwrap();
+            let gb = r.read_gbuffer().unwrap();
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            assert!(r.encode_heatmap(&mut encoder, &target.target()).expect("heatmap"), "{name}: drawn");
+            ctx.queue.submit([encoder.finish()]);
+            let heat = target.read_rgba8(&ctx.device, &ctx.queue).unwrap();
+            let longest = (0..lists.grid.n_cells()).map(|c| lists.list(c).len()).max().unwrap().max(1);
+            let (mut worst, mut tinted) = (0.0f64, 0);
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y * w + x) as usize;
+                    let (b, h) = (base.get_pixel(x, y), heat.get_pixel(x, y));
+                    if gb.material(i).is_none() {
+                        assert_eq!(b, h, "{name}: ({x}, {y}) is uncovered but was tinted");
+                        continue;
+                    }
+                    let n = lists.list(lists.cell_of(x, y, gb.position(i)[2])).len();
+                    let c = ramp(n as f32 / longest as f32);
+                    for k in 0..3 {
+                        let want = to_srgb(0.6 * to_lin(c[k]) + 0.4 * to_lin(b[k]));
+                        worst = worst.max((want - h[k] as f64).abs());
+                    }
+                    tinted += 1;
                 }
-                let n = lists.list(lists.cell_of(x, y, gb.position(i)[2])).len();
-                let c = ramp(n as f32 / longest as f32);
-                for k in 0..3 {
-                    let want = to_srgb(0.6 * to_lin(c[k]) + 0.4 * to_lin(b[k]));
-                    worst = worst.max((want - h[k] as f64).abs());
-                }
-                tinted += 1;
             }
+            println!("{name} {w}×{h}: {tinted} pixels tinted, longest list {longest}, worst {worst} of 255");
+            assert!(tinted > 1000 && worst <= 2.0, "{name} {w}×{h}: the overlay is {worst} of 255 off its CPU twin");
         }
-        println!("{name}: {tinted} pixels tinted, longest list {longest}, worst {worst} of 255");
-        assert!(tinted > 1000 && worst <= 2.0, "{name}: the overlay is {worst} of 255 off its CPU twin");
     }
 }

@@ -37,6 +37,12 @@ pub struct AutoStatistic {
 }
 
 impl AutoStatistic {
+    /// Frame `frame`'s statistic from the tile-bounds pass's three words (src/gpu/tiles.rs
+    /// `auto_stats`: the 64-bit sum low and high, then the covered pixels).
+    pub fn from_words(frame: u64, w: &[u32]) -> AutoStatistic {
+        AutoStatistic { frame, occupied: w[0] as u64 | (w[1] as u64) << 32, covered: w[2] as u64 }
+    }
+
     /// The mean over lit pixels of the cluster slices their tile's pixels occupy
     /// (None on a frame without geometry).
     pub fn slices_per_px(&self) -> Option<f64> {

@@ -25,6 +25,17 @@ pub struct HeatmapPass {
     pipelines: PipelineCache<Key, wgpu::RenderPipeline>,
     longest: wgpu::Buffer,
     params: wgpu::Buffer,
+    groups: Option<Groups>,
+}
+
+/// The bind groups of the resources they were made for: made again only when the
+/// renderer replaced one (a list buffer grew, the targets were resized).
+struct Groups {
+    bin_params: wgpu::Buffer,
+    lists: wgpu::Buffer,
+    position: wgpu::TextureView,
+    longest: wgpu::BindGroup,
+    draw: wgpu::BindGroup,
 }
 
 /// What one overlay reads and where it draws.
@@ -82,6 +93,7 @@ impl HeatmapPass {
             pipelines: PipelineCache::default(),
             longest,
             params,
+            groups: None,
         })
     }
 
@@ -114,28 +126,42 @@ impl HeatmapPass {
         })?;
         let [x, y, w, h] = d.rect;
         queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&[x, y, 0u32, 0u32]));
-        let longest_group = bind_group(
-            device,
-            "heatmap longest list",
-            &self.longest_layout,
-            &[
-                (0, d.bin_params.as_entire_binding()),
-                (1, d.lists.as_entire_binding()),
-                (2, self.longest.as_entire_binding()),
-            ],
-        );
-        let draw_group = bind_group(
-            device,
-            "heatmap overlay",
-            &self.draw_layout,
-            &[
-                (0, d.bin_params.as_entire_binding()),
-                (1, d.lists.as_entire_binding()),
-                (2, self.longest.as_entire_binding()),
-                (3, wgpu::BindingResource::TextureView(d.position)),
-                (4, self.params.as_entire_binding()),
-            ],
-        );
+        let current = self
+            .groups
+            .as_ref()
+            .is_some_and(|g| g.bin_params == *d.bin_params && g.lists == *d.lists && g.position == *d.position);
+        if !current {
+            let longest = bind_group(
+                device,
+                "heatmap longest list",
+                &self.longest_layout,
+                &[
+                    (0, d.bin_params.as_entire_binding()),
+                    (1, d.lists.as_entire_binding()),
+                    (2, self.longest.as_entire_binding()),
+                ],
+            );
+            let draw = bind_group(
+                device,
+                "heatmap overlay",
+                &self.draw_layout,
+                &[
+                    (0, d.bin_params.as_entire_binding()),
+                    (1, d.lists.as_entire_binding()),
+                    (2, self.longest.as_entire_binding()),
+                    (3, wgpu::BindingResource::TextureView(d.position)),
+                    (4, self.params.as_entire_binding()),
+                ],
+            );
+            self.groups = Some(Groups {
+                bin_params: d.bin_params.clone(),
+                lists: d.lists.clone(),
+                position: d.position.clone(),
+                longest,
+                draw,
+            });
+        }
+        let groups = self.groups.as_ref().expect("made above");
         encoder.clear_buffer(&self.longest, 0, None);
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -143,13 +169,13 @@ impl HeatmapPass {
                 timestamp_writes: None,
             });
             pass.set_pipeline(&self.longest_pipeline);
-            pass.set_bind_group(0, &longest_group, &[]);
+            pass.set_bind_group(0, &groups.longest, &[]);
             let (gx, gy) = grid_1d(d.cells.div_ceil(64));
             pass.dispatch_workgroups(gx, gy, 1);
         }
         let mut pass = super::overlay_pass(encoder, "heatmap overlay", d.view);
         pass.set_pipeline(self.pipelines.get(&key));
-        pass.set_bind_group(0, &draw_group, &[]);
+        pass.set_bind_group(0, &groups.draw, &[]);
         pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
         pass.draw(0..3, 0..1);
         Ok(())

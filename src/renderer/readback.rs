@@ -62,11 +62,7 @@ impl Renderer {
             let bytes =
                 read_buffer(&self.device, &self.queue, &self.tiles.auto_stats, crate::gpu::tiles::AUTO_STATS_BYTES)?;
             let w: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
-            self.auto_culling.observe(crate::binning::AutoStatistic {
-                frame: info.frame,
-                occupied: w[0] as u64 | (w[1] as u64) << 32,
-                covered: w[2] as u64,
-            });
+            self.auto_culling.observe(crate::binning::AutoStatistic::from_words(info.frame, &w));
         }
         let overflowed = super::plan::overflowed(&caps, &[batch]);
         if overflowed {

@@ -49,11 +49,6 @@ impl SlotLayout {
     }
 }
 
-/// Bytes a slot reads back.
-fn slot_bytes(caps: &FrameCapacities, report: Option<u32>, auto: bool) -> u64 {
-    SlotLayout::new(caps, report, auto).bytes
-}
-
 /// One frame's totals as they came back.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArrivedTotals {
@@ -82,7 +77,7 @@ impl Totals {
         report: Option<u32>,
         auto: bool,
     ) -> usize {
-        let size = slot_bytes(&caps, report, auto);
+        let size = SlotLayout::new(&caps, report, auto).bytes;
         let free = self.slots.iter().position(|s| s.state.is_free() && s.buffer.size() >= size);
         let index = match free {
             Some(i) => i,
@@ -124,7 +119,7 @@ impl Totals {
     /// The slot is mapped once the host submits `encoder` and the GPU is done.
     pub fn map_on_submit(&self, slot: usize, encoder: &wgpu::CommandEncoder) {
         let s = &self.slots[slot];
-        s.state.map_on_submit(encoder, &s.buffer, slot_bytes(&s.caps, s.report, s.auto));
+        s.state.map_on_submit(encoder, &s.buffer, SlotLayout::new(&s.caps, s.report, s.auto).bytes);
     }
 
     /// The totals that have arrived since the last call, oldest frame first (never waits).
@@ -146,14 +141,8 @@ impl Totals {
                     let w = words.get(at..at + REPORT_WORDS)?;
                     Some(GpuLightReport::from_words(s.frame, capacity, w))
                 });
-                let auto = s.auto.then(|| {
-                    let at = layout.auto_offset as usize / 4;
-                    AutoStatistic {
-                        frame: s.frame,
-                        occupied: words[at] as u64 | (words[at + 1] as u64) << 32,
-                        covered: words[at + 2] as u64,
-                    }
-                });
+                let auto =
+                    s.auto.then(|| AutoStatistic::from_words(s.frame, &words[layout.auto_offset as usize / 4..]));
                 out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report, auto });
             }
         }

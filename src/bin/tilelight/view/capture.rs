@@ -9,7 +9,7 @@ use winit::raw_window_handle::{HasWindowHandle, RawWindowHandle};
 
 use tilelight::scene::Camera;
 
-pub struct Copy {
+pub struct Shot {
     buffer: wgpu::Buffer,
     width: u32,
     height: u32,
@@ -18,7 +18,7 @@ pub struct Copy {
 }
 
 /// Records the copy of `texture` (a COPY_SRC swapchain texture) into a readback buffer.
-pub fn copy(device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture) -> Copy {
+pub fn copy(device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture) -> Shot {
     let (width, height) = (texture.width(), texture.height());
     let padded_row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -40,10 +40,10 @@ pub fn copy(device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, texture: 
         wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
     );
     let bgra = matches!(texture.format(), wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
-    Copy { buffer, width, height, padded_row, bgra }
+    Shot { buffer, width, height, padded_row, bgra }
 }
 
-impl Copy {
+impl Shot {
     /// Waits for the frame (submitted) and returns its pixels as RGBA.
     pub fn read(&self, device: &wgpu::Device) -> Result<image::RgbaImage> {
         let (tx, rx) = std::sync::mpsc::channel();

@@ -157,8 +157,8 @@ struct App {
     last_tick: Instant,
     fps_since: (Instant, u64),
     fps: f64,
-    /// When the first frame was presented, and each later frame's wall time and GPU ms.
-    first_presented: Option<Instant>,
+    /// When the last frame was presented, and each later frame's wall time and GPU ms.
+    last_presented: Option<Instant>,
     frame_ms: Vec<f64>,
     gpu_ms: Vec<f64>,
     last_timed: u64,
@@ -197,7 +197,7 @@ impl App {
             last_tick: Instant::now(),
             fps_since: (Instant::now(), 0),
             fps: 0.0,
-            first_presented: None,
+            last_presented: None,
             frame_ms: Vec::new(),
             gpu_ms: Vec::new(),
             last_timed: 0,
@@ -249,7 +249,7 @@ impl App {
         let mut renderer = Renderer::new(&ctx.device, &ctx.queue, self.settings)?;
         renderer.keep_lights = false;
         renderer.load_scene(&self.scene)?;
-        let overlay = overlay::Overlay::new(&ctx.device, &ctx.queue, format);
+        let overlay = overlay::Overlay::new(&ctx.device, format);
         println!(
             "tilelight view: {} on {}, {}×{} (scale factor {}), {:?}; H for help",
             scene_name(&self.options),
@@ -547,10 +547,8 @@ impl App {
             }
         }
         let now = Instant::now();
-        if let Some(t) = self.first_presented {
-            self.frame_ms.push(now.duration_since(t).as_secs_f64() * 1e3 - self.frame_ms.iter().sum::<f64>());
-        } else {
-            self.first_presented = Some(now);
+        if let Some(t) = self.last_presented.replace(now) {
+            self.frame_ms.push(now.duration_since(t).as_secs_f64() * 1e3);
         }
         self.update_title(&info);
         if last {

@@ -34,7 +34,7 @@ pub struct Overlay {
 }
 
 impl Overlay {
-    pub fn new(device: &wgpu::Device, _queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Overlay {
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Overlay {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("view overlay"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
