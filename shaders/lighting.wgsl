@@ -68,27 +68,8 @@ enable f16;
 #endif
 
 #if TEXTURED
-// sRGB code k → linear, the f32 nearest the exact value (src/texture.rs's
-// srgb8_table_f32: a table, as pow's error is loose in WGSL and on llvmpipe).
 @group(0) @binding(11) var<uniform> srgb_table: array<vec4<f32>, 64>;
-
-fn srgb8_to_linear(code: u32) -> f32 {
-    return srgb_table[code >> 2u][code & 3u];
-}
-
-// The material at a pixel of colour c: K_a·c, K_d·c, K_s + tint·(c − 1).
-fn colored(m: Material, packed: u32) -> Material {
-    let c = vec3<f32>(
-        srgb8_to_linear(packed & 255u),
-        srgb8_to_linear((packed >> 8u) & 255u),
-        srgb8_to_linear((packed >> 16u) & 255u),
-    );
-    var out = m;
-    out.ka = m.ka * c;
-    out.kd = m.kd * c;
-    out.ks = m.ks + m.ks_tint * (c - 1.0);
-    return out;
-}
+#include "shared/colored.wgsl"
 #endif
 
 #if TILED

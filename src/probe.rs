@@ -79,7 +79,7 @@ impl ProbeCase {
                 ka: f3(self.material.ka),
                 shininess: self.material.shininess as f32,
                 kd: f3(self.material.kd),
-                _pad0: 0.0,
+                alpha: 1.0,
                 ks: f3(self.material.ks),
                 _pad1: 0.0,
                 ks_tint: [0.0; 3],

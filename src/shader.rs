@@ -42,6 +42,12 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shared/gpu_light_record.wgsl", include_str!("../shaders/shared/gpu_light_record.wgsl")),
     ("heatmap_longest.wgsl", include_str!("../shaders/heatmap_longest.wgsl")),
     ("heatmap.wgsl", include_str!("../shaders/heatmap.wgsl")),
+    ("shared/surface.wgsl", include_str!("../shaders/shared/surface.wgsl")),
+    ("shared/layers.wgsl", include_str!("../shaders/shared/layers.wgsl")),
+    ("shared/colored.wgsl", include_str!("../shaders/shared/colored.wgsl")),
+    ("layers.wgsl", include_str!("../shaders/layers.wgsl")),
+    ("layer_lighting.wgsl", include_str!("../shaders/layer_lighting.wgsl")),
+    ("layer_composite.wgsl", include_str!("../shaders/layer_composite.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -78,6 +84,25 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ("gpu_lights.wgsl", &["F64"]),
     ("heatmap_longest.wgsl", &[]),
     ("heatmap.wgsl", &["COMPACT", "SRGB"]),
+    (
+        "layers.wgsl",
+        &[
+            "HAS_DIRECTIONAL",
+            "PHONG",
+            "NO_SPECULAR",
+            "NO_LIGHT_AMBIENT",
+            "INFINITE_VIEWER",
+            "F16",
+            "TEXTURED",
+            "EMISSIVE",
+            "COMPACT",
+        ],
+    ),
+    (
+        "layer_lighting.wgsl",
+        &["HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER", "F16", "TEXTURED", "TILED"],
+    ),
+    ("layer_composite.wgsl", &[]),
     (
         "gouraud.wgsl",
         &["HAS_DIRECTIONAL", "HAS_LOCAL", "HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER"],

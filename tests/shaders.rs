@@ -129,7 +129,7 @@ fn rust_layouts() -> Vec<Layout> {
                 origin, far_depth, _pad0, depth_rows
             ]
         ),
-        layout!("Material", GpuMaterial, [ka, shininess, kd, _pad0, ks, _pad1, ks_tint, _pad2]),
+        layout!("Material", GpuMaterial, [ka, shininess, kd, alpha, ks, _pad1, ks_tint, _pad2]),
         layout!(
             "Surface",
             GpuSurface,

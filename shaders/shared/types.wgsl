@@ -36,7 +36,8 @@ struct Material {
     ka: vec3<f32>,
     shininess: f32,
     kd: vec3<f32>,
-    _pad0: f32,
+    // Base colour alpha factor (BLEND layers: shaders/layers.wgsl).
+    alpha: f32,
     ks: vec3<f32>,
     _pad1: f32,
     // The part of K_s that the pixel's colour scales: K_s(c) = K_s + ks_tint·(c − 1) (TEXTURED only).

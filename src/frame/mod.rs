@@ -166,7 +166,7 @@ impl FrameData {
             ka: f3(m.ka()),
             shininess: (m.shininess * settings.specular.exponent_scale()) as f32,
             kd: f3(m.diffuse),
-            _pad0: 0.0,
+            alpha: m.alpha as f32,
             ks: f3(m.specular),
             _pad1: 0.0,
             ks_tint: f3(m.specular_tint),

@@ -205,10 +205,7 @@ fn map_material(m: &gl::Material, index: usize, warnings: &mut Vec<String>, imag
         gl::material::AlphaMode::Mask => {
             mat.alpha_mode = AlphaMode::Mask { cutoff: m.alpha_cutoff().unwrap_or(0.5) as f64 }
         }
-        gl::material::AlphaMode::Blend => {
-            mat.alpha_mode = AlphaMode::Blend;
-            warnings.push(format!("{label}: alphaMode BLEND drawn opaque (the pipeline is deferred)"));
-        }
+        gl::material::AlphaMode::Blend => mat.alpha_mode = AlphaMode::Blend,
     }
     Ok(mat)
 }

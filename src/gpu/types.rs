@@ -64,7 +64,8 @@ pub struct GpuMaterial {
     pub ka: [f32; 3],
     pub shininess: f32,
     pub kd: [f32; 3],
-    pub _pad0: f32,
+    /// Base colour alpha factor (what a BLEND layer's alpha starts from).
+    pub alpha: f32,
     pub ks: [f32; 3],
     pub _pad1: f32,
     /// The part of K_s the pixel's colour scales (textured frames only).

@@ -140,7 +140,8 @@ impl TextureRef {
     }
 }
 
-/// glTF's alphaMode. The pipeline is deferred: nothing is blended.
+/// glTF's alphaMode. OPAQUE and MASK surfaces go into the G-buffer; BLEND
+/// surfaces are layers composited over it (docs/transparency.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum AlphaMode {
     /// Alpha is ignored.
@@ -152,7 +153,9 @@ pub enum AlphaMode {
         /// glTF's alphaCutoff (0.5 where a file gives none).
         cutoff: f64,
     },
-    /// Drawn as [`AlphaMode::Opaque`] (the glTF loader warns).
+    /// A transparent layer: shaded per fragment from its cluster's light list and
+    /// composited over what lies behind it with alpha = base alpha × texture
+    /// alpha × vertex alpha, nearest last, in f32 (docs/transparency.md).
     Blend,
 }
 
@@ -181,9 +184,10 @@ pub struct Material {
     pub specular_tint: Rgb,
     /// The base colour image, sRGB-decoded, multiplying K_a and K_d.
     pub base_color_texture: Option<TextureRef>,
-    /// Base colour alpha (glTF's `baseColorFactor[3]`); only [`AlphaMode::Mask`] reads it.
+    /// Base colour alpha (glTF's `baseColorFactor[3]`); [`AlphaMode::Mask`] and
+    /// [`AlphaMode::Blend`] read it.
     pub alpha: f64,
-    /// Opaque, cut by alpha, or (drawn opaque) blended.
+    /// Opaque, cut by alpha, or a blended layer.
     pub alpha_mode: AlphaMode,
     /// Linear emitted radiance, added to the lit colour (×emissive texture if any).
     pub emissive: Rgb,
@@ -218,6 +222,11 @@ impl Material {
     /// colour varies per pixel, it can be cut by alpha, or it emits).
     pub fn needs_texture_path(&self) -> bool {
         self.base_color_texture.is_some() || matches!(self.alpha_mode, AlphaMode::Mask { .. }) || self.emits()
+    }
+
+    /// Whether it is drawn as a transparent layer rather than into the G-buffer.
+    pub fn is_layer(&self) -> bool {
+        self.alpha_mode == AlphaMode::Blend
     }
 
     /// K_a as used by the lighting model (K_d where none is given).
