@@ -246,11 +246,29 @@ impl Tracer {
 
     /// The nearest surface the ray through pixel (x, y) meets within the depth range.
     pub fn hit(&self, x: u32, y: u32) -> Option<Hit> {
+        let mut best: Option<(f64, Hit)> = None;
+        self.each_hit(x, y, |dist, hit| {
+            if best.as_ref().is_none_or(|(d, _)| dist < *d) {
+                best = Some((dist, hit));
+            }
+        });
+        best.map(|(_, h)| h)
+    }
+
+    /// Every surface the ray through pixel (x, y) meets within the depth range, with
+    /// its distance along the ray, nearest first (ties in the order met).
+    pub fn hits(&self, x: u32, y: u32) -> Vec<(f64, Hit)> {
+        let mut all = Vec::new();
+        self.each_hit(x, y, |dist, hit| all.push((dist, hit)));
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        all
+    }
+
+    fn each_hit(&self, x: u32, y: u32, mut found: impl FnMut(f64, Hit)) {
         let ray = self.camera.ray(x, y);
         let (near, far) = self.camera.depth_range();
         // Depth along the view axis is t · (dir · forward).
         let along = ray.dir.dot(self.camera.forward);
-        let mut best: Option<(f64, Hit)> = None;
         for m in &self.meshes {
             if !m.radius.is_finite() {
                 continue;
@@ -267,7 +285,7 @@ impl Tracer {
                 let (a, b, c) = (m.positions[i0], m.positions[i1], m.positions[i2]);
                 let Some((dist, u, v)) = intersect(&ray, a, b, c) else { continue };
                 let depth = dist * along;
-                if depth < near || depth > far || best.as_ref().is_some_and(|(d, _)| *d <= dist) {
+                if depth < near || depth > far {
                     continue;
                 }
                 let face = (b - a).cross(c - a);
@@ -287,10 +305,9 @@ impl Tracer {
                     material: m.material,
                     origin: ray.origin,
                 };
-                best = Some((dist, hit));
+                found(dist, hit);
             }
         }
-        best.map(|(_, h)| h)
     }
 
     /// The hit's position in the engine's documented view space.
@@ -402,4 +419,28 @@ pub fn shade_world(scene: &Scene, hit: &Hit, model: SpecularModel) -> DVec3 {
 pub fn trace_pixel(tracer: &Tracer, scene: &Scene, x: u32, y: u32, model: SpecularModel) -> Option<(Hit, DVec3)> {
     let hit = tracer.hit(x, y)?;
     Some((hit, shade_world(scene, &hit, model)))
+}
+
+/// The pixel (x, y) with its transparent layers, in f64: the nearest opaque
+/// (non-BLEND) surface shaded, or the scene's background where there is none,
+/// then every BLEND surface in front of it composed over that from the farthest
+/// to the nearest, C ← α·L + (1 − α)·C with α the material's alpha. Each layer
+/// is shaded as [`shade_world`] shades a surface (no textures, vertex colours or
+/// emission: scenes with those are checked against the opaque path instead).
+/// Returns the colour and how many layers the ray met.
+pub fn trace_layered(tracer: &Tracer, scene: &Scene, x: u32, y: u32, model: SpecularModel) -> (DVec3, usize) {
+    let hits = tracer.hits(x, y);
+    let is_layer = |h: &Hit| scene.materials[h.material].is_layer();
+    let opaque = hits.iter().find(|(_, h)| !is_layer(h));
+    let mut c = match opaque {
+        Some((_, h)) => shade_world(scene, h, model),
+        None => scene.background,
+    };
+    let limit = opaque.map_or(f64::INFINITY, |(d, _)| *d);
+    let layers: Vec<&Hit> = hits.iter().filter(|(d, h)| is_layer(h) && *d < limit).map(|(_, h)| h).collect();
+    for h in layers.iter().rev() {
+        let a = scene.materials[h.material].alpha;
+        c = a * shade_world(scene, h, model) + (1.0 - a) * c;
+    }
+    (c, layers.len())
 }

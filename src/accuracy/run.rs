@@ -242,6 +242,7 @@ fn render_frames(r: &mut Renderer, scene: &Scene, opts: &Options, frames: usize)
         bounds_ms: median(all.iter().map(|t| t.bounds_ms).collect()),
         binning_ms: median(all.iter().map(|t| t.binning_ms).collect()),
         lighting_ms: median(all.iter().map(|t| t.lighting_ms).collect()),
+        layers_ms: median(all.iter().map(|t| t.layers_ms).collect()),
         output_ms: median(all.iter().map(|t| t.output_ms).collect()),
     });
     Ok(Frame {

@@ -20,6 +20,7 @@ pub enum PassKind {
     TileBounds,
     Binning,
     Lighting,
+    Layers,
     Output,
 }
 
@@ -39,6 +40,8 @@ pub struct PassTimes {
     pub binning_ms: f64,
     /// The lighting pass, all batches and the overflow fix-up.
     pub lighting_ms: f64,
+    /// The transparent layers: raster, lighting (all batches) and composite (0 without BLEND surfaces).
+    pub layers_ms: f64,
     /// The output pass.
     pub output_ms: f64,
 }
@@ -52,6 +55,7 @@ impl PassTimes {
             + self.bounds_ms
             + self.binning_ms
             + self.lighting_ms
+            + self.layers_ms
             + self.output_ms
     }
 
@@ -63,6 +67,7 @@ impl PassTimes {
             PassKind::TileBounds => &mut self.bounds_ms,
             PassKind::Binning => &mut self.binning_ms,
             PassKind::Lighting => &mut self.lighting_ms,
+            PassKind::Layers => &mut self.layers_ms,
             PassKind::Output => &mut self.output_ms,
         } += ms;
     }

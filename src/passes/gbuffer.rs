@@ -148,6 +148,53 @@ impl GBufferTargets {
     }
 }
 
+const PLAIN_ATTRIBUTES: [wgpu::VertexAttribute; 2] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+const EXTRA_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+    wgpu::vertex_attr_array![2 => Float32x2, 3 => Float32x2, 4 => Float32x4];
+
+/// The vertex streams of shaders/shared/surface.wgsl: position and normal, and
+/// (textured) texture coordinates and vertex colour from [`Geometry::extras`].
+pub(crate) fn vertex_buffers(textured: bool) -> Vec<Option<wgpu::VertexBufferLayout<'static>>> {
+    let plain = Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<GpuVertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &PLAIN_ATTRIBUTES,
+    });
+    let extra = Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<GpuVertexExtra>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &EXTRA_ATTRIBUTES,
+    });
+    if textured {
+        vec![plain, extra]
+    } else {
+        vec![plain]
+    }
+}
+
+/// The scene's instances as the raster passes draw them: instance i's mesh,
+/// (textured frames) its material's bind group 1, and whether it is a BLEND
+/// layer, which the G-buffer and Gouraud passes leave to the layers' pass.
+#[derive(Clone, Copy, Debug)]
+pub struct Draws<'a> {
+    pub meshes: &'a [usize],
+    pub groups: &'a [usize],
+    /// Empty, or one entry per instance.
+    pub layers: &'a [bool],
+}
+
+impl Draws<'_> {
+    /// The instances drawn as layers (`layers`) or into the G-buffer, with their meshes.
+    pub fn selected(&self, layers: bool) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let flags = self.layers;
+        self.meshes.iter().copied().enumerate().filter(move |(i, _)| flags.get(*i).copied().unwrap_or(false) == layers)
+    }
+
+    pub fn any(&self, layers: bool) -> bool {
+        self.selected(layers).next().is_some()
+    }
+}
+
 /// Which images and samplers a material's bind group holds.
 type MaterialGroupKey = (Option<(usize, Sampler)>, Option<(usize, Sampler)>);
 
@@ -217,19 +264,7 @@ impl GBufferPass {
             return Ok(0);
         }
         let module = shader_module(device, "gbuffer.wgsl", &key.defines())?;
-        let plain_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let extra_attributes = wgpu::vertex_attr_array![2 => Float32x2, 3 => Float32x2, 4 => Float32x4];
-        let plain = Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<GpuVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &plain_attributes,
-        });
-        let extra = Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<GpuVertexExtra>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &extra_attributes,
-        });
-        let buffers = if key.textured { vec![plain, extra] } else { vec![plain] };
+        let buffers = vertex_buffers(key.textured);
         let layout = if key.textured { &self.textured_layout } else { &self.plain_layout };
         let make =
             |label: &str, entry: &str, targets: &[Option<wgpu::ColorTargetState>], depth: wgpu::DepthStencilState| {
@@ -363,16 +398,17 @@ impl GBufferPass {
         key: GBufferKey,
         targets: &GBufferTargets,
         geometry: &Geometry,
-        instance_meshes: &[usize],
-        instance_groups: &[usize],
+        draws: Draws<'_>,
+        keep_depth: bool,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let pipelines = &self.pipelines[&key];
-        let emissive = pipelines.emissive.as_ref().filter(|_| !instance_meshes.is_empty());
-        // The emission pass tests against the depth.
-        let mut pass = begin_gbuffer_pass(encoder, "gbuffer pass", targets, emissive.is_some(), timestamp_writes);
-        if !instance_meshes.is_empty() {
-            self.draw(&mut pass, &pipelines.main, key, geometry, instance_meshes, instance_groups);
+        let emissive = pipelines.emissive.as_ref().filter(|_| draws.any(false));
+        // The emission pass tests against the depth (and the layers' pass reads it).
+        let keep = emissive.is_some() || keep_depth;
+        let mut pass = begin_gbuffer_pass(encoder, "gbuffer pass", targets, keep, timestamp_writes);
+        if draws.any(false) {
+            self.draw(&mut pass, &pipelines.main, key, geometry, draws, false);
         }
         drop(pass);
         if key.emissive {
@@ -391,7 +427,7 @@ impl GBufferPass {
                     view: &targets.depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: if emissive.is_some() { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(0.0) },
-                        store: wgpu::StoreOp::Discard,
+                        store: if keep_depth { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard },
                     }),
                     stencil_ops: None,
                 }),
@@ -401,7 +437,7 @@ impl GBufferPass {
             });
             frame_viewport(&mut pass, targets);
             if let Some(p) = emissive {
-                self.draw(&mut pass, p, key, geometry, instance_meshes, instance_groups);
+                self.draw(&mut pass, p, key, geometry, draws, false);
             }
         }
     }
@@ -412,27 +448,45 @@ impl GBufferPass {
         pipeline: &wgpu::RenderPipeline,
         key: GBufferKey,
         geometry: &Geometry,
-        instance_meshes: &[usize],
-        instance_groups: &[usize],
+        draws: Draws<'_>,
+        layers: bool,
     ) {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, self.bind_group.as_ref().expect("GBufferPass::bind ran"), &[]);
+        self.draw_surfaces(pass, key.textured, geometry, draws, layers);
+    }
+
+    /// Draws the selected instances (`layers`: the BLEND ones, else the others) with
+    /// the pipeline and bind group 0 already set; textured, each with its material's group 1.
+    pub(crate) fn draw_surfaces(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        textured: bool,
+        geometry: &Geometry,
+        draws: Draws<'_>,
+        layers: bool,
+    ) {
         pass.set_vertex_buffer(0, geometry.vertices.slice(..));
-        if key.textured {
+        if textured {
             pass.set_vertex_buffer(1, geometry.extras.slice(..));
         }
         pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for (i, &mesh) in instance_meshes.iter().enumerate() {
+        for (i, mesh) in draws.selected(layers) {
             let r = &geometry.ranges[mesh];
             if r.index_count == 0 {
                 continue;
             }
-            if key.textured {
-                pass.set_bind_group(1, &self.material_groups[instance_groups[i]], &[]);
+            if textured {
+                pass.set_bind_group(1, &self.material_groups[draws.groups[i]], &[]);
             }
             let i = i as u32;
             pass.draw_indexed(r.first_index..r.first_index + r.index_count, r.base_vertex, i..i + 1);
         }
+    }
+
+    /// The layout of a material's bind group 1 (its textures and samplers).
+    pub(crate) fn material_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.material_layout
     }
 }
 
@@ -498,11 +552,11 @@ fn frame_viewport(pass: &mut wgpu::RenderPass<'_>, targets: &GBufferTargets) {
     pass.set_scissor_rect(0, 0, w, h);
 }
 
-/// Draws every instance's mesh from the plain vertex buffer (position, normal).
-pub(crate) fn draw_instances(pass: &mut wgpu::RenderPass<'_>, geometry: &Geometry, instance_meshes: &[usize]) {
+/// Draws the opaque instances' meshes from the plain vertex buffer (position, normal).
+pub(crate) fn draw_instances(pass: &mut wgpu::RenderPass<'_>, geometry: &Geometry, draws: Draws<'_>) {
     pass.set_vertex_buffer(0, geometry.vertices.slice(..));
     pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
-    for (i, &mesh) in instance_meshes.iter().enumerate() {
+    for (i, mesh) in draws.selected(false) {
         let r = &geometry.ranges[mesh];
         if r.index_count == 0 {
             continue;

@@ -121,15 +121,15 @@ impl GouraudPass {
         key: LightingKey,
         targets: &GBufferTargets,
         geometry: &Geometry,
-        instance_meshes: &[usize],
+        draws: super::gbuffer::Draws<'_>,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let mut pass = super::gbuffer::begin_gbuffer_pass(encoder, "gouraud pass", targets, false, timestamp_writes);
-        if instance_meshes.is_empty() {
+        if !draws.any(false) {
             return;
         }
         pass.set_pipeline(&self.pipelines[&Self::cache_key(key)]);
         pass.set_bind_group(0, self.bind_group.as_ref().expect("GouraudPass::bind ran"), &[]);
-        super::gbuffer::draw_instances(&mut pass, geometry, instance_meshes);
+        super::gbuffer::draw_instances(&mut pass, geometry, draws);
     }
 }

@@ -139,6 +139,11 @@ impl LightingPass {
         Ok(made)
     }
 
+    /// The sRGB decode table the TEXTURED variants read (the layers' passes share it).
+    pub fn srgb_table(&self) -> &wgpu::Buffer {
+        &self.srgb_table
+    }
+
     /// Remakes both bind groups; returns how many it made.
     pub fn bind(&mut self, device: &wgpu::Device, r: &LightingResources) -> u64 {
         self.bind_groups = (0..2)

@@ -22,6 +22,7 @@ pub mod gouraud;
 pub mod gpu_lights;
 pub mod handoff;
 pub mod heatmap;
+pub mod layers;
 pub mod light_transform;
 pub mod lighting;
 pub mod output;

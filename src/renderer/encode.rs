@@ -6,13 +6,14 @@
 use std::mem::size_of;
 
 use super::prepare::{Prepared, TiledPrep};
-use super::totals::SlotLayout;
+use super::totals::{SlotLayout, LAYER_COUNTER_BYTES};
 use super::{FrameInfo, RenderTarget, Renderer};
 use crate::error::{Error, Result};
 use crate::gpu::tiles::AUTO_STATS_BYTES;
-use crate::gpu::timer::PassKind;
+use crate::gpu::timer::{PassKind, Timer};
 use crate::gpu::types::*;
 use crate::light_set::record::PRECISE_BYTES;
+use crate::passes::gbuffer::Draws;
 use crate::shader::LightingKey;
 
 const LIGHT_RECORD: u64 = size_of::<GpuLight>() as u64;
@@ -98,22 +99,39 @@ impl Renderer {
         let report = self.transform.gpu.map(|g| g.capacity);
         let caps = p.tiled.as_ref().map(|t| t.caps);
         let auto = p.tiled.as_ref().is_some_and(|t| t.auto);
-        let totals_slot = (caps.is_some() || report.is_some())
-            .then(|| self.totals.slot(&self.device, p.info.frame, caps.unwrap_or_default(), report, auto));
+        let totals_slot = (caps.is_some() || report.is_some() || p.layers.is_some())
+            .then(|| self.totals.slot(&self.device, p.info.frame, caps.unwrap_or_default(), report, auto, p.layers));
         if let (Some(g), Some(_), Some(slot)) = (self.gpu_lights.as_ref(), report, totals_slot) {
             let batches = caps.map_or(0, |c| c.batches) as u64;
             let size = crate::light_set::gpu::REPORT_WORDS as u64 * 4;
             encoder.copy_buffer_to_buffer(&g.report, 0, self.totals.buffer(slot), batches * 8, size);
         }
         match &p.tiled {
-            None => self.record_brute(encoder, p.first_key),
+            None => self.record_brute(encoder, p.first_key, p.layers),
             Some(t) => self.record_tiled(
                 encoder,
                 t,
                 totals_slot.expect("a tiled frame reads its totals back"),
                 p.first_key,
                 p.later_key,
+                p.layers,
             ),
+        }
+        // The transparent layers over the lit image, and their counters into the readback.
+        if let Some(nodes) = p.layers {
+            let t = self.targets.as_ref().expect("sized");
+            let out = 1 - self.last_hdr;
+            let writes = self.timer.as_mut().and_then(|t| t.compute_writes(PassKind::Layers));
+            self.layers_pass.record_composite(encoder, out, t.gbuffer.width, t.gbuffer.height, writes);
+            self.last_hdr = out;
+            if let Some(slot) = totals_slot {
+                let at = SlotLayout::new(&caps.unwrap_or_default(), report, auto, true).layers_offset;
+                let dst = self.totals.buffer(slot);
+                encoder.copy_buffer_to_buffer(&self.layer_buffer.buffer, 0, dst, at, LAYER_COUNTER_BYTES);
+            }
+            self.last_layers = Some(nodes);
+        } else {
+            self.last_layers = None;
         }
         let mut timer = self.timer.as_mut();
         let hdr = self.last_hdr;
@@ -143,32 +161,41 @@ impl Renderer {
         }
     }
 
-    fn record_brute(&mut self, encoder: &mut wgpu::CommandEncoder, key: LightingKey) {
+    fn record_brute(&mut self, encoder: &mut wgpu::CommandEncoder, key: LightingKey, layers: Option<u64>) {
         let t = self.targets.as_ref().expect("sized");
         let geometry = self.geometry.as_ref().expect("loaded");
+        let draws =
+            Draws { meshes: &self.instance_meshes, groups: &self.instance_groups, layers: &self.instance_layers };
         let mut timer = self.timer.as_mut();
         // A Gouraud frame lights per vertex in place of the G-buffer pass (timed as it).
         // The G-buffer.
         {
             let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::GBuffer));
             if key.gouraud {
-                self.gouraud_pass.record(encoder, key, &t.gbuffer, geometry, &self.instance_meshes, writes);
+                self.gouraud_pass.record(encoder, key, &t.gbuffer, geometry, draws, writes);
             } else {
                 self.gbuffer_pass.record(
                     encoder,
                     self.gbuffer_key,
                     &t.gbuffer,
                     geometry,
-                    &self.instance_meshes,
-                    &self.instance_groups,
+                    draws,
+                    layers.is_some(),
                     writes,
                 );
             }
         }
+        if layers.is_some() {
+            layer_raster!(self, key).record(encoder, draws, timer.as_deref_mut());
+        }
         // The lighting.
         {
-            let writes = timer.and_then(|t| t.compute_writes(PassKind::Lighting));
+            let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
             self.lighting_pass.record(encoder, key, 0, 0, t.gbuffer.width, t.gbuffer.height, writes);
+        }
+        if let (Some(nodes), true) = (layers, key.has_local) {
+            let writes = timer.and_then(|t| t.compute_writes(PassKind::Layers));
+            self.layers_pass.record_lighting(encoder, key, self.gbuffer_key.textured, 0, nodes, writes);
         }
         self.last_hdr = 0;
     }
@@ -181,9 +208,12 @@ impl Renderer {
         slot: usize,
         first: LightingKey,
         later: LightingKey,
+        layers: Option<u64>,
     ) {
         let t = self.targets.as_ref().expect("sized");
         let geometry = self.geometry.as_ref().expect("loaded");
+        let draws =
+            Draws { meshes: &self.instance_meshes, groups: &self.instance_groups, layers: &self.instance_layers };
         let grid = plan.grid;
         let tiles = &self.tiles;
         let layout = tiles.layout;
@@ -202,10 +232,13 @@ impl Renderer {
                         self.gbuffer_key,
                         &t.gbuffer,
                         geometry,
-                        &self.instance_meshes,
-                        &self.instance_groups,
+                        draws,
+                        layers.is_some(),
                         writes,
                     );
+                }
+                if layers.is_some() {
+                    layer_raster!(self, first).record(encoder, draws, timer.as_deref_mut());
                 }
                 // The tile bounds (and auto culling's statistic, into the readback after the report).
                 {
@@ -215,7 +248,8 @@ impl Renderer {
                     let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::TileBounds));
                     self.bounds_pass.record(encoder, &grid, self.gbuffer_key.compact, writes);
                     if plan.auto {
-                        let at = SlotLayout::new(&plan.caps, self.transform.gpu.map(|g| g.capacity), true).auto_offset;
+                        let report = self.transform.gpu.map(|g| g.capacity);
+                        let at = SlotLayout::new(&plan.caps, report, true, layers.is_some()).auto_offset;
                         encoder.copy_buffer_to_buffer(&tiles.auto_stats, 0, totals, at, AUTO_STATS_BYTES);
                     }
                 }
@@ -257,6 +291,12 @@ impl Renderer {
                 // Timed as lighting: it is the lighting of a batch whose lists overflowed (else an early return).
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
                 self.lighting_pass.record_overflow(encoder, key, out, light_offset, &tiles.overflow_args, writes);
+                // The batch's lights into the layers, from the same lists.
+                if let Some(nodes) = layers {
+                    let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Layers));
+                    let textured = self.gbuffer_key.textured;
+                    self.layers_pass.record_lighting(encoder, key, textured, light_offset, nodes, writes);
+                }
             }
             // What the batch's lists needed (saturated at u32::MAX: "more than that"), read back later.
             let words = grid.n_coarse() as u64 * tiles.n_chunks as u64;
@@ -270,5 +310,51 @@ impl Renderer {
             );
             self.last_hdr = out;
         }
+    }
+}
+
+/// The renderer's [`LayerRaster`], borrowed field by field (its timer stays free to borrow).
+macro_rules! layer_raster {
+    ($s:ident, $key:expr) => {
+        LayerRaster {
+            pass: &$s.layers_pass,
+            gbuffer_pass: &$s.gbuffer_pass,
+            buffer: &$s.layer_buffer.buffer,
+            targets: &$s.targets.as_ref().expect("sized").gbuffer,
+            geometry: $s.geometry.as_ref().expect("loaded"),
+            key: $key,
+            gbuffer_key: $s.gbuffer_key,
+        }
+    };
+}
+use layer_raster;
+
+/// What the layers' raster pass needs of the renderer, borrowed apart from its timer.
+struct LayerRaster<'a> {
+    pass: &'a crate::passes::layers::LayersPass,
+    gbuffer_pass: &'a crate::passes::gbuffer::GBufferPass,
+    buffer: &'a wgpu::Buffer,
+    targets: &'a crate::passes::gbuffer::GBufferTargets,
+    geometry: &'a crate::geometry::Geometry,
+    key: LightingKey,
+    gbuffer_key: crate::shader::GBufferKey,
+}
+
+impl LayerRaster<'_> {
+    /// Empties the layer lists (header and heads) and draws the BLEND instances into them.
+    fn record(&self, encoder: &mut wgpu::CommandEncoder, draws: Draws<'_>, timer: Option<&mut Timer>) {
+        let heads = crate::passes::layers::buffer_bytes(self.targets.width, self.targets.height, 0);
+        encoder.clear_buffer(self.buffer, 0, Some(heads));
+        let writes = timer.and_then(|t| t.render_writes(PassKind::Layers));
+        self.pass.record_raster(
+            encoder,
+            self.key,
+            self.gbuffer_key,
+            self.targets,
+            self.geometry,
+            draws,
+            self.gbuffer_pass,
+            writes,
+        );
     }
 }

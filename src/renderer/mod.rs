@@ -209,6 +209,9 @@ pub struct RendererStats {
     /// overflow path): counted when their totals come back, a frame or more
     /// after they were encoded (the next `prepare` after the GPU finished them).
     pub list_overflows: u64,
+    /// Frames whose transparent layers outgrew the layer buffer (fragments
+    /// dropped, counted in [`LayerTotals`]): counted when their counters come back.
+    pub layer_overflows: u64,
     /// GPU memory held by the tiled path: lists, masks, bounds, culling records, scan scratch.
     pub list_bytes: u64,
 }
@@ -232,8 +235,48 @@ pub struct FrameInfo {
     /// Batches of lights (1 unless the lists would pass the binding limit).
     pub batches: u32,
     /// The strategy the frame's lists were built for: the setting's, or under
-    /// `Culling::Auto` the one [`Renderer::auto_culling`] chose for it.
+    /// `Culling::Auto` the one [`Renderer::auto_culling`] chose for it. A tiled
+    /// frame with transparent layers runs clusters whatever the setting (their
+    /// lists hold every light of a cluster's volume; see docs/transparency.md).
     pub culling: crate::binning::Culling,
+    /// BLEND surfaces were drawn as transparent layers.
+    pub layers: bool,
+}
+
+/// What a frame's transparent layers needed, as read back from the GPU (the
+/// counters of shaders/shared/layers.wgsl): nothing is dropped silently.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LayerTotals {
+    /// The frame (see [`FrameInfo::frame`]).
+    pub frame: u64,
+    /// BLEND fragments in front of the opaque surfaces with alpha > 0.
+    pub fragments: u64,
+    /// Nodes the frame's layer buffer held: fragments past it were dropped
+    /// (the buffer grows for a later frame).
+    pub capacity: u64,
+    /// Layers left out at pixels holding more than `passes::layers::MAX_LAYERS`
+    /// (the farthest ones).
+    pub dropped_deep: u64,
+    /// The most layers one pixel held.
+    pub max_per_pixel: u32,
+}
+
+impl LayerTotals {
+    /// From the buffer's first words (fragments, dropped, most at a pixel).
+    pub fn from_words(frame: u64, capacity: u64, words: &[u32]) -> Self {
+        let w = |i: usize| words.get(i).copied().unwrap_or(0);
+        LayerTotals { frame, fragments: w(0) as u64, capacity, dropped_deep: w(1) as u64, max_per_pixel: w(2) }
+    }
+
+    /// Fragments that found no room in the buffer.
+    pub fn dropped_capacity(&self) -> u64 {
+        self.fragments.saturating_sub(self.capacity)
+    }
+
+    /// Every layer of the frame was composited.
+    pub fn complete(&self) -> bool {
+        self.dropped_capacity() == 0 && self.dropped_deep == 0
+    }
 }
 
 /// What a tiled frame's lists held, as read back from the GPU.
@@ -308,6 +351,13 @@ pub struct Renderer {
     bounds_pass: TileBoundsPass,
     binning_pass: BinningPass,
     lighting_pass: LightingPass,
+    layers_pass: crate::passes::layers::LayersPass,
+    /// The transparent layers' lists (shaders/shared/layers.wgsl), sized on frames with layers.
+    layer_buffer: GrowBuffer,
+    /// Nodes the next frame with layers makes room for (grown from what came back).
+    layer_nodes: u64,
+    /// The newest layer counters that came back.
+    latest_layers: Option<LayerTotals>,
     output_pass: OutputPass,
     handoff_pass: HandoffPass,
     transform_pass: LightTransformPass,
@@ -372,6 +422,8 @@ pub struct Renderer {
     instance_meshes: Vec<usize>,
     /// Each instance's material bind group in the G-buffer pass (textured frames).
     instance_groups: Vec<usize>,
+    /// Each instance is a BLEND layer (empty on frames without layers).
+    instance_layers: Vec<bool>,
     /// What the last frame's G-buffer pass was specialized for.
     gbuffer_key: GBufferKey,
     /// This frame's upload, refilled every frame (allocations kept).
@@ -387,6 +439,8 @@ pub struct Renderer {
     last_caps: Option<plan::FrameCapacities>,
     /// The last tiled frame summed `Culling::Auto`'s statistic (for a direct read of it).
     last_auto: bool,
+    /// The last frame's layer buffer capacity (nodes), when it drew layers (for a direct read).
+    last_layers: Option<u64>,
     stats: RendererStats,
     /// Lights per window of the light buffers when they pass the binding
     /// limit (each batch binds its window by a dynamic offset); None: bound whole.
@@ -421,6 +475,7 @@ impl Renderer {
         let bounds_pass = TileBoundsPass::new(device)?;
         let binning_pass = BinningPass::new(device)?;
         let lighting_pass = LightingPass::new(device);
+        let layers_pass = crate::passes::layers::LayersPass::new(device, gbuffer_pass.material_layout());
         let output_pass = OutputPass::new(device);
         let handoff_pass = HandoffPass::new(device);
         let storage = wgpu::BufferUsages::STORAGE;
@@ -484,6 +539,16 @@ impl Renderer {
             bounds_pass,
             binning_pass,
             lighting_pass,
+            layers_pass,
+            layer_buffer: GrowBuffer::new(
+                device,
+                &budget,
+                "transparent layers",
+                storage | wgpu::BufferUsages::COPY_SRC,
+                256,
+            ),
+            layer_nodes: 0,
+            latest_layers: None,
             output_pass,
             handoff_pass,
             frame_buf,
@@ -495,6 +560,7 @@ impl Renderer {
             stale: true,
             instance_meshes: Vec::new(),
             instance_groups: Vec::new(),
+            instance_layers: Vec::new(),
             gbuffer_key: GBufferKey::default(),
             data: FrameData::default(),
             prepared: None,
@@ -503,6 +569,7 @@ impl Renderer {
             last_info: None,
             last_caps: None,
             last_auto: false,
+            last_layers: None,
             light_window: None,
             timing: prepare::TimingState::default(),
             last_timing: FrameTiming::default(),

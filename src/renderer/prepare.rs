@@ -21,6 +21,7 @@ use crate::gpu::types::*;
 use crate::light_set::gpu::{cutoff_down, intensity_cap};
 use crate::light_set::record::{self, TransformPrecision, CAMERA_BYTES, PRECISE_BYTES};
 use crate::light_set::Layout;
+use crate::passes::layers;
 use crate::passes::lighting::{MAX_DIRECTIONAL_LIGHTS, MAX_LIGHTS_PER_PASS};
 use crate::scene::Scene;
 use crate::scene::{light_distance_ok, light_too_far, LightKind, MAX_PIXEL_SUM};
@@ -91,6 +92,8 @@ pub(super) struct Prepared {
     pub depth_key: Option<HandoffKey>,
     pub copies: Vec<UploadCopy>,
     pub tiled: Option<TiledPrep>,
+    /// The layer buffer's capacity in nodes, on frames with transparent layers.
+    pub layers: Option<u64>,
 }
 
 /// CPU timing of the frame in progress.
@@ -223,7 +226,15 @@ impl Renderer {
             if let Some(r) = t.report.filter(|r| self.latest_gpu_report.is_none_or(|l| l.frame < r.frame)) {
                 self.latest_gpu_report = Some(r);
             }
-            // A brute-force frame's slot carries only the GPU-written lights' report.
+            if let Some(l) = t.layers.filter(|l| self.latest_layers.is_none_or(|x| x.frame < l.frame)) {
+                self.latest_layers = Some(l);
+            }
+            if let Some(l) = t.layers.filter(|l| l.dropped_capacity() > 0) {
+                // A quarter more than the frame appended, for the next frame with layers.
+                self.layer_nodes = self.layer_nodes.max(l.fragments + l.fragments / 4);
+                self.stats.layer_overflows += 1;
+            }
+            // A brute-force frame's slot carries only the GPU-written lights' report (and layer counters).
             if t.caps.batches == 0 {
                 continue;
             }
@@ -482,15 +493,36 @@ impl Renderer {
     }
 
     /// The strategy this frame's lists are built for: the setting's, or auto's choice
-    /// (the depth mask where clusters would not fit this size).
-    fn frame_culling(&self, w: u32, h: u32) -> Culling {
-        match self.settings.culling {
+    /// (the depth mask where clusters would not fit this size); clusters on a tiled
+    /// frame with transparent layers (`layers`), whose lists must hold every light
+    /// of each cluster's volume, not only those reaching the opaque surfaces.
+    fn frame_culling(&self, w: u32, h: u32, layers: bool) -> Result<Culling> {
+        if layers && FrameData::culls(&self.settings) {
+            self.clusters_fit(w, h).map_err(|e| {
+                Error::Target(format!(
+                    "transparent layers are lit from cluster lists, which cannot bin this frame: {e}"
+                ))
+            })?;
+            return Ok(Culling::Clusters);
+        }
+        Ok(match self.settings.culling {
             Culling::Auto => match self.auto_culling.choice() {
                 Culling::Clusters if self.clusters_fit(w, h).is_err() => Culling::DepthMask,
                 c => c,
             },
             c => c,
-        }
+        })
+    }
+
+    /// Whether the frame draws transparent layers: some instance of a non-empty mesh has
+    /// a BLEND material. Gouraud frames draw BLEND surfaces opaque (per-vertex
+    /// lighting is an accuracy switch of the opaque path; it has no layers).
+    fn frame_layers(&self, scene: &Scene) -> bool {
+        self.settings.shading != crate::settings::Shading::Gouraud
+            && scene
+                .instances
+                .iter()
+                .any(|i| scene.materials[i.material].is_layer() && !scene.meshes[i.mesh].indices.is_empty())
     }
 
     fn plan_frame(&mut self, scene: &Scene, target: &RenderTarget) -> Result<Prepared> {
@@ -500,7 +532,8 @@ impl Renderer {
             // Auto starts again from the depth mask and new statistics when it is next chosen.
             self.auto_culling = Default::default();
         }
-        let culling = self.frame_culling(w, h);
+        let layers = self.frame_layers(scene);
+        let culling = self.frame_culling(w, h, layers)?;
         self.data.rebuild(scene, &self.settings, culling, w, h);
         self.data.frame.origin = target.origin;
         let data = &self.data;
@@ -577,6 +610,9 @@ impl Renderer {
             self.stats.pipelines_created += self.binning_pass.prepare(&self.device, bin_key)?;
             self.stats.pipelines_created += self.bounds_pass.prepare(&self.device, gbuffer_key.compact)?;
         }
+        if layers {
+            self.stats.pipelines_created += self.layers_pass.prepare(&self.device, first_key, gbuffer_key)?;
+        }
 
         let window = if tiled { self.light_window_for(n_local) } else { None };
         let mut grown = false;
@@ -594,6 +630,14 @@ impl Renderer {
         // last batch's whole window past its offset.
         let local_bytes = window.map_or(light_bytes as usize, |w| (n_local + w) as usize * size_of::<GpuLight>());
         reserve(&mut self.local_lights, local_bytes)?;
+        let layer_nodes = if layers {
+            // Room for what came back, else INITIAL_NODES_PER_PIXEL; at most one binding.
+            let want = self.layer_nodes.max(layers::INITIAL_NODES_PER_PIXEL * w as u64 * h as u64);
+            reserve(&mut self.layer_buffer, layers::buffer_bytes(w, h, want).min(max_binding) as usize)?;
+            Some(layers::capacity(self.layer_buffer.size().min(max_binding), w, h))
+        } else {
+            None
+        };
         self.stale |= grown || window != self.light_window;
         self.light_window = window;
         if gbuffer_key.emissive {
@@ -604,6 +648,10 @@ impl Renderer {
         self.gbuffer_key = gbuffer_key;
         self.instance_meshes.clear();
         self.instance_meshes.extend(scene.instances.iter().map(|i| i.mesh));
+        self.instance_layers.clear();
+        if layers {
+            self.instance_layers.extend(scene.instances.iter().map(|i| scene.materials[i.material].is_layer()));
+        }
         self.instance_groups.clear();
         if gbuffer_key.textured {
             let textures = self.textures.as_mut().expect("loaded");
@@ -624,6 +672,7 @@ impl Renderer {
             grid: None,
             batches: 1,
             culling: self.data.culling,
+            layers,
         };
         let tiled_prep = if tiled { Some(self.plan_tiled(w, h, n_local, window, bin_key, &mut info)?) } else { None };
         if tiled_prep.as_ref().is_some_and(|t| t.batches.len() > 1) {
@@ -722,6 +771,7 @@ impl Renderer {
             depth_key,
             copies,
             tiled: tiled_prep,
+            layers: layer_nodes,
         })
     }
 

@@ -3,7 +3,7 @@
 //! host's explicit request, never part of a frame.
 
 use super::targets::SizedTargets;
-use super::{FrameInfo, ListTotals, Renderer};
+use super::{FrameInfo, LayerTotals, ListTotals, Renderer};
 use crate::binning::{TileGrid, TileLists};
 use crate::error::{Error, Result};
 use crate::gpu::readback::{read_buffer, read_buffer_range, read_texture_region};
@@ -26,6 +26,33 @@ impl Renderer {
     pub fn auto_culling(&mut self) -> crate::binning::AutoCulling {
         self.take_totals();
         self.auto_culling
+    }
+
+    /// The newest transparent-layer counters that have come back (never waits).
+    pub fn layer_totals(&mut self) -> Option<LayerTotals> {
+        self.take_totals();
+        self.latest_layers
+    }
+
+    /// The last frame's transparent-layer counters, waiting for the GPU to
+    /// finish it (its commands must have been submitted); an error unless it
+    /// drew layers. The layer buffer grows from them as from counters that come
+    /// back by themselves.
+    pub fn read_layer_totals(&mut self) -> Result<LayerTotals> {
+        self.check_lost("Renderer::read_layer_totals")?;
+        let info = self.last_info.ok_or_else(|| Error::Readback("nothing rendered yet".into()))?;
+        let Some(capacity) = self.last_layers else {
+            return Err(Error::Readback("the last frame drew no transparent layers".into()));
+        };
+        let _ = self.totals.wait_for(&self.device, info.frame);
+        self.take_totals();
+        if let Some(t) = self.latest_layers.filter(|t| t.frame == info.frame) {
+            return Ok(t);
+        }
+        let bytes =
+            read_buffer(&self.device, &self.queue, &self.layer_buffer.buffer, super::totals::LAYER_COUNTER_BYTES)?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
+        Ok(LayerTotals::from_words(info.frame, capacity, &words))
     }
 
     /// The list totals of the last tiled frame, waiting for the GPU to finish

@@ -203,6 +203,24 @@ impl Renderer {
                 hdr,
             },
         );
+        n += self.layers_pass.bind(
+            &self.device,
+            &crate::passes::layers::LayerResources {
+                frame: &self.frame_buf,
+                instances: &self.instances.buffer,
+                surfaces: &self.surfaces.buffer,
+                materials: &self.materials.buffer,
+                dir_lights: &self.dir_lights.buffer,
+                local_lights: &self.local_lights.buffer,
+                local_window: self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuLight>() as u64),
+                batch: &self.tiles.params,
+                tile_lists: &self.tiles.fine_lists.buffer,
+                layers: &self.layer_buffer.buffer,
+                position: &t.gbuffer.position_view,
+                hdr,
+                srgb_table: self.lighting_pass.srgb_table(),
+            },
+        );
         n += self.output_pass.bind(&self.device, &self.frame_buf, hdr);
         n += self.handoff_pass.bind(
             &self.device,

@@ -8,7 +8,8 @@
 //! an explicit [`Totals::wait_for`] (the host's request, like a readback).
 //! A frame with GPU-written lights appends their validation report to its
 //! slot (after the batches; a brute-force frame has no batches, only it), and
-//! a `Culling::Auto` frame its depth-spread statistic after that.
+//! a `Culling::Auto` frame its depth-spread statistic after that, and a frame
+//! with transparent layers the layer buffer's counters last.
 
 use super::plan::{BatchTotals, FrameCapacities};
 use crate::binning::AutoStatistic;
@@ -30,22 +31,30 @@ struct Slot {
     report: Option<u32>,
     /// The slot carries the auto culling statistic.
     auto: bool,
+    /// The layer buffer's capacity (nodes), when the slot carries its counters.
+    layers: Option<u64>,
 }
 
-/// Where a slot's parts lie: the batches' totals from 0, the report, the statistic.
+/// Where a slot's parts lie: the batches' totals from 0, the report, the statistic,
+/// the transparent layers' counters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SlotLayout {
     pub report_offset: u64,
     pub auto_offset: u64,
+    pub layers_offset: u64,
     pub bytes: u64,
 }
 
+/// Bytes of the layer buffer's header a slot carries (shaders/shared/layers.wgsl's words 0–3).
+pub const LAYER_COUNTER_BYTES: u64 = crate::passes::layers::LAYER_HEADER as u64 * 4;
+
 impl SlotLayout {
-    pub fn new(caps: &FrameCapacities, report: Option<u32>, auto: bool) -> SlotLayout {
+    pub fn new(caps: &FrameCapacities, report: Option<u32>, auto: bool, layers: bool) -> SlotLayout {
         let report_offset = caps.batches as u64 * 8;
         let auto_offset = report_offset + if report.is_some() { REPORT_WORDS as u64 * 4 } else { 0 };
-        let bytes = auto_offset + if auto { AUTO_STATS_BYTES } else { 0 };
-        SlotLayout { report_offset, auto_offset, bytes: bytes.max(8) }
+        let layers_offset = auto_offset + if auto { AUTO_STATS_BYTES } else { 0 };
+        let bytes = layers_offset + if layers { LAYER_COUNTER_BYTES } else { 0 };
+        SlotLayout { report_offset, auto_offset, layers_offset, bytes: bytes.max(8) }
     }
 }
 
@@ -57,6 +66,7 @@ pub struct ArrivedTotals {
     pub batches: Vec<BatchTotals>,
     pub report: Option<GpuLightReport>,
     pub auto: Option<AutoStatistic>,
+    pub layers: Option<super::LayerTotals>,
 }
 
 #[derive(Default)]
@@ -76,8 +86,9 @@ impl Totals {
         caps: FrameCapacities,
         report: Option<u32>,
         auto: bool,
+        layers: Option<u64>,
     ) -> usize {
-        let size = SlotLayout::new(&caps, report, auto).bytes;
+        let size = SlotLayout::new(&caps, report, auto, layers.is_some()).bytes;
         let free = self.slots.iter().position(|s| s.state.is_free() && s.buffer.size() >= size);
         let index = match free {
             Some(i) => i,
@@ -88,7 +99,7 @@ impl Totals {
                     usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                     mapped_at_creation: false,
                 });
-                let slot = Slot { buffer, state: MapState::default(), frame, caps, report, auto };
+                let slot = Slot { buffer, state: MapState::default(), frame, caps, report, auto, layers };
                 if self.slots.len() < MAX_SLOTS {
                     self.slots.push(slot);
                     self.slots.len() - 1
@@ -107,6 +118,7 @@ impl Totals {
         slot.caps = caps;
         slot.report = report;
         slot.auto = auto;
+        slot.layers = layers;
         // Taken: not free until its mapping comes back.
         slot.state.take();
         index
@@ -119,7 +131,7 @@ impl Totals {
     /// The slot is mapped once the host submits `encoder` and the GPU is done.
     pub fn map_on_submit(&self, slot: usize, encoder: &wgpu::CommandEncoder) {
         let s = &self.slots[slot];
-        s.state.map_on_submit(encoder, &s.buffer, SlotLayout::new(&s.caps, s.report, s.auto).bytes);
+        s.state.map_on_submit(encoder, &s.buffer, SlotLayout::new(&s.caps, s.report, s.auto, s.layers.is_some()).bytes);
     }
 
     /// The totals that have arrived since the last call, oldest frame first (never waits).
@@ -129,7 +141,7 @@ impl Totals {
         }
         let mut out = Vec::new();
         for s in &mut self.slots {
-            let layout = SlotLayout::new(&s.caps, s.report, s.auto);
+            let layout = SlotLayout::new(&s.caps, s.report, s.auto, s.layers.is_some());
             if let Some(bytes) = s.state.take_mapped(&s.buffer, layout.bytes) {
                 let n = s.caps.batches as usize;
                 let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
@@ -143,7 +155,10 @@ impl Totals {
                 });
                 let auto =
                     s.auto.then(|| AutoStatistic::from_words(s.frame, &words[layout.auto_offset as usize / 4..]));
-                out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report, auto });
+                let layers = s.layers.map(|capacity| {
+                    super::LayerTotals::from_words(s.frame, capacity, &words[layout.layers_offset as usize / 4..])
+                });
+                out.push(ArrivedTotals { frame: s.frame, caps: s.caps, batches, report, auto, layers });
             }
         }
         out.sort_by_key(|t| t.frame);
