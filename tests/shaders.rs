@@ -267,12 +267,18 @@ fn wgsl_structs_match_rust_mirrors() {
 
 #[test]
 fn rust_constants_match_wgsl() {
-    let src = compose("shared/types.wgsl", &[]).unwrap();
-    for (name, value) in [
-        ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
-        ("LIGHT_POINT", LIGHT_POINT),
-        ("LIGHT_SPOT", LIGHT_SPOT),
-        ("BACKGROUND", BACKGROUND),
+    use tilelight::low_level::passes::layers;
+    let types = compose("shared/types.wgsl", &[]).unwrap();
+    let layer_words = compose("shared/layers.wgsl", &[]).unwrap();
+    for (src, name, value) in [
+        (&types, "LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
+        (&types, "LIGHT_POINT", LIGHT_POINT),
+        (&types, "LIGHT_SPOT", LIGHT_SPOT),
+        (&types, "BACKGROUND", BACKGROUND),
+        (&layer_words, "LAYER_HEADER", layers::LAYER_HEADER),
+        (&layer_words, "LAYER_WORDS", layers::LAYER_WORDS),
+        (&layer_words, "MAX_LAYERS", layers::MAX_LAYERS),
+        (&layer_words, "MAX_WALK", layers::MAX_WALK),
     ] {
         let line = src.lines().find(|l| l.starts_with(&format!("const {name}:"))).unwrap_or_else(|| panic!("{name}"));
         let lit = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').trim_end_matches('u');

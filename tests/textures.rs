@@ -268,6 +268,9 @@ fn vertex_colours_multiply_the_base_colour_at_each_corner() {
     }
 }
 
+/// MASK cuts below its cutoff, OPAQUE ignores alpha, and BLEND is a layer over
+/// the background (tests/layers.rs has the layers' own cases): nothing of it in
+/// the G-buffer, the background where alpha is 0, the opaque quad's pixel where it is 1.
 #[test]
 fn alpha_mask_cuts_below_the_cutoff_blend_and_opaque_do_not() {
     // Texel alphas 0, 255, 128, 64 with cutoff 0.5: the first and last quarters are cut.
@@ -275,24 +278,41 @@ fn alpha_mask_cuts_below_the_cutoff_blend_and_opaque_do_not() {
     let texels: Vec<u8> = TEXELS.iter().zip(alphas).flat_map(|(t, a)| [t[0], t[1], t[2], a]).collect();
     let image = data_uri("image/png", &png(2, 2, &texels));
     let covered = |r: &common::Rendered, x: u32, y: u32| r.gbuffer.material((y * W + x) as usize).is_some();
+    let mut opaque: Option<common::Rendered> = None;
     for (mode, factor, cut) in [
         ("MASK", 1.0, [true, false, false, true]),
         // Base colour alpha 0.9 × texel alpha 128/255 = 0.45 < 0.5: the third quarter goes too.
         ("MASK", 0.9, [true, false, true, true]),
-        ("BLEND", 1.0, [false; 4]),
         ("OPAQUE", 1.0, [false; 4]),
+        ("BLEND", 1.0, [true; 4]),
     ] {
         let mut q = quad([0.0, 0.0], [1.0, 1.0], GL_WRAP_REPEAT);
         q.json["images"][0]["uri"] = json!(image);
         q.json["materials"][0]["alphaMode"] = json!(mode);
         q.json["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([1, 1, 1, factor]);
         let loaded = load(&q, &LoadOptions::default());
-        assert_eq!(loaded.warnings.iter().any(|w| w.contains("BLEND drawn opaque")), mode == "BLEND");
+        assert!(loaded.warnings.is_empty(), "{mode}: {:?}", loaded.warnings);
         let mut s = loaded.scene;
         s.ambient = DVec3::ZERO;
         let r = common::render(&s, RenderSettings::default(), W, W);
+        let quarters = [(16, 16), (48, 16), (16, 48), (48, 48)];
+        if mode == "BLEND" {
+            let opaque = opaque.as_ref().expect("OPAQUE ran first");
+            assert!(r.gbuffer.normal_material.iter().all(|n| n[3] == u32::MAX), "BLEND is not in the G-buffer");
+            let (x, y) = quarters[0];
+            assert_eq!(hdr(&r, x, y), s.background.as_vec3().as_dvec3(), "BLEND α 0 leaves the background");
+            let (x, y) = quarters[1];
+            // Within the cutoff's bound: the layer's cluster list may hold lights the opaque tile's list left out.
+            let d = (hdr(&r, x, y) - hdr(opaque, x, y)).abs().max_element();
+            assert!(d < 1e-4, "BLEND α 1 is the opaque quad: {:?} vs {:?}", hdr(&r, x, y), hdr(opaque, x, y));
+            let (x, y) = quarters[2];
+            let a = 128.0 / 255.0;
+            let want = hdr(opaque, x, y) * a + s.background * (1.0 - a);
+            assert!((hdr(&r, x, y) - want).abs().max_element() < 1e-5, "BLEND α ½: {:?} vs {want:?}", hdr(&r, x, y));
+            continue;
+        }
         common::assert_matches(mode, &r, 1);
-        for (k, (x, y)) in [(16, 16), (48, 16), (16, 48), (48, 48)].into_iter().enumerate() {
+        for (k, (x, y)) in quarters.into_iter().enumerate() {
             assert_eq!(!covered(&r, x, y), cut[k], "{mode} α {factor}: quarter {k}");
             if cut[k] {
                 assert!((hdr(&r, x, y) - s.background).abs().max_element() < 1e-6);
@@ -301,6 +321,9 @@ fn alpha_mask_cuts_below_the_cutoff_blend_and_opaque_do_not() {
         let kept = r.gbuffer.normal_material.iter().filter(|n| n[3] != u32::MAX).count();
         let want = cut.iter().filter(|c| !**c).count() * (W * W / 4) as usize;
         assert!(kept.abs_diff(want) <= 2 * W as usize, "{mode} α {factor}: {kept} pixels kept, expected ≈{want}");
+        if mode == "OPAQUE" {
+            opaque = Some(r);
+        }
     }
 }
 
