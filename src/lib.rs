@@ -83,8 +83,8 @@ pub use gpu::types::GpuLightRecord;
 pub use light_set::gpu::{GpuLightReport, SkipReason, GPU_LIGHT_HEADER_BYTES, GPU_LIGHT_RECORD_BYTES, GPU_LIGHT_WGSL};
 pub use light_set::{LightHandle, LightSet};
 pub use renderer::{
-    FrameInfo, FrameTiming, GBufferImage, HdrImage, LayerTotals, ListTotals, PassTimes, RenderTarget, Renderer,
-    RendererStats,
+    light_lists_wgsl, FrameInfo, FrameTiming, GBufferImage, HdrImage, LayerTotals, ListTotals, PassTimes, RenderTarget,
+    Renderer, RendererStats,
 };
 pub use scene::{Attenuation, Camera, DepthConvention, Instance, Light, LightKind, Material, Mesh, Projection, Scene};
 pub use settings::RenderSettings;

@@ -45,6 +45,7 @@
 mod encode;
 mod gpu_lights;
 mod heatmap;
+mod host_lists;
 pub(crate) mod plan;
 mod prepare;
 mod readback;
@@ -81,6 +82,7 @@ use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::shader::{GBufferKey, LightingKey};
 use crate::texture::Textures;
+pub use host_lists::light_lists_wgsl;
 use plan::TilePlan;
 use prepare::Prepared;
 use totals::Totals;
@@ -358,6 +360,10 @@ pub struct Renderer {
     layer_nodes: u64,
     /// The newest layer counters that came back.
     latest_layers: Option<LayerTotals>,
+    /// What a host's own pass binds to read the lists (`light_lists_bind_group`).
+    light_lists_layout: wgpu::BindGroupLayout,
+    /// Made on request, dropped whenever the bind groups are remade.
+    light_lists_group: Option<wgpu::BindGroup>,
     output_pass: OutputPass,
     handoff_pass: HandoffPass,
     transform_pass: LightTransformPass,
@@ -549,6 +555,8 @@ impl Renderer {
             ),
             layer_nodes: 0,
             latest_layers: None,
+            light_lists_layout: host_lists::layout(device),
+            light_lists_group: None,
             output_pass,
             handoff_pass,
             frame_buf,

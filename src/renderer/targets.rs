@@ -173,6 +173,7 @@ impl Renderer {
     }
 
     pub(super) fn make_bind_groups(&mut self) {
+        self.light_lists_group = None;
         let t = self.targets.as_ref().expect("targets exist");
         let hdr = [&t.hdr_views[0], &t.hdr_views[1]];
         let mut n =
