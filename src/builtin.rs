@@ -299,6 +299,39 @@ fn random_light(
     l.with_range(Some(range))
 }
 
+/// Adds `n` tinted glass panes (BLEND, alpha 0.35) facing the camera between it
+/// and its target, each half the view wide, staggered so that they overlap in
+/// twos and threes: the transparent layers of `render --panes` and `bench --panes`.
+pub fn add_panes(scene: &mut Scene, n: usize) {
+    if n == 0 {
+        return;
+    }
+    let c = &scene.camera;
+    let to = c.target - c.eye;
+    let forward = to.normalize();
+    let right = forward.cross(c.up).normalize();
+    let up = right.cross(forward);
+    let rot = DQuat::from_mat3(&glam::DMat3::from_cols(right, -forward, -up));
+    scene.meshes.push(plane());
+    let mesh = scene.meshes.len() - 1;
+    for k in 0..n {
+        let t = (k as f64 + 0.5) / n as f64;
+        let distance = to.length() * (0.35 + 0.3 * t);
+        // Half the view's height at that distance, for a 60° field of view.
+        let half = distance * 0.577;
+        let angle = std::f64::consts::TAU * (k as f64 * 0.382);
+        let offset = (right * angle.cos() * 0.9 + up * angle.sin() * 0.5) * half;
+        let centre = c.eye + forward * distance + offset;
+        let size = DVec3::new(half * 1.2, 1.0, half * 0.8);
+        let mut m = Material::new(&format!("glass {k}"), hue(t) * 0.6 + DVec3::splat(0.2), DVec3::splat(0.5), 64.0);
+        m.alpha = 0.35;
+        m.alpha_mode = AlphaMode::Blend;
+        scene.materials.push(m);
+        let transform = DMat4::from_scale_rotation_translation(size, rot, centre);
+        scene.instances.push(Instance { mesh, material: scene.materials.len() - 1, transform });
+    }
+}
+
 /// N lights over a 40×40 floor and an 8×8 grid of spheres and boxes.
 pub fn stress(p: StressParams) -> Scene {
     let mut rng = Rng::new(p.seed);

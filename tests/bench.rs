@@ -81,7 +81,7 @@ fn json_and_csv_carry_every_field() {
         tile: Some(16),
         density: "fixed".into(),
         frames: 3,
-        passes: [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0],
+        passes: [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 0.0, 5.0],
         cpu_ms: 0.5,
         wall_ms: 20.0,
         list_entries: 99,

@@ -112,7 +112,7 @@ pub struct CullingRow {
     /// shape's bound, which no tighter test can pass.
     pub fitted_per_px: f64,
     /// Median GPU ms of each pass, in [`PASSES`] order.
-    pub passes: [f64; 7],
+    pub passes: [f64; 8],
     /// Median wall time from the call to `render` to finished GPU work.
     pub wall_ms: f64,
     /// The fastest and slowest timed frame's GPU ms (all passes): the run's noise.
@@ -241,16 +241,7 @@ pub fn run(
                     Some(Culling::DepthMask) => ran[i][0] += 1,
                     _ => {}
                 }
-                let times = [
-                    t.gpu_lights_ms,
-                    t.transform_ms,
-                    t.gbuffer_ms,
-                    t.bounds_ms,
-                    t.binning_ms,
-                    t.lighting_ms,
-                    t.output_ms,
-                ];
-                for (v, ms) in samples[i].0.iter_mut().zip(times) {
+                for (v, ms) in samples[i].0.iter_mut().zip(t.by_pass()) {
                     v.push(ms);
                 }
                 samples[i].1.push(wall);
@@ -282,7 +273,7 @@ pub fn run(
                 visited_per_px: stats.visited as f64 / stats.lit.max(1) as f64,
                 contributing_per_px: stats.contributing as f64 / stats.lit.max(1) as f64,
                 fitted_per_px: stats.fitted_visited as f64 / stats.lit.max(1) as f64,
-                passes: [0.0; 7],
+                passes: [0.0; 8],
                 wall_ms: median(wall),
                 gpu_ms_range: frame_range(passes),
             };

@@ -63,6 +63,8 @@ pub struct BenchOptions {
     pub light_source: LightSource,
     /// The GPU-written buffer's capacity (None: each case's light count).
     pub gpu_capacity: Option<u32>,
+    /// Glass panes over every scene (`builtin::add_panes`): transparent layers.
+    pub panes: usize,
 }
 
 /// The cartesian product of the lists: brute force once per (scene, lights,
@@ -528,6 +530,7 @@ impl<'a> Runner<'a> {
                 if *s == case.scene && *d == case.density && *n == case.lights && *m == case.motion);
             if !same {
                 let mut built = scenes::build(case.scene, case.density, case.lights, opts.seed);
+                crate::builtin::add_panes(&mut built.scene, opts.panes);
                 self.renderer.load_scene(&built.scene)?;
                 if opts.light_source == LightSource::Gpu {
                     built.attach_gpu(&mut self.renderer, opts.gpu_capacity)?;
@@ -579,20 +582,17 @@ impl<'a> Runner<'a> {
                 uploads.push(timing.upload_bytes as f64);
                 render.push(timing.to_submit.as_secs_f64() * 1e3);
                 wall.push(w.as_secs_f64() * 1e3);
-                for (v, ms) in passes.iter_mut().zip([
-                    times.gpu_lights_ms,
-                    times.transform_ms,
-                    times.gbuffer_ms,
-                    times.bounds_ms,
-                    times.binning_ms,
-                    times.lighting_ms,
-                    times.output_ms,
-                ]) {
+                for (v, ms) in passes.iter_mut().zip(times.by_pass()) {
                     v.push(ms);
                 }
                 info = Some(i);
             }
             let info = info.expect("at least one timed frame");
+            if info.grid.is_some() {
+                // What the lists were built for (a frame with layers runs clusters).
+                row.culling = info.culling.name().into();
+            }
+            row.panes = opts.panes;
             for (out, v) in row.passes.iter_mut().zip(passes.iter_mut()) {
                 *out = report::median(v);
             }

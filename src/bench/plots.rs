@@ -56,7 +56,7 @@ pub fn ensure_font() -> Result<()> {
 const W: u32 = 960;
 const H: u32 = 600;
 
-const COLORS: [RGBColor; 7] = [
+const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -64,6 +64,7 @@ const COLORS: [RGBColor; 7] = [
     RGBColor(148, 103, 189),
     RGBColor(0, 0, 0),
     RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
 ];
 
 /// A named series of (lights, value) points; values ≤ 0 are left out (log axes).

@@ -6,7 +6,8 @@ use std::fmt::Write as _;
 use serde_json::{json, Value};
 
 /// Pass names, in frame order, as the JSON's `passes` keys and the CSV's columns.
-pub const PASSES: [&str; 7] = ["gpu_lights", "transform", "gbuffer", "bounds", "binning", "lighting", "output"];
+pub const PASSES: [&str; 8] =
+    ["gpu_lights", "transform", "gbuffer", "bounds", "binning", "lighting", "layers", "output"];
 
 /// One measured (or skipped) case: medians over `frames` frames after warm-up.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -29,11 +30,13 @@ pub struct Row {
     pub light_source: String,
     /// The GPU-written lights' buffer capacity (gpu rows only).
     pub gpu_capacity: Option<u32>,
+    /// Glass panes over the scene (transparent layers; 0: none).
+    pub panes: usize,
     pub frames: usize,
     /// Why the case was not run (then every time is 0).
     pub skipped: Option<String>,
     /// Median GPU time of each pass, in [`PASSES`] order.
-    pub passes: [f64; 7],
+    pub passes: [f64; 8],
     /// CPU time of the frame in tilelight: the light-set calls that moved
     /// lights plus `render` up to its submit (median; [`crate::FrameTiming::cpu`] and the calls' thread time).
     pub cpu_ms: f64,
@@ -91,6 +94,7 @@ impl Row {
             "feed": self.feed,
             "light_source": self.light_source,
             "gpu_capacity": self.gpu_capacity,
+            "panes": self.panes,
             "frames": self.frames,
             "skipped": self.skipped,
             "gpu_ms": self.gpu_ms(),
@@ -132,7 +136,7 @@ fn opt_f(v: Option<f64>, digits: usize) -> String {
 /// CSV with a header line; times in ms; empty cells where a value does not apply.
 pub fn to_csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scene,lights,lighting,tile,culling,density,range,motion,feed,light_source,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
+        "scene,lights,lighting,tile,culling,density,range,motion,feed,light_source,panes,frames,skipped,gpu_ms,cpu_ms,lights_ms,upload_bytes,wall_ms,\
          render_ms",
     );
     for p in PASSES {
@@ -145,7 +149,7 @@ pub fn to_csv(rows: &[Row]) -> String {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
             r.scene,
             r.lights,
             r.lighting,
@@ -156,6 +160,7 @@ pub fn to_csv(rows: &[Row]) -> String {
             r.motion,
             r.feed,
             r.light_source,
+            r.panes,
             r.frames,
             skipped,
             r.gpu_ms(),
@@ -188,7 +193,8 @@ pub fn to_csv(rows: &[Row]) -> String {
 pub const LEGEND: &str = "\
 Columns: motion: what moved between frames (none, camera, some = 1,000 lights, all), \
 (GPU-written) where the lights were records a host's shader wrote; \
-GPU lights: the GPU-written lights' validation; transform … output: each pass's GPU time (timestamp queries), ms; GPU ms: their sum; \
+GPU lights: the GPU-written lights' validation; transform … output: each pass's GPU time (timestamp queries), ms, \
+layers the transparent layers' passes (`--panes`); GPU ms: their sum; \
 CPU ms: the calling thread's CPU time in tilelight (the light-set calls that moved lights, prepare, encode); \
 upload KB: what the CPU wrote for the GPU that frame (changed lights' records, constants, instances); \
 render ms: wall time the thread spends in Renderer::render (it never waits for the GPU); \
@@ -201,17 +207,17 @@ really reach it (f64 test). Medians over the timed frames. See docs/benchmark.md
 pub fn table(rows: &[Row]) -> String {
     let mut s = String::from(
         "| scene | lights | lighting | tile | density | motion | GPU lights | transform | G-buffer | bounds | binning | lighting | \
-         output | GPU ms | CPU ms | upload KB | render ms | wall ms | list entries | lights/tile mean (max) | visited/px | \
+         layers | output | GPU ms | CPU ms | upload KB | render ms | wall ms | list entries | lights/tile mean (max) | visited/px | \
          contributing/px |\n",
     );
     s.push_str(
-        "|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "|---|---:|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let _ = write!(
             s,
             "| {} | {} | {} | {} | {} | {} |",
-            r.scene,
+            if r.panes > 0 { format!("{} + {} panes", r.scene, r.panes) } else { r.scene.clone() },
             r.lights,
             r.lighting,
             r.tile.map_or("–".into(), |t| t.to_string()),
@@ -226,7 +232,7 @@ pub fn table(rows: &[Row]) -> String {
             }
         );
         if let Some(why) = &r.skipped {
-            let _ = writeln!(s, " skipped: {why} ||||||||||||||||");
+            let _ = writeln!(s, " skipped: {why} |||||||||||||||||");
             continue;
         }
         for ms in r.passes {

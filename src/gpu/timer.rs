@@ -47,6 +47,20 @@ pub struct PassTimes {
 }
 
 impl PassTimes {
+    /// Each pass in frame order (the bench's `report::PASSES`).
+    pub fn by_pass(&self) -> [f64; 8] {
+        [
+            self.gpu_lights_ms,
+            self.transform_ms,
+            self.gbuffer_ms,
+            self.bounds_ms,
+            self.binning_ms,
+            self.lighting_ms,
+            self.layers_ms,
+            self.output_ms,
+        ]
+    }
+
     /// The sum of the passes.
     pub fn total_ms(&self) -> f64 {
         self.gpu_lights_ms

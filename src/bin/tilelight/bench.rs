@@ -52,6 +52,10 @@ pub struct BenchArgs {
     /// headroom costs: the frame is planned for the capacity). [default: the light count]
     #[arg(long)]
     gpu_capacity: Option<u32>,
+    /// Tinted glass panes (BLEND materials) over each scene: its transparent layers, timed in
+    /// the `layers` column; a tiled frame with layers runs cluster lists.
+    #[arg(long, default_value_t = 0)]
+    panes: usize,
     /// Shorthand for --motion none,all.
     #[arg(long, conflicts_with = "motion")]
     moving: bool,
@@ -327,6 +331,7 @@ pub fn run(request: &AdapterRequest, a: &BenchArgs) -> Result<()> {
         feed: a.feed,
         light_source: a.light_source,
         gpu_capacity: a.gpu_capacity,
+        panes: a.panes,
     };
     anyhow::ensure!(
         a.gpu_capacity.is_none() || a.light_source == LightSource::Gpu,

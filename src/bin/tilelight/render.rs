@@ -280,9 +280,14 @@ fn render(
     );
     match renderer.read_pass_times()? {
         Some(t) => println!(
-            "GPU time: G-buffer {:.3} ms, tile bounds {:.3} ms, binning {:.3} ms, lighting {:.3} ms, output {:.3} ms \
+            "GPU time: G-buffer {:.3} ms, tile bounds {:.3} ms, binning {:.3} ms, lighting {:.3} ms, {}output {:.3} ms \
              (first frame, includes warm-up)",
-            t.gbuffer_ms, t.bounds_ms, t.binning_ms, t.lighting_ms, t.output_ms
+            t.gbuffer_ms,
+            t.bounds_ms,
+            t.binning_ms,
+            t.lighting_ms,
+            if t.layers_ms > 0.0 { format!("transparent layers {:.3} ms, ", t.layers_ms) } else { String::new() },
+            t.output_ms
         ),
         None => println!("GPU time: not measured (the adapter has no TIMESTAMP_QUERY)"),
     }

@@ -45,6 +45,9 @@ pub struct SceneOptions {
     /// Which frame of the sphere scene's camera turn to render.
     #[arg(long, default_value_t = 0)]
     pub frame: u64,
+    /// Add N tinted glass panes (BLEND materials, drawn as transparent layers) between the camera and its target.
+    #[arg(long, default_value_t = 0)]
+    pub panes: usize,
 }
 
 impl SceneOptions {
@@ -67,7 +70,7 @@ impl SceneOptions {
             bail!("--camera and --add-lights apply to a glTF file (tilelight render FILE.gltf …)");
         }
         let (lights, seed, radius, frame) = (self.lights, self.seed, self.radius, self.frame);
-        Ok(match (&self.file, self.scene) {
+        let mut scene = match (&self.file, self.scene) {
             (Some(path), _) => load_file(path, self.camera, self.add_lights, seed, width, height)?,
             (None, SceneName::Lab) => builtin::lab(),
             (None, SceneName::Stress) => builtin::stress(StressParams {
@@ -87,7 +90,9 @@ impl SceneOptions {
                 frame,
                 ..Default::default()
             }),
-        })
+        };
+        builtin::add_panes(&mut scene, self.panes);
+        Ok(scene)
     }
 
     pub fn name(&self) -> String {
