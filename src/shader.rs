@@ -49,6 +49,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("layer_lighting.wgsl", include_str!("../shaders/layer_lighting.wgsl")),
     ("layer_composite.wgsl", include_str!("../shaders/layer_composite.wgsl")),
     ("host_lights.wgsl", include_str!("../shaders/host_lights.wgsl")),
+    ("layer_args.wgsl", include_str!("../shaders/layer_args.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -104,6 +105,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
         &["HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER", "F16", "TEXTURED", "TILED"],
     ),
     ("layer_composite.wgsl", &[]),
+    ("layer_args.wgsl", &[]),
     ("host_lights.wgsl", &["HAS_SPOT", "PHONG"]),
     (
         "gouraud.wgsl",

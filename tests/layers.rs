@@ -380,3 +380,31 @@ fn overflowing_lists_and_batches_of_lights_light_the_layers() {
     println!("batches: {} vs 1, max relative difference {worst:.2e}", split.info.batches);
     assert!(worst <= 1e-6, "{worst:.2e}");
 }
+
+/// No BLEND material drawn, no layer pass: a frame without layers compiles none of its
+/// pipelines and renders the bits it rendered before the renderer ever drew layers.
+#[test]
+fn frames_without_blend_pay_nothing_for_layers() {
+    let ctx = gpu();
+    let lab = builtin::lab();
+    let mut with_pane = lab.clone();
+    let t = pane(&lab, 4.0, (0.0, 0.0), (1.0, 0.8));
+    add_pane(&mut with_pane, "glass", DVec3::new(0.3, 0.5, 0.9), 0.5, t);
+    let mut r = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    r.load_scene(&with_pane).unwrap();
+    let target = Offscreen::new(&ctx.device, W, H, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let info = r.render(&lab, &target.target()).unwrap();
+    assert!(!info.layers && info.culling == tilelight::Culling::DepthMask);
+    let (before, made) = (r.read_hdr().unwrap(), r.stats().pipelines_created);
+    assert!(r.read_layer_totals().is_err(), "a frame without layers has no layer counters");
+    let info = r.render(&with_pane, &target.target()).unwrap();
+    assert!(info.layers && info.culling == tilelight::Culling::Clusters);
+    let with_layers = r.stats().pipelines_created;
+    // The raster, lighting, composite and dispatch-size pipelines (and the cluster binning's).
+    assert!(with_layers >= made + 4, "{made} → {with_layers} pipelines");
+    let info = r.render(&lab, &target.target()).unwrap();
+    assert!(!info.layers);
+    assert_eq!(r.stats().pipelines_created, with_layers, "nothing new for a frame without layers");
+    let after = r.read_hdr().unwrap();
+    assert!(before.pixels == after.pixels, "the lab's frame changed after a frame with layers");
+}

@@ -37,7 +37,6 @@ pub const MAX_WALK: u32 = 1024;
 /// what frames read back (a frame or more late), and fragments past it are dropped and counted.
 pub const INITIAL_NODES_PER_PIXEL: u64 = 2;
 const COMPOSITE_WORKGROUP: u32 = 8;
-const LIGHTING_WORKGROUP: u32 = 64;
 
 /// Bytes of a layer buffer for a `width`×`height` frame with room for `nodes` nodes.
 pub fn buffer_bytes(width: u32, height: u32, nodes: u64) -> u64 {
@@ -115,6 +114,13 @@ pub struct LayersPass {
     raster: PipelineCache<(LightingKey, GBufferKey), wgpu::RenderPipeline>,
     lighting: PipelineCache<LightingKey, wgpu::ComputePipeline>,
     composite: Option<wgpu::ComputePipeline>,
+    args_layout: wgpu::BindGroupLayout,
+    args_pipeline_layout: wgpu::PipelineLayout,
+    /// Made with the composite, on the first frame with layers.
+    args_pipeline: Option<wgpu::ComputePipeline>,
+    args_group: Option<wgpu::BindGroup>,
+    /// The lighting pass's indirect dispatch size (shaders/layer_args.wgsl writes it).
+    args: wgpu::Buffer,
     raster_group: Option<wgpu::BindGroup>,
     lighting_group: Option<wgpu::BindGroup>,
     /// composite_groups[k] writes HDR image k and reads the other.
@@ -181,6 +187,17 @@ impl LayersPass {
         });
         let composite_pipeline_layout =
             super::pipeline_layout(device, "layers composite pipeline layout", &composite_layout);
+        let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("layers dispatch size bind group layout"),
+            entries: &[uniform_entry(0, c), storage_entry(1, c), storage_rw_entry(2, c)],
+        });
+        let args_pipeline_layout = super::pipeline_layout(device, "layers dispatch size pipeline layout", &args_layout);
+        let args = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("layers lighting dispatch size"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+            mapped_at_creation: false,
+        });
         LayersPass {
             raster_layout,
             plain_pipeline_layout,
@@ -192,6 +209,11 @@ impl LayersPass {
             raster: PipelineCache::default(),
             lighting: PipelineCache::default(),
             composite: None,
+            args_layout,
+            args_pipeline_layout,
+            args_pipeline: None,
+            args_group: None,
+            args,
             raster_group: None,
             lighting_group: None,
             composite_groups: Vec::new(),
@@ -275,7 +297,15 @@ impl LayersPass {
                 &module,
                 "main",
             ));
-            made += 1;
+            let module = shader_module(device, "layer_args.wgsl", &[])?;
+            self.args_pipeline = Some(super::compute_pipeline(
+                device,
+                "layers dispatch size pipeline",
+                &self.args_pipeline_layout,
+                &module,
+                "main",
+            ));
+            made += 2;
         }
         Ok(made)
     }
@@ -311,6 +341,12 @@ impl LayersPass {
                 (12, r.layers.as_entire_binding()),
             ],
         ));
+        self.args_group = Some(super::bind_group(
+            device,
+            "layers dispatch size bind group",
+            &self.args_layout,
+            &[(0, r.frame.as_entire_binding()), (1, r.layers.as_entire_binding()), (2, self.args.as_entire_binding())],
+        ));
         self.composite_groups = (0..2)
             .map(|k| {
                 super::bind_group(
@@ -326,7 +362,7 @@ impl LayersPass {
                 )
             })
             .collect();
-        4
+        5
     }
 
     /// Records the raster pass: the BLEND instances against the G-buffer's depth.
@@ -361,26 +397,32 @@ impl LayersPass {
         pass.set_pipeline(self.raster.get(&raster_key(key, g)));
         pass.set_bind_group(0, self.raster_group.as_ref().expect("LayersPass::bind ran"), &[]);
         gbuffer.draw_surfaces(&mut pass, g.textured, geometry, draws, true);
+        drop(pass);
+        // The lighting passes' size, from the nodes just appended.
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("layers dispatch size pass"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(self.args_pipeline.as_ref().expect("LayersPass::prepare ran"));
+        pass.set_bind_group(0, self.args_group.as_ref().expect("LayersPass::bind ran"), &[]);
+        pass.dispatch_workgroups(1, 1, 1);
     }
 
-    /// Records one batch's point and spot lights into every node: `nodes` is the
-    /// buffer's capacity (each invocation past the frame's count returns at once).
+    /// Records one batch's point and spot lights into every node, in workgroups of
+    /// 64 nodes as many as the raster pass appended (an indirect dispatch).
     pub fn record_lighting(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         key: LightingKey,
         textured: bool,
         light_offset: u32,
-        nodes: u64,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("layers lighting pass"), timestamp_writes });
         pass.set_pipeline(self.lighting.get(&lighting_key(key, textured)));
         pass.set_bind_group(0, self.lighting_group.as_ref().expect("LayersPass::bind ran"), &[light_offset]);
-        let groups = nodes.div_ceil(LIGHTING_WORKGROUP as u64).min(u32::MAX as u64) as u32;
-        let (x, y) = super::grid_1d(groups);
-        pass.dispatch_workgroups(x, y, 1);
+        pass.dispatch_workgroups_indirect(&self.args, 0);
     }
 
     /// Records the composite into HDR image `out` (reading the other).

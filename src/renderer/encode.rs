@@ -193,9 +193,9 @@ impl Renderer {
             let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
             self.lighting_pass.record(encoder, key, 0, 0, t.gbuffer.width, t.gbuffer.height, writes);
         }
-        if let (Some(nodes), true) = (layers, key.has_local) {
+        if let (Some(_), true) = (layers, key.has_local) {
             let writes = timer.and_then(|t| t.compute_writes(PassKind::Layers));
-            self.layers_pass.record_lighting(encoder, key, self.gbuffer_key.textured, 0, nodes, writes);
+            self.layers_pass.record_lighting(encoder, key, self.gbuffer_key.textured, 0, writes);
         }
         self.last_hdr = 0;
     }
@@ -292,10 +292,10 @@ impl Renderer {
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
                 self.lighting_pass.record_overflow(encoder, key, out, light_offset, &tiles.overflow_args, writes);
                 // The batch's lights into the layers, from the same lists.
-                if let Some(nodes) = layers {
+                if layers.is_some() {
                     let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Layers));
                     let textured = self.gbuffer_key.textured;
-                    self.layers_pass.record_lighting(encoder, key, textured, light_offset, nodes, writes);
+                    self.layers_pass.record_lighting(encoder, key, textured, light_offset, writes);
                 }
             }
             // What the batch's lists needed (saturated at u32::MAX: "more than that"), read back later.

@@ -273,6 +273,22 @@ fn render(
             );
         }
     }
+    if info.layers {
+        let l = renderer.read_layer_totals()?;
+        println!(
+            "transparent layers: {} fragments in front of the opaque surfaces (room for {}), at most {} at one pixel",
+            l.fragments, l.capacity, l.max_per_pixel
+        );
+        if !l.complete() {
+            eprintln!(
+                "warning: {} fragments found no room in the layer buffer and {} layers were past the {} a pixel \
+                 composites: both left out (a later frame makes room for the first)",
+                l.dropped_capacity(),
+                l.dropped_deep,
+                tilelight::low_level::passes::layers::MAX_LAYERS
+            );
+        }
+    }
     println!(
         "GPU memory held by the renderer's frames: {:.1} MiB, of it {:.1} MiB for lists, masks, bounds and culling records",
         renderer.gpu_bytes() as f64 / 1048576.0,
