@@ -397,11 +397,17 @@ impl LayersPass {
         pass.set_pipeline(self.raster.get(&raster_key(key, g)));
         pass.set_bind_group(0, self.raster_group.as_ref().expect("LayersPass::bind ran"), &[]);
         gbuffer.draw_surfaces(&mut pass, g.textured, geometry, draws, true);
-        drop(pass);
-        // The lighting passes' size, from the nodes just appended.
+    }
+
+    /// Records the lighting passes' dispatch size, from the nodes the raster pass appended.
+    pub fn record_args(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("layers dispatch size pass"),
-            timestamp_writes: None,
+            timestamp_writes,
         });
         pass.set_pipeline(self.args_pipeline.as_ref().expect("LayersPass::prepare ran"));
         pass.set_bind_group(0, self.args_group.as_ref().expect("LayersPass::bind ran"), &[]);

@@ -185,13 +185,13 @@ impl Renderer {
                 );
             }
         }
-        if layers.is_some() {
-            layer_raster!(self, key).record(encoder, draws, timer.as_deref_mut());
-        }
         // The lighting.
         {
             let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
             self.lighting_pass.record(encoder, key, 0, 0, t.gbuffer.width, t.gbuffer.height, writes);
+        }
+        if layers.is_some() {
+            layer_raster!(self, key).record(encoder, draws, timer.as_deref_mut());
         }
         if let (Some(_), true) = (layers, key.has_local) {
             let writes = timer.and_then(|t| t.compute_writes(PassKind::Layers));
@@ -236,9 +236,6 @@ impl Renderer {
                         layers.is_some(),
                         writes,
                     );
-                }
-                if layers.is_some() {
-                    layer_raster!(self, first).record(encoder, draws, timer.as_deref_mut());
                 }
                 // The tile bounds (and auto culling's statistic, into the readback after the report).
                 {
@@ -291,8 +288,12 @@ impl Renderer {
                 // Timed as lighting: it is the lighting of a batch whose lists overflowed (else an early return).
                 let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Lighting));
                 self.lighting_pass.record_overflow(encoder, key, out, light_offset, &tiles.overflow_args, writes);
-                // The batch's lights into the layers, from the same lists.
+                // The batch's lights into the layers, from the same lists (the layers drawn
+                // after the first batch's lighting; see LayerRaster).
                 if layers.is_some() {
+                    if b == 0 {
+                        layer_raster!(self, first).record(encoder, draws, timer.as_deref_mut());
+                    }
                     let writes = timer.as_deref_mut().and_then(|t| t.compute_writes(PassKind::Layers));
                     let textured = self.gbuffer_key.textured;
                     self.layers_pass.record_lighting(encoder, key, textured, light_offset, writes);
@@ -330,6 +331,10 @@ macro_rules! layer_raster {
 use layer_raster;
 
 /// What the layers' raster pass needs of the renderer, borrowed apart from its timer.
+/// It is recorded after the first batch's lighting, not after the G-buffer: on lavapipe
+/// (Vulkan) a raster pass ahead of the compute passes ran beside them on the rasterizer
+/// threads, and their timestamps lost the lighting (stress + 4 panes, 640×360: the
+/// passes summed to 200 ms of a 368 ms frame); after it, they sum to the frame (379 of 386).
 struct LayerRaster<'a> {
     pass: &'a crate::passes::layers::LayersPass,
     gbuffer_pass: &'a crate::passes::gbuffer::GBufferPass,
@@ -342,10 +347,10 @@ struct LayerRaster<'a> {
 
 impl LayerRaster<'_> {
     /// Empties the layer lists (header and heads) and draws the BLEND instances into them.
-    fn record(&self, encoder: &mut wgpu::CommandEncoder, draws: Draws<'_>, timer: Option<&mut Timer>) {
+    fn record(&self, encoder: &mut wgpu::CommandEncoder, draws: Draws<'_>, mut timer: Option<&mut Timer>) {
         let heads = crate::passes::layers::buffer_bytes(self.targets.width, self.targets.height, 0);
         encoder.clear_buffer(self.buffer, 0, Some(heads));
-        let writes = timer.and_then(|t| t.render_writes(PassKind::Layers));
+        let writes = timer.as_deref_mut().and_then(|t| t.render_writes(PassKind::Layers));
         self.pass.record_raster(
             encoder,
             self.key,
@@ -356,5 +361,7 @@ impl LayerRaster<'_> {
             self.gbuffer_pass,
             writes,
         );
+        let writes = timer.and_then(|t| t.compute_writes(PassKind::GpuLights));
+        self.pass.record_args(encoder, writes);
     }
 }
