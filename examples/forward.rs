@@ -43,9 +43,9 @@ pub fn pane() -> (Vec<[f32; 3]>, Material) {
     (corners, m)
 }
 
-/// The lab with the pane as an ordinary instance: what the ray tracer checks the host's pass against.
-pub fn scene_with_pane() -> Scene {
-    let mut scene = builtin::lab();
+/// `scene` with the pane as an ordinary instance: what the ray tracer checks the host's pass against.
+pub fn scene_with_pane(scene: &Scene) -> Scene {
+    let mut scene = scene.clone();
     let (corners, m) = pane();
     let mesh = tilelight::scene::Mesh {
         name: "host pane".into(),
@@ -70,14 +70,13 @@ pub struct Output {
     pub lit: Vec<Option<[f32; 3]>>,
 }
 
-/// Renders the lab with tilelight, then the host's pane with tilelight's lights, in one encoder.
-pub fn run(ctx: &GpuContext, settings: RenderSettings, width: u32, height: u32) -> Result<Output> {
+/// Renders `scene` with tilelight, then the host's pane with tilelight's lights, in one encoder.
+pub fn run(ctx: &GpuContext, settings: RenderSettings, scene: &Scene, width: u32, height: u32) -> Result<Output> {
     let (device, queue) = (&ctx.device, &ctx.queue);
-    let scene = builtin::lab();
     // Lists valid at every depth, not only at the opaque surfaces'.
     let settings = RenderSettings { culling: Culling::Clusters, ..settings };
     let mut renderer = Renderer::new(device, queue, settings)?;
-    renderer.load_scene(&scene)?;
+    renderer.load_scene(scene)?;
     let texture = |format, usage, label| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
@@ -191,7 +190,7 @@ pub fn run(ctx: &GpuContext, settings: RenderSettings, width: u32, height: u32) 
 
     // One encoder: tilelight's frame, then the host's pass reading its lists.
     let mut encoder = device.create_command_encoder(&Default::default());
-    renderer.prepare(&scene, &target)?;
+    renderer.prepare(scene, &target)?;
     renderer.encode(&mut encoder, &target)?;
     {
         let lists = renderer.light_lists_bind_group()?;
@@ -235,7 +234,7 @@ fn main() -> Result<()> {
     let out = std::env::args().nth(1).unwrap_or_else(|| "forward.png".into());
     let ctx = GpuContext::new(&tilelight::AdapterRequest::from_env()).context("no adapter")?;
     let (w, h) = (640, 360);
-    let o = run(&ctx, RenderSettings::default(), w, h)?;
+    let o = run(&ctx, RenderSettings::default(), &builtin::lab(), w, h)?;
     let alpha = pane().1.alpha as f32;
     let image = image::RgbaImage::from_fn(w, h, |x, y| {
         let i = (y * w + x) as usize;

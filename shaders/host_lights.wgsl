@@ -69,7 +69,8 @@ fn tl_view(p: vec3<f32>) -> vec3<f32> {
 }
 
 // What tilelight's lighting pass adds at a surface, in its order: I_a⊙K_a, every
-// directional light, then each point and spot light of the fragment's cluster.
+// directional light, then each point and spot light of the fragment's cluster; the exact
+// model's (the local viewer, f32 terms), whatever the frame's accuracy switches.
 fn tl_shade(pixel: vec2<u32>, p: vec3<f32>, n: vec3<f32>, mat: Material) -> vec3<f32> {
     let v = tl_view(p);
     var color = all_directional(frame.ambient * mat.ka, frame.n_dir, n, v, mat);

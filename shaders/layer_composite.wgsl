@@ -64,7 +64,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         nodes[i] = k;
         kept = min(kept + 1u, MAX_LAYERS);
     }
-    // A walk cut at MAX_WALK leaves the rest of the list unseen: counted with the dropped.
+    // A walk cut at MAX_WALK leaves the rest of the list unseen: it counts as one more dropped.
     let total = seen + select(0u, 1u, next != 0u);
     if (total > kept) {
         atomicAdd(&layers[1], total - kept);

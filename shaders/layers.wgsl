@@ -8,7 +8,9 @@
 // Fragments of alpha 0 are not appended: they change nothing (0·L + 1·C = C).
 // It lights I_a⊙K_a + Σ directional here, in that order, with the lighting pass's
 // functions; layer_lighting.wgsl adds the point and spot lights and
-// layer_composite.wgsl the emission, so a layer's sum is the opaque pixel's sum.
+// layer_composite.wgsl the emission, so with one batch of lights a layer's sum is the
+// opaque pixel's sum (with several, the opaque path adds emission after the first
+// batch's lights and the layers after the last: equal within rounding).
 // Storage buffers in the fragment stage: materials, surfaces, dir_lights, layers
 // (the downlevel limit of 4); the point and spot lights are left to a compute pass
 // for that reason.

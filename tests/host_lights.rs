@@ -1,7 +1,7 @@
 //! The lists for the host's own shaders: examples/forward.rs (compiled in here)
 //! draws a pane in its own pass with `light_lists_wgsl` and the bind group
 //! tilelight hands it; each of its pixels is checked against the ray tracer
-//! (the pane as an ordinary surface of the scene), with ε = 0. And the
+//! (the pane as an ordinary surface of the scene), with ε = 0 and ranged lights. And the
 //! accessor refuses lists that are not valid at every depth.
 
 mod common;
@@ -17,8 +17,14 @@ use tilelight::{builtin, Culling, RenderSettings, Renderer, SpecularModel};
 #[test]
 fn the_host_pass_shades_with_tilelights_lists_as_the_ray_tracer_does() {
     let (w, h) = (160, 90);
-    let out = forward::run(gpu(), RenderSettings { cutoff: 0.0, ..Default::default() }, w, h).unwrap();
-    let scene = forward::scene_with_pane();
+    // Ranges on the point and spot lights, so that clusters list different lights (with ε = 0
+    // and no range every cluster would list them all, and a wrong cell could not show).
+    let mut lab = builtin::lab();
+    for l in lab.lights.iter_mut().filter(|l| !matches!(l.kind, tilelight::LightKind::Directional { .. })) {
+        *l = l.clone().with_range(Some(4.0));
+    }
+    let out = forward::run(gpu(), RenderSettings { cutoff: 0.0, ..Default::default() }, &lab, w, h).unwrap();
+    let scene = forward::scene_with_pane(&lab);
     let pane = scene.instances.len() - 1;
     let tracer = Tracer::new(&scene, w, h);
     let (mut compared, mut worst) = (0, 0.0f64);

@@ -148,7 +148,7 @@ fn a_pane_over_the_lab_and_over_the_background_match_the_ray_tracer() {
     assert!(sky >= 100, "{sky} pixels of the pane over the background");
     // Brute force shades the same layers from every light: the same image within rounding.
     let brute = render(&scene, RenderSettings { lighting: LightingMode::BruteForce, ..exact() }, W, H);
-    assert!(!brute.info.layers || brute.info.lighting == LightingMode::BruteForce);
+    assert!(brute.info.layers && brute.info.lighting == LightingMode::BruteForce);
     check("pane over the lab, brute force", &scene, &brute, 3);
     let totals = { f }.renderer.read_layer_totals().unwrap();
     assert!(totals.complete() && totals.max_per_pixel == 1, "{totals:?}");

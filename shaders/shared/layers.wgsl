@@ -16,7 +16,8 @@ const LAYER_HEADER: u32 = 4u;
 const LAYER_WORDS: u32 = 17u;
 // Layers a pixel composites: its nearest MAX_LAYERS, the rest counted in word 1.
 const MAX_LAYERS: u32 = 8u;
-// Nodes a pixel's walk visits at most (a bound on the composite's loop; the rest counted too).
+// Nodes a pixel's walk visits at most (a bound on the composite's loop); a list longer than
+// that adds one to word 1 for its unseen rest (a lower bound: counting them would walk them).
 const MAX_WALK: u32 = 1024u;
 
 const NODE_NEXT: u32 = 0u;

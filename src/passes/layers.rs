@@ -103,10 +103,18 @@ pub struct LayerResources<'a> {
     pub srgb_table: &'a wgpu::Buffer,
 }
 
+/// The raster pass's layouts: made on the first frame with layers, since a writable
+/// storage buffer in the fragment stage needs `DownlevelFlags::FRAGMENT_WRITABLE_STORAGE`
+/// (some GL devices lack it), which a renderer that never draws layers must not ask for.
+struct RasterLayouts {
+    bind: wgpu::BindGroupLayout,
+    plain: wgpu::PipelineLayout,
+    textured: wgpu::PipelineLayout,
+}
+
 pub struct LayersPass {
-    raster_layout: wgpu::BindGroupLayout,
-    plain_pipeline_layout: wgpu::PipelineLayout,
-    textured_pipeline_layout: wgpu::PipelineLayout,
+    material_layout: wgpu::BindGroupLayout,
+    raster_layouts: Option<RasterLayouts>,
     lighting_layout: wgpu::BindGroupLayout,
     lighting_pipeline_layout: wgpu::PipelineLayout,
     composite_layout: wgpu::BindGroupLayout,
@@ -130,29 +138,7 @@ pub struct LayersPass {
 impl LayersPass {
     /// `material_layout`: the G-buffer pass's bind group 1 (a material's textures), which layers share.
     pub fn new(device: &wgpu::Device, material_layout: &wgpu::BindGroupLayout) -> Self {
-        let v = wgpu::ShaderStages::VERTEX;
-        let f = wgpu::ShaderStages::FRAGMENT;
         let c = wgpu::ShaderStages::COMPUTE;
-        let raster_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("layers raster bind group layout"),
-            entries: &[
-                uniform_entry(0, v | f),
-                storage_entry(1, v),
-                // The fragment stage's four storage buffers: surfaces, materials, lights, layers.
-                storage_entry(2, v | f),
-                storage_entry(3, f),
-                storage_entry(4, f),
-                storage_rw_entry(5, f),
-                texture_entry(6, f, wgpu::TextureSampleType::Uint),
-                uniform_entry(7, f),
-            ],
-        });
-        let plain_pipeline_layout = super::pipeline_layout(device, "layers raster pipeline layout", &raster_layout);
-        let textured_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("layers raster textured pipeline layout"),
-            bind_group_layouts: &[Some(&raster_layout), Some(material_layout)],
-            immediate_size: 0,
-        });
         let lighting_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("layers lighting bind group layout"),
             entries: &[
@@ -199,9 +185,8 @@ impl LayersPass {
             mapped_at_creation: false,
         });
         LayersPass {
-            raster_layout,
-            plain_pipeline_layout,
-            textured_pipeline_layout,
+            material_layout: material_layout.clone(),
+            raster_layouts: None,
             lighting_layout,
             lighting_pipeline_layout,
             composite_layout,
@@ -224,8 +209,12 @@ impl LayersPass {
     /// point or spot lights); returns how many it compiled.
     pub fn prepare(&mut self, device: &wgpu::Device, key: LightingKey, g: GBufferKey) -> Result<u64> {
         let mut made = 0;
+        if self.raster_layouts.is_none() {
+            self.raster_layouts = Some(self.raster_layouts(device)?);
+        }
+        let layouts = self.raster_layouts.as_ref().expect("made above");
         let rk = raster_key(key, g);
-        let layout = if g.textured { &self.textured_pipeline_layout } else { &self.plain_pipeline_layout };
+        let layout = if g.textured { &layouts.textured } else { &layouts.plain };
         made += self.raster.prepare(device, "layers raster pipeline", rk, || {
             let mut defines: Vec<&str> = rk.0.defines().into_iter().filter(|d| RASTER_DEFINES.contains(d)).collect();
             defines.extend(g.defines());
@@ -310,12 +299,54 @@ impl LayersPass {
         Ok(made)
     }
 
+    fn raster_layouts(&self, device: &wgpu::Device) -> Result<RasterLayouts> {
+        let v = wgpu::ShaderStages::VERTEX;
+        let f = wgpu::ShaderStages::FRAGMENT;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let bind = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("layers raster bind group layout"),
+            entries: &[
+                uniform_entry(0, v | f),
+                storage_entry(1, v),
+                // The fragment stage's four storage buffers: surfaces, materials, lights, layers.
+                storage_entry(2, v | f),
+                storage_entry(3, f),
+                storage_entry(4, f),
+                storage_rw_entry(5, f),
+                texture_entry(6, f, wgpu::TextureSampleType::Uint),
+                uniform_entry(7, f),
+            ],
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(crate::error::Error::Unsupported(format!(
+                "transparent layers (BLEND materials) append fragments from the fragment stage, which needs \
+                 storage writes there (DownlevelFlags::FRAGMENT_WRITABLE_STORAGE): {e}"
+            )));
+        }
+        let plain = super::pipeline_layout(device, "layers raster pipeline layout", &bind);
+        let textured = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("layers raster textured pipeline layout"),
+            bind_group_layouts: &[Some(&bind), Some(&self.material_layout)],
+            immediate_size: 0,
+        });
+        Ok(RasterLayouts { bind, plain, textured })
+    }
+
+    /// The raster layouts exist (a frame with layers was prepared) but no bind group uses them yet.
+    pub fn needs_bind(&self) -> bool {
+        self.raster_layouts.is_some() && self.raster_group.is_none()
+    }
+
     /// Remakes the bind groups; returns how many it made.
     pub fn bind(&mut self, device: &wgpu::Device, r: &LayerResources) -> u64 {
+        let Some(layouts) = self.raster_layouts.as_ref() else {
+            // No frame with layers yet: nothing binds the layer buffer.
+            return 0;
+        };
         self.raster_group = Some(super::bind_group(
             device,
             "layers raster bind group",
-            &self.raster_layout,
+            &layouts.bind,
             &[
                 (0, r.frame.as_entire_binding()),
                 (1, r.instances.as_entire_binding()),

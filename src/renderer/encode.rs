@@ -361,7 +361,7 @@ impl LayerRaster<'_> {
             self.gbuffer_pass,
             writes,
         );
-        let writes = timer.and_then(|t| t.compute_writes(PassKind::GpuLights));
+        let writes = timer.and_then(|t| t.compute_writes(PassKind::Layers));
         self.pass.record_args(encoder, writes);
     }
 }

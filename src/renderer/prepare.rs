@@ -494,10 +494,11 @@ impl Renderer {
 
     /// The strategy this frame's lists are built for: the setting's, or auto's choice
     /// (the depth mask where clusters would not fit this size); clusters on a tiled
-    /// frame with transparent layers (`layers`), whose lists must hold every light
-    /// of each cluster's volume, not only those reaching the opaque surfaces.
+    /// frame with transparent layers (`layers`) and point or spot lights, whose lists
+    /// must hold every light of each cluster's volume, not only those reaching the
+    /// opaque surfaces. The lights are synced: `data.n_local` is this frame's.
     fn frame_culling(&self, w: u32, h: u32, layers: bool) -> Result<Culling> {
-        if layers && FrameData::culls(&self.settings) {
+        if layers && FrameData::culls(&self.settings) && self.data.n_local > 0 {
             self.clusters_fit(w, h).map_err(|e| {
                 Error::Target(format!(
                     "transparent layers are lit from cluster lists, which cannot bin this frame: {e}"
@@ -612,6 +613,7 @@ impl Renderer {
         }
         if layers {
             self.stats.pipelines_created += self.layers_pass.prepare(&self.device, first_key, gbuffer_key)?;
+            self.stale |= self.layers_pass.needs_bind();
         }
 
         let window = if tiled { self.light_window_for(n_local) } else { None };
@@ -631,6 +633,13 @@ impl Renderer {
         let local_bytes = window.map_or(light_bytes as usize, |w| (n_local + w) as usize * size_of::<GpuLight>());
         reserve(&mut self.local_lights, local_bytes)?;
         let layer_nodes = if layers {
+            let heads = layers::buffer_bytes(w, h, 0);
+            if heads + layers::LAYER_WORDS as u64 * 4 > max_binding {
+                return Err(Error::Unsupported(format!(
+                    "transparent layers at {w}×{h}: the per-pixel list heads alone take {heads} bytes, beyond the \
+                     device's max_storage_buffer_binding_size {max_binding}"
+                )));
+            }
             // Room for what came back, else INITIAL_NODES_PER_PIXEL; at most one binding.
             let want = self.layer_nodes.max(layers::INITIAL_NODES_PER_PIXEL * w as u64 * h as u64);
             reserve(&mut self.layer_buffer, layers::buffer_bytes(w, h, want).min(max_binding) as usize)?;
