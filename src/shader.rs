@@ -50,6 +50,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("layer_composite.wgsl", include_str!("../shaders/layer_composite.wgsl")),
     ("host_lights.wgsl", include_str!("../shaders/host_lights.wgsl")),
     ("layer_args.wgsl", include_str!("../shaders/layer_args.wgsl")),
+    ("bare.wgsl", include_str!("../shaders/bare.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
@@ -106,6 +107,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ),
     ("layer_composite.wgsl", &[]),
     ("layer_args.wgsl", &[]),
+    ("bare.wgsl", &[]),
     ("host_lights.wgsl", &["HAS_SPOT", "PHONG"]),
     (
         "gouraud.wgsl",

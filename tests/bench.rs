@@ -159,6 +159,9 @@ fn bench_command_writes_table_json_csv_and_plots() {
         let sum: f64 = PASSES.iter().map(|p| r["passes"][p].as_f64().unwrap()).sum();
         assert!((r["gpu_ms"].as_f64().unwrap() - sum).abs() < 1e-9);
         assert!(r["wall_ms"].as_f64().unwrap() > 0.0 && r["cpu_ms"].as_f64().unwrap() > 0.0);
+        // The bare pass of the row's size: timed, and cheaper than the lighting it is the reference of.
+        let bare = r["bare_pass_ms"].as_f64().expect("bare_pass_ms");
+        assert!(bare > 0.0 && bare < r["passes"]["lighting"].as_f64().unwrap() + 1.0, "bare pass {bare} ms");
         if r["lighting"] == "tiled" {
             assert!(r["passes"]["binning"].as_f64().unwrap() > 0.0, "a tiled case times its binning");
             assert!(r["contributing_per_px"].as_f64().unwrap() <= r["visited_per_px"].as_f64().unwrap());

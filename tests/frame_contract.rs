@@ -252,10 +252,13 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
         compilation_options: Default::default(),
         cache: None,
     });
-    let groups = 64u32;
+    // Workgroups of busy work: doubled on a try where it took under half a second (machines differ:
+    // 64 took 0.46 s on one where they had taken more, 2026-12-18).
+    let mut groups = 64u32;
+    const MAX_GROUPS: u32 = 1024;
     let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("busy out"),
-        size: groups as u64 * 64 * 4,
+        size: MAX_GROUPS as u64 * 64 * 4,
         usage: wgpu::BufferUsages::STORAGE,
         mapped_at_creation: false,
     });
@@ -266,7 +269,7 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
     });
     // lavapipe sometimes runs a submission inside `queue.submit` itself: the GPU is then idle
     // before prepare starts, which says nothing about waiting, so such a try is made again.
-    for attempt in 0..4 {
+    for attempt in 0..6 {
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -295,7 +298,12 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
         println!(
             "try {attempt}: busy GPU work {busy:.2?}; prepare + encode {ours:.2?}; busy before: {busy_before_we_began}"
         );
-        assert!(busy.as_secs_f64() > 0.5, "the busy work took only {busy:.2?}: not a test of waiting");
+        if busy.as_secs_f64() <= 0.5 {
+            // Not a test of waiting: try again with more work.
+            assert!(groups < MAX_GROUPS, "{MAX_GROUPS} workgroups of busy work took only {busy:.2?}");
+            groups *= 2;
+            continue;
+        }
         if !busy_before_we_began {
             continue;
         }
@@ -304,5 +312,5 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
         assert!(busy_when_we_returned, "the GPU was already idle when encode returned (did something wait?)");
         return;
     }
-    panic!("in four tries the busy work was always finished inside queue.submit: nothing was tested");
+    panic!("in six tries the busy work was always too short or finished inside queue.submit: nothing was tested");
 }

@@ -605,6 +605,11 @@ impl<'a> Runner<'a> {
                 row.list_entries = renderer.read_list_totals()?.list_entries;
             }
             row.batches = info.batches;
+            let mut bare = Vec::new();
+            for _ in 0..3 {
+                bare.extend(renderer.time_bare_pass()?);
+            }
+            row.bare_pass_ms = (!bare.is_empty()).then(|| report::median(&mut bare));
             if info.lighting == LightingMode::BruteForce {
                 row.visited_per_px = Some(info.local_lights as f64);
                 if info.local_lights > 0 {

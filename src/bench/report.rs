@@ -49,6 +49,10 @@ pub struct Row {
     /// Wall time the calling thread spends in `render` (prepare + encode +
     /// submit; [`crate::FrameTiming::to_submit`]), median: it never waits for the GPU.
     pub render_ms: f64,
+    /// GPU time of a bare pass of the same size over the last frame's G-buffer (loads
+    /// it, stores the HDR image; `Renderer::time_bare_pass`), median of 3: what the
+    /// lighting pass's fixed cost is measured against.
+    pub bare_pass_ms: Option<f64>,
     pub list_entries: u64,
     pub batches: u32,
     /// Lights per tile over tiles with geometry (the last frame's lists).
@@ -103,6 +107,7 @@ impl Row {
             "upload_bytes": self.upload_bytes,
             "wall_ms": self.wall_ms,
             "render_ms": self.render_ms,
+            "bare_pass_ms": self.bare_pass_ms,
             "passes": passes,
             "list_entries": self.list_entries,
             "batches": self.batches,
@@ -143,7 +148,8 @@ pub fn to_csv(rows: &[Row]) -> String {
         let _ = write!(s, ",{p}_ms");
     }
     s.push_str(
-        ",list_entries,batches,lights_per_tile_mean,lights_per_tile_max,lit_pixels,visited_per_px,contributing_per_px\n",
+        ",bare_pass_ms,list_entries,batches,lights_per_tile_mean,lights_per_tile_max,lit_pixels,visited_per_px,\
+         contributing_per_px\n",
     );
     for r in rows {
         let skipped = r.skipped.as_deref().unwrap_or("").replace([',', '"', '\n'], " ");
@@ -175,7 +181,8 @@ pub fn to_csv(rows: &[Row]) -> String {
         }
         let _ = writeln!(
             s,
-            ",{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{}",
+            opt_f(r.bare_pass_ms, 4),
             r.list_entries,
             r.batches,
             opt_f(r.lights_per_tile_mean, 3),

@@ -16,6 +16,7 @@
 //! Passes 2 and 3 run only for tiled frames with point or spot lights; 3 and 4
 //! repeat per batch of lights when the lists would outgrow a storage binding.
 
+pub mod bare;
 pub mod binning;
 pub mod gbuffer;
 pub mod gouraud;
