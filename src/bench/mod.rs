@@ -607,9 +607,9 @@ impl<'a> Runner<'a> {
             row.batches = info.batches;
             let mut bare = Vec::new();
             for _ in 0..3 {
-                bare.extend(renderer.time_bare_pass()?);
+                bare.push(renderer.time_bare_pass()?);
             }
-            row.bare_pass_ms = (!bare.is_empty()).then(|| report::median(&mut bare));
+            row.bare_pass_ms = Some(report::median(&mut bare));
             if info.lighting == LightingMode::BruteForce {
                 row.visited_per_px = Some(info.local_lights as f64);
                 if info.local_lights > 0 {

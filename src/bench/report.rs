@@ -49,7 +49,7 @@ pub struct Row {
     /// Wall time the calling thread spends in `render` (prepare + encode +
     /// submit; [`crate::FrameTiming::to_submit`]), median: it never waits for the GPU.
     pub render_ms: f64,
-    /// GPU time of a bare pass of the same size over the last frame's G-buffer (loads
+    /// Time of a bare pass of the same size over the last frame's G-buffer (loads
     /// it, stores the HDR image; `Renderer::time_bare_pass`), median of 3: what the
     /// lighting pass's fixed cost is measured against.
     pub bare_pass_ms: Option<f64>,

@@ -1,25 +1,28 @@
 //! The bare pass (shaders/bare.wgsl): the G-buffer loaded and the HDR image
 //! stored at every pixel, nothing computed. A reference for the lighting
-//! pass's fixed cost (`Renderer::time_bare_pass`, the bench's `bare_pass_ms`),
-//! timed on its own with two timestamp queries; never part of a frame.
+//! pass's fixed cost (`Renderer::time_bare_pass`, the bench's `bare_pass_ms`);
+//! never part of a frame.
+//!
+//! Timed by the wall clock around a submission of [`REPEATS`] passes, after one
+//! untimed: on lavapipe a lone compute pass's timestamps are written late (the
+//! begin query waits in the rasterizer's queue until the end query flushes it,
+//! after the dispatch ran), and one measured 0.10 ms against the 15 ms the same
+//! pass took in another row of the same run (sphere scene, 1280×720, 2026-12-18).
 
 use super::{shader_module, texture_entry, uniform_entry};
 use crate::error::{Error, Result};
+
+/// Passes in the timed submission (their mean is the figure).
+pub const REPEATS: u32 = 4;
 
 pub struct BarePass {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
     size: wgpu::Buffer,
-    queries: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
 }
 
 impl BarePass {
-    /// None without TIMESTAMP_QUERY (nothing to time it with).
-    pub fn new(device: &wgpu::Device) -> Result<Option<Self>> {
-        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
-            return Ok(None);
-        }
+    pub fn new(device: &wgpu::Device) -> Result<Self> {
         let c = wgpu::ShaderStages::COMPUTE;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bare pass layout"),
@@ -48,22 +51,11 @@ impl BarePass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let queries = device.create_query_set(&wgpu::QuerySetDescriptor {
-            label: Some("bare pass timestamps"),
-            ty: wgpu::QueryType::Timestamp,
-            count: 2,
-        });
-        let resolve = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("bare pass timestamps"),
-            size: 16,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        Ok(Some(BarePass { layout, pipeline, size, queries, resolve }))
+        Ok(BarePass { layout, pipeline, size })
     }
 
     /// Runs the pass over `width`×`height` pixels of the G-buffer into `hdr` and
-    /// returns its GPU time in ms (waits for the GPU: a measurement, not a frame).
+    /// returns its time in ms (waits for the GPU: a measurement, not a frame).
     #[allow(clippy::too_many_arguments)]
     pub fn time(
         &self,
@@ -87,27 +79,24 @@ impl BarePass {
                 (3, self.size.as_entire_binding()),
             ],
         );
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bare pass") });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("bare pass"),
-                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
-                    query_set: &self.queries,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: Some(1),
-                }),
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &group, &[]);
-            pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
-        }
-        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
-        queue.submit([encoder.finish()]);
-        let bytes = crate::gpu::readback::read_buffer(device, queue, &self.resolve, 16)?;
-        let ts: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes);
-        if ts[1] < ts[0] {
-            return Err(Error::Readback("the bare pass's timestamps went backwards".into()));
-        }
-        Ok((ts[1] - ts[0]) as f64 * queue.get_timestamp_period() as f64 / 1e6)
+        let submit = |passes: u32| -> Result<std::time::Duration> {
+            let mut encoder =
+                device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bare pass") });
+            for _ in 0..passes {
+                let mut pass = encoder
+                    .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("bare pass"), timestamp_writes: None });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &group, &[]);
+                pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
+            }
+            let start = std::time::Instant::now();
+            queue.submit([encoder.finish()]);
+            device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| Error::Gpu { context: "Renderer::time_bare_pass", message: e.to_string() })?;
+            Ok(start.elapsed())
+        };
+        submit(1)?;
+        Ok(submit(REPEATS)?.as_secs_f64() * 1e3 / REPEATS as f64)
     }
 }

@@ -368,8 +368,8 @@ pub struct Renderer {
     handoff_pass: HandoffPass,
     transform_pass: LightTransformPass,
     gpu_lights_pass: GpuLightsPass,
-    /// Made on the first `time_bare_pass` (None inside: no timestamps).
-    bare_pass: Option<Option<crate::passes::bare::BarePass>>,
+    /// Made on the first `time_bare_pass`.
+    bare_pass: Option<crate::passes::bare::BarePass>,
     /// Made on the first `encode_heatmap`.
     heatmap_pass: Option<crate::passes::heatmap::HeatmapPass>,
     /// The GPU memory its frames hold, and `settings.memory_budget`'s limit on it.

@@ -257,22 +257,23 @@ impl Renderer {
         }
     }
 
-    /// The GPU time (ms) of a bare pass over the last frame's G-buffer: every pixel's
-    /// two targets loaded and an HDR image stored, nothing computed; the reference the
-    /// lighting pass's fixed cost is measured against (the bench's `bare_pass_ms`).
-    /// Waits for the GPU; writes the HDR image the last frame did not end in, so
-    /// [`Self::read_hdr`] still reads the frame. None without timestamp queries.
-    pub fn time_bare_pass(&mut self) -> Result<Option<f64>> {
+    /// The time (ms) of a bare pass over the last frame's G-buffer: every pixel's two
+    /// targets loaded and an HDR image stored, nothing computed; the reference the
+    /// lighting pass's fixed cost is measured against (the bench's `bare_pass_ms`;
+    /// the wall clock of a submission of passes: see `passes::bare`). Waits for the
+    /// GPU; writes the HDR image the last frame did not end in, so [`Self::read_hdr`]
+    /// still reads the frame.
+    pub fn time_bare_pass(&mut self) -> Result<f64> {
         self.check_lost("Renderer::time_bare_pass")?;
         self.sized()?;
         if self.bare_pass.is_none() {
             self.bare_pass = Some(crate::passes::bare::BarePass::new(&self.device)?);
         }
         let (t, [w, h]) = self.sized()?;
-        let Some(Some(pass)) = self.bare_pass.as_ref() else { return Ok(None) };
+        let pass = self.bare_pass.as_ref().expect("made above");
         let hdr = &t.hdr_views[1 - self.last_hdr];
         let g = &t.gbuffer;
-        pass.time(&self.device, &self.queue, &g.position_view, &g.normal_view, hdr, w, h).map(Some)
+        pass.time(&self.device, &self.queue, &g.position_view, &g.normal_view, hdr, w, h)
     }
 
     /// The targets and the size of the last frame encoded: `last_info` says
