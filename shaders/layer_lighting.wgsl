@@ -12,8 +12,8 @@
 // Storage buffers: materials, local_lights, tile_lists, layers (the limit of 4).
 // Defines: HAS_SPOT, PHONG, NO_SPECULAR, NO_LIGHT_AMBIENT, INFINITE_VIEWER, F16,
 // TEXTURED (the node's colour scales its material) as lighting.wgsl; TILED — the
-// cluster lists (else every light of the frame, brute force). The tile side is the
-// pipeline constant TILE_SIZE.
+// cluster lists (else every light of the frame, brute force); SHORT_LISTS (as
+// lighting.wgsl) — one list entry an iteration. The tile side is the pipeline constant TILE_SIZE.
 #if F16
 enable f16;
 #endif
@@ -122,6 +122,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
         let base = batch.light_base;
         var j = header + tile_lists[t];
+#if !SHORT_LISTS
         for (; j + 8u <= end; j += 8u) {
             color += local_term(local_lights[tile_lists[j] - base], p, n, v, mat);
             color += local_term(local_lights[tile_lists[j + 1u] - base], p, n, v, mat);
@@ -132,6 +133,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             color += local_term(local_lights[tile_lists[j + 6u] - base], p, n, v, mat);
             color += local_term(local_lights[tile_lists[j + 7u] - base], p, n, v, mat);
         }
+#endif
         for (; j < end; j++) {
             color += local_term(local_lights[tile_lists[j] - base], p, n, v, mat);
         }

@@ -8,7 +8,11 @@
 // TILED — loop over tile_lists (bin_fine.wgsl's [offsets | entries]) instead
 // of every light; ACCUMULATE — a later batch of lights: start from hdr_prev
 // (the previous batch's image, ambient and directional lights already in it);
-// NO_SPECULAR, NO_LIGHT_AMBIENT — see shared/lighting.wgsl. A tiled variant has the
+// NO_SPECULAR, NO_LIGHT_AMBIENT — see shared/lighting.wgsl; SHORT_LISTS (tiled) — no
+// list passes SHORT_LIST_LIGHTS (src/passes/lighting.rs): one light an iteration, the
+// eight-fold loop left out (its code alone cost llvmpipe about half of this pass,
+// executed or not: 119 → 62 ms with empty lists, 167 → 111 ms at 100,000 lights of the
+// sphere scene, 1280×720, 2026-12-18). A tiled variant has the
 // tile side as the pipeline constant TILE_SIZE. The approximation switches
 // (settings.rs): INFINITE_VIEWER — V = +Z at every pixel; F16 — each light's
 // term through shared/lighting_f16.wgsl; GOURAUD — gouraud.wgsl already lit the
@@ -292,6 +296,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // Indices into the bound window of local_lights (tile_lists holds scene-order indices).
     let base = batch.light_base;
     var k = header + tile_lists[t];
+#if !SHORT_LISTS
     for (; k + 8u <= end; k += 8u) {
         color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
         color += local_term(local_lights[tile_lists[k + 1u] - base], p, n, v, mat);
@@ -302,6 +307,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         color += local_term(local_lights[tile_lists[k + 6u] - base], p, n, v, mat);
         color += local_term(local_lights[tile_lists[k + 7u] - base], p, n, v, mat);
     }
+#endif
     for (; k < end; k++) {
         color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
     }

@@ -74,6 +74,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
             "EMISSIVE",
             "COMPACT",
             "OVERFLOW",
+            "SHORT_LISTS",
         ],
     ),
     ("tile_bounds.wgsl", &["COMPACT"]),
@@ -103,7 +104,17 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ),
     (
         "layer_lighting.wgsl",
-        &["HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER", "F16", "TEXTURED", "TILED"],
+        &[
+            "HAS_SPOT",
+            "PHONG",
+            "NO_SPECULAR",
+            "NO_LIGHT_AMBIENT",
+            "INFINITE_VIEWER",
+            "F16",
+            "TEXTURED",
+            "TILED",
+            "SHORT_LISTS",
+        ],
     ),
     ("layer_composite.wgsl", &[]),
     ("layer_args.wgsl", &[]),
@@ -266,6 +277,11 @@ pub struct LightingKey {
     pub emissive: bool,
     /// The G-buffer is the compact layout (depth + octahedral normal).
     pub compact: bool,
+    /// Tiled: no list can pass [`crate::passes::lighting::SHORT_LIST_LIGHTS`], so the
+    /// list loop takes one light an iteration instead of eight (the same sums in the
+    /// same order; the eight-fold loop's code alone cost llvmpipe about half the lighting
+    /// pass, run or not).
+    pub short_lists: bool,
 }
 
 impl LightingKey {
@@ -314,6 +330,9 @@ impl LightingKey {
         if self.compact {
             d.push("COMPACT");
         }
+        if self.short_lists {
+            d.push("SHORT_LISTS");
+        }
         d
     }
 
@@ -338,6 +357,7 @@ impl LightingKey {
             has_spot: true,
             has_specular: true,
             has_light_ambient: true,
+            short_lists: false,
             ..self
         }
     }
@@ -400,10 +420,14 @@ impl BinningKey {
 /// - ACCUMULATE (later batches) and OVERFLOW (the fix-up) exist only on tiled keys;
 /// - GOURAUD frames are never tiled, textured or emissive;
 /// - EMISSIVE implies TEXTURED (the G-buffer key's rule);
-/// - PHONG is chosen only with a specular term (else one Blinn-Phong key serves).
+/// - PHONG is chosen only with a specular term (else one Blinn-Phong key serves);
+/// - SHORT_LISTS exists only on tiled keys, and not with OVERFLOW, which walks masks (its
+///   key is the lighting pass's own with SHORT_LISTS left in; the define then changes
+///   nothing, so one of the two sets is validated).
 pub fn lighting_variant_reachable(set: &[&str]) -> bool {
     let has = |d: &str| set.contains(&d);
     !(has("HAS_SPOT") && !has("HAS_LOCAL")
+        || has("SHORT_LISTS") && (!has("TILED") || has("OVERFLOW"))
         || has("TILED") && !has("HAS_LOCAL")
         || (has("ACCUMULATE") || has("OVERFLOW")) && !has("TILED")
         || has("GOURAUD") && (has("TILED") || has("TEXTURED") || has("EMISSIVE"))

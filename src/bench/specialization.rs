@@ -133,6 +133,9 @@ fn left_out(k: &LightingKey) -> String {
     if !k.has_light_ambient {
         out.push("light ambient");
     }
+    if k.short_lists {
+        out.push("eight-fold list loop");
+    }
     if out.is_empty() {
         "nothing".into()
     } else {

@@ -61,6 +61,7 @@ fn raster_key(key: LightingKey, g: GBufferKey) -> (LightingKey, GBufferKey) {
         textured: false,
         emissive: false,
         compact: false,
+        short_lists: false,
         ..key
     };
     (k, g)
@@ -82,8 +83,17 @@ fn lighting_key(key: LightingKey, textured: bool) -> LightingKey {
 
 const RASTER_DEFINES: &[&str] =
     &["HAS_DIRECTIONAL", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER", "F16"];
-const LIGHTING_DEFINES: &[&str] =
-    &["HAS_SPOT", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER", "F16", "TEXTURED", "TILED"];
+const LIGHTING_DEFINES: &[&str] = &[
+    "HAS_SPOT",
+    "PHONG",
+    "NO_SPECULAR",
+    "NO_LIGHT_AMBIENT",
+    "INFINITE_VIEWER",
+    "F16",
+    "TEXTURED",
+    "TILED",
+    "SHORT_LISTS",
+];
 
 /// What the passes read and write.
 pub struct LayerResources<'a> {

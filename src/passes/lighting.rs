@@ -21,6 +21,10 @@ pub use crate::gpu::types::LIGHTING_WORKGROUP as WORKGROUP;
 /// tiled frame with more lights runs in batches of at most this many; a
 /// brute-force frame is refused.
 pub const MAX_LIGHTS_PER_PASS: u32 = 8 * 56_000;
+/// Point/spot lights at most for [`LightingKey::short_lists`]: no list is longer than the
+/// lights, so one light an iteration stays inside llvmpipe's 65,535 (60,000 + the
+/// directional loop's 4,096 iterations for [`MAX_DIRECTIONAL_LIGHTS`] + the tails).
+pub const SHORT_LIST_LIGHTS: u32 = 60_000;
 /// Directional lights a frame may hold (every pass shades all of them).
 pub const MAX_DIRECTIONAL_LIGHTS: u32 = 8 * 4096;
 
@@ -112,6 +116,10 @@ impl LightingPass {
         let layout = &self.layout;
         let compile = |extra: Option<&'static str>| {
             let mut defines = key.defines();
+            if extra.is_some() {
+                // The overflow fix-up walks masks, not lists.
+                defines.retain(|d| *d != "SHORT_LISTS");
+            }
             defines.extend(extra);
             // tests/shaders.rs validates only the reachable variants: a key outside them is a bug here.
             debug_assert!(
