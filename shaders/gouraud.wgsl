@@ -38,13 +38,7 @@ struct VsOut {
     @location(5) @interpolate(flat) instance: u32,
 }
 
-fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-    return shade_directional(light, n, v, mat);
-}
-
-fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-    return shade_local(light, p, n, v, mat);
-}
+#include "shared/terms.wgsl"
 
 // Everything lighting.wgsl adds at a pixel, at a vertex (this runs twice per
 // vertex, so the renderer refuses a Gouraud frame whose lights would pass

@@ -27,13 +27,7 @@
 @group(0) @binding(3) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(4) var<uniform> batch: BinParams;
 
-fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-    return shade_directional(light, n, v, mat);
-}
-
-fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-    return shade_local(light, p, n, v, mat);
-}
+#include "shared/terms.wgsl"
 
 #include "shared/light_loops.wgsl"
 

@@ -39,23 +39,10 @@ enable f16;
 #include "shared/colored.wgsl"
 #endif
 
-fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-#if F16
-    return shade_directional_h(light, n, v, mat);
-#else
-    return shade_directional(light, n, v, mat);
-#endif
-}
-
-fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-#if F16
-    return shade_local_h(light, p, n, v, mat);
-#else
-    return shade_local(light, p, n, v, mat);
-#endif
-}
+#include "shared/terms.wgsl"
 
 #include "shared/light_loops.wgsl"
+#include "shared/list_loop.wgsl"
 
 #if TILED
 override TILE_SIZE: u32 = 16u;
@@ -63,27 +50,6 @@ override TILE_SIZE: u32 = 16u;
 
 fn load_vec3(o: u32) -> vec3<f32> {
     return bitcast<vec3<f32>>(vec3<u32>(layers[o], layers[o + 1u], layers[o + 2u]));
-}
-
-// Every light of the batch's window from `first` (scene order) for `count` lights, eight an iteration.
-fn window_lights(sum: vec3<f32>, first: u32, count: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-    var color = sum;
-    var i = first;
-    let end = first + count;
-    for (; i + 8u <= end; i += 8u) {
-        color += local_term(local_lights[i], p, n, v, mat);
-        color += local_term(local_lights[i + 1u], p, n, v, mat);
-        color += local_term(local_lights[i + 2u], p, n, v, mat);
-        color += local_term(local_lights[i + 3u], p, n, v, mat);
-        color += local_term(local_lights[i + 4u], p, n, v, mat);
-        color += local_term(local_lights[i + 5u], p, n, v, mat);
-        color += local_term(local_lights[i + 6u], p, n, v, mat);
-        color += local_term(local_lights[i + 7u], p, n, v, mat);
-    }
-    for (; i < end; i++) {
-        color += local_term(local_lights[i], p, n, v, mat);
-    }
-    return color;
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -110,7 +76,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
 #if TILED
     let n_tiles = frame.tiles_x * frame.tiles_y;
     if (tile_lists[n_tiles * batch.slices] > batch.fine_capacity) {
-        color = window_lights(color, batch.light_begin - batch.light_base, batch.light_count, p, n, v, mat);
+        let first = batch.light_begin - batch.light_base;
+        color = range_lights(color, first, first + batch.light_count, p, n, v, mat);
     } else {
         let pixel = layers[o + NODE_PIXEL];
         let tile = vec2<u32>(pixel % frame.size.x, pixel / frame.size.x) / TILE_SIZE;
@@ -120,23 +87,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         }
         let header = n_tiles * batch.slices + 1u;
         let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
-        let base = batch.light_base;
-        var j = header + tile_lists[t];
-#if !SHORT_LISTS
-        for (; j + 8u <= end; j += 8u) {
-            color += local_term(local_lights[tile_lists[j] - base], p, n, v, mat);
-            color += local_term(local_lights[tile_lists[j + 1u] - base], p, n, v, mat);
-            color += local_term(local_lights[tile_lists[j + 2u] - base], p, n, v, mat);
-            color += local_term(local_lights[tile_lists[j + 3u] - base], p, n, v, mat);
-            color += local_term(local_lights[tile_lists[j + 4u] - base], p, n, v, mat);
-            color += local_term(local_lights[tile_lists[j + 5u] - base], p, n, v, mat);
-            color += local_term(local_lights[tile_lists[j + 6u] - base], p, n, v, mat);
-            color += local_term(local_lights[tile_lists[j + 7u] - base], p, n, v, mat);
-        }
-#endif
-        for (; j < end; j++) {
-            color += local_term(local_lights[tile_lists[j] - base], p, n, v, mat);
-        }
+        color = list_lights(color, header + tile_lists[t], end, batch.light_base, p, n, v, mat);
     }
 #else
     color = all_local(color, frame.n_local, p, n, v, mat);

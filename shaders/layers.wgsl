@@ -50,21 +50,7 @@ enable f16;
 
 #include "shared/surface.wgsl"
 
-fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-#if F16
-    return shade_directional_h(light, n, v, mat);
-#else
-    return shade_directional(light, n, v, mat);
-#endif
-}
-
-fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-#if F16
-    return shade_local_h(light, p, n, v, mat);
-#else
-    return shade_local(light, p, n, v, mat);
-#endif
-}
+#include "shared/terms.wgsl"
 
 #include "shared/light_loops.wgsl"
 

@@ -44,7 +44,9 @@ enable f16;
 #include "shared/lighting_f16.wgsl"
 #endif
 #include "shared/cull.wgsl"
+#include "shared/terms.wgsl"
 #include "shared/light_loops.wgsl"
+#include "shared/list_loop.wgsl"
 #if COMPACT
 #include "shared/gbuffer_compact.wgsl"
 #endif
@@ -166,21 +168,6 @@ fn walk_step(w0: MaskWalk, start: u32, end: u32, b: TileBounds, rect: vec4<f32>,
 #endif
 #endif
 
-fn directional_term(light: Light, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-#if F16
-    return shade_directional_h(light, n, v, mat);
-#else
-    return shade_directional(light, n, v, mat);
-#endif
-}
-
-fn local_term(light: Light, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-#if F16
-    return shade_local_h(light, p, n, v, mat);
-#else
-    return shade_local(light, p, n, v, mat);
-#endif
-}
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -293,24 +280,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // An overflowing batch's lists may be cut or wrong here: the OVERFLOW dispatch after
     // this one shades that batch again.
     let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
-    // Indices into the bound window of local_lights (tile_lists holds scene-order indices).
-    let base = batch.light_base;
-    var k = header + tile_lists[t];
-#if !SHORT_LISTS
-    for (; k + 8u <= end; k += 8u) {
-        color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 1u] - base], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 2u] - base], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 3u] - base], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 4u] - base], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 5u] - base], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 6u] - base], p, n, v, mat);
-        color += local_term(local_lights[tile_lists[k + 7u] - base], p, n, v, mat);
-    }
-#endif
-    for (; k < end; k++) {
-        color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
-    }
+    // Entries are scene-order indices, local_lights the batch's window from light_base.
+    color = list_lights(color, header + tile_lists[t], end, batch.light_base, p, n, v, mat);
 #endif
 #else
     color = all_local(color, frame.n_local, p, n, v, mat);

@@ -51,6 +51,8 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("host_lights.wgsl", include_str!("../shaders/host_lights.wgsl")),
     ("layer_args.wgsl", include_str!("../shaders/layer_args.wgsl")),
     ("bare.wgsl", include_str!("../shaders/bare.wgsl")),
+    ("shared/terms.wgsl", include_str!("../shaders/shared/terms.wgsl")),
+    ("shared/list_loop.wgsl", include_str!("../shaders/shared/list_loop.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.

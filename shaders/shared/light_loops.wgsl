@@ -30,10 +30,11 @@ fn all_directional(sum: vec3<f32>, count: u32, n: vec3<f32>, v: vec3<f32>, mat: 
     return color;
 }
 
-fn all_local(sum: vec3<f32>, count: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+// Lights first .. end of `local_lights`, in order.
+fn range_lights(sum: vec3<f32>, first: u32, end: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
     var color = sum;
-    var i = 0u;
-    for (; i + 8u <= count; i += 8u) {
+    var i = first;
+    for (; i + 8u <= end; i += 8u) {
         color += local_term(local_lights[i], p, n, v, mat);
         color += local_term(local_lights[i + 1u], p, n, v, mat);
         color += local_term(local_lights[i + 2u], p, n, v, mat);
@@ -43,8 +44,12 @@ fn all_local(sum: vec3<f32>, count: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32
         color += local_term(local_lights[i + 6u], p, n, v, mat);
         color += local_term(local_lights[i + 7u], p, n, v, mat);
     }
-    for (; i < count; i++) {
+    for (; i < end; i++) {
         color += local_term(local_lights[i], p, n, v, mat);
     }
     return color;
+}
+
+fn all_local(sum: vec3<f32>, count: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+    return range_lights(sum, 0u, count, p, n, v, mat);
 }
