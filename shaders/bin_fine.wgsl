@@ -95,6 +95,12 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         }
     }
     fine_counts[t] = n;
+    // A list longer than the short loops walk: the batch goes to the overflow fix-up. The
+    // word past the counts (outside the scan) holds the flag: every invocation that finds
+    // one stores the same 1, overflow_dispatch clears it.
+    if (n > SHORT_LIST_LIGHTS && n != 0xffffffffu) {
+        fine_counts[n_cells()] = 1u;
+    }
 }
 
 // Writes coarse entry k to the tile's list at *pos if it passes; never past
@@ -149,10 +155,12 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
 
 // One invocation after `fill`: the workgroups of the lighting pass's overflow
 // fix-up (shaders/lighting.wgsl, OVERFLOW; 8×8 pixels a workgroup), or none
-// when the batch's lists fit, so frames whose lists fit do not launch it.
+// when the batch's lists fit and none is longer than SHORT_LIST_LIGHTS (the flag
+// `count` left past the counts), so frames whose lists fit do not launch it.
 @compute @workgroup_size(1, 1, 1)
 fn overflow_dispatch() {
-    let over = fine_lists[n_cells()] > params.fine_capacity;
+    let over = fine_lists[n_cells()] > params.fine_capacity || fine_counts[n_cells()] != 0u;
+    fine_counts[n_cells()] = 0u;
     let groups = (params.size + vec2<u32>(7u)) / 8u;
     overflow_args[0] = select(0u, groups.x, over);
     overflow_args[1] = select(0u, groups.y, over);

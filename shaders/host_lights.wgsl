@@ -71,10 +71,11 @@ fn tl_shade(pixel: vec2<u32>, p: vec3<f32>, n: vec3<f32>, mat: Material) -> vec3
     if (frame.n_local == 0u) {
         return color;
     }
-    if (!tl_lists_whole()) {
+    let r = tl_list(tl_cell(pixel, p.z));
+    // Cut lists, or one longer than a loop of one entry an iteration may walk on llvmpipe.
+    if (!tl_lists_whole() || r.y - min(r.x, r.y) > SHORT_LIST_LIGHTS) {
         return all_local(color, frame.n_local, p, n, v, mat);
     }
-    let r = tl_list(tl_cell(pixel, p.z));
     for (var k = r.x; k < r.y; k++) {
         color += local_term(tl_light(k), p, n, v, mat);
     }

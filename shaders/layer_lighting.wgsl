@@ -86,8 +86,15 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             t += slice_of(batch, -p.z) * n_tiles;
         }
         let header = n_tiles * batch.slices + 1u;
+        let first = header + tile_lists[t];
         let end = min(header + tile_lists[t + 1u], arrayLength(&tile_lists));
-        color = list_lights(color, header + tile_lists[t], end, batch.light_base, p, n, v, mat);
+        if (end - min(first, end) > SHORT_LIST_LIGHTS) {
+            // Longer than the short loop walks: every light of the batch, eight an iteration.
+            let window_first = batch.light_begin - batch.light_base;
+            color = range_lights(color, window_first, window_first + batch.light_count, p, n, v, mat);
+        } else {
+            color = list_lights(color, first, end, batch.light_base, p, n, v, mat);
+        }
     }
 #else
     color = all_local(color, frame.n_local, p, n, v, mat);

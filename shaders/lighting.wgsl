@@ -24,10 +24,11 @@
 // Lights past the storage-binding limit are bound a window at a time (a
 // dynamic offset): list entries stay scene-order indices, less batch.light_base.
 // OVERFLOW (tiled only): the overflow fix-up, a second dispatch after the
-// lighting pass of every tiled batch. It returns at once unless the batch's
-// fine lists did not fit the list buffer (their total is past
-// batch.fine_capacity; bin_fine.wgsl also pushes it there when a coarse list
-// was cut); then it shades every pixel again, each tile walking its coarse
+// lighting pass of a tiled batch, launched (indirectly, by bin_fine.wgsl's
+// overflow_dispatch) only where the batch's fine lists did not fit the list
+// buffer (their total is past batch.fine_capacity; bin_fine.wgsl also pushes it
+// there when a coarse list was cut) or one of them is longer than
+// SHORT_LIST_LIGHTS (the SHORT_LISTS loop stops there); it shades every pixel again, each tile walking its coarse
 // tile's light mask (sized on the CPU from the light count) with bin_fine's
 // own test (shared/cull.wgsl, the same calls as its `passes`), reading the
 // tile's bounds, the mask and the culling records from the list buffer
@@ -174,12 +175,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= frame.size.x || gid.y >= frame.size.y) {
         return;
     }
-#if OVERFLOW
-    // Uniform: the batch's total. Its lists fit: the lighting pass's image stands.
-    if (tile_lists[frame.tiles_x * frame.tiles_y * batch.slices] <= batch.fine_capacity) {
-        return;
-    }
-#endif
     let px = vec2<i32>(gid.xy);
     let nm = textureLoad(gb_normal, px, 0);
 #if COMPACT

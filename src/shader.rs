@@ -279,10 +279,11 @@ pub struct LightingKey {
     pub emissive: bool,
     /// The G-buffer is the compact layout (depth + octahedral normal).
     pub compact: bool,
-    /// Tiled: no list can pass [`crate::passes::lighting::SHORT_LIST_LIGHTS`], so the
-    /// list loop takes one light an iteration instead of eight (the same sums in the
-    /// same order; the eight-fold loop's code alone cost llvmpipe about half the lighting
-    /// pass, run or not).
+    /// Tiled: the list loop takes one light an iteration instead of eight, up to
+    /// [`crate::passes::lighting::SHORT_LIST_LIGHTS`] entries (a batch with a longer list
+    /// goes to the overflow fix-up); the same sums in the same order. The eight-fold
+    /// loop's code alone cost llvmpipe about half the lighting pass, run or not; the
+    /// general pipeline keeps it.
     pub short_lists: bool,
 }
 

@@ -163,6 +163,46 @@ fn no_cutoff_equals_brute_force() {
     }
 }
 
+/// A list longer than the short loop walks (`SHORT_LIST_LIGHTS`, 60,000): 61,000 lights in
+/// one tile. The batch goes to the overflow fix-up, which shades it whole: the frame
+/// equals brute force wherever the lights reach (ε = 0).
+#[test]
+fn a_list_longer_than_the_short_loop_is_shaded_whole() {
+    use tilelight::low_level::passes::lighting::SHORT_LIST_LIGHTS;
+    let mut scene = builtin::lab();
+    scene.lights.clear();
+    scene.camera = Camera {
+        eye: DVec3::new(0.0, 4.0, 0.0),
+        target: DVec3::ZERO,
+        up: DVec3::NEG_Z,
+        projection: Projection::Perspective { fovy: 0.8, near: 0.1, far: 50.0 },
+        view: None,
+    };
+    let mut rng = Rng::new(10);
+    let n = SHORT_LIST_LIGHTS as usize + 1000;
+    for i in 0..n {
+        let p = DVec3::new(rng.range(-0.01, 0.01), rng.range(0.05, 0.1), rng.range(-0.01, 0.01));
+        let l = Light::point(&format!("candle {i}"), p, DVec3::splat(1e-5), Attenuation::new(1.0, 0.0, 1.0));
+        scene.lights.push(l.with_range(Some(0.2)));
+    }
+    let settings = RenderSettings { cutoff: 0.0, tile_size: 32, ..Default::default() };
+    let (w, h) = (32, 32);
+    let f = render(&scene, settings, w, h);
+    assert!(f.info.key.short_lists && f.info.batches == 1, "{:?}, {} batches", f.info.key, f.info.batches);
+    let lists = f.lists.as_ref().unwrap();
+    let longest = (0..lists.grid.n_cells()).map(|t| lists.list(t).len()).max().unwrap();
+    assert!(longest > SHORT_LIST_LIGHTS as usize, "the longest list holds {longest}");
+    let reference = render(&scene, brute(settings), w, h);
+    let c = (h / 2 * w + w / 2) as usize;
+    let worst = worst_relative(&f.hdr, &reference.hdr);
+    println!(
+        "{n} lights, longest list {longest}: centre {:?} vs brute {:?}, worst {worst:.2e}",
+        f.hdr.pixels[c], reference.hdr.pixels[c]
+    );
+    assert!(f.hdr.pixels[c][0] > 0.1, "the lights do reach the centre");
+    assert!(worst <= 1e-5, "differs from brute force by {worst:.2e}");
+}
+
 /// Ten thousand lights overlapping one tile: no cap, nothing dropped.
 #[test]
 fn ten_thousand_lights_in_one_tile() {

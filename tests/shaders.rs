@@ -275,6 +275,7 @@ fn rust_constants_match_wgsl() {
         (&types, "LIGHT_POINT", LIGHT_POINT),
         (&types, "LIGHT_SPOT", LIGHT_SPOT),
         (&types, "BACKGROUND", BACKGROUND),
+        (&types, "SHORT_LIST_LIGHTS", tilelight::low_level::passes::lighting::SHORT_LIST_LIGHTS),
         (&layer_words, "LAYER_HEADER", layers::LAYER_HEADER),
         (&layer_words, "LAYER_WORDS", layers::LAYER_WORDS),
         (&layer_words, "MAX_LAYERS", layers::MAX_LAYERS),

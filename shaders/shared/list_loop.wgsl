@@ -3,15 +3,20 @@
 // The including shader declares `tile_lists` (bin_fine.wgsl's entries: scene-order light
 // indices) and `local_lights` (the batch's window, from light index `base`), and
 // `local_term`. Eight entries an iteration (llvmpipe ends an invocation's loops after
-// 65,535 iterations, and a batch's list may hold 448,000), or with SHORT_LISTS one: no
-// list is that long, and the eight-fold loop's code alone cost llvmpipe about half of the
-// lighting pass, run or not (src/passes/lighting.rs, SHORT_LIST_LIGHTS). Either way each
-// term is added to the running sum in list order: the same bits.
+// 65,535 iterations, and a batch's list may hold 448,000), or with SHORT_LISTS one, up to
+// SHORT_LIST_LIGHTS entries (a batch with a longer list is shaded again by the caller's
+// fallback): the eight-fold loop's code alone cost llvmpipe about half of the lighting
+// pass, run or not. Either way each term is added to the running sum in list order: the
+// same bits.
 
-fn list_lights(sum: vec3<f32>, first: u32, end: u32, base: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+fn list_lights(sum: vec3<f32>, first: u32, list_end: u32, base: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
     var color = sum;
     var k = first;
-#if !SHORT_LISTS
+#if SHORT_LISTS
+    // A longer list is the overflow fix-up's (its batch is shaded again): stop inside the budget.
+    let end = min(list_end, first + SHORT_LIST_LIGHTS);
+#else
+    let end = list_end;
     for (; k + 8u <= end; k += 8u) {
         color += local_term(local_lights[tile_lists[k] - base], p, n, v, mat);
         color += local_term(local_lights[tile_lists[k + 1u] - base], p, n, v, mat);

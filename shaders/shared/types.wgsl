@@ -122,3 +122,8 @@ const LIGHT_SPOT: u32 = 2u;
 
 // Material index stored in the G-buffer where no geometry was drawn.
 const BACKGROUND: u32 = 0xffffffffu;
+
+// The longest list the SHORT_LISTS loops walk at one entry an iteration (inside
+// llvmpipe's 65,535 with the directional loop's 4,096): a batch with a longer list is
+// shaded again by the overflow fix-up, as one whose lists did not fit (bin_fine.wgsl).
+const SHORT_LIST_LIGHTS: u32 = 60000u;

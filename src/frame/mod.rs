@@ -222,7 +222,7 @@ impl FrameData {
             textured: self.gbuffer_key.textured && !gouraud,
             emissive: self.gbuffer_key.emissive && !gouraud,
             compact,
-            short_lists: tiled && self.n_local <= crate::passes::lighting::SHORT_LIST_LIGHTS,
+            short_lists: tiled,
         });
         let grid = tiled.then(|| TileGrid::new(width, height, settings.tile_size));
         // The depth handed back is in the camera's own convention: the host's matrix, else reversed Z.

@@ -155,7 +155,8 @@ impl TileBuffers {
         changed |= self.coarse_bounds.reserve(device, budget, g.n_coarse() as u64 * bounds)?;
         changed |= self.masks.reserve(device, budget, words.max(1) * 4)?;
         changed |= self.mask_offsets.reserve(device, budget, (words + 1) * 4)?;
-        changed |= self.fine_counts.reserve(device, budget, g.n_cells() as u64 * 4)?;
+        // One word past the counts: bin_fine.wgsl's flag of a list longer than SHORT_LIST_LIGHTS.
+        changed |= self.fine_counts.reserve(device, budget, (g.n_cells() as u64 + 1) * 4)?;
         let coarse_bytes = (g.n_coarse() as u64 + 1 + needs.coarse_capacity as u64) * 4;
         let overflow = overflow_words(g, needs.per_batch);
         let fine_bytes = (g.n_cells() as u64 + 1 + needs.fine_capacity as u64 + overflow) * 4;

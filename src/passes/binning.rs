@@ -85,7 +85,7 @@ impl BinningPass {
         let overflow_bgl = bgl(
             device,
             "overflow dispatch bind group layout",
-            &[uniform_entry(0, c), storage_rw_entry(5, c), storage_rw_entry(7, c)],
+            &[uniform_entry(0, c), storage_rw_entry(4, c), storage_rw_entry(5, c), storage_rw_entry(7, c)],
         );
         let layouts = [
             pipeline_layout(device, "coarse mask pipeline layout", &mask_bgl),
@@ -174,7 +174,12 @@ impl BinningPass {
         let overflow_dispatch = bg(
             "overflow dispatch bind group",
             &self.overflow_bgl,
-            &[(0, params.clone()), (5, e(&b.fine_lists.buffer)), (7, e(&b.overflow_args))],
+            &[
+                (0, params.clone()),
+                (4, e(&b.fine_counts.buffer)),
+                (5, e(&b.fine_lists.buffer)),
+                (7, e(&b.overflow_args)),
+            ],
         );
         let n_words = b.grid.n_coarse() as u32 * b.n_chunks;
         let masks = ScanInput { buffer: &b.masks.buffer, n: n_words, popcount: true };

@@ -21,9 +21,11 @@ pub use crate::gpu::types::LIGHTING_WORKGROUP as WORKGROUP;
 /// tiled frame with more lights runs in batches of at most this many; a
 /// brute-force frame is refused.
 pub const MAX_LIGHTS_PER_PASS: u32 = 8 * 56_000;
-/// Point/spot lights at most for [`LightingKey::short_lists`]: no list is longer than the
-/// lights, so one light an iteration stays inside llvmpipe's 65,535 (60,000 + the
-/// directional loop's 4,096 iterations for [`MAX_DIRECTIONAL_LIGHTS`] + the tails).
+/// The longest list the [`LightingKey::short_lists`] loop walks at one light an
+/// iteration, inside llvmpipe's 65,535 (60,000 + the directional loop's 4,096 for
+/// [`MAX_DIRECTIONAL_LIGHTS`] + the tails). A batch with a longer list is shaded
+/// again by the overflow fix-up, as one whose lists did not fit (shaders/bin_fine.wgsl
+/// flags it; shaders/shared/types.wgsl has the same constant).
 pub const SHORT_LIST_LIGHTS: u32 = 60_000;
 /// Directional lights a frame may hold (every pass shades all of them).
 pub const MAX_DIRECTIONAL_LIGHTS: u32 = 8 * 4096;
