@@ -26,6 +26,7 @@
 @group(0) @binding(2) var<storage, read> local_lights: array<Light>;
 @group(0) @binding(3) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(4) var<uniform> batch: BinParams;
+#include "shared/batch_slice.wgsl"
 
 #include "shared/terms.wgsl"
 
@@ -36,7 +37,7 @@ fn tl_cell(pixel: vec2<u32>, z: f32) -> u32 {
     let tile = min(pixel / frame.tile_size, vec2<u32>(frame.tiles_x, frame.tiles_y) - 1u);
     var t = tile.y * frame.tiles_x + tile.x;
     if (batch.slices > 1u) {
-        t += slice_of(batch, -z) * frame.tiles_x * frame.tiles_y;
+        t += batch_slice_of(-z) * frame.tiles_x * frame.tiles_y;
     }
     return t;
 }

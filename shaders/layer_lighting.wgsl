@@ -31,6 +31,7 @@ enable f16;
 @group(0) @binding(3) var<storage, read> local_lights: array<Light>;
 @group(0) @binding(7) var<storage, read> tile_lists: array<u32>;
 @group(0) @binding(10) var<uniform> batch: BinParams;
+#include "shared/batch_slice.wgsl"
 @group(0) @binding(12) var<storage, read_write> layers: array<u32>;
 // Declared for shared/light_loops.wgsl's all_directional, which this shader never calls.
 @group(0) @binding(2) var<storage, read> dir_lights: array<Light>;
@@ -83,7 +84,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let tile = vec2<u32>(pixel % frame.size.x, pixel / frame.size.x) / TILE_SIZE;
         var t = tile.y * frame.tiles_x + tile.x;
         if (batch.slices > 1u) {
-            t += slice_of(batch, -p.z) * n_tiles;
+            t += batch_slice_of(-p.z) * n_tiles;
         }
         let header = n_tiles * batch.slices + 1u;
         let first = header + tile_lists[t];

@@ -70,6 +70,7 @@ enable f16;
 @group(0) @binding(8) var hdr_prev: texture_2d<u32>;
 // This batch's binning constants: light_base is the first light of the bound window of local_lights.
 @group(0) @binding(10) var<uniform> batch: BinParams;
+#include "shared/batch_slice.wgsl"
 #if EMISSIVE
 @group(0) @binding(9) var gb_emissive: texture_2d<u32>;
 #endif
@@ -229,7 +230,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // The pixel's cell: its tile, or (clusters, a uniform branch) the tile's slice holding its depth.
     var t = tile.y * frame.tiles_x + tile.x;
     if (batch.slices > 1u) {
-        t += slice_of(batch, -p.z) * n_tiles;
+        t += batch_slice_of(-p.z) * n_tiles;
     }
     let header = n_tiles * batch.slices + 1u;
 #if OVERFLOW

@@ -53,6 +53,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("bare.wgsl", include_str!("../shaders/bare.wgsl")),
     ("shared/terms.wgsl", include_str!("../shaders/shared/terms.wgsl")),
     ("shared/list_loop.wgsl", include_str!("../shaders/shared/list_loop.wgsl")),
+    ("shared/batch_slice.wgsl", include_str!("../shaders/shared/batch_slice.wgsl")),
 ];
 
 /// The entry files (the others are only included) and the defines each reads.
