@@ -163,12 +163,9 @@ fn no_cutoff_equals_brute_force() {
     }
 }
 
-/// A list longer than the short loop walks (`SHORT_LIST_LIGHTS`, 60,000): 61,000 lights in
-/// one tile. The batch goes to the overflow fix-up, which shades it whole: the frame
-/// equals brute force wherever the lights reach (ε = 0).
-#[test]
-fn a_list_longer_than_the_short_loop_is_shaded_whole() {
-    use tilelight::low_level::passes::lighting::SHORT_LIST_LIGHTS;
+/// `n` dim point lights (range 0.2) crowded over the centre of the lab's floor, seen from
+/// straight above: every one of them reaches the middle tile.
+fn candles(n: usize, seed: u64, intensity: f64) -> Scene {
     let mut scene = builtin::lab();
     scene.lights.clear();
     scene.camera = Camera {
@@ -178,13 +175,23 @@ fn a_list_longer_than_the_short_loop_is_shaded_whole() {
         projection: Projection::Perspective { fovy: 0.8, near: 0.1, far: 50.0 },
         view: None,
     };
-    let mut rng = Rng::new(10);
-    let n = SHORT_LIST_LIGHTS as usize + 1000;
+    let mut rng = Rng::new(seed);
     for i in 0..n {
         let p = DVec3::new(rng.range(-0.01, 0.01), rng.range(0.05, 0.1), rng.range(-0.01, 0.01));
-        let l = Light::point(&format!("candle {i}"), p, DVec3::splat(1e-5), Attenuation::new(1.0, 0.0, 1.0));
+        let l = Light::point(&format!("candle {i}"), p, DVec3::splat(intensity), Attenuation::new(1.0, 0.0, 1.0));
         scene.lights.push(l.with_range(Some(0.2)));
     }
+    scene
+}
+
+/// A list longer than the short loop walks (`SHORT_LIST_LIGHTS`, 60,000): 61,000 lights in
+/// one tile. The batch goes to the overflow fix-up, which shades it whole: the frame
+/// equals brute force wherever the lights reach (ε = 0).
+#[test]
+fn a_list_longer_than_the_short_loop_is_shaded_whole() {
+    use tilelight::low_level::passes::lighting::SHORT_LIST_LIGHTS;
+    let n = SHORT_LIST_LIGHTS as usize + 1000;
+    let scene = candles(n, 10, 1e-5);
     let settings = RenderSettings { cutoff: 0.0, tile_size: 32, ..Default::default() };
     let (w, h) = (32, 32);
     let f = render(&scene, settings, w, h);
@@ -206,21 +213,7 @@ fn a_list_longer_than_the_short_loop_is_shaded_whole() {
 /// Ten thousand lights overlapping one tile: no cap, nothing dropped.
 #[test]
 fn ten_thousand_lights_in_one_tile() {
-    let mut scene = builtin::lab();
-    scene.lights.clear();
-    scene.camera = Camera {
-        eye: DVec3::new(0.0, 4.0, 0.0),
-        target: DVec3::ZERO,
-        up: DVec3::NEG_Z,
-        projection: Projection::Perspective { fovy: 0.8, near: 0.1, far: 50.0 },
-        view: None,
-    };
-    let mut rng = Rng::new(9);
-    for i in 0..10_000 {
-        let p = DVec3::new(rng.range(-0.01, 0.01), rng.range(0.05, 0.1), rng.range(-0.01, 0.01));
-        let l = Light::point(&format!("candle {i}"), p, DVec3::splat(1e-4), Attenuation::new(1.0, 0.0, 1.0));
-        scene.lights.push(l.with_range(Some(0.2)));
-    }
+    let scene = candles(10_000, 9, 1e-4);
     let settings = RenderSettings { cutoff: 0.0, tile_size: 32, ..Default::default() };
     let f = render(&scene, settings, 64, 64);
     let lists = f.lists.as_ref().unwrap();
