@@ -188,6 +188,8 @@ impl Renderer {
                 local_lights: &self.local_lights.buffer,
             },
         );
+        // Bytes of the point/spot lights each batch binds (None: all of them), for both lighting passes.
+        let local_window = self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuLight>() as u64);
         n += self.lighting_pass.bind(
             &self.device,
             &LightingResources {
@@ -195,7 +197,7 @@ impl Renderer {
                 materials: &self.materials.buffer,
                 dir_lights: &self.dir_lights.buffer,
                 local_lights: &self.local_lights.buffer,
-                local_window: self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuLight>() as u64),
+                local_window,
                 batch: &self.tiles.params,
                 tile_lists: &self.tiles.fine_lists.buffer,
                 position: &t.gbuffer.position_view,
@@ -213,7 +215,7 @@ impl Renderer {
                 materials: &self.materials.buffer,
                 dir_lights: &self.dir_lights.buffer,
                 local_lights: &self.local_lights.buffer,
-                local_window: self.light_window.map(|n| n as u64 * std::mem::size_of::<GpuLight>() as u64),
+                local_window,
                 batch: &self.tiles.params,
                 tile_lists: &self.tiles.fine_lists.buffer,
                 layers: &self.layer_buffer.buffer,
