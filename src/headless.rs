@@ -41,7 +41,7 @@ impl Offscreen {
                 | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = crate::gpu::scope::pop_now(scope) {
             return Err(Error::Target(format!("{width}×{height} {format:?}: {e}")));
         }
         Ok(Offscreen { view: texture.create_view(&Default::default()), texture, format })

@@ -77,7 +77,9 @@ use low_level::{binning, frame, geometry, gpu, passes, reference, shader, textur
 
 pub use binning::{Culling, LightingMode, SliceTable, TileGrid, TileLists};
 pub use error::{Error, Result, SceneError};
-pub use gpu::context::{optional_features, required_features, required_limits, AdapterRequest, GpuContext};
+pub use gpu::context::{
+    open_device, optional_features, required_features, required_limits, AdapterRequest, GpuContext,
+};
 pub use gpu::target::check_target_size;
 pub use gpu::types::GpuLightRecord;
 pub use light_set::gpu::{GpuLightReport, SkipReason, GPU_LIGHT_HEADER_BYTES, GPU_LIGHT_RECORD_BYTES, GPU_LIGHT_WGSL};

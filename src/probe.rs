@@ -150,7 +150,7 @@ pub fn run(
     }
     encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
     queue.submit([encoder.finish()]);
-    if let Some(e) = pollster::block_on(scope.pop()) {
+    if let Some(e) = crate::gpu::scope::pop_now(scope) {
         return Err(Error::Gpu { context: "probe", message: e.to_string() });
     }
     let bytes = map_read(device, &readback)?;

@@ -145,13 +145,20 @@ fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
     (kind, backend)
 }
 
-/// Every adapter the request allows, best first.
+/// Every adapter the request allows, best first (blocks on the adapter list:
+/// not on the web, where [`list_adapters_async`] is the way).
+#[cfg(not(target_arch = "wasm32"))]
 pub fn list_adapters(request: &AdapterRequest) -> Result<(wgpu::Instance, Vec<wgpu::Adapter>)> {
+    pollster::block_on(list_adapters_async(request))
+}
+
+/// Every adapter the request allows, best first.
+pub async fn list_adapters_async(request: &AdapterRequest) -> Result<(wgpu::Instance, Vec<wgpu::Adapter>)> {
     let backends = request.backends()?;
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = backends;
     let instance = wgpu::Instance::new(desc);
-    let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
+    let mut adapters = instance.enumerate_adapters(backends).await;
     if let Some(name) = &request.adapter {
         let needle = name.to_lowercase();
         adapters.retain(|a| a.get_info().name.to_lowercase().contains(&needle));
@@ -161,9 +168,24 @@ pub fn list_adapters(request: &AdapterRequest) -> Result<(wgpu::Instance, Vec<wg
 }
 
 impl GpuContext {
-    /// Opens the best adapter the request allows, with the optional features it has.
+    /// Opens the best adapter the request allows, with the optional features it
+    /// has. Blocks until the device is open; on the web (where a page cannot
+    /// block) it is an error that points to [`Self::open`].
     pub fn new(request: &AdapterRequest) -> Result<Self> {
-        let (instance, adapters) = list_adapters(request)?;
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            pollster::block_on(Self::open(request))
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            let _ = request;
+            Err(Error::Unsupported("GpuContext::new blocks; on the web, await GpuContext::open".into()))
+        }
+    }
+
+    /// [`Self::new`] without blocking.
+    pub async fn open(request: &AdapterRequest) -> Result<Self> {
+        let (instance, adapters) = list_adapters_async(request).await?;
         let Some(adapter) = adapters.into_iter().next() else {
             let narrowed = match (&request.backend, &request.adapter) {
                 (None, None) => String::new(),
@@ -171,15 +193,7 @@ impl GpuContext {
             };
             return Err(Error::NoAdapter(format!("{INSTALL_HINT}{narrowed}")));
         };
-        let features = required_features() | (optional_features() & adapter.features());
-        let limits = required_limits().or_better_values_from(&adapter.limits());
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("tilelight device"),
-            required_features: features,
-            required_limits: limits,
-            ..Default::default()
-        }))
-        .map_err(|e| Error::RequestDevice(e.to_string()))?;
+        let (device, queue) = open_device(&adapter).await?;
         Ok(GpuContext { instance, adapter, device, queue })
     }
 
@@ -187,6 +201,22 @@ impl GpuContext {
     pub fn adapter_name(&self) -> String {
         describe(&self.adapter.get_info())
     }
+}
+
+/// A device on `adapter` with tilelight's limits and the optional features it has
+/// (what a host that picks its own adapter, as the browser page does, calls).
+pub async fn open_device(adapter: &wgpu::Adapter) -> Result<(wgpu::Device, wgpu::Queue)> {
+    let features = required_features() | (optional_features() & adapter.features());
+    let limits = required_limits().or_better_values_from(&adapter.limits());
+    adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            label: Some("tilelight device"),
+            required_features: features,
+            required_limits: limits,
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| Error::RequestDevice(e.to_string()))
 }
 
 /// An adapter in one line, as [`GpuContext::adapter_name`] gives it.

@@ -4,6 +4,7 @@ pub mod budget;
 pub mod buffer;
 pub mod context;
 pub mod readback;
+pub(crate) mod scope;
 pub mod target;
 pub mod tiles;
 pub mod timer;

@@ -91,7 +91,7 @@ impl BarePass {
                 pass.set_bind_group(0, &group, &[]);
                 pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
             }
-            let start = std::time::Instant::now();
+            let start = web_time::Instant::now();
             queue.submit([encoder.finish()]);
             device
                 .poll(wgpu::PollType::wait_indefinitely())

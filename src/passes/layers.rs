@@ -327,7 +327,7 @@ impl LayersPass {
                 uniform_entry(7, f),
             ],
         });
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = crate::gpu::scope::pop_now(scope) {
             return Err(crate::error::Error::Unsupported(format!(
                 "transparent layers (BLEND materials) append fragments from the fragment stage, which needs \
                  storage writes there (DownlevelFlags::FRAGMENT_WRITABLE_STORAGE): {e}"

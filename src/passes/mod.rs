@@ -259,7 +259,7 @@ impl<K: std::hash::Hash + Eq + std::fmt::Debug, P> PipelineCache<K, P> {
         }
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let made = make();
-        let error = pollster::block_on(scope.pop());
+        let error = crate::gpu::scope::pop_now(scope);
         let pipeline = made?;
         if let Some(e) = error {
             return Err(crate::error::Error::Gpu { context, message: format!("{key:?}: {e}") });

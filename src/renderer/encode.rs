@@ -47,7 +47,7 @@ impl Renderer {
         self.check_target(target)?;
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         self.record_frame(encoder, &p, target);
-        if let Some(e) = pollster::block_on(validation.pop()) {
+        if let Some(e) = crate::gpu::scope::pop_now(validation) {
             return Err(Error::Gpu { context: "Renderer::encode", message: e.to_string() });
         }
         // The changed lights' copies are recorded: nothing staged is left behind.

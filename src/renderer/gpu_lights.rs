@@ -82,8 +82,8 @@ impl Renderer {
             ),
             _charge: self.budget.charge("GPU-written lights", bytes),
         };
-        let oom = pollster::block_on(oom.pop());
-        if let Some(e) = pollster::block_on(validation.pop()).or(oom) {
+        let oom = crate::gpu::scope::pop_now(oom);
+        if let Some(e) = crate::gpu::scope::pop_now(validation).or(oom) {
             return Err(Error::Gpu { context: "Renderer::enable_gpu_lights", message: e.to_string() });
         }
         self.gpu_lights = Some(made);

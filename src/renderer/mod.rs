@@ -588,7 +588,7 @@ impl Renderer {
             stats: RendererStats { pipelines_created: 8, ..Default::default() },
             lost,
         };
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = crate::gpu::scope::pop_now(scope) {
             return Err(Error::Gpu { context: "Renderer::new", message: e.to_string() });
         }
         Ok(r)
@@ -655,6 +655,9 @@ impl Renderer {
     /// [`Error::DeviceLost`] for `call` once the device is gone. wgpu reports a
     /// loss when the device is polled, so this polls (without waiting).
     fn check_lost(&self, call: &'static str) -> Result<()> {
+        if let Some(message) = crate::gpu::scope::take_late() {
+            return Err(Error::Gpu { context: "a call before this one", message });
+        }
         if self.device_lost().is_none() {
             let _ = self.device.poll(wgpu::PollType::Poll);
         }
@@ -689,14 +692,14 @@ impl Renderer {
         let textures = match textures {
             Ok(t) => t,
             Err(e) => {
-                let _ = pollster::block_on(scope.pop());
+                let _ = crate::gpu::scope::pop_now(scope);
                 return Err(e);
             }
         };
         self.geometry = Some(Geometry::upload(&self.device, &scene.meshes));
         self.textures = Some(textures);
         self.gbuffer_pass.clear_material_groups();
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = crate::gpu::scope::pop_now(scope) {
             return Err(Error::Gpu { context: "load_scene", message: e.to_string() });
         }
         Ok(())
@@ -732,7 +735,7 @@ impl Renderer {
         if info.is_ok() {
             self.queue.submit([encoder.finish()]);
         }
-        let error = pollster::block_on(validation.pop());
+        let error = crate::gpu::scope::pop_now(validation);
         let info = info?;
         if let Some(e) = error {
             return Err(Error::Gpu { context: "Renderer::render", message: e.to_string() });

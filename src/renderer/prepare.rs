@@ -8,7 +8,9 @@
 //! can.
 
 use std::mem::size_of;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+// std's Instant panics on the web; web-time's is std's elsewhere and performance.now() there.
+use web_time::Instant;
 
 use super::plan::{self, BatchLimits, FrameCapacities};
 use super::{FrameInfo, FrameTiming, ListTotals, RenderTarget, Renderer, TargetShape};
@@ -192,8 +194,8 @@ impl Renderer {
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let prepared = self.plan_frame(scene, target);
-        let oom = pollster::block_on(oom.pop());
-        let validation = pollster::block_on(validation.pop());
+        let oom = crate::gpu::scope::pop_now(oom);
+        let validation = crate::gpu::scope::pop_now(validation);
         let prepared = prepared?;
         if let Some(e) = validation.or(oom) {
             return Err(Error::Gpu { context: "Renderer::prepare", message: e.to_string() });
@@ -422,8 +424,8 @@ impl Renderer {
             })();
             self.light_staging.unmap();
             // The scopes are popped whatever happened, so none is left open on the host's device.
-            let oom = pollster::block_on(oom.pop());
-            let validation = pollster::block_on(validation.pop());
+            let oom = crate::gpu::scope::pop_now(oom);
+            let validation = crate::gpu::scope::pop_now(validation);
             let count = staged?;
             if let Some(e) = validation.or(oom) {
                 return Err(Error::Gpu { context: "Renderer::prepare (staging)", message: e.to_string() });
