@@ -1,7 +1,7 @@
 // The page: controls, the frame loop, dropped glTF files, and the test mode tests/browser.rs drives.
 //
 // URL parameters (all optional): scene=lab|stress|sphere, lights=N, culling=depth-mask|clusters|auto|tiles|brute,
-// tile=8|16|32, heatmap=1, turn=0, width=W&height=H (a fixed canvas size in pixels instead of the window's),
+// tile=8|16|32, heatmap=1, turn=0, gltf=URL (a glTF/GLB file fetched as if dropped), width=W&height=H (a fixed canvas size in pixels instead of the window's),
 // and for tests report=PATH&frames=N: after N frames drawn, the canvas and the status are POSTed to PATH as JSON
 // ({status, png: data URL}); timing=N with report POSTs after N more frames so that their times are in the status.
 import init, { App } from './tilelight_web.js';
@@ -45,6 +45,9 @@ async function main() {
   await init();
   sizeCanvas();
   const app = await App.create(canvas);
+  // wgpu names a browser's adapter by its description, which browsers leave empty: ask the page's own.
+  const info = (await navigator.gpu.requestAdapter())?.info;
+  if (info) app.set_adapter_name([info.vendor, info.architecture, info.device, info.description].filter(Boolean).join(' '));
 
   // Controls, from the URL first.
   for (const [id, key] of [['scene', 'scene'], ['lights', 'lights'], ['culling', 'culling'], ['tile', 'tile']]) {
@@ -78,6 +81,14 @@ async function main() {
   app.set_heatmap($('heatmap').checked);
   // A test's frames are of a still camera, as `tilelight render` draws.
   app.set_turning(!report && $('turn').checked);
+  if (params.has('gltf')) {
+    const url = params.get('gltf');
+    const response = await fetch(url);
+    if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+    const notes = app.load_gltf(new Uint8Array(await response.arrayBuffer()), url.split('/').pop());
+    if (params.has('lights')) app.set_lights(lights());
+    say(notes);
+  }
 
   // Dragging turns the camera.
   let last = null;
@@ -102,7 +113,7 @@ async function main() {
       const notes = app.load_gltf(new Uint8Array(await file.arrayBuffer()), file.name);
       say(`${file.name} loaded` + (notes ? '\n' + notes : ''));
     } catch (err) {
-      say(`${file.name}: ${err.message || err}`);
+      say(`${file.name}: ${err.message || err}\n(the page reads .glb files, and .gltf files whose buffers and images are embedded)`);
     }
   });
 

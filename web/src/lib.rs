@@ -212,6 +212,14 @@ impl App {
         Ok(lines.join("\n"))
     }
 
+    /// The adapter's name as the page's `GPUAdapterInfo` gives it (wgpu reads only its
+    /// description, which browsers leave empty).
+    pub fn set_adapter_name(&mut self, name: &str) {
+        if !name.is_empty() {
+            self.adapter = format!("{name} (WebGPU)");
+        }
+    }
+
     /// Tiled lists (`true`) or every light at every pixel.
     pub fn set_tiled(&mut self, tiled: bool) {
         self.settings.lighting = if tiled { LightingMode::Tiled } else { LightingMode::BruteForce };
