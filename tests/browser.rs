@@ -1,7 +1,7 @@
 //! The browser page (web/) in a real headless Chromium on its WebGPU adapter
 //! (SwiftShader), against `tilelight render` of the same scene on the native
 //! adapter: the lab, a 10,000-light stress frame and a textured glTF file
-//! fetched as if dropped, each 320×180.
+//! dropped on the page (a DragEvent through its drop handler), each 320×180.
 //!
 //! The test builds the page (web/build.sh), serves it on 127.0.0.1, starts
 //! Chromium on it in the page's test mode (`report=`: after a few frames the page
@@ -253,7 +253,7 @@ fn the_page_renders_what_tilelight_render_does() {
     let cases: [(&str, &str, Vec<&str>, usize); 3] = [
         ("lab", "scene=lab", vec!["--scene", "lab"], 7),
         ("stress", "scene=stress&lights=10000", vec!["--scene", "stress", "--lights", "10000"], 10_000),
-        ("duck", "gltf=/samples/Duck.gltf", vec![], 0),
+        ("duck", "drop=/samples/Duck.gltf", vec![], 0),
     ];
     let duck = samples().join("Duck.gltf");
     for (name, query, args, lights) in cases {
@@ -283,7 +283,7 @@ fn the_page_renders_what_tilelight_render_does() {
 fn a_file_the_page_cannot_read_is_a_clear_error() {
     build_page();
     let server = serve();
-    let report = page_report_or_error(&server, "external", "gltf=/samples/LightsSpot.gltf&width=64&height=36");
+    let report = page_report_or_error(&server, "external", "drop=/samples/LightsSpot.gltf&width=64&height=36");
     let error = report["error"].as_str().unwrap_or_else(|| panic!("no error in {report}"));
     assert!(error.contains("LightsSpot.gltf") && error.contains("LightsSpot.bin"), "{error}");
 }

@@ -217,6 +217,24 @@ fn a_jump_to_100k_lights_is_exact_from_its_first_frame() {
         assert_eq!(differing, 0, "frame {k} after the jump differs from the sized renderer's");
     }
     assert!(r.stats().list_overflows > overflows_before, "the overflow was not reported");
+
+    // A host that reserves from the estimate before the jump's first frame: it fits, and the
+    // estimate (an upper bound of tile lists) is not wildly above the need.
+    let mut reserved = Renderer::new(&ctx.device, &ctx.queue, RenderSettings::default()).unwrap();
+    reserved.load_scene(&few).unwrap();
+    reserved.render(&few, &target.target()).unwrap();
+    reserved.load_scene(&many).unwrap();
+    let (coarse, fine) = reserved.reserve_lists_for(&many, &target.target());
+    reserved.render(&many, &target.target()).unwrap();
+    let totals = reserved.read_list_totals().unwrap();
+    println!(
+        "reserved {coarse} coarse / {fine} fine entries for a first frame of {} / {}",
+        totals.coarse_entries, totals.list_entries
+    );
+    assert!(!totals.overflowed, "the first frame after a reserve from the estimate overflowed");
+    assert!(fine as u64 >= totals.list_entries && coarse as u64 >= totals.coarse_entries);
+    assert!(fine as u64 <= 3 * totals.list_entries.max(1), "the estimate is far above the need");
+    assert_eq!(reserved.read_hdr().unwrap().pixels, reference, "the reserved first frame differs");
 }
 
 /// With the GPU kept busy by a host compute dispatch submitted just before,

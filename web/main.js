@@ -1,7 +1,8 @@
 // The page: controls, the frame loop, dropped glTF files, and the test mode tests/browser.rs drives.
 //
 // URL parameters (all optional): scene=lab|stress|sphere, lights=N, culling=depth-mask|clusters|auto|tiles|brute,
-// tile=8|16|32, heatmap=1, turn=0, gltf=URL (a glTF/GLB file fetched as if dropped), width=W&height=H (a fixed canvas size in pixels instead of the window's),
+// tile=8|16|32, heatmap=1, turn=0, drop=URL (a glTF/GLB file fetched and dropped on
+// the picture through the page's own drop handler), width=W&height=H (a fixed canvas size in pixels instead of the window's),
 // and for tests report=PATH&frames=N: after N frames drawn, the canvas and the status are POSTed to PATH as JSON
 // ({status, png: data URL}); timing=N with report POSTs after N more frames so that their times are in the status.
 import init, { App } from './tilelight_web.js';
@@ -81,14 +82,6 @@ async function main() {
   app.set_heatmap($('heatmap').checked);
   // A test's frames are of a still camera, as `tilelight render` draws.
   app.set_turning(!report && $('turn').checked);
-  if (params.has('gltf')) {
-    const url = params.get('gltf');
-    const response = await fetch(url);
-    if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
-    const notes = app.load_gltf(new Uint8Array(await response.arrayBuffer()), url.split('/').pop());
-    if (params.has('lights')) app.set_lights(lights());
-    say(notes);
-  }
 
   // Dragging turns the camera.
   let last = null;
@@ -104,18 +97,34 @@ async function main() {
   const view = $('view');
   view.addEventListener('dragover', (e) => { e.preventDefault(); view.classList.add('dragging'); });
   view.addEventListener('dragleave', () => view.classList.remove('dragging'));
-  view.addEventListener('drop', async (e) => {
+  let dropped = Promise.resolve();
+  view.addEventListener('drop', (e) => {
     e.preventDefault();
     view.classList.remove('dragging');
     const file = e.dataTransfer.files[0];
-    if (!file) return;
+    if (file) dropped = load(file);
+  });
+  async function load(file) {
     try {
       const notes = app.load_gltf(new Uint8Array(await file.arrayBuffer()), file.name);
+      // The file's own lights; the field then adds lights scattered in its bounds.
+      $('lights').value = 0;
       say(`${file.name} loaded` + (notes ? '\n' + notes : ''));
     } catch (err) {
+      if (report) throw err;
       say(`${file.name}: ${err.message || err}\n(the page reads .glb files, and .gltf files whose buffers and images are embedded)`);
     }
-  });
+  }
+  if (params.has('drop')) {
+    // As a person's drop: a DragEvent carrying the file, handled by the listener above.
+    const url = params.get('drop');
+    const response = await fetch(url);
+    if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+    const data = new DataTransfer();
+    data.items.add(new File([await response.arrayBuffer()], url.split('/').pop()));
+    view.dispatchEvent(new DragEvent('drop', { dataTransfer: data, bubbles: true, cancelable: true }));
+    await dropped;
+  }
 
   if (!fixed) new ResizeObserver(() => { sizeCanvas(); app.resize(canvas.width, canvas.height); }).observe(canvas);
 

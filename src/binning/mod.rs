@@ -19,6 +19,7 @@
 //! would pass the storage-binding limit are split into batches of lights.
 
 mod auto;
+pub mod estimate;
 mod exact;
 mod mirror;
 pub(crate) mod radius;
@@ -27,6 +28,7 @@ pub mod volume;
 
 pub use crate::tile_grid::{TileGrid, MASK_WORDS_BUDGET};
 pub use auto::{auto_statistic, AutoCulling, AutoStatistic, AUTO_CLUSTERS_AT, AUTO_DEPTH_MASK_AT};
+pub use estimate::estimate_tile_lists;
 pub use exact::{
     check_dump, exact_cluster_sets, exact_tile_sets, DumpCheck, DumpFiles, ExactLight, ExactSets, ParsedDump,
 };

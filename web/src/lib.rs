@@ -73,6 +73,10 @@ pub struct App {
     /// Camera yaw and pitch added by dragging, radians.
     drag: (f64, f64),
     frame: u64,
+    /// The lists are sized from an estimate before the next frame (a new scene, light
+    /// count, size or tile size): without it the first frames after a jump to many
+    /// lights overflow, which on SwiftShader costs about 30 s at 100,000 lights.
+    reserve: bool,
     info: Option<FrameInfo>,
     last_timed: u64,
     gpu_ms: Vec<f64>,
@@ -153,6 +157,7 @@ impl App {
             turn_frame: 0,
             drag: (0.0, 0.0),
             frame: 0,
+            reserve: true,
             info: None,
             last_timed: 0,
             gpu_ms: Vec::new(),
@@ -231,6 +236,7 @@ impl App {
             return Err(js(format!("tile size {size}: 8, 16 or 32")));
         }
         self.settings.tile_size = size;
+        self.reserve = true;
         Ok(())
     }
 
@@ -270,6 +276,7 @@ impl App {
             self.config.width = width;
             self.config.height = height;
             self.surface.configure(&self.device, &self.config);
+            self.reserve = true;
         }
     }
 
@@ -296,6 +303,9 @@ impl App {
             .create_view(&wgpu::TextureViewDescriptor { format: Some(self.view_format), ..Default::default() });
         let target = RenderTarget { format: self.view_format, ..RenderTarget::from_view(&view) };
         self.renderer.settings = self.settings;
+        if std::mem::take(&mut self.reserve) {
+            self.renderer.reserve_lists_for(&self.scene, &target);
+        }
         if let Err(e) = self.renderer.prepare(&self.scene, &target) {
             // A change the renderer refuses (a size clusters cannot bin): said, and undone.
             if self.settings == self.good_settings {
@@ -412,6 +422,7 @@ impl App {
         self.renderer.load_scene(&scene).map_err(js)?;
         self.base_camera = scene.camera;
         self.scene = scene;
+        self.reserve = true;
         Ok(())
     }
 
