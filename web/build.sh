@@ -4,7 +4,7 @@
 # Needs the wasm32 target and wasm-bindgen-cli at the crate's wasm-bindgen version (below).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-version=0.2.130 # = web/Cargo.toml's wasm-bindgen
+version=$(sed -n 's/^wasm-bindgen = "=\([0-9.]*\)"/\1/p' web/Cargo.toml)
 if ! rustup target list --installed 2>/dev/null | grep -q '^wasm32-unknown-unknown$'; then
     echo "web/build.sh: the wasm32 target is missing: rustup target add wasm32-unknown-unknown" >&2
     exit 1

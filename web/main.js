@@ -109,6 +109,11 @@ async function main() {
       const notes = app.load_gltf(new Uint8Array(await file.arrayBuffer()), file.name);
       // The file's own lights; the field then adds lights scattered in its bounds.
       $('lights').value = 0;
+      let option = $('scene').querySelector('option[value=file]');
+      if (!option) $('scene').append(option = new Option('', 'file'));
+      option.textContent = `file: ${file.name}`;
+      option.disabled = true;
+      $('scene').value = 'file';
       say(`${file.name} loaded` + (notes ? '\n' + notes : ''));
     } catch (err) {
       if (report) throw err;

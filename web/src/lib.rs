@@ -362,9 +362,12 @@ impl App {
         drop(done);
         let info = self.info.as_ref();
         let local = self.scene.lights.iter().filter(|l| !matches!(l.kind, LightKind::Directional { .. })).count();
-        let lists = info.map(|i| match i.lighting {
-            LightingMode::Tiled => format!("{} culling, {}-px tiles", i.culling.name(), self.settings.tile_size),
-            LightingMode::BruteForce => "brute force".to_string(),
+        let lists = info.map(|i| match (self.settings.lighting, i.grid) {
+            (LightingMode::Tiled, Some(_)) => {
+                format!("{} culling, {}-px tiles", i.culling.name(), self.settings.tile_size)
+            }
+            (LightingMode::Tiled, None) => "no point/spot lights to bin".to_string(),
+            (LightingMode::BruteForce, _) => "brute force".to_string(),
         });
         let passes = self.passes.map(|t| {
             serde_json::json!({
