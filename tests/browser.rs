@@ -20,6 +20,7 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -67,14 +68,20 @@ fn chromium() -> PathBuf {
     );
 }
 
+/// Builds web/dist once for the test binary: the tests run in parallel, and a second
+/// build would replace the folder under the first one's browser.
 fn build_page() {
-    let out = Command::new("bash").arg(root().join("web/build.sh")).output().expect("cannot run bash web/build.sh");
-    assert!(
-        out.status.success(),
-        "web/build.sh failed:\n{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    static BUILT: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    let built = BUILT.get_or_init(|| {
+        let out = Command::new("bash").arg(root().join("web/build.sh")).output().map_err(|e| e.to_string())?;
+        if out.status.success() {
+            return Ok(());
+        }
+        Err(format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+    });
+    if let Err(e) = built {
+        panic!("web/build.sh failed:\n{e}");
+    }
 }
 
 /// A static server for web/dist and the glTF samples, and the page's reports.
@@ -162,11 +169,13 @@ fn out_dir() -> PathBuf {
     d
 }
 
-/// Kills the browser however the test ends.
+/// Kills the browser however the test ends: its whole process group (the GPU and
+/// renderer processes too, which can outlive the main one while SwiftShader is busy).
 struct Browser(Child);
 
 impl Drop for Browser {
     fn drop(&mut self) {
+        let _ = Command::new("kill").args(["-KILL", &format!("-{}", self.0.id())]).status();
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
@@ -188,7 +197,10 @@ fn page_report_or_error(server: &Server, name: &str, query: &str) -> serde_json:
     let _ = std::fs::remove_dir_all(&profile);
     let log = std::fs::File::create(dir.join(format!("{name}-chromium.log"))).unwrap();
     let url = format!("http://127.0.0.1:{}/index.html?{query}&report=/report", server.port);
+    // Whatever an earlier case's page posted after its report is not this case's.
+    while server.reports.try_recv().is_ok() {}
     let child = Command::new(chromium())
+        .process_group(0)
         .args(CHROMIUM_FLAGS)
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("--window-size={},{}", WIDTH + 400, HEIGHT + 200))

@@ -232,6 +232,8 @@ fn a_jump_to_100k_lights_is_exact_from_its_first_frame() {
         totals.coarse_entries, totals.list_entries
     );
     assert!(!totals.overflowed, "the first frame after a reserve from the estimate overflowed");
+    // Once the renderer's light set holds the scene's lights, the estimate counts them once.
+    assert_eq!(reserved.reserve_lists_for(&many, &target.target()), (coarse, fine));
     assert!(fine as u64 >= totals.list_entries && coarse as u64 >= totals.coarse_entries);
     assert!(fine as u64 <= 3 * totals.list_entries.max(1), "the estimate is far above the need");
     assert_eq!(reserved.read_hdr().unwrap().pixels, reference, "the reserved first frame differs");

@@ -19,11 +19,14 @@ async function post(body) {
   await fetch(report, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
 }
 
+// The first failure is the one reported (a failed POST must not post again).
+let failed = false;
 function fail(e) {
   const text = String(e && e.message ? e.message : e);
   say('error: ' + text);
   console.error(e);
-  if (report) post({ error: text });
+  if (report && !failed) post({ error: text }).catch(() => {});
+  failed = true;
 }
 window.addEventListener('error', (e) => fail(e.error || e.message));
 window.addEventListener('unhandledrejection', (e) => fail(e.reason));
@@ -59,8 +62,11 @@ async function main() {
   if (!params.has('lights') && $('scene').value === 'sphere') $('lights').value = 100000;
 
   const lights = () => Math.max(0, Math.min(1000000, Number($('lights').value) || 0));
-  const guard = (f) => { try { f(); } catch (e) { say('error: ' + (e.message || e)); } };
-  const applyScene = () => guard(() => { app.set_scene($('scene').value, lights()); say(''); });
+  // A refused control is said and the page goes on; a test's page reports it.
+  const guard = (f) => { try { f(); } catch (e) { if (report) fail(e); else say('error: ' + (e.message || e)); } };
+  // Bumped by every scene change: a file still loading when the scene changed is dropped.
+  let generation = 0;
+  const applyScene = () => guard(() => { generation += 1; app.set_scene($('scene').value, lights()); say(''); });
   const applyCulling = () => guard(() => {
     const c = $('culling').value;
     app.set_tiled(c !== 'brute');
@@ -68,7 +74,7 @@ async function main() {
   });
   $('scene').addEventListener('change', () => {
     if ($('scene').value === 'sphere' && lights() < 1000) $('lights').value = 100000;
-    if ($('scene').value === 'stress' && lights() > 100000) $('lights').value = 1024;
+    if ($('scene').value === 'stress' && (lights() > 100000 || lights() === 0)) $('lights').value = 1024;
     applyScene();
   });
   $('lights').addEventListener('change', () => guard(() => app.set_lights(lights())));
@@ -86,7 +92,7 @@ async function main() {
   // Dragging turns the camera.
   let last = null;
   canvas.addEventListener('pointerdown', (e) => { last = [e.clientX, e.clientY]; canvas.setPointerCapture(e.pointerId); });
-  canvas.addEventListener('pointerup', () => { last = null; });
+  for (const end of ['pointerup', 'pointercancel', 'lostpointercapture']) canvas.addEventListener(end, () => { last = null; });
   canvas.addEventListener('pointermove', (e) => {
     if (!last) return;
     app.drag((e.clientX - last[0]) * devicePixelRatio, (e.clientY - last[1]) * devicePixelRatio);
@@ -105,8 +111,12 @@ async function main() {
     if (file) dropped = load(file);
   });
   async function load(file) {
+    const mine = ++generation;
     try {
-      const notes = app.load_gltf(new Uint8Array(await file.arrayBuffer()), file.name);
+      const bytes = new Uint8Array(await file.arrayBuffer());
+      // A later drop or scene change wins over this one.
+      if (mine !== generation) return;
+      const notes = app.load_gltf(bytes, file.name);
       // The file's own lights; the field then adds lights scattered in its bounds.
       $('lights').value = 0;
       let option = $('scene').querySelector('option[value=file]');

@@ -7,7 +7,7 @@ It starts Chromium with the same flags as tests/browser.rs and drives it over th
 DevTools protocol (a WebSocket, written out here so that nothing needs installing):
 waits until the page has drawn N frames, runs the optional script (e.g. set a control
 and fire its change event), waits N more frames and captures the whole window.
-The README's picture is made with it (docs/browser.md says how).
+The README's picture is made with it (the command is under it in docs/browser.md).
 """
 
 import argparse

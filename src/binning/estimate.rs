@@ -18,10 +18,13 @@ use crate::view_lights::ViewLight;
 
 /// Coarse and fine tile-list entries `lights` would take in a `width`×`height`
 /// frame seen by `scene`'s camera with `tile_size`-pixel tiles and cutoff ε: per
-/// light, the tiles its bounding sphere's screen rectangle covers. An upper
-/// bound of the tile lists the depth-mask and tiles culling build (they cull the
-/// rectangle's tiles further by depth); cluster lists, one entry per depth slice
-/// a light spans, can take more.
+/// light that is on, the tiles its bounding sphere's screen rectangle covers,
+/// with the pixel of margin the GPU's rectangle has (shaders/shared/cull.wgsl,
+/// `light_pixel_rect`). An upper bound of the tile lists the depth-mask and tiles
+/// culling build: the GPU tests only the tiles of its own rectangle, which lies in
+/// this one, and culls them further; cluster lists, one entry per depth slice a
+/// light spans, can take more. The grid is the renderer's for that many point and
+/// spot lights (on or off, as the renderer counts its places).
 pub fn estimate_tile_lists<'a>(
     scene: &Scene,
     lights: impl IntoIterator<Item = &'a Light>,
@@ -33,10 +36,13 @@ pub fn estimate_tile_lists<'a>(
     let view = scene.camera.view_matrix();
     let rot = DMat3::from_mat4(view);
     let clip = scene.camera.projection_matrix(width as f64 / height.max(1) as f64) * view;
-    let lights: Vec<&Light> = lights.into_iter().filter(|l| l.on).collect();
+    if width == 0 || height == 0 {
+        return (0, 0);
+    }
+    let lights: Vec<&Light> = lights.into_iter().filter(|l| !matches!(l.kind, LightKind::Directional { .. })).collect();
     let grid = TileGrid::for_lights(width, height, tile_size, lights.len().min(u32::MAX as usize) as u32);
     let (mut coarse, mut fine) = (0u64, 0u64);
-    for (i, l) in lights.into_iter().enumerate() {
+    for (i, l) in lights.into_iter().enumerate().filter(|(_, l)| l.on) {
         let position = match &l.kind {
             LightKind::Point { position, .. } | LightKind::Spot { position, .. } => *position,
             LightKind::Directional { .. } => continue,
@@ -84,10 +90,10 @@ fn pixel_rect(clip: &DMat4, centre: &DVec3, r: f64, width: u32, height: u32) -> 
         lo = lo.min(ndc);
         hi = hi.max(ndc);
     }
-    // NDC y points up, pixel y down.
-    let px = |x: f64| (((x + 1.0) * 0.5 * width as f64).floor().max(0.0) as u32).min(width - 1);
-    let py = |y: f64| (((1.0 - y) * 0.5 * height as f64).floor().max(0.0) as u32).min(height - 1);
-    Some([px(lo.x), py(hi.y), px(hi.x), py(lo.y)])
+    // NDC y points up, pixel y down; a pixel of margin, as the GPU's rectangle has.
+    let px = |x: f64, m: f64| (((x + 1.0) * 0.5 * width as f64 + m).floor().max(0.0) as u32).min(width - 1);
+    let py = |y: f64, m: f64| (((1.0 - y) * 0.5 * height as f64 + m).floor().max(0.0) as u32).min(height - 1);
+    Some([px(lo.x, -1.0), py(hi.y, -1.0), px(hi.x, 1.0), py(lo.y, 1.0)])
 }
 
 fn sign(bit: usize) -> f64 {

@@ -56,13 +56,32 @@ pub fn read_texture_region(
     Ok(out)
 }
 
+/// Blocks until the device's submitted work is done. A browser page cannot block
+/// (the map callbacks run on its event loop, after the call returns): there it is
+/// `Error::Unsupported`, and a page uses the readbacks that do not wait.
+pub fn wait_for_gpu(device: &wgpu::Device) -> Result<()> {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let _ = device;
+        Err(Error::Unsupported(
+            "waiting for the GPU: a browser page cannot block; use the readbacks that do not wait \
+             (Renderer::list_totals, pass_times, layer_totals)"
+                .into(),
+        ))
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| Error::Readback(e.to_string()))
+    }
+}
+
 /// Maps a MAP_READ buffer, waits, and copies its contents out.
 pub fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+    wait_for_gpu(device)?;
     rx.recv().map_err(|e| Error::Readback(e.to_string()))?.map_err(|e| Error::Readback(e.to_string()))?;
     let data = {
         let view = buffer.get_mapped_range(..).map_err(|e| Error::Readback(e.to_string()))?;

@@ -4,9 +4,11 @@
 //! ready at once and [`pop_now`] reads it there: no GPU work is waited for. A
 //! browser answers a pop only after a round trip to its GPU process, and a page
 //! cannot block its thread on it. There the answer is awaited on the page's
-//! event loop and kept, and the renderer's next call reports it
-//! ([`take_late`]): a WebGPU validation error surfaces one call late, as
-//! `Error::Gpu` with the context "a call before this one".
+//! event loop and kept ([`take_late`]); the first renderer call that checks the
+//! device after it arrived (usually the next frame's `prepare`, possibly later)
+//! returns it as `Error::Gpu` with the context "a call before this one". The list
+//! is the page's thread's, not a device's: with several renderers, whichever
+//! checks first reports it.
 
 /// The scope's error where it is known now; on the web, always `None` (the
 /// error, if any, is kept for [`take_late`]).

@@ -10,7 +10,7 @@
 //! pass took in another row of the same run (sphere scene, 1280×720, 2026-12-18).
 
 use super::{shader_module, texture_entry, uniform_entry};
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// Passes in the timed submission (their mean is the figure).
 pub const REPEATS: u32 = 4;
@@ -93,9 +93,7 @@ impl BarePass {
             }
             let start = web_time::Instant::now();
             queue.submit([encoder.finish()]);
-            device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| Error::Gpu { context: "Renderer::time_bare_pass", message: e.to_string() })?;
+            crate::gpu::readback::wait_for_gpu(device)?;
             Ok(start.elapsed())
         };
         submit(1)?;

@@ -620,16 +620,24 @@ impl Renderer {
         self.plan.fine_capacity = self.plan.fine_capacity.max(fine);
     }
 
-    /// [`Self::reserve_lists`] from an estimate of what `scene`'s lights (and
-    /// those of the renderer's light set) take in `target` at the current
-    /// settings ([`estimate_tile_lists`](crate::binning::estimate_tile_lists),
+    /// [`Self::reserve_lists`] from an estimate of what the frame's point and
+    /// spot lights (`scene`'s, or the light set's when it is fed by handles) take
+    /// in `target` at the current settings ([`estimate_tile_lists`](crate::binning::estimate_tile_lists),
     /// with a quarter again as much room): for a host that has just switched
     /// to a scene with many lights, so that its first frames fit their lists.
     /// O(lights) on the CPU. Returns the (coarse, fine) entries reserved.
     pub fn reserve_lists_for(&mut self, scene: &Scene, target: &RenderTarget) -> (u32, u32) {
-        let lights = scene.lights.iter().chain(self.light_set.iter().map(|(_, l)| l));
-        let (w, h, tile) = (target.width, target.height, self.settings.tile_size);
-        let (coarse, fine) = crate::binning::estimate_tile_lists(scene, lights, w, h, tile, self.settings.cutoff);
+        let (w, h, tile, cutoff) = (target.width, target.height, self.settings.tile_size, self.settings.cutoff);
+        // Scene-fed, the set holds the last frame's copy of the scene's lights: the scene's count.
+        let (coarse, fine) = match self.light_set.layout() {
+            crate::light_set::Layout::Scene => {
+                crate::binning::estimate_tile_lists(scene, &scene.lights, w, h, tile, cutoff)
+            }
+            crate::light_set::Layout::Handles => {
+                let lights = self.light_set.iter().map(|(_, l)| l);
+                crate::binning::estimate_tile_lists(scene, lights, w, h, tile, cutoff)
+            }
+        };
         let room = |n: u64| (n + n / 4).min(u32::MAX as u64 / 2) as u32;
         let (coarse, fine) = (room(coarse), room(fine));
         self.reserve_lists(coarse, fine);

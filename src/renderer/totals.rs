@@ -179,7 +179,7 @@ impl Totals {
         // A mapping asked for at the submit may only be handled by the maintain after the one
         // that saw the submission finish: poll a second time before giving up.
         for _ in 0..2 {
-            device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+            crate::gpu::readback::wait_for_gpu(device)?;
             if !self.pending(frame) {
                 return Ok(());
             }

@@ -96,6 +96,9 @@ pub struct App {
 impl App {
     /// Opens WebGPU on `canvas` (its current width and height) and shows the lab.
     pub async fn create(canvas: web_sys::HtmlCanvasElement) -> Result<App, JsError> {
+        // wasm32 aborts on a panic (catch_unwind catches nothing there): say what it was
+        // in the console before the module traps and the page stops.
+        std::panic::set_hook(Box::new(|info| web_sys::console::error_1(&format!("tilelight: {info}").into())));
         let (width, height) = (canvas.width().max(1), canvas.height().max(1));
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = wgpu::Backends::BROWSER_WEBGPU;
@@ -174,23 +177,29 @@ impl App {
     /// Shows `lab`, `stress` or `sphere` with `lights` point lights (the lab has its own
     /// eight). The camera goes back to the scene's own.
     pub fn set_scene(&mut self, name: &str, lights: u32) -> Result<(), JsError> {
-        self.source = match name {
+        let source = match name {
             "lab" => Source::Lab,
             "stress" => Source::Stress,
             "sphere" => Source::Sphere,
             other => return Err(js(format!("unknown scene {other:?} (lab, stress, sphere)"))),
         };
-        self.lights = lights as usize;
+        let source = std::mem::replace(&mut self.source, source);
+        let count = std::mem::replace(&mut self.lights, lights as usize);
+        if let Err(e) = self.rebuild() {
+            self.source = source;
+            self.lights = count;
+            return Err(e);
+        }
         self.drag = (0.0, 0.0);
         self.turn_frame = 0;
-        self.rebuild()
+        Ok(())
     }
 
     /// Changes the point and spot lights of stress, sphere or a glTF file (lights scattered
     /// in its bounds, as `tilelight render FILE --add-lights N`); the camera stays.
     pub fn set_lights(&mut self, lights: u32) -> Result<(), JsError> {
-        self.lights = lights as usize;
-        self.rebuild()
+        let count = std::mem::replace(&mut self.lights, lights as usize);
+        self.rebuild().inspect_err(|_| self.lights = count)
     }
 
     /// Loads glTF or GLB bytes the user dropped; returns the loader's notes and warnings,
@@ -206,13 +215,14 @@ impl App {
             &mut self.source,
             Source::Gltf { name: name.to_string(), scene: Box::new(loaded.scene), bounds: loaded.bounds },
         );
-        self.lights = 0;
-        self.drag = (0.0, 0.0);
+        let count = std::mem::replace(&mut self.lights, 0);
         if let Err(e) = self.rebuild() {
             self.source = previous;
+            self.lights = count;
             self.rebuild()?;
             return Err(e);
         }
+        self.drag = (0.0, 0.0);
         let lines: Vec<String> = loaded.notes.iter().chain(&loaded.warnings).cloned().collect();
         Ok(lines.join("\n"))
     }
@@ -249,6 +259,7 @@ impl App {
             "tiles" => Culling::Tiles,
             other => return Err(js(format!("culling {other:?}: depth-mask, clusters, auto or tiles"))),
         };
+        self.reserve = true;
         Ok(())
     }
 
@@ -262,8 +273,8 @@ impl App {
         self.turning = on;
     }
 
-    /// Turns the camera by a drag of (`dx`, `dy`) pixels: about the scene's centre for
-    /// lab, stress and glTF files, about the eye inside the sphere.
+    /// Turns the camera by a drag of (`dx`, `dy`) pixels: about the point it looks at
+    /// for lab, stress and glTF files, about the eye inside the sphere.
     pub fn drag(&mut self, dx: f64, dy: f64) {
         let k = std::f64::consts::PI / self.config.height.max(1) as f64;
         self.drag.0 -= dx * k;

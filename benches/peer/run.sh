@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# tilelight beside bevy's many_lights, on this machine, in one sitting (method:
+# ../shared/PEER-BEVY.md beside the repository; BENCHMARKS.md holds the last output).
+#
+#   bash benches/peer/run.sh [OUT_DIR]     (default target/peer; SECONDS_EACH=40, LIGHTS="0 1000 10000 100000")
+#
+# Builds bevy 0.19.1's example as PEER-BEVY.md says (about 15 minutes the first time on
+# 2 cores), runs it under Xvfb at 1280×720 for each light count (the median frame after the
+# first 10 s, and p5/p95), then `tilelight bench` on the sphere scene at the same size, and
+# prints both side by side with the ratios (whole frame; the cost the lights add).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out="${1:-target/peer}"
+mkdir -p "$out"
+seconds="${SECONDS_EACH:-40}"
+counts="${LIGHTS:-0 1000 10000 100000}"
+
+need=()
+for p in xvfb libx11-dev libxkbcommon-dev libxkbcommon-x11-0 libwayland-dev libasound2-dev libudev-dev pkg-config mesa-vulkan-drivers; do
+    dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
+done
+if [ ${#need[@]} -gt 0 ]; then
+    echo "== installing ${need[*]}"
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
+fi
+
+echo "== building bevy's many_lights (release; target/peer-bevy)"
+(cd benches/peer/bevy && cargo fetch -q && python3 ../prepare.py \
+    && cargo build -q --release --target-dir ../../../target/peer-bevy)
+bevy=target/peer-bevy/release/bevy-many-lights-peer
+echo "== building tilelight (release)"
+cargo build -q --release
+tilelight=target/release/tilelight
+
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp/xdg-runtime-$(id -u)}"
+mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
+Xvfb :99 -screen 0 1280x720x24 >/dev/null 2>&1 &
+xvfb=$!
+trap 'kill $xvfb 2>/dev/null || true' EXIT
+sleep 2
+
+for n in $counts; do
+    echo "== bevy many_lights, $n lights, ${seconds} s"
+    DISPLAY=:99 WGPU_BACKEND=vulkan PEER_LIGHTS=$n PEER_SECONDS=$seconds PEER_CSV="$out/bevy-$n.csv" \
+        "$bevy" > "$out/bevy-$n.log" 2>&1 || { echo "bevy failed at $n lights: see $out/bevy-$n.log"; exit 1; }
+done
+
+tl_counts=$(echo "$counts" | sed 's/\b0\b/1/' | tr ' ' ',')
+echo "== tilelight bench --scene sphere --lights $tl_counts"
+"$tilelight" bench --scene sphere --lights "$tl_counts" --width 1280 --height 720 --frames 9 \
+    --json "$out/tilelight.json" | tee "$out/tilelight.txt" | grep -E '^adapter'
+
+python3 - "$out" "$seconds" $counts <<'PY'
+import json, statistics, sys
+out, seconds, counts = sys.argv[1], float(sys.argv[2]), [int(c) for c in sys.argv[3:]]
+def bevy(n):
+    deltas = [float(l) for l in open(f"{out}/bevy-{n}.csv") if l.strip()]
+    t, kept = 0.0, []
+    for d in deltas:
+        t += d
+        if t > 10.0:
+            kept.append(d * 1e3)
+    kept.sort()
+    q = lambda p: kept[min(len(kept) - 1, int(p * len(kept)))]
+    return statistics.median(kept), q(0.05), q(0.95), len(kept)
+rows = json.load(open(f"{out}/tilelight.json"))
+rows = rows.get("rows", rows) if isinstance(rows, dict) else rows
+def tl(n):
+    r = next(r for r in rows if r["lights"] == max(n, 1))
+    return r["wall_ms"], r["gpu_ms"]
+b0, t0 = bevy(counts[0])[0], tl(counts[0])[0]
+print(f"\n1280×720, bevy 0.19.1 many_lights (median frame after 10 s of {seconds:.0f} s, p5–p95) beside "
+      "tilelight bench --scene sphere (wall ms per frame, median of 9):\n")
+print("| lights | bevy frame ms (p5–p95, frames) | tilelight wall ms (GPU ms) | whole frame | cost lights add: bevy / tilelight |")
+print("|---:|---:|---:|---:|---:|")
+for n in counts:
+    med, p5, p95, k = bevy(n)
+    wall, gpu = tl(n)
+    add = "—" if n == counts[0] else f"{med - b0:.0f} / {wall - t0:.0f} ms = {(med - b0) / max(wall - t0, 1e-9):.0f}×"
+    print(f"| {n if n else '0 / 1'} | {med:.0f} ({p5:.0f}–{p95:.0f}, {k}) | {wall:.1f} ({gpu:.1f}) | {med / wall:.1f}× | {add} |")
+PY
