@@ -20,7 +20,6 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};
-use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -169,13 +168,13 @@ fn out_dir() -> PathBuf {
     d
 }
 
-/// Kills the browser however the test ends: its whole process group (the GPU and
-/// renderer processes too, which can outlive the main one while SwiftShader is busy).
+/// Kills the browser however the test ends (its GPU and renderer processes end with it:
+/// they exit when the browser's IPC channel closes). Not by process group: a
+/// `kill -KILL -PGID` from here, in this project's sandbox, took the whole session down.
 struct Browser(Child);
 
 impl Drop for Browser {
     fn drop(&mut self) {
-        let _ = Command::new("kill").args(["-KILL", &format!("-{}", self.0.id())]).status();
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
@@ -200,7 +199,6 @@ fn page_report_or_error(server: &Server, name: &str, query: &str) -> serde_json:
     // Whatever an earlier case's page posted after its report is not this case's.
     while server.reports.try_recv().is_ok() {}
     let child = Command::new(chromium())
-        .process_group(0)
         .args(CHROMIUM_FLAGS)
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("--window-size={},{}", WIDTH + 400, HEIGHT + 200))
