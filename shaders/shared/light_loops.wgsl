@@ -30,22 +30,36 @@ fn all_directional(sum: vec3<f32>, count: u32, n: vec3<f32>, v: vec3<f32>, mat: 
     return color;
 }
 
+// Light i of `local_lights` at p, its record read whole only where its range reaches p.
+// Where d·(1/R) ≥ 1 the range window is exactly 0, and so is the term (every factor is
+// finite and ≥ 0): the early return adds the same +0 and changes no bit. The f16 terms
+// round d·(1/R) in f16, so that variant reads every record.
+fn local_term_at(i: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
+#if !F16
+    let d = length(local_lights[i].position - p);
+    if (d * local_lights[i].inv_range >= 1.0) {
+        return vec3<f32>(0.0);
+    }
+#endif
+    return local_term(local_lights[i], p, n, v, mat);
+}
+
 // Lights first .. end of `local_lights`, in order.
 fn range_lights(sum: vec3<f32>, first: u32, end: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
     var color = sum;
     var i = first;
     for (; i + 8u <= end; i += 8u) {
-        color += local_term(local_lights[i], p, n, v, mat);
-        color += local_term(local_lights[i + 1u], p, n, v, mat);
-        color += local_term(local_lights[i + 2u], p, n, v, mat);
-        color += local_term(local_lights[i + 3u], p, n, v, mat);
-        color += local_term(local_lights[i + 4u], p, n, v, mat);
-        color += local_term(local_lights[i + 5u], p, n, v, mat);
-        color += local_term(local_lights[i + 6u], p, n, v, mat);
-        color += local_term(local_lights[i + 7u], p, n, v, mat);
+        color += local_term_at(i, p, n, v, mat);
+        color += local_term_at(i + 1u, p, n, v, mat);
+        color += local_term_at(i + 2u, p, n, v, mat);
+        color += local_term_at(i + 3u, p, n, v, mat);
+        color += local_term_at(i + 4u, p, n, v, mat);
+        color += local_term_at(i + 5u, p, n, v, mat);
+        color += local_term_at(i + 6u, p, n, v, mat);
+        color += local_term_at(i + 7u, p, n, v, mat);
     }
     for (; i < end; i++) {
-        color += local_term(local_lights[i], p, n, v, mat);
+        color += local_term_at(i, p, n, v, mat);
     }
     return color;
 }
