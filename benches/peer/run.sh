@@ -50,32 +50,4 @@ echo "== tilelight bench --scene sphere --lights $tl_counts"
 "$tilelight" bench --scene sphere --lights "$tl_counts" --width 1280 --height 720 --frames 9 \
     --json "$out/tilelight.json" | tee "$out/tilelight.txt" | grep -E '^adapter'
 
-python3 - "$out" "$seconds" $counts <<'PY'
-import json, statistics, sys
-out, seconds, counts = sys.argv[1], float(sys.argv[2]), [int(c) for c in sys.argv[3:]]
-def bevy(n):
-    deltas = [float(l) for l in open(f"{out}/bevy-{n}.csv") if l.strip()]
-    t, kept = 0.0, []
-    for d in deltas:
-        t += d
-        if t > 10.0:
-            kept.append(d * 1e3)
-    kept.sort()
-    q = lambda p: kept[min(len(kept) - 1, int(p * len(kept)))]
-    return statistics.median(kept), q(0.05), q(0.95), len(kept)
-rows = json.load(open(f"{out}/tilelight.json"))
-rows = rows.get("rows", rows) if isinstance(rows, dict) else rows
-def tl(n):
-    r = next(r for r in rows if r["lights"] == max(n, 1))
-    return r["wall_ms"], r["gpu_ms"]
-b0, t0 = bevy(counts[0])[0], tl(counts[0])[0]
-print(f"\n1280×720, bevy 0.19.1 many_lights (median frame after 10 s of {seconds:.0f} s, p5–p95) beside "
-      "tilelight bench --scene sphere (wall ms per frame, median of 9):\n")
-print("| lights | bevy frame ms (p5–p95, frames) | tilelight wall ms (GPU ms) | whole frame | cost lights add: bevy / tilelight |")
-print("|---:|---:|---:|---:|---:|")
-for n in counts:
-    med, p5, p95, k = bevy(n)
-    wall, gpu = tl(n)
-    add = "—" if n == counts[0] else f"{med - b0:.0f} / {wall - t0:.0f} ms = {(med - b0) / max(wall - t0, 1e-9):.0f}×"
-    print(f"| {n if n else '0 / 1'} | {med:.0f} ({p5:.0f}–{p95:.0f}, {k}) | {wall:.1f} ({gpu:.1f}) | {med / wall:.1f}× | {add} |")
-PY
+python3 benches/peer/table.py "$out" "$seconds" $counts | tee "$out/table.md"
