@@ -9,11 +9,11 @@
 # first 10 s, and p5/p95), then `tilelight bench` on the sphere scene at the same size, and
 # prints both side by side with the ratios (whole frame; the cost the lights add).
 set -euo pipefail
+out="$(realpath -m "${1:-target/peer}")"  # relative to the caller's directory
 cd "$(dirname "$0")/../.."
-out="${1:-target/peer}"
 mkdir -p "$out"
 seconds="${SECONDS_EACH:-40}"
-counts="${LIGHTS:-0 1000 10000 100000}"
+counts="$(echo ${LIGHTS:-0 1000 10000 100000})"  # words, single spaces
 
 need=()
 for p in xvfb libx11-dev libxkbcommon-dev libxkbcommon-x11-0 libwayland-dev libasound2-dev libudev-dev pkg-config mesa-vulkan-drivers; do
@@ -21,6 +21,7 @@ for p in xvfb libx11-dev libxkbcommon-dev libxkbcommon-x11-0 libwayland-dev liba
 done
 if [ ${#need[@]} -gt 0 ]; then
     echo "== installing ${need[*]}"
+    DEBIAN_FRONTEND=noninteractive apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
 fi
 
@@ -33,11 +34,12 @@ cargo build -q --release
 tilelight=target/release/tilelight
 
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp/xdg-runtime-$(id -u)}"
-mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
+mkdir -p "$XDG_RUNTIME_DIR" && { chmod 700 "$XDG_RUNTIME_DIR" 2>/dev/null || true; }
 Xvfb :99 -screen 0 1280x720x24 >/dev/null 2>&1 &
 xvfb=$!
 trap 'kill $xvfb 2>/dev/null || true' EXIT
 sleep 2
+kill -0 $xvfb 2>/dev/null || { echo "Xvfb :99 did not start (is display 99 taken?)"; exit 1; }
 
 for n in $counts; do
     echo "== bevy many_lights, $n lights, ${seconds} s"

@@ -6,7 +6,8 @@
 bevy's frame: the median real delta after the first 10 s (p5, p95, frames counted);
 tilelight's: `tilelight bench`'s wall ms per frame (median of 9) and GPU ms. The cost the
 lights add is the frame at N less the frame at the first count (0 lights for bevy, 1 for
-tilelight, whose bench needs one)."""
+tilelight, whose bench needs one; run.sh's first count is 0). tilelight's frames are of a
+still camera, offscreen; bevy's camera turns and its frames are presented to Xvfb."""
 import json, statistics, sys
 out, seconds, counts = sys.argv[1], float(sys.argv[2]), [int(c) for c in sys.argv[3:]]
 def bevy(n):
@@ -27,7 +28,7 @@ def tl(n):
 b0, t0 = bevy(counts[0])[0], tl(counts[0])[0]
 print(f"\n1280×720, bevy 0.19.1 many_lights (median frame after 10 s of {seconds:.0f} s, p5–p95) beside "
       "tilelight bench --scene sphere (wall ms per frame, median of 9):\n")
-print("| lights | bevy frame ms (p5–p95, frames) | tilelight wall ms (GPU ms) | whole frame | cost lights add: bevy / tilelight |")
+print("| lights | bevy frame ms (p5–p95, frames; min–max under 20 frames) | tilelight wall ms (GPU ms) | whole frame | cost lights add: bevy / tilelight |")
 print("|---:|---:|---:|---:|---:|")
 for n in counts:
     med, p5, p95, k = bevy(n)
@@ -35,7 +36,7 @@ for n in counts:
     if n == counts[0]:
         add = "—"
     elif wall - t0 < 2.0:
-        # Within the bench's run-to-run noise: no ratio.
+        # Below 2 ms tilelight's difference is noise (one run's 1,000 row read −1 ms): no ratio.
         add = f"{med - b0:.0f} / {wall - t0:.0f} ms (tilelight's within noise)"
     else:
         add = f"{med - b0:.0f} / {wall - t0:.0f} ms = {(med - b0) / (wall - t0):.0f}×"

@@ -32,15 +32,13 @@ fn all_directional(sum: vec3<f32>, count: u32, n: vec3<f32>, v: vec3<f32>, mat: 
 
 // Light i of `local_lights` at p, its record read whole only where its range reaches p.
 // Where d·(1/R) ≥ 1 the range window is exactly 0, and so is the term (every factor is
-// finite and ≥ 0): the early return adds the same +0 and changes no bit. The f16 terms
-// round d·(1/R) in f16, so that variant reads every record.
+// finite and ≥ 0): the early return adds the same +0 and changes no bit. The f16 window
+// rounds the same f32 product to f16, which stays ≥ 1 (1 is an f16), so it holds there too.
 fn local_term_at(i: u32, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material) -> vec3<f32> {
-#if !F16
     let d = length(local_lights[i].position - p);
     if (d * local_lights[i].inv_range >= 1.0) {
         return vec3<f32>(0.0);
     }
-#endif
     return local_term(local_lights[i], p, n, v, mat);
 }
 
