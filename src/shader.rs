@@ -129,6 +129,12 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
     ),
 ];
 
+/// The defines `file` takes (its row of [`ENTRY_FILES`]): what a pass keeps of a key's
+/// defines when the key also drives other shaders.
+pub fn entry_defines(file: &str) -> &'static [&'static str] {
+    ENTRY_FILES.iter().find(|(f, _)| *f == file).map_or(&[], |(_, d)| d)
+}
+
 fn source(path: &str) -> Option<&'static str> {
     SOURCES.iter().find(|(p, _)| *p == path).map(|(_, s)| *s)
 }

@@ -68,9 +68,9 @@ fn pixel_rect(clip: &DMat4, centre: &DVec3, r: f64, width: u32, height: u32) -> 
     if !r.is_finite() {
         return full;
     }
-    let corners: Vec<DVec4> = (0..8)
-        .map(|k| *clip * DVec4::from((*centre + DVec3::new(sign(k & 1), sign(k & 2), sign(k & 4)) * r, 1.0)))
-        .collect();
+    let corners: [DVec4; 8] = std::array::from_fn(|k| {
+        *clip * DVec4::from((*centre + DVec3::new(sign(k & 1), sign(k & 2), sign(k & 4)) * r, 1.0))
+    });
     // Off screen: every corner beyond one side plane (homogeneous tests, right behind the eye too).
     let beyond = |f: &dyn Fn(&DVec4) -> bool| corners.iter().all(f);
     if beyond(&|p| p.w <= 0.0)

@@ -9,7 +9,7 @@
 //! after the dispatch ran), and one measured 0.10 ms against the 15 ms the same
 //! pass took in another row of the same run (sphere scene, 1280×720, 2026-12-18).
 
-use super::{shader_module, texture_entry, uniform_entry};
+use super::{shader_module, storage_write_entry, texture_entry, uniform_entry};
 use crate::error::Result;
 
 /// Passes in the timed submission (their mean is the figure).
@@ -29,16 +29,7 @@ impl BarePass {
             entries: &[
                 texture_entry(0, c, wgpu::TextureSampleType::Uint),
                 texture_entry(1, c, wgpu::TextureSampleType::Uint),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: c,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: super::lighting::HDR_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
+                storage_write_entry(2, c, super::lighting::HDR_FORMAT),
                 uniform_entry(3, c),
             ],
         });

@@ -19,7 +19,10 @@
 //! states the bound and the limits.
 
 use super::gbuffer::{Draws, GBufferTargets, DEPTH_FORMAT};
-use super::{shader_module, storage_entry, storage_rw_entry, storage_window_entry, texture_entry, uniform_entry};
+use super::{
+    shader_module, storage_entry, storage_rw_entry, storage_window_entry, storage_write_entry, texture_entry,
+    uniform_entry,
+};
 use super::{window, PipelineCache};
 use crate::error::Result;
 use crate::geometry::Geometry;
@@ -80,20 +83,6 @@ fn lighting_key(key: LightingKey, textured: bool) -> LightingKey {
         ..key
     }
 }
-
-const RASTER_DEFINES: &[&str] =
-    &["HAS_DIRECTIONAL", "PHONG", "NO_SPECULAR", "NO_LIGHT_AMBIENT", "INFINITE_VIEWER", "F16"];
-const LIGHTING_DEFINES: &[&str] = &[
-    "HAS_SPOT",
-    "PHONG",
-    "NO_SPECULAR",
-    "NO_LIGHT_AMBIENT",
-    "INFINITE_VIEWER",
-    "F16",
-    "TEXTURED",
-    "TILED",
-    "SHORT_LISTS",
-];
 
 /// What the passes read and write.
 pub struct LayerResources<'a> {
@@ -169,16 +158,7 @@ impl LayersPass {
                 uniform_entry(0, c),
                 storage_rw_entry(1, c),
                 texture_entry(2, c, wgpu::TextureSampleType::Uint),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: c,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: super::lighting::HDR_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
+                storage_write_entry(3, c, super::lighting::HDR_FORMAT),
             ],
         });
         let composite_pipeline_layout =
@@ -226,7 +206,9 @@ impl LayersPass {
         let rk = raster_key(key, g);
         let layout = if g.textured { &layouts.textured } else { &layouts.plain };
         made += self.raster.prepare(device, "layers raster pipeline", rk, || {
-            let mut defines: Vec<&str> = rk.0.defines().into_iter().filter(|d| RASTER_DEFINES.contains(d)).collect();
+            // raster_key clears the lighting key's surface switches: those come from g.
+            let raster = crate::shader::entry_defines("layers.wgsl");
+            let mut defines: Vec<&str> = rk.0.defines().into_iter().filter(|d| raster.contains(d)).collect();
             defines.extend(g.defines());
             let module = shader_module(device, "layers.wgsl", &defines)?;
             let buffers = super::gbuffer::vertex_buffers(g.textured);
@@ -271,7 +253,8 @@ impl LayersPass {
             let lk = lighting_key(key, g.textured);
             let layout = &self.lighting_pipeline_layout;
             made += self.lighting.prepare(device, "layers lighting pipeline", lk, || {
-                let defines: Vec<&str> = lk.defines().into_iter().filter(|d| LIGHTING_DEFINES.contains(d)).collect();
+                let lighting = crate::shader::entry_defines("layer_lighting.wgsl");
+                let defines: Vec<&str> = lk.defines().into_iter().filter(|d| lighting.contains(d)).collect();
                 let module = shader_module(device, "layer_lighting.wgsl", &defines)?;
                 let constants = lk.constants();
                 Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

@@ -1,6 +1,9 @@
 //! Lighting pass (compute): brute force or tiled, see shaders/lighting.wgsl.
 
-use super::{shader_module, storage_entry, storage_window_entry, texture_entry, uniform_entry, window, PipelineCache};
+use super::{
+    shader_module, storage_entry, storage_window_entry, storage_write_entry, texture_entry, uniform_entry, window,
+    PipelineCache,
+};
 use crate::error::Result;
 use crate::shader::LightingKey;
 
@@ -74,16 +77,7 @@ impl LightingPass {
                 storage_window_entry(3, c),
                 texture_entry(4, c, wgpu::TextureSampleType::Uint),
                 texture_entry(5, c, wgpu::TextureSampleType::Uint),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 6,
-                    visibility: c,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: HDR_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
+                storage_write_entry(6, c, HDR_FORMAT),
                 // The fourth storage buffer of the stage: WebGPU's downlevel limits allow four.
                 storage_entry(7, c),
                 texture_entry(8, c, wgpu::TextureSampleType::Uint),

@@ -163,6 +163,24 @@ pub(crate) fn texture_entry(
     }
 }
 
+/// A write-only 2D storage texture of `format` (the HDR image the compute passes store).
+pub(crate) fn storage_write_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    format: wgpu::TextureFormat,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format,
+            view_dimension: wgpu::TextureViewDimension::D2,
+        },
+        count: None,
+    }
+}
+
 /// A pipeline drawing shaders/shared/fullscreen.wgsl's triangle (`vs_main`)
 /// with fragment entry `fs` into `targets` (and `depth`): the output and
 /// handoff passes over the frame's rectangle.
