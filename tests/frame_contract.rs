@@ -272,9 +272,6 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
         compilation_options: Default::default(),
         cache: None,
     });
-    // Workgroups of busy work: doubled on a try where it took under half a second (machines differ:
-    // 64 took 0.46 s on one where they had taken more, 2026-12-18).
-    let mut groups = 64u32;
     const MAX_GROUPS: u32 = 1024;
     let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("busy out"),
@@ -287,9 +284,7 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
         layout: &pipeline.get_bind_group_layout(0),
         entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
     });
-    // lavapipe sometimes runs a submission inside `queue.submit` itself: the GPU is then idle
-    // before prepare starts, which says nothing about waiting, so such a try is made again.
-    for attempt in 0..6 {
+    let busy_work = |groups: u32| {
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -297,8 +292,31 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
             pass.set_bind_group(0, &group, &[]);
             pass.dispatch_workgroups(groups, 1, 1);
         }
+        encoder.finish()
+    };
+    // The busy work's length alone, measured first and doubled until it passes half a second
+    // (machines differ: 64 workgroups took 0.46 s on one where they had taken more, 2026-12-18).
+    // Measuring it together with our frame (until 2026-12-18) let a short dispatch behind a slow
+    // frame pass for long, and one ended inside prepare + encode by chance (CI, 2026-12-18).
+    let mut groups = 64u32;
+    let alone = loop {
+        let start = std::time::Instant::now();
+        let index = ctx.queue.submit([busy_work(groups)]);
+        let _ = ctx.device.poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None });
+        let took = start.elapsed();
+        println!("{groups} workgroups of busy work alone: {took:.2?}");
+        if took.as_secs_f64() > 0.5 {
+            break took;
+        }
+        assert!(groups < MAX_GROUPS, "{MAX_GROUPS} workgroups of busy work took only {took:.2?}");
+        groups *= 2;
+    };
+    // lavapipe sometimes runs a submission inside `queue.submit` itself: the GPU is then idle
+    // before prepare starts, which says nothing about waiting, so such a try is made again.
+    for attempt in 0..6 {
+        let command_buffer = busy_work(groups);
         let busy_start = std::time::Instant::now();
-        ctx.queue.submit([encoder.finish()]);
+        ctx.queue.submit([command_buffer]);
         let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
         let flag = done.clone();
         ctx.queue.on_submitted_work_done(move || flag.store(true, std::sync::atomic::Ordering::Release));
@@ -314,23 +332,31 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
         let busy_when_we_returned = !done.load(std::sync::atomic::Ordering::Acquire);
         ctx.queue.submit([encoder.finish()]);
         let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());
-        let busy = busy_start.elapsed();
+        let began_after = t0 - busy_start;
         println!(
-            "try {attempt}: busy GPU work {busy:.2?}; prepare + encode {ours:.2?}; busy before: {busy_before_we_began}"
+            "try {attempt}: prepare + encode {ours:.2?}, begun {began_after:.2?} after the busy work; \
+             busy then: {busy_before_we_began}, after: {busy_when_we_returned}"
         );
-        if busy.as_secs_f64() <= 0.5 {
-            // Not a test of waiting: try again with more work.
-            assert!(groups < MAX_GROUPS, "{MAX_GROUPS} workgroups of busy work took only {busy:.2?}");
-            groups *= 2;
-            continue;
-        }
         if !busy_before_we_began {
             continue;
         }
-        // No wall-clock bound on `ours` (one failed under load, 2026-12-17): that the busy work was
-        // still running when encode returned is what shows that nothing in prepare or encode waited.
-        assert!(busy_when_we_returned, "the GPU was already idle when encode returned (did something wait?)");
-        return;
+        if busy_when_we_returned {
+            // No wall-clock bound on `ours` (one failed under load, 2026-12-17): that the busy work
+            // was still running when encode returned shows that nothing in prepare or encode waited.
+            return;
+        }
+        // The busy work ended inside prepare + encode. Had they waited for it they would have
+        // lasted about what the measured length leaves; far shorter means it ended there by
+        // chance (or ran faster this time), which tests nothing: try again.
+        let left = alone.saturating_sub(began_after);
+        if left < alone / 4 {
+            continue; // most of it ran before prepare began (inside `queue.submit`, say)
+        }
+        assert!(
+            ours * 2 < left,
+            "the GPU went idle inside prepare + encode ({ours:.2?}), about when the busy work \
+             ({alone:.2?} alone, begun {began_after:.2?} before) would end: something waited"
+        );
     }
     panic!("in six tries the busy work was always too short or finished inside queue.submit: nothing was tested");
 }
