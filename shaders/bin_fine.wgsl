@@ -1,6 +1,7 @@
 // Fine binning (compute): each fine cell (a tile, or a cluster: tile × depth slice) tests the lights of its coarse tile's list against its own bounds; count, then ordered fill.
 //
-// One invocation per fine tile walks its coarse tile's list in order.
+// One invocation per fine tile walks its coarse tile's list in order (`count`
+// and `fill`; `count_long` and `fill_long` for coarse lists past FLAT_WALK).
 // `count` writes how many pass; an exclusive scan (scan.wgsl) turns the
 // counts into the header of fine_lists = [n_tiles + 1 offsets | entries];
 // `fill` repeats the same tests and writes the passing lights in list order,
@@ -23,6 +24,8 @@
 @group(0) @binding(5) var<storage, read_write> fine_lists: array<u32>;
 // The lighting overflow fix-up's indirect dispatch size (see `overflow_args`).
 @group(0) @binding(7) var<storage, read_write> overflow_args: array<u32>;
+// The long-list steps' indirect dispatch size (`count` sets it; see `count_long`).
+@group(0) @binding(8) var<storage, read_write> long_args: array<u32>;
 
 struct Parent {
     begin: u32,
@@ -65,35 +68,27 @@ fn passes(k: u32, end: u32, b: TileBounds, rect: vec4<f32>) -> bool {
     return light_meets_tile(light, b) && sphere_meets_frustum(light.center, light.radius, rect, params);
 }
 
-// One invocation per fine tile (64 tiles a workgroup): no shared memory and
-// no barriers, which llvmpipe runs slowly. Eight entries per loop iteration:
-// llvmpipe ends an invocation's loops after 65,535 iterations, and a coarse
-// list holds at most a batch's MAX_LIGHTS_PER_PASS (448,000) lights.
-@compute @workgroup_size(64, 1, 1)
-fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let t = linear_workgroup(wid, nwg) * 64u + lid;
-    if (t >= n_cells()) {
-        return;
-    }
-    let tile = t % (params.tiles.x * params.tiles.y);
-    let b = fine_bounds[t];
-    var n = 0u;
-    let p = parent_list(tile);
-    if (b.covered != 0u && p.cut) {
-        n = 0xffffffffu;
-    } else if (b.covered != 0u) {
-        let rect = tile_rect(tile);
-        var k = p.begin;
-        for (; k + 8u <= p.end; k += 8u) {
-            n += u32(passes(k, p.end, b, rect)) + u32(passes(k + 1u, p.end, b, rect))
-                + u32(passes(k + 2u, p.end, b, rect)) + u32(passes(k + 3u, p.end, b, rect))
-                + u32(passes(k + 4u, p.end, b, rect)) + u32(passes(k + 5u, p.end, b, rect))
-                + u32(passes(k + 6u, p.end, b, rect)) + u32(passes(k + 7u, p.end, b, rect));
-        }
-        for (; k < p.end; k++) {
-            n += u32(passes(k, p.end, b, rect));
-        }
-    }
+// What a fine cell's invocation works from, and which entry point walks its list:
+// the flat walk (`count`, `fill`) takes coarse lists of up to FLAT_WALK entries, the
+// eight-fold one (`count_long`, `fill_long`) the longer ones.
+struct Cell {
+    tile: u32,
+    bounds: TileBounds,
+    parent: Parent,
+    long: bool,
+}
+
+fn cell(t: u32) -> Cell {
+    var c: Cell;
+    c.tile = t % (params.tiles.x * params.tiles.y);
+    c.bounds = fine_bounds[t];
+    c.parent = parent_list(c.tile);
+    c.long = c.bounds.covered != 0u && !c.parent.cut && c.parent.end - c.parent.begin > FLAT_WALK;
+    return c;
+}
+
+// The count `count` and `count_long` write, and the flag of a long fine list.
+fn store_count(t: u32, n: u32) {
     fine_counts[t] = n;
     // A list longer than the short loops walk: the batch goes to the overflow fix-up. The
     // word past the counts (outside the scan) holds the flag: every invocation that finds
@@ -101,6 +96,71 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     if (n > SHORT_LIST_LIGHTS && n != 0xffffffffu) {
         fine_counts[n_cells()] = 1u;
     }
+}
+
+// One invocation per fine cell (64 a workgroup): no shared memory and no barriers,
+// which llvmpipe runs slowly. The walk takes one entry an iteration: llvmpipe ends an
+// invocation's loops after 65,535 iterations, so a coarse list longer than FLAT_WALK
+// is left to `count_long`. The flat loop alone, without the eight-fold one beside it:
+// the eight-fold body cost llvmpipe by its code alone, run or not (docs/bench/history.md).
+@compute @workgroup_size(64, 1, 1)
+fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
+    if (t >= n_cells()) {
+        return;
+    }
+    let c = cell(t);
+    if (c.long) {
+        // count_long and fill_long run on this dispatch's grid; every invocation that
+        // finds a long list stores the same size (the CPU cleared it to none).
+        long_args[0] = nwg.x;
+        long_args[1] = nwg.y;
+        long_args[2] = 1u;
+        return;
+    }
+    var n = 0u;
+    if (c.bounds.covered != 0u && c.parent.cut) {
+        n = 0xffffffffu;
+    } else if (c.bounds.covered != 0u) {
+        let rect = tile_rect(c.tile);
+        for (var k = c.parent.begin; k < c.parent.end; k++) {
+            n += u32(passes(k, c.parent.end, c.bounds, rect));
+        }
+    }
+    store_count(t, n);
+}
+
+// The cells `count` leaves: eight entries per loop iteration, for a coarse list of up
+// to a batch's MAX_LIGHTS_PER_PASS (448,000) lights. An indirect dispatch of the size
+// `count` left, none where no list was that long: on llvmpipe this pass costs by its
+// code alone, about 4–5 ms a dispatch at 100,000 sphere lights, 1280×720, though every
+// invocation returned at once (2026-12-18); and only for a batch of more than FLAT_WALK
+// lights (src/passes/binning.rs).
+@compute @workgroup_size(64, 1, 1)
+fn count_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
+    if (t >= n_cells()) {
+        return;
+    }
+    let c = cell(t);
+    if (!c.long) {
+        return;
+    }
+    let b = c.bounds;
+    let p = c.parent;
+    let rect = tile_rect(c.tile);
+    var n = 0u;
+    var k = p.begin;
+    for (; k + 8u <= p.end; k += 8u) {
+        n += u32(passes(k, p.end, b, rect)) + u32(passes(k + 1u, p.end, b, rect))
+            + u32(passes(k + 2u, p.end, b, rect)) + u32(passes(k + 3u, p.end, b, rect))
+            + u32(passes(k + 4u, p.end, b, rect)) + u32(passes(k + 5u, p.end, b, rect))
+            + u32(passes(k + 6u, p.end, b, rect)) + u32(passes(k + 7u, p.end, b, rect));
+    }
+    for (; k < p.end; k++) {
+        n += u32(passes(k, p.end, b, rect));
+    }
+    store_count(t, n);
 }
 
 // Writes coarse entry k to the tile's list at *pos if it passes; never past
@@ -117,6 +177,12 @@ fn emit(k: u32, p_end: u32, b: TileBounds, rect: vec4<f32>, header: u32, end: u3
     }
 }
 
+// `fill` and `fill_long` share `count`'s split; a cell with nothing to write, or whose
+// coarse list was cut, writes nothing.
+fn fills(c: Cell) -> bool {
+    return c.bounds.covered != 0u && !c.parent.cut;
+}
+
 @compute @workgroup_size(64, 1, 1)
 fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let t = linear_workgroup(wid, nwg) * 64u + lid;
@@ -124,16 +190,33 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (t >= n) {
         return;
     }
-    let tile = t % (params.tiles.x * params.tiles.y);
-    let b = fine_bounds[t];
-    if (b.covered == 0u) {
+    let c = cell(t);
+    if (c.long || !fills(c)) {
         return;
     }
-    let p = parent_list(tile);
-    if (p.cut) {
+    let rect = tile_rect(c.tile);
+    let header = n + 1u;
+    var pos = fine_lists[t];
+    let end = fine_lists[t + 1u];
+    for (var k = c.parent.begin; k < c.parent.end; k++) {
+        emit(k, c.parent.end, c.bounds, rect, header, end, &pos);
+    }
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn fill_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
+    let n = n_cells();
+    if (t >= n) {
         return;
     }
-    let rect = tile_rect(tile);
+    let c = cell(t);
+    if (!c.long || !fills(c)) {
+        return;
+    }
+    let b = c.bounds;
+    let p = c.parent;
+    let rect = tile_rect(c.tile);
     let header = n + 1u;
     var pos = fine_lists[t];
     let end = fine_lists[t + 1u];

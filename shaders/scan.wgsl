@@ -6,8 +6,7 @@
 // `add_*` passes walk back down adding each block's scanned offset. Every
 // level writes its total at index n, so output[n] is the grand total.
 // Sums saturate at 2³² − 1 (a total that large reads as an overflow on the CPU).
-// Defines: POPCOUNT — level 0 reads countOneBits(input[i]) (light masks);
-// SUMS — a level above 0, reading and writing `sums`.
+// Defines: SUMS — a level above 0, reading and writing `sums`.
 
 struct ScanParams {
     // Elements at this level.
@@ -46,11 +45,7 @@ fn load(i: u32) -> u32 {
 #if SUMS
     return sums[sp.in_offset + i];
 #else
-#if POPCOUNT
-    return countOneBits(input[sp.in_offset + i]);
-#else
     return input[sp.in_offset + i];
-#endif
 #endif
 }
 

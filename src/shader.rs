@@ -81,7 +81,7 @@ pub const ENTRY_FILES: &[(&str, &[&str])] = &[
         ],
     ),
     ("tile_bounds.wgsl", &["COMPACT"]),
-    ("scan.wgsl", &["POPCOUNT", "SUMS"]),
+    ("scan.wgsl", &["SUMS"]),
     ("bin_coarse.wgsl", &["HAS_SPOT"]),
     ("bin_fine.wgsl", &["HAS_SPOT"]),
     ("output.wgsl", &["ENCODE_SRGB", "KEEP_BACKGROUND"]),

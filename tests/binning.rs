@@ -350,15 +350,15 @@ fn scan_is_exact_at_every_level() {
     let (device, queue) = (&ctx.device, &ctx.queue);
     let pass = ScanPass::new(device).unwrap();
     let mut rng = Rng::new(5);
-    for (n, popcount, big) in [
-        (0u32, false, false),
-        (1, false, false),
-        (1023, false, false),
-        (1024, false, false),
-        (1025, false, false),
-        (70_000, true, false),
-        (1024 * 1024 + 1, false, false),
-        (3000, false, true),
+    for (n, big) in [
+        (0u32, false),
+        (1, false),
+        (1023, false),
+        (1024, false),
+        (1025, false),
+        (70_000, false),
+        (1024 * 1024 + 1, false),
+        (3000, true),
     ] {
         let input: Vec<u32> = (0..n.max(1))
             .map(|_| if big { 0x4000_0000 + (rng.next_u64() as u32 >> 4) } else { rng.next_u64() as u32 % 7 })
@@ -374,7 +374,7 @@ fn scan_is_exact_at_every_level() {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let job = pass.job(device, queue, "test scan", ScanInput { buffer: &buf, n, popcount }, &out);
+        let job = pass.job(device, queue, "test scan", ScanInput { buffer: &buf, n }, &out);
         let mut encoder = device.create_command_encoder(&Default::default());
         {
             let mut cp = encoder.begin_compute_pass(&Default::default());
@@ -388,7 +388,7 @@ fn scan_is_exact_at_every_level() {
             let want = acc.min(u32::MAX as u64) as u32;
             assert_eq!(got[i], want, "n = {n}: element {i}");
             if i < n as usize {
-                acc += if popcount { input[i].count_ones() as u64 } else { input[i] as u64 };
+                acc += input[i] as u64;
             }
         }
         if big {

@@ -276,6 +276,8 @@ fn rust_constants_match_wgsl() {
         (&types, "LIGHT_SPOT", LIGHT_SPOT),
         (&types, "BACKGROUND", BACKGROUND),
         (&types, "SHORT_LIST_LIGHTS", tilelight::low_level::passes::lighting::SHORT_LIST_LIGHTS),
+        (&types, "COARSE_BLOCK", tilelight::low_level::gpu::tiles::COARSE_BLOCK),
+        (&types, "FLAT_WALK", tilelight::low_level::passes::binning::FLAT_WALK),
         (&layer_words, "LAYER_HEADER", layers::LAYER_HEADER),
         (&layer_words, "LAYER_WORDS", layers::LAYER_WORDS),
         (&layer_words, "MAX_LAYERS", layers::MAX_LAYERS),

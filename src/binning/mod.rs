@@ -8,7 +8,8 @@
 //!    each coarse tile's box from its fine tiles;
 //! 2. coarse binning: each light tests only the coarse tiles its projected
 //!    sphere covers and sets its bit in the (tile, chunk of 32 lights) mask;
-//!    a scan of the masks' popcounts and a fill give ascending coarse lists;
+//!    per block of mask words a bit count, a scan of the counts and a fill
+//!    walking the block give ascending coarse lists;
 //! 3. fine binning: each fine tile tests its coarse tile's list against its
 //!    own box; count → scan → ordered fill into one compact index buffer.
 //!

@@ -65,7 +65,10 @@ pub struct TileBuffers {
     pub fine_bounds: GrowBuffer,
     pub coarse_bounds: GrowBuffer,
     pub masks: GrowBuffer,
-    pub mask_offsets: GrowBuffer,
+    /// Set bits per block of [`COARSE_BLOCK`] mask words, and their exclusive scan
+    /// (one more word: the coarse lists' total, which the CPU reads back).
+    pub block_counts: GrowBuffer,
+    pub block_offsets: GrowBuffer,
     pub coarse_lists: GrowBuffer,
     pub fine_counts: GrowBuffer,
     pub fine_lists: GrowBuffer,
@@ -73,6 +76,10 @@ pub struct TileBuffers {
     pub layout: ListLayout,
     /// The lighting overflow fix-up's indirect dispatch size, written by binning.
     pub overflow_args: wgpu::Buffer,
+    /// The indirect dispatch size of fine binning's long-list steps: cleared to none
+    /// before each batch, set by `count` where a coarse list is longer than its flat
+    /// walk takes (shaders/bin_fine.wgsl).
+    pub long_args: wgpu::Buffer,
     /// `Culling::Auto`'s statistic, summed by the tile-bounds pass: occupied slices ×
     /// pixels as a 64-bit sum (low word, high word), then the covered pixels.
     pub auto_stats: wgpu::Buffer,
@@ -80,6 +87,11 @@ pub struct TileBuffers {
 
 /// Bytes of [`TileBuffers::auto_stats`].
 pub const AUTO_STATS_BYTES: u64 = 12;
+
+/// Mask words a thread of coarse binning's `block_sums` and `fill` walks
+/// (shaders/bin_coarse.wgsl; `COARSE_BLOCK` in shared/types.wgsl, tests/shaders.rs
+/// checks the two agree).
+pub const COARSE_BLOCK: u32 = 1024;
 
 /// What a frame needs of the tile buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,7 +131,8 @@ impl TileBuffers {
             fine_bounds: GrowBuffer::new(device, budget, "fine tile bounds", src, 256),
             coarse_bounds: GrowBuffer::new(device, budget, "coarse tile bounds", s, 256),
             masks: GrowBuffer::new(device, budget, "coarse masks", src, 256),
-            mask_offsets: GrowBuffer::new(device, budget, "coarse mask offsets", src, 256),
+            block_counts: GrowBuffer::new(device, budget, "coarse block counts", s, 256),
+            block_offsets: GrowBuffer::new(device, budget, "coarse block offsets", src, 256),
             coarse_lists: GrowBuffer::new(device, budget, "coarse lists", src, 256),
             fine_counts: GrowBuffer::new(device, budget, "fine counts", s, 256),
             fine_lists: GrowBuffer::new(device, budget, "fine lists", src, 256),
@@ -128,6 +141,12 @@ impl TileBuffers {
                 label: Some("lighting overflow dispatch"),
                 size: 16,
                 usage: s | wgpu::BufferUsages::INDIRECT,
+                mapped_at_creation: false,
+            }),
+            long_args: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("fine binning long-list dispatch"),
+                size: 16,
+                usage: s | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
             auto_stats: device.create_buffer(&wgpu::BufferDescriptor {
@@ -154,7 +173,9 @@ impl TileBuffers {
         changed |= self.fine_bounds.reserve(device, budget, g.n_cells() as u64 * bounds)?;
         changed |= self.coarse_bounds.reserve(device, budget, g.n_coarse() as u64 * bounds)?;
         changed |= self.masks.reserve(device, budget, words.max(1) * 4)?;
-        changed |= self.mask_offsets.reserve(device, budget, (words + 1) * 4)?;
+        let blocks = words.div_ceil(COARSE_BLOCK as u64);
+        changed |= self.block_counts.reserve(device, budget, blocks.max(1) * 4)?;
+        changed |= self.block_offsets.reserve(device, budget, (blocks + 1) * 4)?;
         // One word past the counts: bin_fine.wgsl's flag of a list longer than SHORT_LIST_LIGHTS.
         changed |= self.fine_counts.reserve(device, budget, (g.n_cells() as u64 + 1) * 4)?;
         let coarse_bytes = (g.n_coarse() as u64 + 1 + needs.coarse_capacity as u64) * 4;
@@ -175,6 +196,15 @@ impl TileBuffers {
         Ok(changed)
     }
 
+    /// The coarse masks' words, and the blocks of [`COARSE_BLOCK`] they make.
+    pub fn mask_words(&self) -> u64 {
+        self.grid.n_coarse() as u64 * self.n_chunks as u64
+    }
+
+    pub fn coarse_blocks(&self) -> u64 {
+        self.mask_words().div_ceil(COARSE_BLOCK as u64)
+    }
+
     /// Bytes of GPU memory the tiled path holds (lists, masks, bounds, records).
     pub fn bytes(&self) -> u64 {
         [
@@ -182,7 +212,8 @@ impl TileBuffers {
             &self.fine_bounds,
             &self.coarse_bounds,
             &self.masks,
-            &self.mask_offsets,
+            &self.block_counts,
+            &self.block_offsets,
             &self.coarse_lists,
             &self.fine_counts,
             &self.fine_lists,

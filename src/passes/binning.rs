@@ -12,19 +12,29 @@ use crate::error::Result;
 use crate::gpu::tiles::TileBuffers;
 use crate::shader::BinningKey;
 
+/// The longest coarse list fine binning's flat walk takes (`FLAT_WALK` in
+/// shaders/shared/types.wgsl): one entry a loop iteration, inside llvmpipe's 65,535
+/// iterations an invocation; longer lists take the eight-fold walk, `count_long`.
+pub const FLAT_WALK: u32 = 60_000;
+
 struct Pipelines {
     mask: wgpu::ComputePipeline,
+    block_sums: wgpu::ComputePipeline,
     coarse_fill: wgpu::ComputePipeline,
     fine_count: wgpu::ComputePipeline,
+    fine_count_long: wgpu::ComputePipeline,
     fine_fill: wgpu::ComputePipeline,
+    fine_fill_long: wgpu::ComputePipeline,
     overflow_dispatch: wgpu::ComputePipeline,
 }
 
 /// The bind groups of one set of [`TileBuffers`]; remade when a buffer is replaced.
 struct Bindings {
     mask: wgpu::BindGroup,
+    block_sums: wgpu::BindGroup,
     coarse_fill: wgpu::BindGroup,
     fine_count: wgpu::BindGroup,
+    fine_count_long: wgpu::BindGroup,
     fine_fill: wgpu::BindGroup,
     overflow_dispatch: wgpu::BindGroup,
     coarse_scan: ScanJob,
@@ -33,11 +43,13 @@ struct Bindings {
 
 pub struct BinningPass {
     mask_bgl: wgpu::BindGroupLayout,
+    block_sums_bgl: wgpu::BindGroupLayout,
     coarse_fill_bgl: wgpu::BindGroupLayout,
     fine_count_bgl: wgpu::BindGroupLayout,
+    fine_count_long_bgl: wgpu::BindGroupLayout,
     fine_fill_bgl: wgpu::BindGroupLayout,
     overflow_bgl: wgpu::BindGroupLayout,
-    layouts: [wgpu::PipelineLayout; 5],
+    layouts: [wgpu::PipelineLayout; 7],
     pipelines: super::PipelineCache<BinningKey, Pipelines>,
     scan: ScanPass,
     bindings: Option<Bindings>,
@@ -55,22 +67,27 @@ impl BinningPass {
             "coarse mask bind group layout",
             &[uniform_entry(0, c), storage_window_entry(1, c), storage_entry(2, c), storage_rw_entry(3, c)],
         );
+        let block_sums_bgl = bgl(
+            device,
+            "coarse block sums bind group layout",
+            &[uniform_entry(0, c), storage_entry(4, c), storage_rw_entry(7, c)],
+        );
         let coarse_fill_bgl = bgl(
             device,
             "coarse fill bind group layout",
             &[uniform_entry(0, c), storage_entry(4, c), storage_entry(5, c), storage_rw_entry(6, c)],
         );
-        let fine_count_bgl = bgl(
-            device,
-            "fine count bind group layout",
-            &[
-                uniform_entry(0, c),
-                storage_window_entry(1, c),
-                storage_entry(2, c),
-                storage_entry(3, c),
-                storage_rw_entry(4, c),
-            ],
-        );
+        let count_entries = [
+            uniform_entry(0, c),
+            storage_window_entry(1, c),
+            storage_entry(2, c),
+            storage_entry(3, c),
+            storage_rw_entry(4, c),
+            storage_rw_entry(8, c),
+        ];
+        let fine_count_bgl = bgl(device, "fine count bind group layout", &count_entries);
+        // count_long's: without the long-list dispatch size it is dispatched by.
+        let fine_count_long_bgl = bgl(device, "fine count, long lists bind group layout", &count_entries[..5]);
         let fine_fill_bgl = bgl(
             device,
             "fine fill bind group layout",
@@ -93,11 +110,15 @@ impl BinningPass {
             pipeline_layout(device, "fine count pipeline layout", &fine_count_bgl),
             pipeline_layout(device, "fine fill pipeline layout", &fine_fill_bgl),
             pipeline_layout(device, "overflow dispatch pipeline layout", &overflow_bgl),
+            pipeline_layout(device, "coarse block sums pipeline layout", &block_sums_bgl),
+            pipeline_layout(device, "fine count, long lists pipeline layout", &fine_count_long_bgl),
         ];
         Ok(BinningPass {
             mask_bgl,
+            block_sums_bgl,
             coarse_fill_bgl,
             fine_count_bgl,
+            fine_count_long_bgl,
             fine_fill_bgl,
             overflow_bgl,
             layouts,
@@ -115,9 +136,30 @@ impl BinningPass {
             let fine = shader_module(device, "bin_fine.wgsl", &key.defines())?;
             Ok(Pipelines {
                 mask: compute_pipeline(device, &format!("coarse mask {key:?}"), &l[0], &coarse, "mask"),
+                block_sums: compute_pipeline(
+                    device,
+                    &format!("coarse block sums {key:?}"),
+                    &l[5],
+                    &coarse,
+                    "block_sums",
+                ),
                 coarse_fill: compute_pipeline(device, &format!("coarse fill {key:?}"), &l[1], &coarse, "fill"),
                 fine_count: compute_pipeline(device, &format!("fine count {key:?}"), &l[2], &fine, "count"),
+                fine_count_long: compute_pipeline(
+                    device,
+                    &format!("fine count, long lists {key:?}"),
+                    &l[6],
+                    &fine,
+                    "count_long",
+                ),
                 fine_fill: compute_pipeline(device, &format!("fine fill {key:?}"), &l[3], &fine, "fill"),
+                fine_fill_long: compute_pipeline(
+                    device,
+                    &format!("fine fill, long lists {key:?}"),
+                    &l[3],
+                    &fine,
+                    "fill_long",
+                ),
                 overflow_dispatch: compute_pipeline(
                     device,
                     &format!("overflow dispatch {key:?}"),
@@ -127,7 +169,7 @@ impl BinningPass {
                 ),
             })
         })?;
-        Ok(if made { 5 } else { 0 })
+        Ok(if made { 8 } else { 0 })
     }
 
     /// Remakes the bind groups and scan plans for `buffers`; returns how many bind groups it made.
@@ -149,13 +191,18 @@ impl BinningPass {
                 (3, e(&b.masks.buffer)),
             ],
         );
+        let block_sums = bg(
+            "coarse block sums bind group",
+            &self.block_sums_bgl,
+            &[(0, params.clone()), (4, e(&b.masks.buffer)), (7, e(&b.block_counts.buffer))],
+        );
         let coarse_fill = bg(
             "coarse fill bind group",
             &self.coarse_fill_bgl,
             &[
                 (0, params.clone()),
                 (4, e(&b.masks.buffer)),
-                (5, e(&b.mask_offsets.buffer)),
+                (5, e(&b.block_offsets.buffer)),
                 (6, e(&b.coarse_lists.buffer)),
             ],
         );
@@ -167,6 +214,8 @@ impl BinningPass {
         ];
         let mut count_res = shared.to_vec();
         count_res.push((4, e(&b.fine_counts.buffer)));
+        let fine_count_long = bg("fine count, long lists bind group", &self.fine_count_long_bgl, &count_res);
+        count_res.push((8, e(&b.long_args)));
         let mut fill_res = shared.to_vec();
         fill_res.push((5, e(&b.fine_lists.buffer)));
         let fine_count = bg("fine count bind group", &self.fine_count_bgl, &count_res);
@@ -181,14 +230,22 @@ impl BinningPass {
                 (7, e(&b.overflow_args)),
             ],
         );
-        let n_words = b.grid.n_coarse() as u32 * b.n_chunks;
-        let masks = ScanInput { buffer: &b.masks.buffer, n: n_words, popcount: true };
-        let coarse_scan = self.scan.job(device, queue, "coarse scan", masks, &b.mask_offsets.buffer);
-        let counts = ScanInput { buffer: &b.fine_counts.buffer, n: b.grid.n_cells() as u32, popcount: false };
+        let blocks = ScanInput { buffer: &b.block_counts.buffer, n: b.coarse_blocks() as u32 };
+        let coarse_scan = self.scan.job(device, queue, "coarse scan", blocks, &b.block_offsets.buffer);
+        let counts = ScanInput { buffer: &b.fine_counts.buffer, n: b.grid.n_cells() as u32 };
         let fine_scan = self.scan.job(device, queue, "fine scan", counts, &b.fine_lists.buffer);
-        self.bindings =
-            Some(Bindings { mask, coarse_fill, fine_count, fine_fill, overflow_dispatch, coarse_scan, fine_scan });
-        7
+        self.bindings = Some(Bindings {
+            mask,
+            block_sums,
+            coarse_fill,
+            fine_count,
+            fine_count_long,
+            fine_fill,
+            overflow_dispatch,
+            coarse_scan,
+            fine_scan,
+        });
+        9
     }
 
     /// Bytes of scan scratch memory in use.
@@ -196,7 +253,7 @@ impl BinningPass {
         self.bindings.as_ref().map_or(0, |b| b.coarse_scan.scratch_bytes() + b.fine_scan.scratch_bytes())
     }
 
-    /// Records one batch: clears the masks, then the six steps in one compute pass.
+    /// Records one batch: clears the masks, then the seven steps in one compute pass.
     /// `cull_offset`: where the batch's window of culling records starts (bytes).
     #[allow(clippy::too_many_arguments)]
     pub fn record(
@@ -211,8 +268,8 @@ impl BinningPass {
         let p = self.pipelines.get(&key);
         let b = self.bindings.as_ref().expect("BinningPass::bind ran");
         let grid: &TileGrid = &buffers.grid;
-        let n_words = grid.n_coarse() as u64 * buffers.n_chunks as u64;
-        encoder.clear_buffer(&buffers.masks.buffer, 0, Some(n_words.max(1) * 4));
+        encoder.clear_buffer(&buffers.masks.buffer, 0, Some(buffers.mask_words().max(1) * 4));
+        encoder.clear_buffer(&buffers.long_args, 0, None);
         let mut pass =
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("binning pass"), timestamp_writes });
         let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, group, offsets: &[u32], n: u32| {
@@ -223,13 +280,31 @@ impl BinningPass {
         };
         let cull = [cull_offset];
         dispatch(&mut pass, &p.mask, &b.mask, &cull, light_count.div_ceil(64));
+        // One invocation per block of COARSE_BLOCK mask words, 64 a workgroup.
+        let block_groups = (buffers.coarse_blocks() as u32).div_ceil(64);
+        dispatch(&mut pass, &p.block_sums, &b.block_sums, &[], block_groups);
         self.scan.record(&mut pass, &b.coarse_scan);
-        dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, &[], (n_words as u32).div_ceil(64));
+        dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, &[], block_groups);
         // One invocation per fine tile, 64 a workgroup.
         let fine_groups = (grid.n_cells() as u32).div_ceil(64);
+        // The long-list steps: indirect, of the size `count` leaves (none where every coarse
+        // list is the flat walk's); left out where a batch is too small to need them, as a
+        // coarse list holds at most the batch's lights.
+        let long = light_count > FLAT_WALK;
+        let indirect = |pass: &mut wgpu::ComputePass<'_>, pipeline, group| {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, group, &cull);
+            pass.dispatch_workgroups_indirect(&buffers.long_args, 0);
+        };
         dispatch(&mut pass, &p.fine_count, &b.fine_count, &cull, fine_groups);
+        if long {
+            indirect(&mut pass, &p.fine_count_long, &b.fine_count_long);
+        }
         self.scan.record(&mut pass, &b.fine_scan);
         dispatch(&mut pass, &p.fine_fill, &b.fine_fill, &cull, fine_groups);
+        if long {
+            indirect(&mut pass, &p.fine_fill_long, &b.fine_fill);
+        }
         dispatch(&mut pass, &p.overflow_dispatch, &b.overflow_dispatch, &[], 1);
     }
 }

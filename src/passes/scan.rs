@@ -1,6 +1,6 @@
 //! Prefix-sum pass (compute): see shaders/scan.wgsl. A [`ScanJob`] is one
 //! planned scan of n elements (its level offsets, parameters and bind group);
-//! the binning pass keeps one for the coarse masks and one for the fine counts.
+//! the binning pass keeps one for the coarse mask blocks' counts and one for the fine counts.
 
 use super::{compute_pipeline, grid_1d, pipeline_layout, shader_module, storage_entry, storage_rw_entry};
 use crate::error::Result;
@@ -11,7 +11,6 @@ const BLOCK: u32 = 1024;
 pub struct ScanPass {
     pub bind_group_layout: wgpu::BindGroupLayout,
     scan_input: wgpu::ComputePipeline,
-    scan_input_popcount: wgpu::ComputePipeline,
     scan_sums: wgpu::ComputePipeline,
     add_output: wgpu::ComputePipeline,
     add_sums: wgpu::ComputePipeline,
@@ -25,17 +24,15 @@ enum Step {
     AddSums,
 }
 
-/// What a scan reads: the first `n` u32 of `buffer`, or their popcounts.
+/// What a scan reads: the first `n` u32 of `buffer`.
 pub struct ScanInput<'a> {
     pub buffer: &'a wgpu::Buffer,
     pub n: u32,
-    pub popcount: bool,
 }
 
 /// One planned scan: `output[0..n]` = exclusive prefix sums of `input[0..n]`, `output[n]` = total.
 pub struct ScanJob {
     pub n: u32,
-    popcount: bool,
     steps: Vec<(Step, GpuScanParams)>,
     stride: u32,
     params: wgpu::Buffer,
@@ -66,11 +63,9 @@ impl ScanPass {
         });
         let layout = pipeline_layout(device, "scan pipeline layout", &bind_group_layout);
         let plain = shader_module(device, "scan.wgsl", &[])?;
-        let popcount = shader_module(device, "scan.wgsl", &["POPCOUNT"])?;
         let sums = shader_module(device, "scan.wgsl", &["SUMS"])?;
         Ok(ScanPass {
             scan_input: compute_pipeline(device, "scan input", &layout, &plain, "scan"),
-            scan_input_popcount: compute_pipeline(device, "scan input (popcount)", &layout, &popcount, "scan"),
             scan_sums: compute_pipeline(device, "scan sums", &layout, &sums, "scan"),
             add_output: compute_pipeline(device, "scan add output", &layout, &plain, "add"),
             add_sums: compute_pipeline(device, "scan add sums", &layout, &sums, "add"),
@@ -87,7 +82,7 @@ impl ScanPass {
         input: ScanInput,
         output: &wgpu::Buffer,
     ) -> ScanJob {
-        let ScanInput { buffer: input, n, popcount } = input;
+        let ScanInput { buffer: input, n } = input;
         // Level k scans n_k elements; its block sums go to region k of `sums` (n_{k+1} + 1 slots).
         let mut sizes = vec![n];
         while *sizes.last().unwrap() > BLOCK {
@@ -148,14 +143,13 @@ impl ScanPass {
                 (3, sums.as_entire_binding()),
             ],
         );
-        ScanJob { n, popcount, steps, stride, params, sums, bind_group }
+        ScanJob { n, steps, stride, params, sums, bind_group }
     }
 
     /// Records the job's dispatches into an open compute pass.
     pub fn record(&self, pass: &mut wgpu::ComputePass<'_>, job: &ScanJob) {
         for (i, (step, p)) in job.steps.iter().enumerate() {
             let pipeline = match step {
-                Step::ScanInput if job.popcount => &self.scan_input_popcount,
                 Step::ScanInput => &self.scan_input,
                 Step::ScanSums => &self.scan_sums,
                 Step::AddOutput => &self.add_output,

@@ -300,8 +300,13 @@ impl Renderer {
                 }
             }
             // What the batch's lists needed (saturated at u32::MAX: "more than that"), read back later.
-            let words = grid.n_coarse() as u64 * tiles.n_chunks as u64;
-            encoder.copy_buffer_to_buffer(&tiles.mask_offsets.buffer, words * 4, totals, b as u64 * 8, 4);
+            encoder.copy_buffer_to_buffer(
+                &tiles.block_offsets.buffer,
+                tiles.coarse_blocks() * 4,
+                totals,
+                b as u64 * 8,
+                4,
+            );
             encoder.copy_buffer_to_buffer(
                 &tiles.fine_lists.buffer,
                 grid.n_cells() as u64 * 4,

@@ -76,13 +76,12 @@ impl Renderer {
             waited?;
             return Err(Error::Readback(format!("frame {}'s list totals never came back", info.frame)));
         };
-        let words = grid.n_coarse() as u64 * self.tiles.n_chunks as u64;
         let word = |buffer: &wgpu::Buffer, index: u64| -> Result<u64> {
             let bytes = read_buffer_range(&self.device, &self.queue, buffer, index * 4, 4)?;
             Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as u64)
         };
         let batch = super::plan::BatchTotals {
-            coarse: word(&self.tiles.mask_offsets.buffer, words)?,
+            coarse: word(&self.tiles.block_offsets.buffer, self.tiles.coarse_blocks())?,
             fine: word(&self.tiles.fine_lists.buffer, grid.n_cells() as u64)?,
         };
         if self.last_auto {
