@@ -131,11 +131,13 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
 }
 
 // The cells `count` leaves: eight entries per loop iteration, for a coarse list of up
-// to a batch's MAX_LIGHTS_PER_PASS (448,000) lights. An indirect dispatch of the size
-// `count` left, none where no list was that long: on llvmpipe this pass costs by its
-// code alone, about 4–5 ms a dispatch at 100,000 sphere lights, 1280×720, though every
-// invocation returned at once (2026-12-18); and only for a batch of more than FLAT_WALK
-// lights (src/passes/binning.rs).
+// to a batch's MAX_LIGHTS_PER_PASS (448,000) lights. Dispatched only for a batch of more
+// than FLAT_WALK lights (src/passes/binning.rs), indirectly, of the size `count` left:
+// none where no list was that long. Dispatched directly over every cell it cost llvmpipe
+// about 5 ms at 100,000 sphere lights, 1280×720, though every invocation returned at
+// once; as an indirect dispatch of zero workgroups about as much (wgpu validates an
+// indirect dispatch with one of its own), so the split pays below FLAT_WALK lights a
+// batch (docs/bench/history.md, 2026-12-18).
 @compute @workgroup_size(64, 1, 1)
 fn count_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let t = linear_workgroup(wid, nwg) * 64u + lid;

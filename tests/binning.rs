@@ -193,21 +193,32 @@ fn a_list_longer_than_the_short_loop_is_shaded_whole() {
     let n = SHORT_LIST_LIGHTS as usize + 1000;
     let scene = candles(n, 10, 1e-5);
     let settings = RenderSettings { cutoff: 0.0, tile_size: 32, ..Default::default() };
-    let (w, h) = (32, 32);
-    let f = render(&scene, settings, w, h);
-    assert!(f.info.key.short_lists && f.info.batches == 1, "{:?}, {} batches", f.info.key, f.info.batches);
-    let lists = f.lists.as_ref().unwrap();
-    let longest = (0..lists.grid.n_cells()).map(|t| lists.list(t).len()).max().unwrap();
-    assert!(longest > SHORT_LIST_LIGHTS as usize, "the longest list holds {longest}");
-    let reference = render(&scene, brute(settings), w, h);
-    let c = (h / 2 * w + w / 2) as usize;
-    let worst = worst_relative(&f.hdr, &reference.hdr);
-    println!(
-        "{n} lights, longest list {longest}: centre {:?} vs brute {:?}, worst {worst:.2e}",
-        f.hdr.pixels[c], reference.hdr.pixels[c]
-    );
-    assert!(f.hdr.pixels[c][0] > 0.1, "the lights do reach the centre");
-    assert!(worst <= 1e-5, "differs from brute force by {worst:.2e}");
+    // 32×32: one tile. 96×32: three, in 64-pixel coarse tiles: the left one's coarse list is
+    // the centre's (61,000 entries, walked by bin_fine's count_long) but its own list is
+    // empty; the right one's coarse list is empty (the flat walk): long and short cells
+    // in one batch.
+    for (w, h) in [(32, 32), (96, 32)] {
+        let f = render(&scene, settings, w, h);
+        assert!(f.info.key.short_lists && f.info.batches == 1, "{:?}, {} batches", f.info.key, f.info.batches);
+        let lists = f.lists.as_ref().unwrap();
+        if w == 96 {
+            assert_eq!(lists.grid.coarse_size, 64, "the left tile shares the centre's coarse tile, the right not");
+        }
+        let centre = lists.grid.tile_of(w / 2, h / 2);
+        assert!(lists.list(centre).iter().copied().eq(0..n as u32), "{w}×{h}: the centre lists every light");
+        for t in (0..lists.grid.n_cells()).filter(|&t| t != centre) {
+            assert!(lists.list(t).is_empty(), "{w}×{h}: tile {t} lists {} lights", lists.list(t).len());
+        }
+        let reference = render(&scene, brute(settings), w, h);
+        let c = (h / 2 * w + w / 2) as usize;
+        let worst = worst_relative(&f.hdr, &reference.hdr);
+        println!(
+            "{w}×{h}, {n} lights: centre {:?} vs brute {:?}, worst {worst:.2e}",
+            f.hdr.pixels[c], reference.hdr.pixels[c]
+        );
+        assert!(f.hdr.pixels[c][0] > 0.1, "the lights do reach the centre");
+        assert!(worst <= 1e-5, "{w}×{h}: differs from brute force by {worst:.2e}");
+    }
 }
 
 /// Ten thousand lights overlapping one tile: no cap, nothing dropped.

@@ -298,21 +298,28 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
     // (machines differ: 64 workgroups took 0.46 s on one where they had taken more, 2026-12-18).
     // Measuring it together with our frame (until 2026-12-18) let a short dispatch behind a slow
     // frame pass for long, and one ended inside prepare + encode by chance (CI, 2026-12-18).
-    let mut groups = 64u32;
-    let alone = loop {
+    let run_alone = |groups: u32| {
         let start = std::time::Instant::now();
         let index = ctx.queue.submit([busy_work(groups)]);
         let _ = ctx.device.poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None });
-        let took = start.elapsed();
+        start.elapsed()
+    };
+    let mut groups = 64u32;
+    let alone = loop {
+        let took = run_alone(groups);
         println!("{groups} workgroups of busy work alone: {took:.2?}");
         if took.as_secs_f64() > 0.5 {
-            break took;
+            // The shorter of two: a first run's one-time costs would overstate it.
+            break took.min(run_alone(groups));
         }
         assert!(groups < MAX_GROUPS, "{MAX_GROUPS} workgroups of busy work took only {took:.2?}");
         groups *= 2;
     };
     // lavapipe sometimes runs a submission inside `queue.submit` itself: the GPU is then idle
     // before prepare starts, which says nothing about waiting, so such a try is made again.
+    // Tries where the GPU went idle inside prepare + encode, and they lasted about what the
+    // busy work had left: what waiting looks like, or a prepare slowed by load that once.
+    let mut outlasted = Vec::new();
     for attempt in 0..6 {
         let command_buffer = busy_work(groups);
         let busy_start = std::time::Instant::now();
@@ -345,18 +352,27 @@ fn prepare_and_encode_do_not_wait_for_a_busy_gpu() {
             // was still running when encode returned shows that nothing in prepare or encode waited.
             return;
         }
-        // The busy work ended inside prepare + encode. Had they waited for it they would have
-        // lasted about what the measured length leaves; far shorter means it ended there by
-        // chance (or ran faster this time), which tests nothing: try again.
         let left = alone.saturating_sub(began_after);
         if left < alone / 4 {
             continue; // most of it ran before prepare began (inside `queue.submit`, say)
         }
-        assert!(
-            ours * 2 < left,
-            "the GPU went idle inside prepare + encode ({ours:.2?}), about when the busy work \
-             ({alone:.2?} alone, begun {began_after:.2?} before) would end: something waited"
-        );
+        // The busy work ended inside prepare + encode. Had they waited for it they would have
+        // lasted about what its measured length leaves; far shorter means it ended there by
+        // chance (or ran faster this time), which tests nothing: try again.
+        if ours * 2 >= left {
+            outlasted.push(format!("try {attempt}: {ours:.2?} with {left:.2?} of busy work left"));
+        }
     }
-    panic!("in six tries the busy work was always too short or finished inside queue.submit: nothing was tested");
+    // Waiting makes every try outlast the busy work; load, one now and then.
+    assert!(
+        outlasted.len() < 2,
+        "the GPU went idle inside prepare + encode, about when the busy work ({alone:.2?} alone) would end, \
+         in {} of 6 tries: something waited ({})",
+        outlasted.len(),
+        outlasted.join("; ")
+    );
+    panic!(
+        "in six tries the busy work always finished inside queue.submit, before prepare began, or inside \
+         prepare + encode: nothing was tested"
+    );
 }

@@ -253,7 +253,10 @@ impl BinningPass {
         self.bindings.as_ref().map_or(0, |b| b.coarse_scan.scratch_bytes() + b.fine_scan.scratch_bytes())
     }
 
-    /// Records one batch: clears the masks, then the seven steps in one compute pass.
+    /// Records one batch: clears the masks and the long-list dispatch size, then in one
+    /// compute pass the coarse masks, block sums, scan and fill, the fine count, scan and
+    /// fill, each fine step followed by its long-list twin where the batch has more than
+    /// [`FLAT_WALK`] lights, and the overflow dispatch size.
     /// `cull_offset`: where the batch's window of culling records starts (bytes).
     #[allow(clippy::too_many_arguments)]
     pub fn record(

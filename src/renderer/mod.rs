@@ -584,8 +584,8 @@ impl Renderer {
             light_window: None,
             timing: prepare::TimingState::default(),
             last_timing: FrameTiming::default(),
-            // The G-buffer, tile bounds (2) and scan (5) pipelines are made up front.
-            stats: RendererStats { pipelines_created: 8, ..Default::default() },
+            // The scan's 4 pipelines are made up front (BinningPass::new); the rest in prepare.
+            stats: RendererStats { pipelines_created: 4, ..Default::default() },
             lost,
         };
         if let Some(e) = crate::gpu::scope::pop_now(scope) {
