@@ -1,7 +1,7 @@
 // Fine binning (compute): each fine cell (a tile, or a cluster: tile × depth slice) tests the lights of its coarse tile's list against its own bounds; count, then ordered fill.
 //
 // One invocation per fine tile walks its coarse tile's list in order (`count`
-// and `fill`; `count_long` and `fill_long` for coarse lists past FLAT_WALK).
+// and `fill`; for a batch of more than FLAT_WALK lights, `count_long` and `fill_long`).
 // `count` writes how many pass; an exclusive scan (scan.wgsl) turns the
 // counts into the header of fine_lists = [n_tiles + 1 offsets | entries];
 // `fill` repeats the same tests and writes the passing lights in list order,
@@ -24,8 +24,6 @@
 @group(0) @binding(5) var<storage, read_write> fine_lists: array<u32>;
 // The lighting overflow fix-up's indirect dispatch size (see `overflow_args`).
 @group(0) @binding(7) var<storage, read_write> overflow_args: array<u32>;
-// The long-list steps' indirect dispatch size (`count` sets it; see `count_long`).
-@group(0) @binding(8) var<storage, read_write> long_args: array<u32>;
 
 struct Parent {
     begin: u32,
@@ -68,14 +66,11 @@ fn passes(k: u32, end: u32, b: TileBounds, rect: vec4<f32>) -> bool {
     return light_meets_tile(light, b) && sphere_meets_frustum(light.center, light.radius, rect, params);
 }
 
-// What a fine cell's invocation works from, and which entry point walks its list:
-// the flat walk (`count`, `fill`) takes coarse lists of up to FLAT_WALK entries, the
-// eight-fold one (`count_long`, `fill_long`) the longer ones.
+// What a fine cell's invocation works from.
 struct Cell {
     tile: u32,
     bounds: TileBounds,
     parent: Parent,
-    long: bool,
 }
 
 fn cell(t: u32) -> Cell {
@@ -83,7 +78,6 @@ fn cell(t: u32) -> Cell {
     c.tile = t % (params.tiles.x * params.tiles.y);
     c.bounds = fine_bounds[t];
     c.parent = parent_list(c.tile);
-    c.long = c.bounds.covered != 0u && !c.parent.cut && c.parent.end - c.parent.begin > FLAT_WALK;
     return c;
 }
 
@@ -99,54 +93,35 @@ fn store_count(t: u32, n: u32) {
 }
 
 // One invocation per fine cell (64 a workgroup): no shared memory and no barriers,
-// which llvmpipe runs slowly. The walk takes one entry an iteration: llvmpipe ends an
-// invocation's loops after 65,535 iterations, so a coarse list longer than FLAT_WALK
-// is left to `count_long`. The flat loop alone, without the eight-fold one beside it:
-// the eight-fold body cost llvmpipe by its code alone, run or not (docs/bench/history.md).
-@compute @workgroup_size(64, 1, 1)
-fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let t = linear_workgroup(wid, nwg) * 64u + lid;
-    if (t >= n_cells()) {
-        return;
+// which llvmpipe runs slowly. Two versions of the walk, the batch's light count choosing
+// (src/passes/binning.rs): `count` and `fill` take one entry a loop iteration, for a batch
+// of at most FLAT_WALK lights (a coarse list holds at most the batch's lights, and
+// llvmpipe ends an invocation's loops after 65,535 iterations); `count_long` and
+// `fill_long` eight an iteration, for a batch of up to MAX_LIGHTS_PER_PASS (448,000).
+// Not one shader with both walks, nor the long walk kept for the long lists alone: the
+// eight-fold body costs llvmpipe by its code alone, run or not (docs/bench/history.md).
+
+fn count_cell(c: Cell) -> u32 {
+    if (c.bounds.covered == 0u) {
+        return 0u;
     }
-    let c = cell(t);
-    if (c.long) {
-        // count_long and fill_long run on this dispatch's grid; every invocation that
-        // finds a long list stores the same size (the CPU cleared it to none).
-        long_args[0] = nwg.x;
-        long_args[1] = nwg.y;
-        long_args[2] = 1u;
-        return;
+    if (c.parent.cut) {
+        return 0xffffffffu;
     }
+    let rect = tile_rect(c.tile);
     var n = 0u;
-    if (c.bounds.covered != 0u && c.parent.cut) {
-        n = 0xffffffffu;
-    } else if (c.bounds.covered != 0u) {
-        let rect = tile_rect(c.tile);
-        for (var k = c.parent.begin; k < c.parent.end; k++) {
-            n += u32(passes(k, c.parent.end, c.bounds, rect));
-        }
+    for (var k = c.parent.begin; k < c.parent.end; k++) {
+        n += u32(passes(k, c.parent.end, c.bounds, rect));
     }
-    store_count(t, n);
+    return n;
 }
 
-// The cells `count` leaves: eight entries per loop iteration, for a coarse list of up
-// to a batch's MAX_LIGHTS_PER_PASS (448,000) lights. Dispatched only for a batch of more
-// than FLAT_WALK lights (src/passes/binning.rs), indirectly, of the size `count` left:
-// none where no list was that long. Dispatched directly over every cell it cost llvmpipe
-// about 5 ms at 100,000 sphere lights, 1280×720, though every invocation returned at
-// once; as an indirect dispatch of zero workgroups about as much (wgpu validates an
-// indirect dispatch with one of its own), so the split pays below FLAT_WALK lights a
-// batch (docs/bench/history.md, 2026-12-18).
-@compute @workgroup_size(64, 1, 1)
-fn count_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let t = linear_workgroup(wid, nwg) * 64u + lid;
-    if (t >= n_cells()) {
-        return;
+fn count_cell_long(c: Cell) -> u32 {
+    if (c.bounds.covered == 0u) {
+        return 0u;
     }
-    let c = cell(t);
-    if (!c.long) {
-        return;
+    if (c.parent.cut) {
+        return 0xffffffffu;
     }
     let b = c.bounds;
     let p = c.parent;
@@ -162,7 +137,25 @@ fn count_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
     for (; k < p.end; k++) {
         n += u32(passes(k, p.end, b, rect));
     }
-    store_count(t, n);
+    return n;
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
+    if (t >= n_cells()) {
+        return;
+    }
+    store_count(t, count_cell(cell(t)));
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn count_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let t = linear_workgroup(wid, nwg) * 64u + lid;
+    if (t >= n_cells()) {
+        return;
+    }
+    store_count(t, count_cell_long(cell(t)));
 }
 
 // Writes coarse entry k to the tile's list at *pos if it passes; never past
@@ -179,8 +172,7 @@ fn emit(k: u32, p_end: u32, b: TileBounds, rect: vec4<f32>, header: u32, end: u3
     }
 }
 
-// `fill` and `fill_long` share `count`'s split; a cell with nothing to write, or whose
-// coarse list was cut, writes nothing.
+// A cell with nothing to write, or whose coarse list was cut, writes nothing.
 fn fills(c: Cell) -> bool {
     return c.bounds.covered != 0u && !c.parent.cut;
 }
@@ -193,7 +185,7 @@ fn fill(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         return;
     }
     let c = cell(t);
-    if (c.long || !fills(c)) {
+    if (!fills(c)) {
         return;
     }
     let rect = tile_rect(c.tile);
@@ -213,7 +205,7 @@ fn fill_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
         return;
     }
     let c = cell(t);
-    if (!c.long || !fills(c)) {
+    if (!fills(c)) {
         return;
     }
     let b = c.bounds;

@@ -194,9 +194,8 @@ fn a_list_longer_than_the_short_loop_is_shaded_whole() {
     let scene = candles(n, 10, 1e-5);
     let settings = RenderSettings { cutoff: 0.0, tile_size: 32, ..Default::default() };
     // 32×32: one tile. 96×32: three, in 64-pixel coarse tiles: the left one's coarse list is
-    // the centre's (61,000 entries, walked by bin_fine's count_long) but its own list is
-    // empty; the right one's coarse list is empty (the flat walk): long and short cells
-    // in one batch.
+    // the centre's (61,000 entries, walked eight an iteration: the batch has more than
+    // FLAT_WALK lights) but its own list is empty; the right one's coarse list is empty.
     for (w, h) in [(32, 32), (96, 32)] {
         let f = render(&scene, settings, w, h);
         assert!(f.info.key.short_lists && f.info.batches == 1, "{:?}, {} batches", f.info.key, f.info.batches);
@@ -219,6 +218,21 @@ fn a_list_longer_than_the_short_loop_is_shaded_whole() {
         assert!(f.hdr.pixels[c][0] > 0.1, "the lights do reach the centre");
         assert!(worst <= 1e-5, "{w}×{h}: differs from brute force by {worst:.2e}");
     }
+}
+
+/// The most lights a batch may have for fine binning's flat walk (`FLAT_WALK`, one coarse
+/// entry a loop iteration), all in one tile: llvmpipe's 65,535-iteration budget must hold
+/// the whole walk, or the list would silently stop short.
+#[test]
+fn a_flat_walk_batch_in_one_tile_is_listed_whole() {
+    use tilelight::low_level::passes::binning::FLAT_WALK;
+    let n = FLAT_WALK as usize;
+    let scene = candles(n, 11, 1e-5);
+    let settings = RenderSettings { cutoff: 0.0, tile_size: 32, ..Default::default() };
+    let f = render(&scene, settings, 32, 32);
+    assert_eq!(f.info.batches, 1);
+    let lists = f.lists.as_ref().unwrap();
+    assert!(lists.list(0).iter().copied().eq(0..n as u32), "the tile lists {} of {n} lights", lists.list(0).len());
 }
 
 /// Ten thousand lights overlapping one tile: no cap, nothing dropped.

@@ -128,8 +128,9 @@ const BACKGROUND: u32 = 0xffffffffu;
 // shaded again by the overflow fix-up, as one whose lists did not fit (bin_fine.wgsl).
 const SHORT_LIST_LIGHTS: u32 = 60000u;
 
-// The longest coarse list fine binning's flat walk takes, one entry an iteration
-// (inside llvmpipe's 65,535): longer ones go to the eight-fold walk (bin_fine.wgsl).
+// The most lights a batch may have for fine binning's flat walk, one coarse list entry
+// an iteration (inside llvmpipe's 65,535): larger batches take the eight-fold walk
+// (bin_fine.wgsl).
 const FLAT_WALK: u32 = 60000u;
 
 // Mask words a thread of coarse binning's block_sums and fill walks (bin_coarse.wgsl).

@@ -76,10 +76,6 @@ pub struct TileBuffers {
     pub layout: ListLayout,
     /// The lighting overflow fix-up's indirect dispatch size, written by binning.
     pub overflow_args: wgpu::Buffer,
-    /// The indirect dispatch size of fine binning's long-list steps: cleared to none
-    /// before each batch, set by `count` where a coarse list is longer than its flat
-    /// walk takes (shaders/bin_fine.wgsl).
-    pub long_args: wgpu::Buffer,
     /// `Culling::Auto`'s statistic, summed by the tile-bounds pass: occupied slices ×
     /// pixels as a 64-bit sum (low word, high word), then the covered pixels.
     pub auto_stats: wgpu::Buffer,
@@ -141,12 +137,6 @@ impl TileBuffers {
                 label: Some("lighting overflow dispatch"),
                 size: 16,
                 usage: s | wgpu::BufferUsages::INDIRECT,
-                mapped_at_creation: false,
-            }),
-            long_args: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("fine binning long-list dispatch"),
-                size: 16,
-                usage: s | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
             auto_stats: device.create_buffer(&wgpu::BufferDescriptor {

@@ -12,9 +12,9 @@ use crate::error::Result;
 use crate::gpu::tiles::TileBuffers;
 use crate::shader::BinningKey;
 
-/// The longest coarse list fine binning's flat walk takes (`FLAT_WALK` in
-/// shaders/shared/types.wgsl): one entry a loop iteration, inside llvmpipe's 65,535
-/// iterations an invocation; longer lists take the eight-fold walk, `count_long`.
+/// The most lights a batch may have for fine binning's flat walk (`FLAT_WALK` in
+/// shaders/shared/types.wgsl): one coarse list entry a loop iteration, inside llvmpipe's
+/// 65,535 iterations an invocation; larger batches take the eight-fold walk, `count_long`.
 pub const FLAT_WALK: u32 = 60_000;
 
 struct Pipelines {
@@ -34,7 +34,6 @@ struct Bindings {
     block_sums: wgpu::BindGroup,
     coarse_fill: wgpu::BindGroup,
     fine_count: wgpu::BindGroup,
-    fine_count_long: wgpu::BindGroup,
     fine_fill: wgpu::BindGroup,
     overflow_dispatch: wgpu::BindGroup,
     coarse_scan: ScanJob,
@@ -46,10 +45,9 @@ pub struct BinningPass {
     block_sums_bgl: wgpu::BindGroupLayout,
     coarse_fill_bgl: wgpu::BindGroupLayout,
     fine_count_bgl: wgpu::BindGroupLayout,
-    fine_count_long_bgl: wgpu::BindGroupLayout,
     fine_fill_bgl: wgpu::BindGroupLayout,
     overflow_bgl: wgpu::BindGroupLayout,
-    layouts: [wgpu::PipelineLayout; 7],
+    layouts: [wgpu::PipelineLayout; 6],
     pipelines: super::PipelineCache<BinningKey, Pipelines>,
     scan: ScanPass,
     bindings: Option<Bindings>,
@@ -77,17 +75,17 @@ impl BinningPass {
             "coarse fill bind group layout",
             &[uniform_entry(0, c), storage_entry(4, c), storage_entry(5, c), storage_rw_entry(6, c)],
         );
-        let count_entries = [
-            uniform_entry(0, c),
-            storage_window_entry(1, c),
-            storage_entry(2, c),
-            storage_entry(3, c),
-            storage_rw_entry(4, c),
-            storage_rw_entry(8, c),
-        ];
-        let fine_count_bgl = bgl(device, "fine count bind group layout", &count_entries);
-        // count_long's: without the long-list dispatch size it is dispatched by.
-        let fine_count_long_bgl = bgl(device, "fine count, long lists bind group layout", &count_entries[..5]);
+        let fine_count_bgl = bgl(
+            device,
+            "fine count bind group layout",
+            &[
+                uniform_entry(0, c),
+                storage_window_entry(1, c),
+                storage_entry(2, c),
+                storage_entry(3, c),
+                storage_rw_entry(4, c),
+            ],
+        );
         let fine_fill_bgl = bgl(
             device,
             "fine fill bind group layout",
@@ -111,14 +109,12 @@ impl BinningPass {
             pipeline_layout(device, "fine fill pipeline layout", &fine_fill_bgl),
             pipeline_layout(device, "overflow dispatch pipeline layout", &overflow_bgl),
             pipeline_layout(device, "coarse block sums pipeline layout", &block_sums_bgl),
-            pipeline_layout(device, "fine count, long lists pipeline layout", &fine_count_long_bgl),
         ];
         Ok(BinningPass {
             mask_bgl,
             block_sums_bgl,
             coarse_fill_bgl,
             fine_count_bgl,
-            fine_count_long_bgl,
             fine_fill_bgl,
             overflow_bgl,
             layouts,
@@ -148,7 +144,7 @@ impl BinningPass {
                 fine_count_long: compute_pipeline(
                     device,
                     &format!("fine count, long lists {key:?}"),
-                    &l[6],
+                    &l[2],
                     &fine,
                     "count_long",
                 ),
@@ -214,8 +210,6 @@ impl BinningPass {
         ];
         let mut count_res = shared.to_vec();
         count_res.push((4, e(&b.fine_counts.buffer)));
-        let fine_count_long = bg("fine count, long lists bind group", &self.fine_count_long_bgl, &count_res);
-        count_res.push((8, e(&b.long_args)));
         let mut fill_res = shared.to_vec();
         fill_res.push((5, e(&b.fine_lists.buffer)));
         let fine_count = bg("fine count bind group", &self.fine_count_bgl, &count_res);
@@ -239,13 +233,12 @@ impl BinningPass {
             block_sums,
             coarse_fill,
             fine_count,
-            fine_count_long,
             fine_fill,
             overflow_dispatch,
             coarse_scan,
             fine_scan,
         });
-        9
+        8
     }
 
     /// Bytes of scan scratch memory in use.
@@ -253,10 +246,10 @@ impl BinningPass {
         self.bindings.as_ref().map_or(0, |b| b.coarse_scan.scratch_bytes() + b.fine_scan.scratch_bytes())
     }
 
-    /// Records one batch: clears the masks and the long-list dispatch size, then in one
-    /// compute pass the coarse masks, block sums, scan and fill, the fine count, scan and
-    /// fill, each fine step followed by its long-list twin where the batch has more than
-    /// [`FLAT_WALK`] lights, and the overflow dispatch size.
+    /// Records one batch: clears the masks, then in one compute pass the coarse masks,
+    /// block sums, scan and fill, the fine count, scan and fill (the flat walk's, or for a
+    /// batch of more than [`FLAT_WALK`] lights the eight-fold one's), and the overflow
+    /// dispatch size.
     /// `cull_offset`: where the batch's window of culling records starts (bytes).
     #[allow(clippy::too_many_arguments)]
     pub fn record(
@@ -272,7 +265,6 @@ impl BinningPass {
         let b = self.bindings.as_ref().expect("BinningPass::bind ran");
         let grid: &TileGrid = &buffers.grid;
         encoder.clear_buffer(&buffers.masks.buffer, 0, Some(buffers.mask_words().max(1) * 4));
-        encoder.clear_buffer(&buffers.long_args, 0, None);
         let mut pass =
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("binning pass"), timestamp_writes });
         let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, group, offsets: &[u32], n: u32| {
@@ -290,24 +282,16 @@ impl BinningPass {
         dispatch(&mut pass, &p.coarse_fill, &b.coarse_fill, &[], block_groups);
         // One invocation per fine tile, 64 a workgroup.
         let fine_groups = (grid.n_cells() as u32).div_ceil(64);
-        // The long-list steps: indirect, of the size `count` leaves (none where every coarse
-        // list is the flat walk's); left out where a batch is too small to need them, as a
-        // coarse list holds at most the batch's lights.
-        let long = light_count > FLAT_WALK;
-        let indirect = |pass: &mut wgpu::ComputePass<'_>, pipeline, group| {
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, group, &cull);
-            pass.dispatch_workgroups_indirect(&buffers.long_args, 0);
+        // A coarse list holds at most the batch's lights: up to FLAT_WALK of them the flat
+        // walk takes every list; a larger batch takes the eight-fold walk for every cell.
+        let (count, fill) = if light_count > FLAT_WALK {
+            (&p.fine_count_long, &p.fine_fill_long)
+        } else {
+            (&p.fine_count, &p.fine_fill)
         };
-        dispatch(&mut pass, &p.fine_count, &b.fine_count, &cull, fine_groups);
-        if long {
-            indirect(&mut pass, &p.fine_count_long, &b.fine_count_long);
-        }
+        dispatch(&mut pass, count, &b.fine_count, &cull, fine_groups);
         self.scan.record(&mut pass, &b.fine_scan);
-        dispatch(&mut pass, &p.fine_fill, &b.fine_fill, &cull, fine_groups);
-        if long {
-            indirect(&mut pass, &p.fine_fill_long, &b.fine_fill);
-        }
+        dispatch(&mut pass, fill, &b.fine_fill, &cull, fine_groups);
         dispatch(&mut pass, &p.overflow_dispatch, &b.overflow_dispatch, &[], 1);
     }
 }
