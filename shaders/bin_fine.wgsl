@@ -101,13 +101,13 @@ fn store_count(t: u32, n: u32) {
 // Not one shader with both walks, nor the long walk kept for the long lists alone: the
 // eight-fold body costs llvmpipe by its code alone, run or not (docs/bench/history.md).
 
-fn count_cell(c: Cell) -> u32 {
-    if (c.bounds.covered == 0u) {
-        return 0u;
-    }
-    if (c.parent.cut) {
-        return 0xffffffffu;
-    }
+// The count of a cell `fills` leaves out: 0 where no pixel is covered, 0xffffffff (the
+// saturating scan's "too many") where the coarse list was cut.
+fn unwalked_count(c: Cell) -> u32 {
+    return select(0u, 0xffffffffu, c.bounds.covered != 0u);
+}
+
+fn walk_count(c: Cell) -> u32 {
     let rect = tile_rect(c.tile);
     var n = 0u;
     for (var k = c.parent.begin; k < c.parent.end; k++) {
@@ -116,13 +116,7 @@ fn count_cell(c: Cell) -> u32 {
     return n;
 }
 
-fn count_cell_long(c: Cell) -> u32 {
-    if (c.bounds.covered == 0u) {
-        return 0u;
-    }
-    if (c.parent.cut) {
-        return 0xffffffffu;
-    }
+fn walk_count_long(c: Cell) -> u32 {
     let b = c.bounds;
     let p = c.parent;
     let rect = tile_rect(c.tile);
@@ -146,7 +140,12 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     if (t >= n_cells()) {
         return;
     }
-    store_count(t, count_cell(cell(t)));
+    let c = cell(t);
+    var n = unwalked_count(c);
+    if (fills(c)) {
+        n = walk_count(c);
+    }
+    store_count(t, n);
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -155,7 +154,12 @@ fn count_long(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
     if (t >= n_cells()) {
         return;
     }
-    store_count(t, count_cell_long(cell(t)));
+    let c = cell(t);
+    var n = unwalked_count(c);
+    if (fills(c)) {
+        n = walk_count_long(c);
+    }
+    store_count(t, n);
 }
 
 // Writes coarse entry k to the tile's list at *pos if it passes; never past
@@ -172,7 +176,7 @@ fn emit(k: u32, p_end: u32, b: TileBounds, rect: vec4<f32>, header: u32, end: u3
     }
 }
 
-// A cell with nothing to write, or whose coarse list was cut, writes nothing.
+// A cell whose list the walks count and write: some pixel covered, the coarse list whole.
 fn fills(c: Cell) -> bool {
     return c.bounds.covered != 0u && !c.parent.cut;
 }

@@ -156,14 +156,14 @@ impl TileBuffers {
         let mut changed = self.grid != *g || self.n_chunks != n_chunks;
         self.grid = *g;
         self.n_chunks = n_chunks;
-        let words = g.n_coarse() as u64 * n_chunks as u64;
+        let words = self.mask_words();
         let bounds = std::mem::size_of::<GpuTileBounds>() as u64;
         changed |=
             self.cull.reserve(device, budget, needs.lights as u64 * std::mem::size_of::<GpuCullLight>() as u64)?;
         changed |= self.fine_bounds.reserve(device, budget, g.n_cells() as u64 * bounds)?;
         changed |= self.coarse_bounds.reserve(device, budget, g.n_coarse() as u64 * bounds)?;
         changed |= self.masks.reserve(device, budget, words.max(1) * 4)?;
-        let blocks = words.div_ceil(COARSE_BLOCK as u64);
+        let blocks = self.coarse_blocks();
         changed |= self.block_counts.reserve(device, budget, blocks.max(1) * 4)?;
         changed |= self.block_offsets.reserve(device, budget, (blocks + 1) * 4)?;
         // One word past the counts: bin_fine.wgsl's flag of a list longer than SHORT_LIST_LIGHTS.

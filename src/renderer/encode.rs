@@ -266,7 +266,7 @@ impl Renderer {
                     layout.bounds_base as u64 * 4,
                     bounds_bytes,
                 );
-                let mask_bytes = grid.n_coarse() as u64 * tiles.n_chunks as u64 * 4;
+                let mask_bytes = tiles.mask_words() * 4;
                 encoder.copy_buffer_to_buffer(&tiles.masks.buffer, 0, lists, layout.mask_base as u64 * 4, mask_bytes);
                 if batch.count > 0 {
                     encoder.copy_buffer_to_buffer(
